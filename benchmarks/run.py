@@ -161,8 +161,8 @@ def bench_study(n_cases: int = 120) -> dict:
     import tempfile
 
     from design.study import load_study
-    from optimisation.recorder import CaseRecorder
-    from optimisation.study_runner import Executor, columns, sweep_cases
+    from optimisation.results.recorder import CaseRecorder
+    from optimisation.search.cases import Executor, columns, sweep_cases
 
     study = load_study(ROOT / "studies/trallfa_counterweight.yaml")
     cases = sweep_cases(study)[:n_cases]
@@ -199,7 +199,7 @@ def bench_search() -> list[dict]:
     import tempfile
 
     from design.study import load_study
-    from optimisation.study import run_study
+    from optimisation.search.flow import run_study
 
     study = load_study(ROOT / "studies/trallfa_counterweight.yaml")
     with tempfile.TemporaryDirectory() as tmp:

@@ -169,6 +169,18 @@ def balancing_counterweight_mass_kg(design: ArmDesign, *, payload_kg: float | No
     return (link.mass_kg * link.centroid_m + (design.gripper.mass_kg + payload) * l3) / d
 
 
+def balanced_payload_kg(design: ArmDesign) -> float:
+    """The payload that the design's counterweight balances (c3 = 0), clipped at 0 kg: the
+    inverse of ``balancing_counterweight_mass_kg`` (kg)."""
+    l3 = design.gripper.tool_distance_m
+    link = link_mass_properties(design.link3)
+    cw = design.counterweight
+    mass = (
+        cw.mass_kg * cw.distance_m - link.mass_kg * link.centroid_m
+    ) / l3 - design.gripper.mass_kg
+    return max(0.0, mass)
+
+
 def balanced(design: ArmDesign, *, payload_kg: float | None = None) -> ArmDesign:
     """The design with its counterweight mass set to balance ``payload_kg``."""
     mass = balancing_counterweight_mass_kg(design, payload_kg=payload_kg)

@@ -61,6 +61,16 @@ def _type_name(tp: Any) -> str:
         return "true or false"
     if dataclasses.is_dataclass(tp):
         return "a mapping"
+    origin = get_origin(tp)
+    if origin is tuple:
+        args = get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_type_name(args[0]).removeprefix('a ').removeprefix('an ')}s"
+        return f"a list of {len(args)} entries"
+    if origin is dict:
+        return f"a mapping of names to {_type_name(get_args(tp)[1]).removeprefix('a ')}"
+    if origin is Literal:
+        return "one of " + ", ".join(repr(c) for c in get_args(tp))
     return str(tp)
 
 
@@ -81,7 +91,7 @@ class _Loader:
                     return None
                 self.fail(path, "must not be null")
                 return None
-            return self.load(args[0], value, path) if len(args) == 1 else value
+            return self.load(args[0], value, path) if len(args) == 1 else self._union(args, value, path)
         if origin is Literal:
             choices = get_args(tp)
             if value not in choices:
@@ -90,6 +100,8 @@ class _Loader:
             return value
         if origin is tuple:
             return self._tuple(tp, value, path)
+        if origin is dict:
+            return self._dict(tp, value, path)
         if dataclasses.is_dataclass(tp):
             return self._dataclass(tp, value, path)
         if tp is float:
@@ -107,6 +119,24 @@ class _Loader:
                 self.fail(path, f"must be true or false (got {value!r})")
             return value
         return value
+
+    def _union(self, args: tuple, value: Any, path: str) -> Any:
+        """The first of ``args`` that ``value`` loads as without a problem."""
+        for tp in args:
+            trial = _Loader(self.source)
+            result = trial.load(tp, value, path)
+            if not trial.problems:
+                return result
+        self.fail(path, f"must be {' or '.join(_type_name(a) for a in args)} (got {value!r})")
+        return None
+
+    def _dict(self, tp: Any, value: Any, path: str) -> dict:
+        """A mapping of string keys to values of the second type argument."""
+        _, value_type = get_args(tp)
+        if not isinstance(value, dict):
+            self.fail(path, f"must be a mapping (got {value!r})")
+            return {}
+        return {str(k): self.load(value_type, v, _join(path, str(k))) for k, v in value.items()}
 
     def _float(self, value: Any, path: str) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):

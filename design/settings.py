@@ -9,6 +9,12 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 
+#: What an evaluation runs: the closed loop, or perfect tracking of the reference.
+Fidelity = Literal["closed_loop", "perfect_tracking"]
+#: Fidelity names of earlier versions, and what they are called now.
+RENAMED_FIDELITIES = {"simulation": "closed_loop", "model": "perfect_tracking"}
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControllerSettings:
     """Tuning shared by the controllers, plus each law's own parameters.
@@ -56,9 +62,9 @@ class EvaluationSettings:
     controller: str = "pd_gravity_table"
     schedule: Literal["simultaneous", "decoupled_waist", "uncoordinated"] = "decoupled_waist"
     profile: Literal["trapezoid", "quintic"] = "trapezoid"
-    # simulation: closed-loop runs; model: perfect-tracking inverse dynamics plus the servo's
-    # static settled error (fast, for searches)
-    fidelity: Literal["simulation", "model"] = "simulation"
+    # closed_loop: the simulated servo; perfect_tracking: inverse dynamics of the reference
+    # plus the servo's static settled error (fast, for searches)
+    fidelity: Fidelity = "closed_loop"
     payloads_kg: tuple[float, ...] = (0.0, 5.0, 10.0)
     controller_settings: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)

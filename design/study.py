@@ -16,7 +16,7 @@ from typing import Any, Literal
 from design.arm import ArmDesign
 from design.loader import design_from_mapping, load_design, resolve_shipped
 from design.schema import ConfigError, Problem, load_mapping, read_yaml
-from design.settings import EvaluationSettings, check_evaluation
+from design.settings import RENAMED_FIDELITIES, EvaluationSettings, check_evaluation
 from design.space import DesignSpace, Variable, resolve_path, set_field
 from design.task import Task, load_task, task_from_mapping
 
@@ -64,6 +64,16 @@ class Optimiser:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Baseline:
+    """The reference design marked on every plot and table: the base design with
+    ``overrides`` (dotted design paths to numbers; none: the base design unchanged),
+    named ``label`` in the report."""
+
+    label: str = "base design"
+    overrides: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Outputs:
     """Where results go (relative to the working directory) and what to draw."""
 
@@ -88,6 +98,7 @@ class StudyFile:
     constraints: tuple[Constraint, ...] = ()
     sampler: Sampler | None = None
     optimiser: Optimiser | None = None
+    baseline: Baseline = field(default_factory=Baseline)
     outputs: Outputs = field(default_factory=Outputs)
 
 
@@ -99,6 +110,7 @@ class Study:
     source: str
     space: DesignSpace
     task: Task
+    baseline: ArmDesign  # the base design with the baseline's overrides
 
     @property
     def name(self) -> str:
@@ -127,21 +139,27 @@ def _task(spec: StudyFile, source: str, path: Path) -> Task:
     )
 
 
-def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesign, list[Problem]]:
+def _with_overrides(
+    base: ArmDesign, overrides: Any, source: str, where: str
+) -> tuple[ArmDesign, list[Problem]]:
+    """``base`` with dotted-path numbers set, and the problems of the paths and values."""
+    if not isinstance(overrides, dict):
+        return base, [Problem(source, where, "must be a mapping of dotted paths to numbers")]
     problems: list[Problem] = []
     design = base
-    if not isinstance(spec.overrides, dict):
-        return base, [Problem(source, "overrides", "must be a mapping of dotted paths to numbers")]
-    for key, value in spec.overrides.items():
+    for key, value in overrides.items():
         reason = resolve_path(base, str(key))
         if reason:
-            problems.append(Problem(source, f"overrides.{key}", reason))
+            problems.append(Problem(source, f"{where}.{key}", reason))
         elif isinstance(value, bool) or not isinstance(value, int | float):
-            problems.append(
-                Problem(source, f"overrides.{key}", f"must be a number (got {value!r})")
-            )
+            problems.append(Problem(source, f"{where}.{key}", f"must be a number (got {value!r})"))
         else:
             design = set_field(design, str(key), float(value))
+    return design, problems
+
+
+def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesign, list[Problem]]:
+    design, problems = _with_overrides(base, spec.overrides, source, "overrides")
     seen = set()
     for i, var in enumerate(spec.variables):
         where = f"variables[{i}]"
@@ -184,6 +202,17 @@ def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesi
     return design, problems
 
 
+def renamed_fidelity(data: Any, *, source: str) -> list[Problem]:
+    """A fidelity spelt the old way (``simulation``, ``model``): refused with its new name."""
+    evaluation = data.get("evaluation") if isinstance(data, dict) else None
+    value = evaluation.get("fidelity") if isinstance(evaluation, dict) else None
+    if isinstance(value, str) and value in RENAMED_FIDELITIES:
+        new = RENAMED_FIDELITIES[value]
+        reason = f"fidelity {value!r} is now called {new!r}: write fidelity: {new}"
+        return [Problem(source, "evaluation.fidelity", reason)]
+    return []
+
+
 def study_from_mapping(
     data: Any, *, source: str, path: Path, overrides: dict | None = None
 ) -> Study:
@@ -191,13 +220,19 @@ def study_from_mapping(
     applied to the file's mapping before loading (so they are checked like the file)."""
     if overrides:
         data = apply_overrides(data, overrides, source=source)
+    renamed = renamed_fidelity(data, source=source)
+    if renamed:
+        raise ConfigError(renamed)
     spec = load_mapping(StudyFile, data, source=source)
     base = _base_design(spec, source, path)
     task = _task(spec, source, path)
     base, problems = _check_space(spec, base, source)
+    baseline, more = _with_overrides(base, spec.baseline.overrides, source, "baseline.overrides")
+    problems += more
     if problems:
         raise ConfigError(problems)
-    return Study(spec=spec, source=source, space=DesignSpace(base, spec.variables), task=task)
+    space = DesignSpace(base, spec.variables)
+    return Study(spec=spec, source=source, space=space, task=task, baseline=baseline)
 
 
 def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:

@@ -27,23 +27,12 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from design.arm import ArmDesign
-from design.mass_properties import link_mass_properties
+from design.mass_properties import balanced_payload_kg, link_mass_properties
 from design.settings import ControllerSettings
 from models import dynamics as dy
 from models import plant as plants
 from models.gravity_database import GravityDatabase, gravity_database_from_design
 from models.plant import ArmPlant
-
-
-def balanced_payload_kg(design: ArmDesign) -> float:
-    """The payload that the design's counterweight balances (c3 = 0), clipped at 0 kg."""
-    l3 = design.gripper.tool_distance_m
-    link = link_mass_properties(design.link3)
-    cw = design.counterweight
-    mass = (
-        cw.mass_kg * cw.distance_m - link.mass_kg * link.centroid_m
-    ) / l3 - design.gripper.mass_kg
-    return max(0.0, mass)
 
 
 def model_payload_kg(design: ArmDesign, settings: ControllerSettings) -> float:

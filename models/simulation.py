@@ -20,7 +20,7 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.primitives import MatrixGain, VectorLogSink
 
 from design.arm import ArmDesign
-from design.settings import SimulationSettings
+from design.settings import Fidelity, SimulationSettings
 from models import kinematics
 from models.controllers import (
     CONTROLLERS,
@@ -98,7 +98,15 @@ class SimulationResult:
     failed: bool = False
     reason: str = ""
     wall_time_s: float = 0.0
+    # closed_loop: the simulated servo; perfect_tracking: inverse dynamics of the reference
+    # (models/perfect_tracking.py), whose state is the reference itself.
+    fidelity: Fidelity = "closed_loop"
     extras: dict = field(default_factory=dict)
+
+    @property
+    def tool_error_m(self) -> np.ndarray:
+        """|p_WT(q) - p_WT(q_ref)| at every logged sample, (n,); m."""
+        return np.linalg.norm(self.tool_position_m - self.tool_reference_m, axis=1)
 
 
 class EnergyMeter(LeafSystem):

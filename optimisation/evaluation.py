@@ -23,7 +23,7 @@ from design.settings import EvaluationSettings
 from design.task import Task
 from models.controllers import CONTROLLERS
 from models.kinematics import Unreachable
-from models.reference_run import inverse_dynamics_run
+from models.perfect_tracking import perfect_tracking_run
 from models.simulation import SimulationResult, simulate
 from models.trajectory import JointTrajectory, plan
 
@@ -83,9 +83,9 @@ def evaluate(
     runs = []
     t0 = time.perf_counter()
     for payload in settings.payloads_kg:
-        if settings.fidelity == "model":
+        if settings.fidelity == "perfect_tracking":
             runs.append(
-                inverse_dynamics_run(design=design, trajectory=trajectory, payload_kg=payload)
+                perfect_tracking_run(design=design, trajectory=trajectory, payload_kg=payload)
             )
             continue
         runs.append(
@@ -98,7 +98,7 @@ def evaluate(
                 settings=settings.simulation,
             )
         )
-    stages["simulate_s" if settings.fidelity == "simulation" else "inverse_dynamics_s"] = (
+    stages["simulate_s" if settings.fidelity == "closed_loop" else "perfect_tracking_s"] = (
         time.perf_counter() - t0
     )
     failures = [f"payload {r.payload_kg:g} kg: {r.reason}" for r in runs if r.failed]

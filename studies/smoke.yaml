@@ -1,5 +1,5 @@
 # Tiny study for the tests: two variables, a 3 x 3 grid and a 2-generation search on a
-# two-stop task, model fidelity (perfect-tracking inverse dynamics + static settled error).
+# two-stop task, perfect-tracking fidelity (perfect-tracking inverse dynamics + static settled error).
 name: smoke
 description: counterweight mass and third-link mass, tiny and fast
 base_design: designs/trallfa.yaml
@@ -21,7 +21,7 @@ task:
 evaluation:
   controller: pd_gravity_table
   schedule: decoupled_waist
-  fidelity: model
+  fidelity: perfect_tracking
   payloads_kg: [0.0, 5.0]
   workspace_grid: 9
 objectives:

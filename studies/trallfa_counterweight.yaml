@@ -35,7 +35,7 @@ evaluation:
     model_payload: none             # the controller's model carries no payload
   schedule: decoupled_waist
   profile: trapezoid
-  fidelity: model
+  fidelity: perfect_tracking
   payloads_kg: [0.0, 5.0, 10.0]
   workspace_grid: 25
 objectives:

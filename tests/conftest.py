@@ -1,5 +1,73 @@
+"""Shared fixtures: the in-process CLI, one smoke-study run per session, and the quick
+version of an analysis study."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
+SMOKE = ROOT / "studies" / "smoke.yaml"
+
+
+@dataclass(frozen=True)
+class CliResult:
+    """What one `armopt` command did: its exit code and what it printed."""
+
+    code: int
+    out: str
+    err: str
+
+
+def run_cli(*args: str) -> CliResult:
+    """`armopt ARGS` in this process (the console entry point's ``main``): exit code,
+    stdout and stderr.  An uncaught exception propagates, so a traceback fails the test."""
+    from optimisation.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse's usage errors
+            code = exc.code if isinstance(exc.code, int) else 1
+    return CliResult(code, out.getvalue(), err.getvalue())
+
+
+@pytest.fixture(name="run_cli")
+def run_cli_fixture():
+    return run_cli
+
+
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory):
+    """The smoke study run once per session with its plots and report: (study, results
+    folder, summary).  Tests must not change the folder; copy it first."""
+    from design.study import load_study
+    from optimisation.search.flow import run_study
+
+    out = tmp_path_factory.mktemp("smoke")
+    study = load_study(SMOKE)
+    summary = run_study(study, out_dir=out, progress=False)
+    return study, out, summary
+
+
+def quick_analysis(name: str, out_dir: Path) -> dict:
+    """The quick version of studies/paper/NAME.yaml, written into ``out_dir``; its numbers."""
+    from design.analysis import load_analysis
+    from optimisation.analyses import run_analysis
+
+    a = load_analysis(ROOT / "studies" / "paper" / f"{name}.yaml")
+    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(out_dir)))
+    return run_analysis(a, quick=True).numbers
+
+
+@pytest.fixture(name="quick_analysis")
+def quick_analysis_fixture():
+    return quick_analysis

@@ -114,7 +114,7 @@ def within_drive_limits(ev: Evaluation, run) -> float:
 
 def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:
     """Motor torques that inverse dynamics of the true arm gives along the reference (n, 3); N m."""
-    if run.extras.get("kind") == "inverse_dynamics":
+    if run.fidelity == "perfect_tracking":
         return run.motor_torque_N_m  # that run already is inverse dynamics of the reference
     key = ("reference_torques", run.payload_kg)
     if key not in ev.cache:

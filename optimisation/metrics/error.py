@@ -15,11 +15,6 @@ from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import run_metric
 
 
-def tool_error_m(run: SimulationResult) -> np.ndarray:
-    """|p_WT(q) - p_WT(q_ref)| at every logged sample, m."""
-    return np.linalg.norm(run.tool_position_m - run.tool_reference_m, axis=1)
-
-
 def settled_indices(run: SimulationResult, trajectory) -> list[int]:
     """The log samples at the end of each set-point's dwell (the last before the arm leaves)."""
     return [
@@ -30,24 +25,24 @@ def settled_indices(run: SimulationResult, trajectory) -> list[int]:
 
 def settled_errors_m(ev: Evaluation, run: SimulationResult) -> np.ndarray:
     """The tool error at the end of each set-point's dwell, one per stop, m."""
-    return tool_error_m(run)[settled_indices(run, ev.trajectory)]
+    return run.tool_error_m[settled_indices(run, ev.trajectory)]
 
 
 def closed_loop(run: SimulationResult) -> bool:
     """True for a simulated run (not the perfect-tracking inverse-dynamics one)."""
-    return run.extras.get("kind") != "inverse_dynamics"
+    return run.fidelity == "closed_loop"
 
 
 @run_metric("tool_error_max_mm")
 def tool_error_max_mm(ev: Evaluation, run) -> float | None:
     """max over the task of |p_tool - p_tool,ref| (mm; closed-loop runs)."""
-    return float(tool_error_m(run).max() * 1e3) if closed_loop(run) else None
+    return float(run.tool_error_m.max() * 1e3) if closed_loop(run) else None
 
 
 @run_metric("tool_error_rms_mm")
 def tool_error_rms_mm(ev: Evaluation, run) -> float | None:
     """RMS over the task of |p_tool - p_tool,ref| (mm; closed-loop runs)."""
-    return float(np.sqrt(np.mean(tool_error_m(run) ** 2)) * 1e3) if closed_loop(run) else None
+    return float(np.sqrt(np.mean(run.tool_error_m ** 2)) * 1e3) if closed_loop(run) else None
 
 
 @run_metric("settled_error_max_mm")
@@ -62,7 +57,7 @@ def settled_error_static_mm(ev: Evaluation, run) -> float | None:
     the payload its model does not know: u_law(q) = B^-1 G_true(q) solved for q (mm).
     The closed loop's settled error without simulating the approach (pd_gravity_table and
     computed_torque only: measured within 2% and 0.1% of the simulated settled error)."""
-    from models.reference_run import static_settled_pose
+    from models.perfect_tracking import static_settled_pose
 
     if ev.trajectory is None or ev.settings.controller not in (
         "pd_gravity_table",

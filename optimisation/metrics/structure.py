@@ -25,7 +25,6 @@ import numpy as np
 from design.mass_properties import tube_second_moment_m4
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
-from optimisation.metrics.error import tool_error_m
 from optimisation.metrics.registry import add_run_metric, run_metric
 
 JOINTS = ("waist", "shoulder", "elbow")
@@ -128,10 +127,10 @@ def payload_deflection_max_mm(ev: Evaluation, run) -> float | None:
 def total_error_max_mm(ev: Evaluation, run) -> float | None:
     """max over the task of |p_tool - p_ref + deflection|: the servo error and the
     payload's structural deflection together (mm; servo error alone without tube sections)."""
-    if run.extras.get("kind") == "inverse_dynamics":
+    if run.fidelity == "perfect_tracking":
         return None
     d = payload_deflection_m(ev, run)
     e = run.tool_position_m - run.tool_reference_m
     if d is None:
-        return float(tool_error_m(run).max() * 1e3)
+        return float(run.tool_error_m.max() * 1e3)
     return float(np.linalg.norm(e + d, axis=1).max() * 1e3)

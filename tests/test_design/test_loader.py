@@ -4,7 +4,7 @@ import copy
 
 import pytest
 import yaml
-from factories import PUMA560, TRALLFA
+from helpers.factories import PUMA560, TRALLFA
 
 from design import ConfigError, load_design
 from design.schema import parse_yaml

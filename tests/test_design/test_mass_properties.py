@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 from pydrake.multibody.tree import SpatialInertia
 
 from design import (

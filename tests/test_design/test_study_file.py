@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from factories import PUMA560, TRALLFA
+from helpers.factories import PUMA560, TRALLFA
 
 from design import ConfigError, link_mass_properties, load_design
 from design.space import DesignSpace, Variable, get_field, resolve_path, set_field
 from design.study import load_study
 from optimisation.cli import main
-from optimisation.study_runner import check_study
+from optimisation.search.cases import check_study
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "studies/smoke.yaml"
@@ -366,7 +366,7 @@ def test_design_space_snaps_to_levels_and_clips_to_bounds():
 
 
 def test_study_levels_reach_the_sweep(tmp_path):
-    from optimisation.study_runner import sweep_cases
+    from optimisation.search.cases import sweep_cases
 
     data = copy.deepcopy(_smoke_data())
     data["variables"][0]["levels"] = [0.0, 15.0, 40.0]

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from factories import TRALLFA
+from helpers.factories import TRALLFA
 
 from design import load_design
 from models.animation import animation_html, resample, write_animation

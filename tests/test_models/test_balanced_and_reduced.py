@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from factories import random_design
+from helpers.factories import random_design
 
 from design import balanced, composite_third_link, paper_parameters
 from models import dynamics as dy

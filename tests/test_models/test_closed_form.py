@@ -1,7 +1,7 @@
 """The vectorised closed form with drives equals the Drake plant (rotors, friction, tubes)."""
 
 import numpy as np
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 
 from models import closed_form as cf
 from models import dynamics as dy

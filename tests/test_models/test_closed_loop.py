@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from factories import ROOT, preset
+from helpers.factories import ROOT, preset
 
 from design import paper_parameters
 from design.task import SetPoint, Task, load_task

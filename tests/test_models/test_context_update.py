@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 
 from models import dynamics as dy
 from models.plant import apply_design, build_arm_plant, set_payload

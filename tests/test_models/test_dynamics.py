@@ -1,7 +1,7 @@
 """Our dynamics helpers against Drake's own simulation derivatives (friction and rotors on)."""
 
 import numpy as np
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 
 from models import dynamics as dy
 from models.plant import build_arm_plant

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from factories import frictionless, preset, random_design
+from helpers.factories import frictionless, preset, random_design
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
 from models import dynamics as dy

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from factories import preset
+from helpers.factories import preset
 
 from design import paper_parameters
 from models import paper

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 
 from models.kinematics import Unreachable, inverse_kinematics, tool_position
 

@@ -1,7 +1,7 @@
 """Drake's tool frame against the closed-form kinematics of the report's conventions."""
 
 import numpy as np
-from factories import preset, random_design
+from helpers.factories import preset, random_design
 
 from models import dynamics as dy
 from models.kinematics import tool_position

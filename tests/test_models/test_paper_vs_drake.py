@@ -7,7 +7,7 @@ hand-derived closed-form expressions.  They must agree to 1e-9 relative.
 
 import numpy as np
 import pytest
-from factories import random_design
+from helpers.factories import random_design
 
 from design import paper_parameters
 from models import dynamics as dy

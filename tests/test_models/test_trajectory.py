@@ -3,7 +3,7 @@
 from dataclasses import replace
 
 import numpy as np
-from factories import preset
+from helpers.factories import preset
 
 from design.task import SetPoint, Task
 from models.trajectory import SCHEDULES, plan

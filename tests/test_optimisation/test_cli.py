@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from factories import PUMA560, TRALLFA
+from helpers.factories import PUMA560, TRALLFA
 
 from design import load_design, paper_parameters
 from models import paper

@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from factories import preset
+from helpers.factories import preset
 
 from design import balanced, composite_third_link, link_mass_properties, paper_parameters
 from design.mass_properties import tube_second_moment_m4
@@ -154,7 +154,7 @@ def test_plant_cache_reuse_gives_the_same_metrics(monkeypatch):
     base = preset("trallfa")
     other = replace(base, counterweight=replace(base.counterweight, mass_kg=20.0))
     task = _hold_task((0.2, 0.3, 0.6))
-    settings = EvaluationSettings(fidelity="model", workspace_grid=9, payloads_kg=(0.0, 5.0))
+    settings = EvaluationSettings(fidelity="perfect_tracking", workspace_grid=9, payloads_kg=(0.0, 5.0))
     cache = plants.PlantCache()
     monkeypatch.setattr(plants, "PLANTS", cache)
     first = compute_metrics(evaluate(other, task, settings))

@@ -3,13 +3,13 @@
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
-from factories import TRALLFA
+from helpers.factories import TRALLFA
 
 from design import load_design
 from design.task import task_from_mapping
 from models.simulation import SimulationSettings, simulate
 from models.trajectory import plan
-from optimisation import plots
+from optimisation.reporting import run_plots as plots
 
 SETPOINTS = np.array([[1.45, -0.35, 0.85], [1.2, 0.6, 0.7]])
 

@@ -11,8 +11,8 @@ import pytest
 from PIL import Image
 
 from design.study import load_study
-from optimisation.browser import find_browser, render_to_png
-from optimisation.study import run_study
+from helpers.browser import find_browser, render_to_png
+from optimisation.search.flow import run_study
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "studies" / "smoke.yaml"

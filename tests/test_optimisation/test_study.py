@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from factories import TRALLFA
+from helpers.factories import TRALLFA
 
 from design.study import load_study
-from optimisation.pareto import hypervolume
-from optimisation.recorder import CaseRecorder, RecorderError
-from optimisation.study import load_resolved, read_cases, run_study
-from optimisation.study_runner import Case, Executor, evaluate_case, objective_matrix, run_cases
+from optimisation.search.pareto import hypervolume
+from optimisation.results.recorder import CaseRecorder, RecorderError
+from optimisation.search.flow import load_resolved, read_cases, run_study
+from optimisation.search.cases import Case, Executor, evaluate_case, objective_matrix, run_cases
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "studies/smoke.yaml"
@@ -344,7 +344,7 @@ def test_failed_cases_are_recorded_and_the_study_goes_on(tmp_path):
                 {"name": "gauge", "position_m": [0.9, 0.9, 0.8], "dwell_s": 0.2},
             ],
         },
-        "evaluation": {"fidelity": "model", "payloads_kg": [0.0], "workspace_grid": 9},
+        "evaluation": {"fidelity": "perfect_tracking", "payloads_kg": [0.0], "workspace_grid": 9},
         "objectives": [
             {"metric": "coupling_index_max"},
             {"metric": "reference_peak_total_power_W"},
@@ -402,7 +402,7 @@ def test_a_design_that_cannot_be_built_is_a_failed_row():
 
 
 def test_rows_are_yielded_and_recorded_one_by_one(tmp_path, monkeypatch):
-    import optimisation.study_runner as runner
+    import optimisation.search.cases as runner
 
     study = load_study(SMOKE, overrides=QUIET)
     path = tmp_path / "cases.csv"

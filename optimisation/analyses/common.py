@@ -1,0 +1,23 @@
+"""Helpers the analyses share: per-arm parameters and shortened tasks."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from design.task import Task
+
+
+def per_arm[T](value: T | dict[str, T], label: str) -> T:
+    """A parameter given as one value for every arm, or as {arm label: value}: its value
+    for the arm ``label`` (declare it in a Parameters class as ``X | dict[str, X]``)."""
+    return value[label] if isinstance(value, dict) else value
+
+
+def short_task(task: Task, n: int, dwell_s: float | None = None) -> Task:
+    """The task's first ``n`` set-points, not cyclic (n <= 0 or n >= all of them: the task
+    as it is), each dwelling ``dwell_s`` seconds when given."""
+    if 0 < n < len(task.setpoints):
+        task = replace(task, setpoints=task.setpoints[:n], cyclic=False)
+    if dwell_s is not None:
+        task = replace(task, setpoints=tuple(replace(sp, dwell_s=dwell_s) for sp in task.setpoints))
+    return task

@@ -1,0 +1,274 @@
+"""Claim 1 (paper, section 5): a counterweight that makes c3 = 0 turns the arm into a
+linear, decoupled, constant-coefficient system (eqs. 13-15).
+
+For each arm, the counterweight mass is swept from none to past the balance at a
+fixed distance; at each mass, for relative and parallelogram elbow actuation:
+the inertial coupling index max |M_ij| / sqrt(M_ii M_jj) and the configuration
+variation (max - min) / mean of the arm's diagonal terms over a workspace grid,
+in actuated coordinates, and the elbow's peak static torque max |T3s|.  Then, at
+the balanced mass, the payload is changed: what a real counterweight leaves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from design import balancing_counterweight_mass_kg, paper_parameters
+from models import closed_form, paper
+from models.plant import actuation_matrix
+from optimisation.analyses import AnalysisDef, register
+from optimisation.reporting.figures import save_figure
+
+ACTUATIONS = ("relative", "parallelogram")
+
+
+def workspace(design, n: int) -> np.ndarray:
+    d = design.drives
+    a, b = np.meshgrid(
+        np.linspace(d.shoulder.position_min_rad, d.shoulder.position_max_rad, n),
+        np.linspace(d.elbow.position_min_rad, d.elbow.position_max_rad, n),
+        indexing="ij",
+    )
+    return np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+
+
+def coupling_and_variation(design, payload_kg: float, q: np.ndarray) -> tuple[float, float]:
+    """(max coupling index, configuration variation of the arm's inertia), actuated
+    coordinates of the design's elbow actuation, over the poses q.  The variation is
+    max_q ||M_arm(q) - mean M_arm||_F / ||mean M_arm||_F of the (shoulder, elbow) block:
+    0 when the arm's inertia is constant, as eqs. 14-15 say it is at c3 = 0."""
+    b_inv = np.linalg.inv(actuation_matrix(design.elbow_actuation))
+    m = b_inv @ closed_form.mass_matrix(design, q, payload_kg=payload_kg) @ b_inv.T
+    d = np.sqrt(np.einsum("nii->ni", m))
+    index = max(np.abs(m[:, i, j] / (d[:, i] * d[:, j])).max() for i, j in ((0, 1), (0, 2), (1, 2)))
+    arm = m[:, 1:, 1:]
+    mean = arm.mean(axis=0)
+    variation = np.linalg.norm(arm - mean, axis=(1, 2)).max() / np.linalg.norm(mean)
+    return float(index), float(variation)
+
+
+def elbow_static_torque_N_m(design, payload_kg: float, q: np.ndarray) -> float:
+    """max over the poses of |T3s| = |m3 c3 g sin phi| (N m)."""
+    p = paper_parameters(design, payload_kg=payload_kg)
+    return float(np.abs(paper.static_torque(p, q)[:, 2]).max())
+
+
+def as_actuation(design, actuation: str):
+    """The design with the given elbow actuation.  A parallelogram elbow motor sits at the
+    shoulder and drives phi; its rotor's reflected inertia (which would couple theta2 and
+    theta3) is not modelled, so the elbow rotor inertia is set to 0 for that variant."""
+    if actuation == design.elbow_actuation:
+        return design
+    if actuation == "parallelogram":
+        elbow = replace(design.drives.elbow, rotor_inertia_kg_m2=0.0)
+        design = replace(design, drives=replace(design.drives, elbow=elbow))
+    return replace(design, elbow_actuation=actuation)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Parameters:
+    """``grid``: workspace nodes per axis (theta2 x theta3); ``masses``: counterweight
+    masses in the sweep; ``overshoot``: sweep to this multiple of the balancing mass;
+    ``balance_payload_kg``: the payload the counterweight balances; ``mismatch_kg``:
+    payload changes to test at balance (kg)."""
+
+    grid: int = 21
+    masses: int = 31
+    overshoot: float = 1.5
+    balance_payload_kg: float = 0.0
+    mismatch_kg: tuple[float, ...] = (-2.0, 2.0, 5.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One arm and actuation: coupling index and configuration variation per mass."""
+
+    label: str
+    actuation: str
+    coupling: tuple[float, ...]
+    variation: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ArmSweep:
+    """One arm's sweep: the counterweight masses (kg), the balancing one, the elbow's
+    peak static torque per mass (N m, relative elbow) and the coupling index of the
+    balanced parallelogram arm per payload change."""
+
+    label: str
+    masses_kg: tuple[float, ...]
+    balancing_mass_kg: float
+    elbow_torque_N_m: tuple[float, ...]
+    mismatch_kg: tuple[float, ...]
+    mismatch_coupling: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Result:
+    arms: tuple[ArmSweep, ...]
+    curves: tuple[Curve, ...]
+    numbers: dict = field(default_factory=dict)
+
+
+def sweep_actuation(label: str, base, actuation: str, masses, payload_kg: float, q) -> Curve:
+    """Coupling and variation of ``base`` with ``actuation`` at each counterweight mass."""
+    index, variation = [], []
+    for mass in masses:
+        d = replace(
+            as_actuation(base, actuation),
+            counterweight=replace(base.counterweight, mass_kg=float(mass)),
+        )
+        i, v = coupling_and_variation(d, payload_kg, q)
+        index.append(i)
+        variation.append(v)
+    return Curve(label, actuation, tuple(index), tuple(variation))
+
+
+def sweep_arm(label: str, base, p: Parameters, numbers: dict) -> tuple[ArmSweep, list[Curve]]:
+    """One arm: both actuations over the counterweight masses, the elbow's static torque,
+    and the balanced parallelogram arm under other payloads; headline numbers added to
+    ``numbers``."""
+    q = workspace(base, p.grid)
+    m_bal = balancing_counterweight_mass_kg(base, payload_kg=p.balance_payload_kg)
+    masses = np.unique(np.append(np.linspace(0.0, p.overshoot * m_bal, p.masses), m_bal))
+    k = int(np.argmin(np.abs(masses - m_bal)))
+    curves = []
+    for actuation in ACTUATIONS:
+        c = sweep_actuation(label, base, actuation, masses, p.balance_payload_kg, q)
+        numbers[f"{label}_{actuation}_coupling_without_counterweight"] = c.coupling[0]
+        numbers[f"{label}_{actuation}_coupling_at_balance"] = c.coupling[k]
+        numbers[f"{label}_{actuation}_variation_at_balance"] = c.variation[k]
+        numbers[f"{label}_{actuation}_variation_without_counterweight"] = c.variation[0]
+        curves.append(c)
+    torques = [
+        elbow_static_torque_N_m(
+            replace(base, counterweight=replace(base.counterweight, mass_kg=float(m))),
+            p.balance_payload_kg,
+            q,
+        )
+        for m in masses
+    ]
+    numbers[f"{label}_balancing_mass_kg"] = m_bal
+    numbers[f"{label}_elbow_static_torque_without_counterweight_N_m"] = torques[0]
+    numbers[f"{label}_elbow_static_torque_at_balance_N_m"] = torques[k]
+    # The counterweight balances one payload: change it.
+    bal = replace(
+        as_actuation(base, "parallelogram"),
+        counterweight=replace(base.counterweight, mass_kg=m_bal),
+    )
+    residual = []
+    for dm in p.mismatch_kg:
+        i, _ = coupling_and_variation(bal, max(0.0, p.balance_payload_kg + dm), q)
+        residual.append(i)
+        numbers[f"{label}_parallelogram_coupling_payload_{dm:+g}kg"] = i
+    arm = ArmSweep(
+        label, tuple(masses), m_bal, tuple(torques), tuple(p.mismatch_kg), tuple(residual)
+    )
+    return arm, curves
+
+
+def compute(a, p: Parameters) -> Result:
+    """Every arm's sweeps and the headline numbers."""
+    numbers: dict = {}
+    arms, curves = [], []
+    for label, base, _task in a.arms:
+        arm, arm_curves = sweep_arm(label, base, p, numbers)
+        arms.append(arm)
+        curves += arm_curves
+    return Result(arms=tuple(arms), curves=tuple(curves), numbers=numbers)
+
+
+def coupling_figure(r: Result):
+    """Coupling index and configuration variation against counterweight mass."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 4.8))
+    axes = fig.subplots(1, 2, squeeze=False)
+    for arm in r.arms:
+        for c in (c for c in r.curves if c.label == arm.label):
+            axes[0, 0].plot(arm.masses_kg, c.coupling, label=f"{c.label}, {c.actuation}")
+            axes[0, 1].plot(arm.masses_kg, c.variation, label=f"{c.label}, {c.actuation}")
+        for ax in (axes[0, 0], axes[0, 1]):
+            ax.axvline(arm.balancing_mass_kg, color="0.6", ls=":", lw=1)
+    axes[0, 0].set(
+        xlabel="counterweight mass [kg]", ylabel="max coupling index [-]", title="Inertial coupling"
+    )
+    axes[0, 1].set(
+        xlabel="counterweight mass [kg]",
+        ylabel="max ||M_arm - mean|| / ||mean|| [-]",
+        title="Configuration variation",
+    )
+    axes[0, 0].legend(fontsize=8)
+    fig.text(
+        0.01,
+        0.01,
+        "Dotted: the mass that makes c3 = 0 (empty gripper).  Actuated coordinates: relative "
+        "(theta1, theta2, theta3), parallelogram (theta1, theta2, phi).",
+        fontsize=8,
+    )
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def figures(r: Result, out_dir: Path) -> list[Path]:
+    """coupling_vs_counterweight.png, elbow_static_torque_vs_counterweight.png,
+    payload_mismatch.png."""
+    from matplotlib.figure import Figure
+
+    fig_t = Figure(figsize=(6, 4))
+    ax_t = fig_t.subplots()
+    fig_m = Figure(figsize=(7, 4))
+    ax_m = fig_m.subplots()
+    for arm in r.arms:
+        ax_t.plot(arm.masses_kg, arm.elbow_torque_N_m, label=arm.label)
+        ax_m.plot(arm.mismatch_kg, arm.mismatch_coupling, "o-", label=arm.label)
+    ax_t.set(
+        xlabel="counterweight mass [kg]", ylabel="max |T3s| [N m]", title="Elbow static torque"
+    )
+    ax_t.legend()
+    fig_t.tight_layout()
+    ax_m.set(
+        xlabel="payload change from the balanced one [kg]",
+        ylabel="max coupling index [-]",
+        title="Parallelogram arm at balance, other payloads",
+    )
+    ax_m.legend()
+    fig_m.tight_layout()
+    return [
+        save_figure(coupling_figure(r), out_dir / "coupling_vs_counterweight.png"),
+        save_figure(fig_t, out_dir / "elbow_static_torque_vs_counterweight.png"),
+        save_figure(fig_m, out_dir / "payload_mismatch.png"),
+    ]
+
+
+def verdict(r: Result) -> str:
+    """Holds where the parallelogram arm's coupling vanishes at balance on every arm."""
+    n = r.numbers
+    labels = [arm.label for arm in r.arms]
+    holds = all(n[f"{lbl}_parallelogram_coupling_at_balance"] < 1e-9 for lbl in labels)
+    partial = all(n[f"{lbl}_relative_coupling_at_balance"] > 0.1 for lbl in labels)
+    if not holds:
+        return "does not hold: coupling remains at balance"
+    return (
+        "holds for a parallelogram elbow (coupling and variation vanish at c3 = 0); "
+        + (
+            "only partly for a relative elbow, where I3 still couples theta2 and theta3; "
+            if partial
+            else ""
+        )
+        + "any payload other than the balanced one brings the coupling back"
+    )
+
+
+register(
+    AnalysisDef(
+        name="counterweight_balancing",
+        parameters=Parameters,
+        compute=compute,
+        figures=figures,
+        verdict=verdict,
+    )
+)

@@ -1,0 +1,5 @@
+import sys
+
+from optimisation.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,132 @@
+"""`armopt evaluate DESIGN --task T --controller C`: one design in closed loop, its metrics."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from design import ConfigError, load_design
+from design.loader import resolve_shipped
+from optimisation.cli.common import add_command, non_negative_kg, problem
+
+EPILOG = """\
+example:
+  armopt evaluate studies/designs/trallfa.yaml --task machining_cell \
+--controller pd_gravity_table --payload 0 5 10 -o results/trallfa"""
+
+
+def model_payload(text: str):
+    """none | balanced | a mass in kg."""
+    if text in ("none", "balanced"):
+        return text
+    return non_negative_kg(text)
+
+
+def register(sub) -> None:
+    from models.controllers import CONTROLLERS
+    from models.trajectory import PROFILES, SCHEDULES
+
+    cmd = add_command(
+        sub,
+        "evaluate",
+        help="simulate a task under a controller and payloads; print and write the metrics",
+        description="Plan the task, simulate it with the controller for each payload (which "
+        "the controller's model does not know, unless --model-payload says so), and report "
+        "coupling, positional error, actuator and structural metrics.",
+        epilog=EPILOG,
+    )
+    cmd.add_argument("design", help="design YAML file")
+    cmd.add_argument(
+        "--task", required=True, help="task YAML file, or the name of one in studies/tasks/"
+    )
+    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    cmd.add_argument(
+        "--payload",
+        type=non_negative_kg,
+        nargs="+",
+        metavar="KG",
+        help="payload cases, kg (default 0 5 10)",
+    )
+    cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
+    cmd.add_argument("--profile", choices=PROFILES, default="trapezoid")
+    cmd.add_argument(
+        "--model-payload",
+        type=model_payload,
+        default="none",
+        metavar="none|balanced|KG",
+        help="payload in the controller's model (default none)",
+    )
+    cmd.add_argument(
+        "--natural-frequency",
+        type=float,
+        default=15.0,
+        metavar="RAD_PER_S",
+        help="servo bandwidth (default 15)",
+    )
+    cmd.add_argument(
+        "--damping-ratio", type=float, default=1.0, help="servo damping ratio (default 1)"
+    )
+    cmd.add_argument(
+        "--rate", type=float, default=500.0, metavar="HZ", help="controller rate (default 500)"
+    )
+    cmd.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        help="write metrics.json, metrics.csv, plots and animation.html here",
+    )
+    cmd.add_argument("--no-animation", action="store_true", help="skip the HTML animation")
+    cmd.set_defaults(func=run)
+
+
+def settings_from(args: argparse.Namespace):
+    """The evaluation the options describe, checked like a study's."""
+    from design.settings import ControllerSettings, EvaluationSettings, check_evaluation
+
+    settings = EvaluationSettings(
+        controller=args.controller,
+        schedule=args.schedule,
+        profile=args.profile,
+        payloads_kg=tuple(args.payload) if args.payload else (0.0, 5.0, 10.0),
+        controller_settings=ControllerSettings(
+            model_payload=args.model_payload,
+            natural_frequency_rad_per_s=args.natural_frequency,
+            damping_ratio=args.damping_ratio,
+            rate_Hz=args.rate,
+        ),
+    )
+    problems = check_evaluation(settings, source="armopt evaluate", path="options")
+    if problems:
+        raise ConfigError(problems)
+    return settings
+
+
+def run(args: argparse.Namespace) -> int:
+    from design.task import load_task
+    from optimisation.evaluation import evaluate
+    from optimisation.reporting.evaluate_report import (
+        metrics_document,
+        metrics_table,
+        write_outputs,
+    )
+
+    design = load_design(args.design)
+    # A task file relative to the working directory, or a shipped task's name.
+    task = load_task(resolve_shipped(args.task, Path.cwd() / "armopt", "tasks"))
+    settings = settings_from(args)
+    ev = evaluate(design, task, settings)
+    print(
+        f"design {design.name!r}, task {task.name!r}, controller {args.controller}, "
+        f"schedule {args.schedule}, profile {args.profile}"
+    )
+    print(metrics_table(metrics_document(ev)))
+    if args.output:
+        out = Path(args.output)
+        if out.exists() and not out.is_dir():
+            raise ConfigError([problem(str(out), "", "exists and is not a folder")])
+        written = write_outputs(ev, out, animate=not args.no_animation)
+        print(f"wrote {len(written)} files to {out}")
+    if ev.failed:
+        print(f"evaluation failed: {ev.reason}", file=sys.stderr)
+    return 0

@@ -1,0 +1,35 @@
+"""The one figure writer: every PNG armopt draws is saved here, at one resolution.
+
+Figures are ``matplotlib.figure.Figure`` objects rendered by the Agg canvas, so no
+module needs pyplot's global state, a backend switch or a display.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+#: Resolution of every PNG armopt writes (dots per inch).
+DPI = 110
+
+
+def save_figure(fig: Figure, path: str | Path, *, tight_layout: bool = False) -> Path:
+    """Write ``fig`` as a PNG at ``path`` (folders created), laid out first when
+    ``tight_layout``; return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if tight_layout:
+        fig.tight_layout()
+    fig.savefig(path, dpi=DPI, format="png")
+    return path
+
+
+def placeholder_figure(path: str | Path, title: str, message: str, size=(7.0, 3.0)) -> Path:
+    """A figure that says why there is nothing to draw."""
+    fig = Figure(figsize=size)
+    ax = fig.subplots()
+    ax.axis("off")
+    ax.set_title(title)
+    ax.text(0.5, 0.5, message, ha="center", va="center", fontsize="large", color="0.3")
+    return save_figure(fig, path, tight_layout=True)

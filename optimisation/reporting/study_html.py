@@ -1,0 +1,330 @@
+"""The one-file HTML report of a study's results folder (report.html).
+
+``build_report`` works from what the folder records (cases.csv's typed rows, the
+Pareto rows, the hypervolume history and study.resolved.yaml) and never evaluates a
+case, so `armopt report` can rebuild everything at any time.  report.html holds the
+plots (study_plots.py) as data: URIs, the tables, the front's sentences
+(study_findings.py) and the knee's animation, so it works offline as one file.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+import numpy as np
+
+from optimisation.reporting.study_findings import findings
+from optimisation.reporting.study_plots import write_plots_of
+from optimisation.reporting.study_results import StudyResults, number_of, sort_results
+from optimisation.reporting.units import fmt
+from optimisation.results.files import write_text_atomically
+from optimisation.results.rows import CaseRow
+
+def knee_animation(study, knee: CaseRow) -> str:
+    """The arm animation (a self-contained HTML page) of the knee design on the study's task."""
+    from models.animation import animation_html
+    from models.trajectory import plan
+
+    x = [knee.number(v.name) for v in study.space.variables]
+    design = study.space.design(x)
+    settings = study.spec.evaluation
+    trajectory = plan(design, study.task, schedule=settings.schedule, profile=settings.profile)
+    t = np.linspace(0.0, trajectory.duration_s, max(2, int(trajectory.duration_s * 60) + 1))
+    q, _, _ = trajectory.sample(t)
+    return animation_html(design, t, q, payload_kg=0.0)
+
+
+# --- HTML -----------------------------------------------------------------------------------
+
+_CSS = """
+body { font-family: system-ui, -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif;
+       margin: 1.5em auto; max-width: 1250px; padding: 0 1em; color: #222; line-height: 1.45; }
+h1 { font-size: 1.7em; margin-bottom: 0.1em; }
+h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 1px solid #ddd; padding-bottom: 0.2em; }
+p.lead { color: #555; margin-top: 0; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 0.6em 0; }
+th, td { border: 1px solid #ddd; padding: 0.25em 0.55em; text-align: right; white-space: nowrap; }
+th { background: #f3f5f8; position: sticky; top: 0; }
+th { white-space: normal; vertical-align: bottom; }
+td.text, th.text { text-align: left; white-space: normal; }
+td.id, th.id { text-align: left; }
+tr.knee td { background: #fdecec; font-weight: 600; }
+tr:nth-child(even) td { background-color: #fafafa; }
+tr.knee:nth-child(even) td { background: #fdecec; }
+.scroll { overflow-x: auto; max-width: 100%; }
+.summary td:first-child { text-align: left; }
+ul.findings li { margin: 0.35em 0; }
+figure { margin: 1.2em 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+.pairs { display: grid; grid-template-columns: repeat(auto-fit, minmax(480px, 1fr));
+         gap: 0 1.2em; }
+figcaption { color: #555; font-size: 0.9em; }
+pre { background: #f7f7f7; border: 1px solid #e3e3e3; padding: 0.8em; font-size: 0.8em;
+      overflow-x: auto; }
+details { margin: 0.6em 0; }
+summary { cursor: pointer; font-weight: 600; }
+.note { color: #666; font-style: italic; }
+.tag { display: inline-block; background: #c0392b; color: white; border-radius: 3px;
+       padding: 0 0.35em; font-size: 0.8em; margin-left: 0.3em; }
+iframe { width: 100%; height: 620px; border: 1px solid #ddd; }
+"""
+
+
+def _e(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _header(text: str) -> str:
+    """A column name that may wrap after its underscores."""
+    return _e(text).replace("_", "_<wbr>")
+
+
+def _table(header: list[str], rows: list[list[str]], *, id_: str = "", classes=None) -> str:
+    """A table of HTML cells; a header starting with '~' is a left-aligned text column,
+    with '<' a left-aligned column that does not wrap (ids)."""
+    kinds = [{"~": "text", "<": "id"}.get(h[:1], "") for h in header]
+    names = [h[1:] if kind else h for h, kind in zip(header, kinds)]
+    head = "".join(
+        f'<th class="{kind}">{_header(n)}</th>' if kind else f"<th>{_header(n)}</th>"
+        for n, kind in zip(names, kinds)
+    )
+    body = []
+    for k, row in enumerate(rows):
+        cls = f' class="{classes[k]}"' if classes and classes[k] else ""
+        cells = "".join(
+            f'<td class="{kind}">{c}</td>' if kind else f"<td>{c}</td>"
+            for c, kind in zip(row, kinds)
+        )
+        body.append(f"<tr{cls}>{cells}</tr>")
+    ident = f' id="{id_}"' if id_ else ""
+    return (
+        f'<div class="scroll"><table{ident}><thead><tr>{head}</tr></thead>'
+        f"<tbody>{''.join(body)}</tbody></table></div>"
+    )
+
+
+def _design_table(
+    res: StudyResults, rows: list[CaseRow], labels: list[str], *, id_: str, label_header: str = "design"
+) -> str:
+    """Labelled rows: variables, objectives and constraint margins."""
+    objectives = [m for m, _ in res.objectives]
+    header = [f"~{label_header}", "<case", *res.variables, *objectives, *res.margins]
+    body, classes = [], []
+    knee_id = res.knee_row.case_id if res.knee_row else None
+    for label, row in zip(labels, rows):
+        cells = [label, _e(row.case_id)]
+        cells += [fmt(number_of(row, c), 4) for c in [*res.variables, *objectives, *res.margins]]
+        body.append(cells)
+        classes.append("knee" if row.case_id == knee_id else "")
+    return _table(header, body, id_=id_, classes=classes)
+
+
+def _pareto_table(res: StudyResults) -> str:
+    knee_id = res.knee_row.case_id if res.knee_row else None
+    labels = [
+        '<span class="tag">knee</span>' if r.case_id == knee_id else _e(r.stage)
+        for r in res.front
+    ]
+    return _design_table(res, res.front, labels, id_="pareto", label_header="stage")
+
+
+def _best_table(res: StudyResults) -> str:
+    rows, labels = [], []
+    for metric, direction in res.objectives:
+        rows.append(res.front[res.best[metric]])
+        labels.append(f"best {_e(metric)} ({'max' if direction == 'maximize' else 'min'})")
+    rows.append(res.knee_row)
+    labels.append('knee <span class="tag">knee</span>')
+    if res.baseline is not None:
+        rows.append(res.baseline)
+        note = "" if res.baseline.feasible else " (infeasible)"
+        if res.baseline.failed:
+            note = " (failed)"
+        labels.append(f"baseline: {_e(res.baseline_label)}{note}")
+    return _design_table(res, rows, labels, id_="best")
+
+
+def _summary(res: StudyResults, history: list[dict]) -> str:
+    sweep = sum(r.stage == "sweep" for r in res.cases)
+    opt = sum(r.stage == "optimise" for r in res.cases)
+    items = [
+        ("cases", f"{len(res.cases)} ({sweep} sweep, {opt} optimiser)"),
+        ("failed", str(len(res.failed))),
+        ("feasible", str(len(res.feasible))),
+        ("infeasible (a constraint violated)", str(len(res.infeasible))),
+        ("Pareto front", str(len(res.front))),
+        ("knee", _e(res.knee_row.case_id) if res.knee_row else "—"),
+    ]
+    if history:
+        items.append(
+            (
+                "hypervolume, first → last",
+                f"{fmt(float(history[0]['hypervolume']), 4)} → "
+                f"{fmt(float(history[-1]['hypervolume']), 4)}",
+            )
+        )
+    if res.baseline is None:
+        items.append(("baseline", "not recorded"))
+    for col in res.margins:
+        violated = sum(number_of(r, col) < 0 for r in res.cases)
+        items.append((f"cases violating {col.removeprefix('margin_')}", str(violated)))
+    body = "".join(f"<tr><td>{_e(k)}</td><td>{v}</td></tr>" for k, v in items)
+    return f'<table class="summary" id="summary"><tbody>{body}</tbody></table>'
+
+
+def _problem_text(study) -> str:
+    spec = study.spec
+    parts = []
+    objectives = ", ".join(
+        f"{_e(o.direction)} <code>{_e(o.metric)}</code>" for o in spec.objectives
+    )
+    parts.append(f"<li>Objectives: {objectives}.</li>")
+    if spec.constraints:
+        cons = []
+        for c in spec.constraints:
+            bounds = []
+            if c.min is not None:
+                bounds.append(f"≥ {fmt(c.min, 4)}")
+            if c.max is not None:
+                bounds.append(f"≤ {fmt(c.max, 4)}")
+            cons.append(f"<code>{_e(c.metric)}</code> {' and '.join(bounds)}")
+        parts.append(f"<li>Constraints: {'; '.join(cons)}.</li>")
+    variables = ", ".join(
+        f"<code>{_e(v.path)}</code> in [{fmt(v.bounds[0], 4)}, {fmt(v.bounds[1], 4)}]"
+        for v in study.space.variables
+    )
+    parts.append(f"<li>Variables: {variables}.</li>")
+    if spec.sampler is not None:
+        s = spec.sampler
+        what = "full-factorial grid" if s.kind == "grid" else f"{s.samples} {s.kind} samples"
+        parts.append(f"<li>Sweep: {_e(what)} (seed {s.seed}).</li>")
+    if spec.optimiser is not None:
+        o = spec.optimiser
+        parts.append(
+            f"<li>Optimiser: {_e(o.kind.upper())}, population {o.population}, "
+            f"{o.generations} generations (seed {o.seed}).</li>"
+        )
+    ev = spec.evaluation
+    payloads = ", ".join(fmt(p, 3) for p in ev.payloads_kg)
+    parts.append(
+        f"<li>Evaluation: task <code>{_e(study.task.name)}</code>, controller "
+        f"<code>{_e(ev.controller)}</code>, schedule {_e(ev.schedule)}, profile {_e(ev.profile)}, "
+        f"fidelity {_e(ev.fidelity)}, payloads {payloads} kg.</li>"
+    )
+    return "<ul>" + "".join(parts) + "</ul>"
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    return f"data:image/png;base64,{data}"
+
+
+def _failed_section(res: StudyResults) -> str:
+    if not res.failed:
+        return '<p class="note">No case failed.</p>'
+    rows = [
+        [_e(r.case_id), _e(r.stage), _e(r.reason)]
+        for r in res.failed
+    ]
+    table = _table(["<case", "<stage", "~reason"], rows, id_="failed")
+    return f"<details><summary>{len(res.failed)} failed cases and why</summary>{table}</details>"
+
+
+def render_html(study, out: Path, res: StudyResults, history: list[dict], plots, animation) -> str:
+    spec = study.spec
+    resolved = Path(out) / "study.resolved.yaml"
+    resolved_text = resolved.read_text(encoding="utf-8") if resolved.exists() else "(missing)"
+    s = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>Study {_e(spec.name)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>Study <code>{_e(spec.name)}</code></h1>",
+        f'<p class="lead">{_e(spec.description) if spec.description else ""}</p>',
+        _problem_text(study),
+        "<h2>Summary</h2>",
+        _summary(res, history),
+        "<h2>What the front says</h2>",
+    ]
+    s.append('<ul class="findings">')
+    for metric, sentence in findings(res):
+        s.append(f'<li class="finding" data-objective="{_e(metric)}">{_e(sentence)}</li>')
+    s.append("</ul>")
+    if res.knee_row is not None:
+        s.append(
+            '<p class="note">The knee is the front\'s balanced compromise: the Pareto design '
+            "nearest the ideal point with each objective scaled to the front's own range.</p>"
+        )
+        s += ["<h2>Best designs</h2>", _best_table(res)]
+        s += [f"<h2>Pareto front ({len(res.front)} designs)</h2>", _pareto_table(res)]
+        if res.margins:
+            s.append(
+                '<p class="note">margin_*: constraint margins (value − min or max − value, '
+                "units of the metric); ≥ 0 satisfied.</p>"
+            )
+    else:
+        s += [
+            "<h2>Pareto front</h2>",
+            '<p class="note">No feasible case, so there is no Pareto front.</p>',
+        ]
+    s.append("<h2>Plots</h2>")
+    if len(res.objectives) < 2:
+        s.append('<p class="note">A single objective: no objective-pair plots.</p>')
+    if plots is None:
+        s.append('<p class="note">Plots are turned off (outputs.plots: false).</p>')
+    else:
+
+        def figure(title, path):
+            return (
+                f'<figure><img alt="{_e(title)}" src="{_img(path)}">'
+                f"<figcaption>{_e(title)} ({_e(Path(path).name)})</figcaption></figure>"
+            )
+
+        pairs = [p for p in plots if Path(p[1]).name.startswith("pareto_")]
+        if pairs:
+            s.append('<div class="pairs">' + "".join(figure(*p) for p in pairs) + "</div>")
+        s += [figure(*p) for p in plots if p not in pairs]
+    if animation is not None:
+        s.append("<h2>The knee design in motion</h2>")
+        if animation.startswith("error:"):
+            s.append(f'<p class="note">No animation: {_e(animation[6:])}</p>')
+        else:
+            knee = res.knee_row
+            s.append(
+                f"<p>Knee design {_e(knee.case_id)} on task <code>{_e(study.task.name)}</code>"
+                f" (planned reference motion, {_e(spec.evaluation.schedule)} schedule, "
+                f"{_e(spec.evaluation.profile)} profile, no payload). Drag to orbit.</p>"
+            )
+            s.append(f'<iframe title="knee animation" srcdoc="{_e(animation)}"></iframe>')
+    s += ["<h2>Failed cases</h2>", _failed_section(res)]
+    s += [
+        "<h2>Resolved study</h2>",
+        "<details><summary>study.resolved.yaml (defaults filled in, design and task inline, "
+        "versions, commit, seeds)</summary>",
+        f"<pre>{_e(resolved_text)}</pre></details>",
+        f'<p class="note">Rebuild with <code>armopt report {_e(Path(out))}</code>.</p>',
+        "</body></html>",
+    ]
+    return "\n".join(s)
+
+
+def build_report(
+    study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]
+) -> Path:
+    """Write the plots and report.html into ``out``; return the report's path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    res = sort_results(study, rows, front)
+    outputs = study.spec.outputs
+    plots = write_plots_of(res, out, history) if outputs.plots else None
+    animation = None
+    if outputs.animation and res.knee_row is not None:
+        try:
+            animation = knee_animation(study, res.knee_row)
+        except Exception as exc:  # the report is still worth writing without the animation
+            animation = f"error:{type(exc).__name__}: {exc}"
+    path = out / "report.html"
+    write_text_atomically(path, render_html(study, out, res, history, plots, animation))
+    return path

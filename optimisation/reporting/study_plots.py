@@ -1,0 +1,280 @@
+"""The plots of a study's results folder (PNG).
+
+  pareto_<a>__<b>.png        each pair of objectives: feasible, infeasible, the front,
+                             its knee and the baseline
+  parallel_coordinates.png   variables and objectives normalised over the feasible cases
+  scatter_matrix.png         variables and objectives pairwise
+  hypervolume.png            hypervolume per optimiser generation (and the sweep's)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from optimisation.reporting.figures import placeholder_figure, save_figure
+from optimisation.reporting.study_results import StudyResults, number_of, sort_results
+from optimisation.reporting.units import fmt
+from optimisation.results.rows import CaseRow
+
+
+_FEASIBLE = "0.55"
+_INFEASIBLE = "#e6a0a0"
+_FRONT = "tab:blue"
+_KNEE = "tab:red"
+_BASELINE = "black"
+
+
+def _xy(rows: list[CaseRow], a: str, b: str) -> np.ndarray:
+    pts = np.array([[number_of(r, a), number_of(r, b)] for r in rows], dtype=float).reshape(-1, 2)
+    return pts[np.isfinite(pts).all(axis=1)]
+
+
+def _direction_label(metric: str, direction: str) -> str:
+    return f"{metric}  ({'higher' if direction == 'maximize' else 'lower'} is better)"
+
+
+def plot_objective_pair(res: StudyResults, i: int, j: int, path: Path) -> Path:
+    """Objectives i (x) and j (y): every evaluated case, the front, its knee, the baseline."""
+    (a, da), (b, db) = res.objectives[i], res.objectives[j]
+    fig = Figure(figsize=(7.5, 5.5))
+    ax = fig.subplots()
+    pts = _xy(res.infeasible, a, b)
+    if len(pts):
+        ax.scatter(
+            *pts.T, marker="x", s=22, color=_INFEASIBLE, label=f"infeasible ({len(pts)})", zorder=1
+        )
+    pts = _xy(res.feasible, a, b)
+    if len(pts):
+        ax.scatter(
+            *pts.T, s=18, color=_FEASIBLE, alpha=0.7, label=f"feasible ({len(pts)})", zorder=2
+        )
+    pts = _xy(res.front, a, b)
+    if len(pts):
+        if len(res.objectives) == 2:  # a 2-objective front is a staircase: draw it
+            order = np.argsort(pts[:, 0])
+            ax.plot(*pts[order].T, color=_FRONT, lw=0.8, alpha=0.5, zorder=3)
+        ax.scatter(
+            *pts.T,
+            s=40,
+            color=_FRONT,
+            edgecolor="white",
+            linewidth=0.6,
+            label=f"Pareto front ({len(res.front)})",
+            zorder=4,
+        )
+    knee = res.knee_row
+    if knee is not None:
+        ax.scatter(
+            [number_of(knee, a)],
+            [number_of(knee, b)],
+            marker="*",
+            s=260,
+            color=_KNEE,
+            edgecolor="black",
+            linewidth=0.6,
+            label=f"knee ({knee.case_id})",
+            zorder=6,
+        )
+    base = _xy([res.baseline] if res.baseline else [], a, b)
+    if len(base):
+        note = "" if res.baseline.feasible else ", infeasible"
+        ax.scatter(
+            *base.T,
+            marker="D",
+            s=60,
+            facecolor="none",
+            edgecolor=_BASELINE,
+            linewidth=1.5,
+            label=f"baseline, {res.baseline_label}{note}",
+            zorder=5,
+        )
+    if not ax.collections:
+        ax.text(0.5, 0.5, "no evaluated case", ha="center", va="center", transform=ax.transAxes)
+    ax.set_xlabel(_direction_label(a, da))
+    ax.set_ylabel(_direction_label(b, db))
+    ax.set_title(f"{b} vs {a}", fontsize="medium")
+    ax.grid(alpha=0.3)
+    if ax.collections:
+        ax.legend(loc="best", fontsize="small", framealpha=0.85)
+    return save_figure(fig, path, tight_layout=True)
+
+
+def _columns(res: StudyResults) -> list[str]:
+    return [*res.variables, *(m for m, _ in res.objectives)]
+
+
+def plot_parallel_coordinates(res: StudyResults, path: Path) -> Path:
+    """Variables then objectives, each scaled to [0, 1] over the feasible cases."""
+    cols = _columns(res)
+    title = "Parallel coordinates (feasible cases; Pareto front highlighted)"
+    if not res.feasible:
+        return placeholder_figure(path, title, "no feasible case to draw")
+    data = np.array([[number_of(r, c) for c in cols] for r in res.feasible], dtype=float)
+    lo, hi = np.nanmin(data, axis=0), np.nanmax(data, axis=0)
+    lo = np.where(np.isfinite(lo), lo, 0.0)
+    hi = np.where(np.isfinite(hi), hi, 1.0)
+    span = np.where(hi - lo > 0, hi - lo, 1.0)
+
+    def scaled(rows):
+        z = (np.array([[number_of(r, c) for c in cols] for r in rows], float) - lo) / span
+        return z.reshape(len(rows), len(cols))
+
+    x = np.arange(len(cols))
+    fig = Figure(figsize=(max(7.0, 1.25 * len(cols) + 2.0), 5.5))
+    ax = fig.subplots()
+    front_ids = {r.case_id for r in res.front}
+    others = [r for r in res.feasible if r.case_id not in front_ids]
+    for k, z in enumerate(scaled(others)):
+        ax.plot(x, z, color=_FEASIBLE, lw=0.7, alpha=0.45, label="feasible" if k == 0 else None)
+    for k, z in enumerate(scaled(res.front)):
+        ax.plot(x, z, color=_FRONT, lw=1.3, alpha=0.85, label="Pareto front" if k == 0 else None)
+    if res.knee_row is not None:
+        ax.plot(x, scaled([res.knee_row])[0], color=_KNEE, lw=2.6, label="knee")
+    for k in x:
+        ax.axvline(k, color="0.2", lw=0.8)
+        ax.text(k, -0.04, fmt(lo[k]), ha="center", va="top", fontsize="x-small")
+        ax.text(k, 1.04, fmt(hi[k]), ha="center", va="bottom", fontsize="x-small")
+    n_var = len(res.variables)
+    if 0 < n_var < len(cols):
+        ax.axvspan(n_var - 0.5, len(cols) - 0.5, color="tab:blue", alpha=0.05)
+    labels = list(res.variables)
+    for m, d in res.objectives:
+        labels.append(f"{m} {'↑' if d == 'maximize' else '↓'}")
+    ax.set_xticks(x, labels, rotation=25, ha="right", fontsize="small")
+    ax.set_yticks([])
+    ax.set_ylim(-0.12, 1.12)
+    ax.set_xlim(-0.3, len(cols) - 0.7)
+    ax.set_title(title + "; arrows: better direction", fontsize="medium")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
+    return save_figure(fig, path, tight_layout=True)
+
+
+def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
+    """Every pair of variables and objectives; diagonal: histograms of the feasible cases."""
+    cols = _columns(res)
+    title = "Scatter matrix (grey feasible, blue Pareto front, red knee, pink × infeasible)"
+    evaluated = res.feasible + res.infeasible
+    if not evaluated:
+        return placeholder_figure(path, title, "no evaluated case to draw")
+    n = len(cols)
+    size = min(16.0, max(6.0, 1.9 * n))
+    fig = Figure(figsize=(size, size))
+    axes = np.atleast_2d(fig.subplots(n, n, squeeze=False))
+    front_ids = {r.case_id for r in res.front}
+    groups = [
+        (res.infeasible, dict(marker="x", s=10, color=_INFEASIBLE)),
+        ([r for r in res.feasible if r.case_id not in front_ids], dict(s=8, color=_FEASIBLE)),
+        (res.front, dict(s=14, color=_FRONT)),
+        ([res.knee_row] if res.knee_row else [], dict(marker="*", s=90, color=_KNEE)),
+    ]
+    for i, yc in enumerate(cols):
+        for j, xc in enumerate(cols):
+            ax = axes[i, j]
+            if i == j:
+                # Histogram on a twin axis, so this panel's own axes keep the variable's
+                # scale (its tick labels serve the whole row and column).
+                values = np.array([number_of(r, xc) for r in evaluated], float)
+                values = values[np.isfinite(values)]
+                if len(values):
+                    lo, hi = values.min(), values.max()
+                    pad = 0.05 * (hi - lo) if hi > lo else 0.5
+                    ax.set_xlim(lo - pad, hi + pad)
+                    ax.set_ylim(lo - pad, hi + pad)
+                    bins = np.linspace(lo - pad, hi + pad, min(15, max(4, len(values) // 2)) + 1)
+                    hax = ax.twinx()
+                    feas = np.array([number_of(r, xc) for r in res.feasible], float)
+                    front = np.array([number_of(r, xc) for r in res.front], float)
+                    for v, colour in ((feas, "0.75"), (front, _FRONT)):
+                        v = v[np.isfinite(v)]
+                        if len(v):
+                            hax.hist(v, bins=bins, color=colour, alpha=0.8)
+                    hax.set_yticks([])
+            else:
+                for rows, style in groups:
+                    pts = _xy(rows, xc, yc)
+                    if len(pts):
+                        ax.scatter(*pts.T, linewidths=0.8, **style)
+            ax.tick_params(labelsize=6)
+            if i < n - 1:
+                ax.set_xticklabels([])
+            else:
+                ax.set_xlabel(xc, fontsize=7, rotation=20, ha="right")
+            if j > 0:
+                ax.set_yticklabels([])
+            else:
+                ax.set_ylabel(yc, fontsize=7, rotation=70, ha="right", va="center")
+    fig.suptitle(title, fontsize="medium")
+    return save_figure(fig, path, tight_layout=True)
+
+
+def plot_hypervolume(history: list[dict], path: Path) -> Path:
+    """Hypervolume of the optimiser's front after each generation; the sweep's as a line."""
+    title = "Hypervolume of the feasible front (normalised objectives, reference 1.1)"
+    sweep = [h for h in history if h.stage == "sweep"]
+    gens = [h for h in history if h.stage == "optimise"]
+    if not sweep and not gens:
+        return placeholder_figure(path, title, "no feasible case: no hypervolume")
+    fig = Figure(figsize=(7.5, 4.0))
+    ax = fig.subplots()
+    if gens:
+        g = [int(h["generation"]) for h in gens]
+        hv = [float(h["hypervolume"]) for h in gens]
+        ax.plot(g, hv, "o-", color=_FRONT, label="optimiser (cumulative)")
+        for gi, hi, h in zip(g, hv, gens):
+            ax.annotate(
+                f"{h['evaluations']}",
+                (gi, hi),
+                textcoords="offset points",
+                xytext=(0, 6),
+                ha="center",
+                fontsize="x-small",
+                color="0.35",
+            )
+        ax.set_xticks(g)
+    if sweep:
+        s = sweep[-1]
+        ax.axhline(
+            float(s["hypervolume"]),
+            color="0.3",
+            ls="--",
+            label=f"sweep ({s['evaluations']} cases)",
+        )
+    ax.set_xlabel("generation (labels: optimiser cases so far)")
+    ax.set_ylabel("hypervolume")
+    ax.set_title(title, fontsize="medium")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    if not gens:
+        ax.set_xticks([])
+    return save_figure(fig, path, tight_layout=True)
+
+
+def pair_plot_name(a: str, b: str) -> str:
+    return f"pareto_{a}__{b}.png"
+
+
+def write_plots(study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]):
+    """Every PNG of the report into ``out``; returns [(title, path)] in report order."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return write_plots_of(sort_results(study, rows, front), out, history)
+
+
+def write_plots_of(res: StudyResults, out: Path, history: list[dict]) -> list[tuple[str, Path]]:
+    plots = []
+    m = len(res.objectives)
+    for i in range(m):
+        for j in range(i + 1, m):
+            a, b = res.objectives[i][0], res.objectives[j][0]
+            path = plot_objective_pair(res, i, j, out / pair_plot_name(a, b))
+            plots.append((f"{b} vs {a}", path))
+    plots.append(
+        ("Parallel coordinates", plot_parallel_coordinates(res, out / "parallel_coordinates.png"))
+    )
+    plots.append(("Scatter matrix", plot_scatter_matrix(res, out / "scatter_matrix.png")))
+    plots.append(("Hypervolume", plot_hypervolume(history, out / "hypervolume.png")))
+    return plots
+

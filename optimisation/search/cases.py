@@ -1,0 +1,182 @@
+"""A study's cases: where they come from, what a row holds, and how one is evaluated.
+
+A case is a point of the design space (``Case``): the sampler's sweep points
+(``sweep_cases``), the optimiser's children (search/nsga2.py) or the baseline.
+``columns`` is the cases.csv header; ``evaluate_case`` gives one row and never raises:
+an invalid design, an unreachable task or a diverged simulation is a failed row with
+its reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from design import ConfigError, Problem
+from design.study import Study
+from design.validation import check_design
+from optimisation.metrics import METRICS, compute_metrics
+from optimisation.results.rows import CaseRow
+
+FIXED_COLUMNS = ("case_id", "stage", "generation")
+TAIL_COLUMNS = ("feasible", "failed", "reason", "seconds", "dynamics_seconds")
+
+
+def check_study(study: Study) -> None:
+    """Metric and controller names exist: checked before any work starts."""
+    from models.controllers import CONTROLLERS
+
+    src, spec = study.source, study.spec
+    problems = []
+    for kind, items in (("objectives", spec.objectives), ("constraints", spec.constraints)):
+        for i, item in enumerate(items):
+            if item.metric not in METRICS:
+                problems.append(
+                    Problem(
+                        src,
+                        f"{kind}[{i}].metric",
+                        f"unknown metric {item.metric!r} (see `armopt metrics`)",
+                    )
+                )
+    if spec.evaluation.controller not in CONTROLLERS:
+        problems.append(
+            Problem(
+                src,
+                "evaluation.controller",
+                f"unknown controller {spec.evaluation.controller!r}; "
+                f"known: {', '.join(CONTROLLERS)}",
+            )
+        )
+    if problems:
+        raise ConfigError(problems)
+
+
+def margin_column(metric: str) -> str:
+    return f"margin_{metric}"
+
+
+def columns(study: Study) -> list[str]:
+    """The cases.csv header: ids, variables, every metric, constraint margins, status."""
+    variables = [v.name for v in study.space.variables]
+    margins = [margin_column(c.metric) for c in study.spec.constraints]
+    return [*FIXED_COLUMNS, *variables, *METRICS, *margins, *TAIL_COLUMNS]
+
+
+def constraint_margins(study: Study, metrics: dict[str, float]) -> dict[str, float | None]:
+    """value - min and max - value (the smaller when both): >= 0 satisfied; None if missing."""
+    out: dict[str, float | None] = {}
+    for c in study.spec.constraints:
+        value = metrics.get(c.metric)
+        if value is None:
+            out[margin_column(c.metric)] = None
+            continue
+        margins = []
+        if c.min is not None:
+            margins.append(value - c.min)
+        if c.max is not None:
+            margins.append(c.max - value)
+        out[margin_column(c.metric)] = min(margins)
+    return out
+
+
+@dataclass(frozen=True)
+class Case:
+    """A point of the design space (``x``), or a given ``design`` (the baseline)."""
+
+    case_id: str
+    stage: str
+    generation: int | None  # the optimiser's generation; None for sweep and baseline cases
+    x: tuple[float, ...]
+    design: object | None = None
+
+
+def evaluate_case(study: Study, case: Case) -> dict:
+    """One row of cases.csv for ``case`` (never raises)."""
+    from models import timing
+    from optimisation.evaluation import evaluate
+
+    t0 = time.perf_counter()
+    dyn0 = timing.seconds()
+    row: dict = {"case_id": case.case_id, "stage": case.stage, "generation": case.generation}
+    for var, value in zip(study.space.variables, case.x):
+        row[var.name] = var.snap(float(value))  # kept if the design cannot even be built
+    try:
+        design = case.design if case.design is not None else study.space.design(case.x)
+        for var, value in zip(study.space.variables, study.space.vector(design)):
+            row[var.name] = float(value)
+        problems = check_design(design, source=case.case_id)
+        if problems:
+            raise ValueError("; ".join(f"{p.path}: {p.reason}" for p in problems))
+        ev = evaluate(design, study.task, study.spec.evaluation)
+        metrics = compute_metrics(ev)
+        row.update(metrics)
+        margins = constraint_margins(study, metrics)
+        row.update(margins)
+        objectives_ok = all(metrics.get(o.metric) is not None for o in study.spec.objectives)
+        row["failed"] = ev.failed or not objectives_ok
+        reason = ev.reason or ("" if objectives_ok else "an objective could not be computed")
+        row["reason"] = reason
+        row["feasible"] = not row["failed"] and all(
+            m is not None and m >= 0 for m in margins.values()
+        )
+    except Exception as exc:  # a failed case is a row, never a crashed study
+        row["failed"] = True
+        row["feasible"] = False
+        row["reason"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:500]
+        if not isinstance(exc, ValueError | RuntimeError):
+            where = traceback.extract_tb(exc.__traceback__)[-1]  # the line that raised
+            row["reason"] += f" | {Path(where.filename).name}:{where.lineno} in {where.name}"
+    row["seconds"] = time.perf_counter() - t0
+    row["dynamics_seconds"] = timing.seconds() - dyn0
+    return row
+
+
+# --- case generation ------------------------------------------------------------------------
+
+
+def sweep_cases(study: Study) -> list[Case]:
+    """The sampler's cases: the full-factorial grid, or Sobol / Latin-hypercube points."""
+    sampler = study.spec.sampler
+    if sampler is None:
+        return []
+    variables = study.space.variables
+    if sampler.kind == "grid":
+        grids = np.meshgrid(*[v.grid() for v in variables], indexing="ij")
+        points = np.stack([g.ravel() for g in grids], -1)
+    else:
+        from scipy.stats import qmc
+
+        d = len(variables)
+        engine = (
+            qmc.Sobol(d, scramble=True, seed=sampler.seed)
+            if sampler.kind == "sobol"
+            else qmc.LatinHypercube(d, seed=sampler.seed)
+        )
+        unit = engine.random(sampler.samples)
+        points = qmc.scale(unit, study.space.lower, study.space.upper)
+    width = max(4, len(str(len(points))))
+    return [
+        Case(f"s{i:0{width}d}", "sweep", None, tuple(float(v) for v in p))
+        for i, p in enumerate(points)
+    ]
+
+
+
+def objective_matrix(study: Study, rows: Iterable[CaseRow]) -> tuple[np.ndarray, np.ndarray]:
+    """(F, feasible): objectives as minimisation (maximised ones negated), one row per case;
+    an objective without a value is +inf."""
+    f, ok = [], []
+    for row in rows:
+        values = []
+        for o in study.spec.objectives:
+            value = row.values.get(o.metric, math.inf)
+            values.append(-value if o.direction == "maximize" else value)
+        f.append(values)
+        ok.append(row.feasible)
+    return np.array(f, dtype=float), np.array(ok, dtype=bool)

@@ -1,0 +1,214 @@
+"""`armopt run | sweep | optimise | report`: a study from its file to its results folder.
+
+results/<study>/
+  cases.csv            one row per case, appended as it finishes (resumable)
+  pareto.csv           the non-dominated feasible cases
+  hypervolume.csv      the optimiser's hypervolume per generation (and the sweep's)
+  study.resolved.yaml  the study with defaults filled in, inline design and task,
+                       package versions, git commit and seeds
+  *.png, report.html   plots and the report (`armopt report` rebuilds them)
+
+The flow: the baseline case, the sampler's cases, then the NSGA-II generations, each
+row recorded as it finishes; then the front, the hypervolume history and the report,
+all from cases.csv alone.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from design.study import Study
+from optimisation.results.files import write_csv, write_text_atomically
+from optimisation.results.provenance import RESOLVED_NAME, resolved_document, rows_deciding
+from optimisation.results.recorder import CaseRecorder, RecorderError
+from optimisation.results.rows import CaseRow, read_cases, read_header
+from optimisation.search.cases import Case, check_study, columns, objective_matrix, sweep_cases
+from optimisation.search.executors import Executor, run_cases
+from optimisation.search.nsga2 import optimise
+from optimisation.search.pareto import hypervolume, non_dominated
+
+HYPERVOLUME_COLUMNS = ["stage", "generation", "evaluations", "hypervolume"]
+
+
+def baseline_case(study: Study) -> Case:
+    """The study's baseline design (``baseline``: the base design unless it says otherwise),
+    marked on every plot."""
+    design = study.baseline
+    return Case("baseline", "baseline", None, tuple(study.space.vector(design)), design=design)
+
+
+def searched(rows: list[CaseRow]) -> list[CaseRow]:
+    """The sweep and optimiser rows (every row but the baseline)."""
+    return [r for r in rows if r.stage != "baseline"]
+
+
+def pareto_rows(study: Study, rows: list[CaseRow]) -> list[CaseRow]:
+    """Feasible, non-dominated rows among the sweep and optimiser cases, one per distinct
+    objective vector."""
+    candidates = searched(rows)
+    f, feasible = objective_matrix(study, candidates)
+    ok = feasible & np.isfinite(f).all(axis=1)
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return []
+    front = idx[non_dominated(f[idx])]
+    # Designs with identical objectives (e.g. no counterweight at any distance) are one
+    # point of the front: keep the first case of each.
+    seen: set[tuple] = set()
+    unique = []
+    for i in sorted(front, key=lambda i: candidates[i].case_id):
+        key = tuple(f[i])
+        if key not in seen:
+            seen.add(key)
+            unique.append(candidates[i])
+    return unique
+
+
+def hypervolume_history(study: Study, rows: list[CaseRow]) -> list[dict]:
+    """Hypervolume of the feasible front of the sweep, and of the optimiser after each
+    generation (cumulative), all normalised by the same bounds: the feasible objectives'
+    range over every case, reference point 1.1."""
+    cand = searched(rows)
+    f, feasible = objective_matrix(study, cand)
+    ok = feasible & np.isfinite(f).all(axis=1)
+    if not ok.any():
+        return []
+    lower, upper = f[ok].min(0), f[ok].max(0)
+    out = []
+    sweep = np.array([r.stage == "sweep" for r in cand])
+    if (sweep & ok).any():
+        out.append(
+            {
+                "stage": "sweep",
+                "generation": "",
+                "evaluations": int(sweep.sum()),
+                "hypervolume": hypervolume(f[sweep & ok], lower=lower, upper=upper),
+            }
+        )
+    gens = np.array([r.generation if r.stage == "optimise" else -1 for r in cand])
+    for g in sorted(set(gens[gens >= 0])):
+        upto = (gens >= 0) & (gens <= g)
+        out.append(
+            {
+                "stage": "optimise",
+                "generation": int(g),
+                "evaluations": int(upto.sum()),
+                "hypervolume": hypervolume(f[upto & ok], lower=lower, upper=upper),
+            }
+        )
+    return out
+
+
+def _check_resume(out: Path, document: dict) -> None:
+    """Refuse to resume into a folder whose study.resolved.yaml is another study's."""
+    previous = yaml.safe_load((out / RESOLVED_NAME).read_text(encoding="utf-8"))
+    if rows_deciding(previous.get("study")) != rows_deciding(document["study"]):
+        raise RecorderError(
+            f"{out} holds results of a different study (its study.resolved.yaml differs); "
+            "choose another --out folder"
+        )
+
+
+def run_study(
+    study: Study,
+    *,
+    mode: str = "run",
+    workers: int = 1,
+    resume: bool = False,
+    dask: str | None = None,
+    out_dir: Path | None = None,
+    progress: bool = True,
+    report: bool = True,
+) -> StudySummary:
+    """Sweep and/or optimise as ``mode`` says (run: both the file asks for)."""
+    check_study(study)
+    t0 = time.perf_counter()
+    out = Path(out_dir) if out_dir else study.out_dir
+    out.mkdir(parents=True, exist_ok=True)
+    resolved = out / RESOLVED_NAME
+    document = resolved_document(study)
+    if resume and resolved.exists():
+        _check_resume(out, document)
+    # The recorder refuses a folder that already holds cases (without --resume) before
+    # anything is written, so a refused run leaves that folder's study.resolved.yaml alone.
+    with CaseRecorder(out / "cases.csv", columns(study), resume=resume) as recorder:
+        if not (resume and resolved.exists()):
+            write_text_atomically(resolved, yaml.safe_dump(document, sort_keys=False))
+        executor = Executor(study, workers=workers, dask=dask)
+        try:
+            run_cases([baseline_case(study)], recorder, executor, desc="baseline", progress=False)
+            if mode in ("run", "sweep") and study.spec.sampler is not None:
+                run_cases(sweep_cases(study), recorder, executor, desc="sweep", progress=progress)
+            if mode in ("run", "optimise") and study.spec.optimiser is not None:
+                optimise(study, recorder, executor, progress=progress)
+        finally:
+            executor.close()
+    return finish(study, out, seconds=time.perf_counter() - t0, report=report)
+
+
+def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True) -> StudySummary:
+    """pareto.csv, hypervolume.csv and the plots and report the study asks for, from
+    cases.csv (``report=False``: neither plots nor report)."""
+    rows = read_cases(out)
+    header = read_header(out) if rows else columns(study)
+    front = pareto_rows(study, rows)
+    write_csv(out / "pareto.csv", [r.cells(header) for r in front], header)
+    history = hypervolume_history(study, rows)
+    write_csv(out / "hypervolume.csv", history, HYPERVOLUME_COLUMNS)
+    if report and study.spec.outputs.report:
+        from optimisation.reporting.study_html import build_report
+
+        build_report(study, out, rows=rows, front=front, history=history)
+    elif report and study.spec.outputs.plots:
+        from optimisation.reporting.study_plots import write_plots
+
+        write_plots(study, out, rows=rows, front=front, history=history)
+    cases = searched(rows)
+    return StudySummary(
+        cases=len(cases),
+        failed=sum(r.failed for r in cases),
+        feasible=sum(r.feasible for r in cases),
+        pareto=len(front),
+        out_dir=out,
+        seconds=seconds,
+        hypervolume_history=history,
+    )
+
+
+@dataclass(frozen=True)
+class StudySummary:
+    cases: int
+    failed: int
+    feasible: int
+    pareto: int
+    out_dir: Path
+    seconds: float
+    hypervolume_history: list[dict]
+
+    def hypervolume_lines(self) -> list[str]:
+        """The sweep's front hypervolume and the optimiser's after its last generation,
+        both on the same normalisation, and their ratio."""
+        sweep = [h for h in self.hypervolume_history if h["stage"] == "sweep"]
+        opt = [h for h in self.hypervolume_history if h["stage"] == "optimise"]
+        lines = []
+        if sweep:
+            first = sweep[0]
+            lines.append(
+                f"sweep front: hypervolume {first['hypervolume']:.4f} "
+                f"({first['evaluations']} cases)"
+            )
+        if opt:
+            last = opt[-1]
+            text = (
+                f"NSGA-II front after {len(opt)} generations: {last['hypervolume']:.4f} "
+                f"({last['evaluations']} cases)"
+            )
+            if sweep and sweep[0]["hypervolume"] > 0:
+                text += f", {last['hypervolume'] / sweep[0]['hypervolume']:.1%} of the sweep's"
+            lines.append(text)
+        return lines

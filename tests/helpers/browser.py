@@ -1,0 +1,143 @@
+"""Screenshots of HTML pages (the study report) with headless Chromium.
+
+``render_to_png`` runs the browser once per page, with a fresh temporary
+profile and every background service off (no sync, updates, QUIC or first-run
+pages), so it needs no network and leaves nothing behind.  The browser is
+``$ARMOPT_BROWSER`` when set, else the first of chromium, chromium-browser,
+google-chrome and google-chrome-stable found (/usr/bin/chromium first).
+
+    python -m helpers.browser REPORT.html OUT.png [--width W] [--height H]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+_CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+
+
+class BrowserNotFound(RuntimeError):
+    """No Chromium-family browser is installed."""
+
+
+class RenderError(RuntimeError):
+    """The browser ran but wrote no screenshot."""
+
+
+def find_browser() -> str | None:
+    """The path of a Chromium-family browser, or None."""
+    env = os.environ.get("ARMOPT_BROWSER")
+    if env:
+        return shutil.which(env) or (env if Path(env).is_file() else None)
+    if Path("/usr/bin/chromium").is_file():
+        return "/usr/bin/chromium"
+    for name in _CANDIDATES:
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def browser_command(
+    browser: str, url: str, png_path: Path, *, width: int, height: int, profile_dir: str
+) -> list[str]:
+    return [
+        browser,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-default-apps",
+        "--disable-extensions",
+        "--hide-scrollbars",
+        "--mute-audio",
+        f"--user-data-dir={profile_dir}",
+        f"--screenshot={png_path}",
+        f"--window-size={width},{height}",
+        url,
+    ]
+
+
+def render_to_png(
+    html_path: str | Path,
+    png_path: str | Path,
+    *,
+    width: int = 1400,
+    height: int = 3000,
+    timeout_s: float = 60,
+) -> Path:
+    """Screenshot the top ``width`` x ``height`` pixels of the page ``html_path`` into
+    ``png_path``; raise BrowserNotFound without a browser, RenderError if it fails."""
+    html_path = Path(html_path).resolve()
+    png_path = Path(png_path).resolve()
+    if not html_path.is_file():
+        raise FileNotFoundError(f"no such page: {html_path}")
+    browser = find_browser()
+    if browser is None:
+        raise BrowserNotFound(
+            "no Chromium found (looked for $ARMOPT_BROWSER, "
+            + ", ".join(_CANDIDATES)
+            + "); install one, e.g. `apt-get install chromium` on Debian"
+        )
+    png_path.parent.mkdir(parents=True, exist_ok=True)
+    png_path.unlink(missing_ok=True)
+    with tempfile.TemporaryDirectory(prefix="armopt-chromium-") as profile:
+        cmd = browser_command(
+            browser,
+            html_path.as_uri(),
+            png_path,
+            width=width,
+            height=height,
+            profile_dir=profile,
+        )
+        try:
+            proc = subprocess.run(
+                cmd,
+                capture_output=True,
+                text=True,
+                timeout=timeout_s,
+                check=False,
+                stdin=subprocess.DEVNULL,
+            )
+        except subprocess.TimeoutExpired:
+            raise RenderError(f"{browser} took longer than {timeout_s:g} s") from None
+    if not png_path.is_file() or png_path.stat().st_size == 0:
+        tail = "\n".join((proc.stderr or "").strip().splitlines()[-8:])
+        raise RenderError(f"{browser} wrote no screenshot (exit {proc.returncode}):\n{tail}")
+    return png_path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m helpers.browser",
+        description="Screenshot an HTML page (e.g. a study's report.html) with headless Chromium.",
+    )
+    parser.add_argument("html", help="the page, e.g. results/smoke/report.html")
+    parser.add_argument("png", help="the screenshot to write")
+    parser.add_argument("--width", type=int, default=1400, help="pixels (default 1400)")
+    parser.add_argument("--height", type=int, default=3000, help="pixels (default 3000)")
+    parser.add_argument("--timeout", type=float, default=60, help="seconds (default 60)")
+    args = parser.parse_args(argv)
+    try:
+        out = render_to_png(
+            args.html, args.png, width=args.width, height=args.height, timeout_s=args.timeout
+        )
+    except (BrowserNotFound, RenderError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

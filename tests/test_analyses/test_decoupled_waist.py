@@ -1,0 +1,37 @@
+"""Claim 3, reduced: decoupling the waist lowers the peak power against uncoordinated motion
+only with the nominal drives, by a longer cycle; finishing in the same time it needs about
+twice the peak power of time-coordinated simultaneous motion, and no less than uncoordinated."""
+
+from helpers.factories import ROOT
+
+from design.analysis import load_analysis
+from optimisation.analyses import run_analysis
+
+
+def test_decoupling_needs_more_peak_power_at_equal_cycle_time(tmp_path):
+    import dataclasses
+
+    a = load_analysis(ROOT / "studies/paper/decoupled_waist.yaml")
+    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
+    n = run_analysis(a, quick=True).numbers
+    for arm in ("trallfa", "puma560"):
+        dec, sim, unc = (f"{arm}_{s}" for s in ("decoupled_waist", "simultaneous", "uncoordinated"))
+        # Nominal drives: the decoupled cycle is longer, and its peak below the uncoordinated one.
+        assert n[f"{dec}_cycle_time_s"] > n[f"{sim}_cycle_time_s"] + 0.5
+        assert n[f"{sim}_cycle_time_s"] == n[f"{unc}_cycle_time_s"]
+        assert n[f"{dec}_peak_total_power_W"] < n[f"{unc}_peak_total_power_W"]
+        assert n[f"{sim}_peak_total_power_W"] < n[f"{dec}_peak_total_power_W"]
+        # Equal cycle time (the drives sped up for the decoupled schedule only).
+        assert n[f"{dec}_at_1x_speed_scale"] > 1.2
+        assert n[f"{sim}_at_1x_speed_scale"] == 1.0
+        assert n[f"{arm}_at_1x_decoupled_over_simultaneous"] > 1.5
+        assert n[f"{arm}_at_1x_decoupled_over_uncoordinated"] > 0.98
+        assert (
+            n[f"{dec}_at_1x_peak_total_power_W"] > n[f"{sim}_at_1x_peak_total_power_W"]
+        )  # closed loop
+        # ... and at every cycle time of the sweep, about twice the simultaneous peak.
+        assert n[f"{arm}_sweep_min_decoupled_over_simultaneous"] > 1.5
+        # On the decoupled schedule's own power budget, simultaneous motion is faster.
+        assert n[f"{sim}_cycle_time_at_power_budget_s"] < n[f"{dec}_cycle_time_s"] - 0.5
+    for name in ("total_power_vs_time.png", "schedule_metrics.png", "peak_power_vs_cycle_time.png"):
+        assert (tmp_path / name).stat().st_size > 1000

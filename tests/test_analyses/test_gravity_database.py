@@ -1,0 +1,40 @@
+"""Claim 4, reduced: the gravity table's cost shrinks with its resolution (about as h^2),
+and a fine table leaves the settled tool where exact compensation does, far inside the
+error of a payload the controller does not know."""
+
+from helpers.factories import ROOT
+
+from design.analysis import load_analysis
+from optimisation.analyses import run_analysis
+
+
+def test_gravity_table_converges_to_exact_compensation(tmp_path):
+    import dataclasses
+
+    a = load_analysis(ROOT / "studies/paper/gravity_database.yaml")
+    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
+    n = run_analysis(a, quick=True).numbers
+    payloads = {"trallfa": (0, 10), "puma560": (0, 4)}
+    for arm, (p0, p1) in payloads.items():
+        # The table's interpolation error grows with its spacing (bilinear: ~h^2).
+        for key in ("max_T2s_error_N_m", "max_T3s_error_N_m"):
+            assert n[f"{arm}_20deg_{key}"] > 30 * n[f"{arm}_2deg_{key}"]
+        assert n[f"{arm}_exact_table_max_error_N_m"] < 0.1 * n[f"{arm}_2deg_max_T2s_error_N_m"]
+        for p in (p0, p1):
+            coarse = n[f"{arm}_20deg_{p}kg_settled_shift_max_mm"]
+            fine = n[f"{arm}_2deg_{p}kg_settled_shift_max_mm"]
+            assert coarse > 10 * fine
+            assert fine < 0.05  # mm: a 2 deg table is as good as exact compensation
+            assert (
+                n[f"{arm}_20deg_{p}kg_torque_difference_max_shoulder_N_m"]
+                > n[f"{arm}_2deg_{p}kg_torque_difference_max_shoulder_N_m"]
+            )
+        # What limits accuracy is the payload the model lacks, not the table.
+        assert (
+            n[f"{arm}_exact_{p1}kg_settled_error_max_mm"]
+            > 100 * n[f"{arm}_2deg_{p1}kg_settled_shift_max_mm"]
+        )
+        assert n[f"{arm}_exact_{p0}kg_settled_error_max_mm"] < 0.05
+        assert 1.5 < n[f"{arm}_static_shift_order_in_resolution"] < 2.5
+    for name in ("settled_error_vs_resolution.png", "torque_difference_vs_resolution.png"):
+        assert (tmp_path / name).stat().st_size > 1000
