@@ -62,20 +62,31 @@ def register(definition: AnalysisDef) -> AnalysisDef:
     return definition
 
 
-def load_all() -> None:
-    """Import every module of this package, which registers its analyses."""
-    for module in pkgutil.iter_modules(__path__):
-        importlib.import_module(f"{__name__}.{module.name}")
+#: Modules of this package that hold shared helpers, not an analysis.
+HELPER_MODULES = ("common",)
+
+
+def analysis_names() -> list[str]:
+    """Every analysis a study may name: one module of this package each, named like its
+    study file (the analysis ``heavy_third_link`` is ``analyses/heavy_third_link.py``)."""
+    return sorted(
+        m.name
+        for m in pkgutil.iter_modules(__path__)
+        if m.name not in HELPER_MODULES and not m.name.startswith("_")
+    )
 
 
 def definition_of(a: Analysis) -> AnalysisDef:
-    """The registered analysis a study names; ConfigError at ``analysis`` if none."""
-    load_all()
-    if a.spec.analysis not in ANALYSES:
-        known = ", ".join(sorted(ANALYSES)) or "none"
-        reason = f"unknown analysis {a.spec.analysis!r} (known: {known})"
-        raise ConfigError([Problem(a.source, "analysis", reason)])
-    return ANALYSES[a.spec.analysis]
+    """The registered analysis a study names (its module imported on demand, so one
+    analysis never waits on another's imports); ConfigError at ``analysis`` if none."""
+    name = a.spec.analysis
+    if name not in analysis_names():
+        known = ", ".join(analysis_names()) or "none"
+        raise ConfigError(
+            [Problem(a.source, "analysis", f"unknown analysis {name!r} (known: {known})")]
+        )
+    importlib.import_module(f"{__name__}.{name}")
+    return ANALYSES[name]
 
 
 def load_parameters(a: Analysis, *, quick: bool = False):

@@ -1,18 +1,9 @@
 """Claim 1, reduced: at the balancing counterweight the parallelogram arm is decoupled and
 constant; without it, or with another payload, it is not; the relative elbow stays coupled."""
 
-from helpers.factories import ROOT
 
-from design.analysis import load_analysis
-from optimisation.analyses import run_analysis
-
-
-def test_balancing_decouples_the_parallelogram_arm(tmp_path):
-    import dataclasses
-
-    a = load_analysis(ROOT / "studies/paper/counterweight_balancing.yaml")
-    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
-    n = run_analysis(a, quick=True).numbers
+def test_balancing_decouples_the_parallelogram_arm(quick_analysis, tmp_path):
+    n = quick_analysis("counterweight_balancing", tmp_path)
     for arm in ("trallfa", "puma560"):
         assert n[f"{arm}_parallelogram_coupling_at_balance"] < 1e-9
         assert n[f"{arm}_parallelogram_variation_at_balance"] < 1e-9
@@ -21,5 +12,6 @@ def test_balancing_decouples_the_parallelogram_arm(tmp_path):
         assert n[f"{arm}_elbow_static_torque_at_balance_N_m"] < 1e-9
         assert n[f"{arm}_elbow_static_torque_without_counterweight_N_m"] > 1.0
         assert n[f"{arm}_parallelogram_coupling_payload_+5kg"] > 0.05
-    for name in ("coupling_vs_counterweight.png", "payload_mismatch.png", "findings.json"):
-        assert (tmp_path / name).stat().st_size > 1000 or name == "findings.json"
+    for name in ("coupling_vs_counterweight.png", "payload_mismatch.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+    assert (tmp_path / "findings.json").exists()
