@@ -1,13 +1,20 @@
-"""The metric registry (``METRICS``) and its families: coupling, positional error,
-actuators, structure.  Importing this package registers them all."""
+"""The metric registry (``METRICS``) and its families.  Importing this package registers
+them all.
 
-from optimisation.metrics import (  # noqa: F401
-    actuator,
-    coupling,
-    design_metrics,
-    error,
-    structure,
-)
+Families: ``actuator`` (drive torques, power, work, margins), ``coupling`` (inertial and
+velocity coupling), ``task`` (the planned cycle), ``design`` (masses, balance),
+``controller`` (the controller's gravity database), ``error`` (tool-point error under the
+payload) and ``structure`` (joint reactions, bending, deflection).
+"""
+
+import importlib
+
 from optimisation.metrics.registry import METRICS, Metric, compute_metrics, per_payload_metrics
 
-__all__ = ["METRICS", "Metric", "compute_metrics", "per_payload_metrics"]
+#: The families in registration order, which is the metric column order of cases.csv:
+#: reordering them changes every results file's header.
+FAMILIES = ("actuator", "coupling", "task", "design_metrics", "controller", "error", "structure")
+for _family in FAMILIES:
+    importlib.import_module(f"optimisation.metrics.{_family}")
+
+__all__ = ["FAMILIES", "METRICS", "Metric", "compute_metrics", "per_payload_metrics"]

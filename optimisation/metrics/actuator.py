@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from design.arm import JOINT_NAMES
 from models import closed_form
 from models.plant import actuation_matrix
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import add_run_metric, run_metric
 
-JOINTS = ("waist", "shoulder", "elbow")
+#: The unit suffix of a metric name and the unit it stands for.
+UNIT_OF_SUFFIX = {"N_m": "N m", "W": "W", "J": "J", "": ""}
 
 
 def motor_power_W(ev: Evaluation, run: SimulationResult) -> np.ndarray:
@@ -38,10 +40,14 @@ def _limits(ev: Evaluation, attr: str) -> np.ndarray:
 
 def _per_joint(name: str, unit: str, fn, doc: str, worst: str = "max") -> None:
     """Register ``fn(ev, run) -> (3,)`` as one metric per drive, ``{name}_{joint}[_{unit}]``."""
-    for j, joint in enumerate(JOINTS):
+    for j, joint in enumerate(JOINT_NAMES):
         key = f"{name}_{joint}_{unit}" if unit else f"{name}_{joint}"
         add_run_metric(
-            key, lambda ev, run, j=j: float(fn(ev, run)[j]), doc.format(joint), worst=worst
+            key,
+            lambda ev, run, j=j: float(fn(ev, run)[j]),
+            doc.format(joint),
+            unit=UNIT_OF_SUFFIX[unit],
+            worst=worst,
         )
 
 
@@ -89,19 +95,19 @@ _per_joint(
 )
 
 
-@run_metric("peak_total_power_W")
+@run_metric("peak_total_power_W", unit="W")
 def peak_total_power_W(ev: Evaluation, run) -> float:
     """max over time of sum_i max(u_i y_i', 0): the peak power drawn by all drives (W)."""
     return float(np.maximum(motor_power_W(ev, run), 0.0).sum(1).max())
 
 
-@run_metric("energy_per_cycle_J")
+@run_metric("energy_per_cycle_J", unit="J")
 def energy_per_cycle_J(ev: Evaluation, run) -> float:
     """Sum over the drives of the positive work per cycle (J)."""
     return float(_integral(np.maximum(motor_power_W(ev, run), 0.0), run.t_s).sum())
 
 
-@run_metric("within_drive_limits", worst="min")
+@run_metric("within_drive_limits", unit="", worst="min")
 def within_drive_limits(ev: Evaluation, run) -> float:
     """1 when every drive stays within its torque and speed limits on this run (to 1e-9
     relative, so a profile planned exactly at the speed limit passes), else 0."""
@@ -129,7 +135,7 @@ def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:
     return ev.cache[key]
 
 
-@run_metric("reference_peak_total_power_W")
+@run_metric("reference_peak_total_power_W", unit="W")
 def reference_peak_total_power_W(ev: Evaluation, run) -> float:
     """The peak total power of inverse dynamics along the reference (perfect tracking), W:
     the closed-loop figure's model-based counterpart."""
@@ -138,7 +144,7 @@ def reference_peak_total_power_W(ev: Evaluation, run) -> float:
     return float(np.maximum(p, 0.0).sum(1).max())
 
 
-@run_metric("reference_energy_per_cycle_J")
+@run_metric("reference_energy_per_cycle_J", unit="J")
 def reference_energy_per_cycle_J(ev: Evaluation, run) -> float:
     """Positive work per cycle of inverse dynamics along the reference (J)."""
     b = actuation_matrix(ev.design.elbow_actuation)

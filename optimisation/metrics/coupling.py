@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from design.arm import JOINT_NAMES
 from models import closed_form
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
-from optimisation.metrics.registry import add_run_metric, design_metric, run_metric
-
-JOINTS = ("waist", "shoulder", "elbow")
+from optimisation.metrics.registry import add_run_metric, run_metric
 
 
 def workspace_poses(ev: Evaluation) -> np.ndarray:
@@ -50,14 +49,14 @@ def coupling_indices(m: np.ndarray) -> np.ndarray:
     return np.stack([np.abs(m[:, i, j]) / (d[:, i] * d[:, j]) for i, j in pairs], -1)
 
 
-@run_metric("coupling_index_max")
+@run_metric("coupling_index_max", unit="")
 def coupling_index_max(ev: Evaluation, run) -> float:
     """max over the workspace and the joint pairs of |M_ij| / sqrt(M_ii M_jj), actuated
     coordinates (dimensionless; 0: no inertial coupling, 1: rigidly coupled)."""
     return float(coupling_indices(actuated_inertias(ev, run.payload_kg)).max())
 
 
-@run_metric("coupling_index_mean")
+@run_metric("coupling_index_mean", unit="")
 def coupling_index_mean(ev: Evaluation, run) -> float:
     """Mean over the workspace of the largest pairwise |M_ij| / sqrt(M_ii M_jj) (dimensionless)."""
     return float(coupling_indices(actuated_inertias(ev, run.payload_kg)).max(axis=1).mean())
@@ -75,22 +74,24 @@ def decoupling_residual(ev: Evaluation, run, joint: int) -> float:
     return float((m[:, joint, joint] * np.linalg.inv(m)[:, joint, joint] - 1.0).max())
 
 
-for _j, _name in enumerate(JOINTS):
+for _j, _name in enumerate(JOINT_NAMES):
     add_run_metric(
         f"inertia_variation_{_name}",
         lambda ev, run, j=_j: inertia_variation(ev, run, j),
         f"(max - min) / mean over the workspace of the {_name} diagonal term of the actuated "
         "inertia M_y (dimensionless; 0: constant, as eqs. 14-15 with c3 = 0).",
+        unit="",
     )
     add_run_metric(
         f"decoupling_residual_{_name}",
         lambda ev, run, j=_j: decoupling_residual(ev, run, j),
         f"max over the workspace of M_ii (M^-1)_ii - 1 for the {_name} actuated coordinate "
         "(dimensionless; exactly 0 when it is inertially decoupled from the others).",
+        unit="",
     )
 
 
-@run_metric("velocity_coupling_ratio")
+@run_metric("velocity_coupling_ratio", unit="")
 def velocity_coupling_ratio(ev: Evaluation, run) -> float | None:
     """RMS over the task of |C(q, v) v| over the RMS of |M(q) vdot|, along the logged
     closed-loop motion, joint coordinates (dimensionless): the weight of the Coriolis and
@@ -105,9 +106,3 @@ def velocity_coupling_ratio(ev: Evaluation, run) -> float | None:
     rms_cv = np.sqrt(np.mean(np.sum(np.square(cv), 1)))
     rms_ma = np.sqrt(np.mean(np.sum(np.square(ma), 1)))
     return float(rms_cv / max(rms_ma, 1e-300))
-
-
-@design_metric("cycle_time_s")
-def cycle_time_s(ev: Evaluation) -> float | None:
-    """Duration of the planned task cycle, moves and dwells (s)."""
-    return None if ev.trajectory is None else ev.trajectory.duration_s

@@ -33,25 +33,25 @@ def closed_loop(run: SimulationResult) -> bool:
     return run.fidelity == "closed_loop"
 
 
-@run_metric("tool_error_max_mm")
+@run_metric("tool_error_max_mm", unit="mm")
 def tool_error_max_mm(ev: Evaluation, run) -> float | None:
     """max over the task of |p_tool - p_tool,ref| (mm; closed-loop runs)."""
     return float(run.tool_error_m.max() * 1e3) if closed_loop(run) else None
 
 
-@run_metric("tool_error_rms_mm")
+@run_metric("tool_error_rms_mm", unit="mm")
 def tool_error_rms_mm(ev: Evaluation, run) -> float | None:
     """RMS over the task of |p_tool - p_tool,ref| (mm; closed-loop runs)."""
-    return float(np.sqrt(np.mean(run.tool_error_m ** 2)) * 1e3) if closed_loop(run) else None
+    return float(np.sqrt(np.mean(run.tool_error_m**2)) * 1e3) if closed_loop(run) else None
 
 
-@run_metric("settled_error_max_mm")
+@run_metric("settled_error_max_mm", unit="mm")
 def settled_error_max_mm(ev: Evaluation, run) -> float | None:
     """max over the set-points of the tool error at the end of the dwell (mm; closed-loop)."""
     return float(settled_errors_m(ev, run).max() * 1e3) if closed_loop(run) else None
 
 
-@run_metric("settled_error_static_mm")
+@run_metric("settled_error_static_mm", unit="mm")
 def settled_error_static_mm(ev: Evaluation, run) -> float | None:
     """max over the set-points of the tool error at the servo's static rest pose carrying
     the payload its model does not know: u_law(q) = B^-1 G_true(q) solved for q (mm).

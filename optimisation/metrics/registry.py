@@ -1,8 +1,11 @@
 """The metric registry: studies and the CLI name metrics by these keys.
 
-A metric is a documented pure function of an Evaluation.  Names carry their
-unit (``peak_total_power_W``).  Per-payload metrics are written for one run
-and reported for the design as the worst case over the payload cases.
+A metric is a documented pure function of an Evaluation.  It carries its SI unit as
+a field (``"W"``, ``"N m"``, ``""`` when dimensionless), and its name ends in that unit
+(``peak_total_power_W``; a test holds the two together).  Its family is the module that
+registers it (coupling, error, actuator, structure, design, controller, task).
+Per-payload metrics are written for one run and reported for the design as the worst
+case over the payload cases.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ class Metric:
 
     name: str
     description: str
+    unit: str  # SI unit as printed ("N m", "W", "mm"); "" when dimensionless
+    family: str  # the metrics module that registers it
     fn: Callable[[Evaluation], float | None]
     run_fn: Callable[[Evaluation, SimulationResult], float] | None = None
     worst: str = "max"
@@ -34,19 +39,24 @@ def _doc(fn) -> str:
     return (fn.__doc__ or "").strip()
 
 
-def design_metric(name: str):
-    """Register ``fn(evaluation) -> float | None`` as metric ``name``."""
+def _family(fn) -> str:
+    """The registering module's name: optimisation.metrics.coupling -> coupling."""
+    return fn.__module__.rsplit(".", 1)[-1].removesuffix("_metrics")
+
+
+def design_metric(name: str, *, unit: str):
+    """Register ``fn(evaluation) -> float | None`` as metric ``name`` in ``unit``."""
 
     def wrap(fn):
-        METRICS[name] = Metric(name, _doc(fn), fn)
+        METRICS[name] = Metric(name, _doc(fn), unit, _family(fn), fn)
         return fn
 
     return wrap
 
 
-def add_run_metric(name: str, fn, description: str, *, worst: str = "max") -> None:
-    """Register ``fn(evaluation, run) -> float`` as per-payload metric ``name``; the design's
-    value is the worst over the finished runs."""
+def add_run_metric(name: str, fn, description: str, *, unit: str, worst: str = "max") -> None:
+    """Register ``fn(evaluation, run) -> float`` as per-payload metric ``name`` in ``unit``;
+    the design's value is the worst over the finished runs."""
     pick = max if worst == "max" else min
 
     def over_runs(ev: Evaluation) -> float | None:
@@ -54,14 +64,14 @@ def add_run_metric(name: str, fn, description: str, *, worst: str = "max") -> No
         values = [v for v in values if v is not None]
         return pick(values) if values else None
 
-    METRICS[name] = Metric(name, description, over_runs, fn, worst)
+    METRICS[name] = Metric(name, description, unit, _family(fn), over_runs, fn, worst)
 
 
-def run_metric(name: str, *, worst: str = "max"):
+def run_metric(name: str, *, unit: str, worst: str = "max"):
     """Decorator form of ``add_run_metric``; the docstring is the description."""
 
     def wrap(fn):
-        add_run_metric(name, fn, _doc(fn), worst=worst)
+        add_run_metric(name, fn, _doc(fn), unit=unit, worst=worst)
         return fn
 
     return wrap

@@ -22,24 +22,24 @@ from __future__ import annotations
 
 import numpy as np
 
+from design.arm import JOINT_NAMES
 from design.mass_properties import tube_second_moment_m4
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import add_run_metric, run_metric
 
-JOINTS = ("waist", "shoulder", "elbow")
-
-
-for _j, _joint in enumerate(JOINTS):
+for _j, _joint in enumerate(JOINT_NAMES):
     add_run_metric(
         f"peak_reaction_force_{_joint}_N",
         lambda ev, run, j=_j: float(np.linalg.norm(run.reaction_force_N[:, j], axis=1).max()),
         f"max over the task of |F| transmitted by the {_joint} joint (N).",
+        unit="N",
     )
     add_run_metric(
         f"peak_reaction_moment_{_joint}_N_m",
         lambda ev, run, j=_j: float(np.linalg.norm(run.reaction_moment_N_m[:, j], axis=1).max()),
         f"max over the task of |M| transmitted by the {_joint} joint, actuation included (N m).",
+        unit="N m",
     )
 
 
@@ -69,11 +69,13 @@ for _link in ("link2", "link3"):
         f"peak_bending_moment_{_link}_N_m",
         lambda ev, run, k=_link: float(root_bending_moment_N_m(run, k).max()),
         f"max over the task of the bending moment at the root of {_link} (N m).",
+        unit="N m",
     )
     add_run_metric(
         f"peak_bending_stress_{_link}_Pa",
         lambda ev, run, k=_link: _stress(ev, run, k),
         f"max over the task of M r_o / I at the root of {_link} (Pa; tube sections only).",
+        unit="Pa",
     )
 
 
@@ -115,7 +117,7 @@ def payload_deflection_m(ev: Evaluation, run: SimulationResult) -> np.ndarray | 
     return np.stack([rz[:, 0] * np.cos(t1), rz[:, 0] * np.sin(t1), rz[:, 1]], -1)
 
 
-@run_metric("payload_deflection_max_mm")
+@run_metric("payload_deflection_max_mm", unit="mm")
 def payload_deflection_max_mm(ev: Evaluation, run) -> float | None:
     """max over the task of the tool-point deflection caused by the payload bending the tube
     links (mm; tube sections only)."""
@@ -123,7 +125,7 @@ def payload_deflection_max_mm(ev: Evaluation, run) -> float | None:
     return None if d is None else float(np.linalg.norm(d, axis=1).max() * 1e3)
 
 
-@run_metric("total_error_max_mm")
+@run_metric("total_error_max_mm", unit="mm")
 def total_error_max_mm(ev: Evaluation, run) -> float | None:
     """max over the task of |p_tool - p_ref + deflection|: the servo error and the
     payload's structural deflection together (mm; servo error alone without tube sections)."""

@@ -1,0 +1,32 @@
+"""Metrics of the controller's model of the design: what its gravity database costs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from optimisation.evaluation import Evaluation
+from optimisation.metrics.registry import design_metric
+
+
+@design_metric("gravity_table_error_max_N_m", unit="N m")
+def gravity_table_error(ev: Evaluation) -> float | None:
+    """max |interpolated - exact| static torque (T2s or T3s) of the controller's gravity
+    database at the centres of its cells and of their edges (where bilinear interpolation
+    errs most), against the closed-form static torques of the same model (N m): what the
+    table's resolution costs."""
+    from design.mass_properties import paper_parameters
+    from models import paper
+    from models.controllers import model_payload_kg
+
+    if ev.trajectory is None or ev.settings.controller == "computed_torque":
+        return None
+    model = ev.controller_model
+    p = paper_parameters(
+        model.design, payload_kg=model_payload_kg(ev.design, ev.settings.controller_settings)
+    )
+    db = model.gravity
+    g2 = np.concatenate([db.theta2_rad, 0.5 * (db.theta2_rad[1:] + db.theta2_rad[:-1])])
+    g3 = np.concatenate([db.theta3_rad, 0.5 * (db.theta3_rad[1:] + db.theta3_rad[:-1])])
+    a, b = np.meshgrid(g2, g3, indexing="ij")
+    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+    return float(np.abs(db(q) - paper.static_torque(p, q))[:, 1:].max())
