@@ -91,7 +91,11 @@ class _Loader:
                     return None
                 self.fail(path, "must not be null")
                 return None
-            return self.load(args[0], value, path) if len(args) == 1 else self._union(args, value, path)
+            return (
+                self.load(args[0], value, path)
+                if len(args) == 1
+                else self._union(args, value, path)
+            )
         if origin is Literal:
             choices = get_args(tp)
             if value not in choices:

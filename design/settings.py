@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-
 #: What an evaluation runs: the closed loop, or perfect tracking of the reference.
 Fidelity = Literal["closed_loop", "perfect_tracking"]
 #: Fidelity names of earlier versions, and what they are called now.

@@ -1,4 +1,4 @@
-"""Claim 7 (report, sections 1-2 and Figure 1): a limited-sequence robot's independent joint
+"""Claim 7 (paper, sections 1-2 and Figure 1): a limited-sequence robot's independent joint
 servos move point to point "uncoordinated in the sense that the trajectory between
 set-point is not controlled.  Further, as the individual servo gains are adjusted, the
 path described in space changes"; coordinated motion follows a controlled, predictable
@@ -9,7 +9,7 @@ Method.  One move of the machining cell (``move``: two set-points of the preset'
 dwelling ``settle_s`` at the second) is planned with the ``uncoordinated`` schedule (each
 joint its own fastest profile from the same start) and the ``simultaneous`` one (all
 joints start and arrive together: coordinated in time), and run in closed loop with the
-report's independent PD servos plus gravity table (pd_gravity_table, ``payload_kg``) at
+paper's independent PD servos plus gravity table (pd_gravity_table, ``payload_kg``) at
 each uniform servo natural frequency in ``gains_rad_per_s``.  For every tool path: its
 distance from the Cartesian straight line between the set-points (max, and RMS over the
 path's arc length, mm), its Hausdorff distance from the schedule's own reference path
@@ -26,25 +26,30 @@ moves the uncoordinated reference path, compared with the nominal reference path
 waist-only move (shoulder and elbow told to stay) at the same gains shows where the gain
 dependence comes from: any arm-joint error there is the coupling torques' work.
 
-Parameters: move ([from, to] set-point names), settle_s, payload_kg, profile,
-gains_rad_per_s, mixed_gains_rad_per_s, comparison_controller, waist_limit_scales,
-arc_points (arc-length resampling for the RMS).
+Structure.  ``compute`` runs one arm at a time (``arm_run``): the move's geometry
+(``arm_move``), then each schedule (``schedule_run``: the gain sweep, the unequal gains,
+the waist's speed setting), then the waist-only move; the path geometry (distances from a
+line, Hausdorff distances) is in small pure helpers at the top.  ``figures`` draws one
+figure per helper (tool paths per arm, deviation against gain, path sensitivity) and
+``verdict`` reads the numbers alone.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
+from design.arm import JOINT_NAMES
 from design.settings import ControllerSettings
 from design.task import Task
 from models.controllers import build_controller_model
 from models.kinematics import tool_position
-from models.simulation import simulate
-from models.trajectory import plan, setpoint_joints
-from optimisation.analyses import Findings, analysis
+from models.simulation import SimulationResult, simulate
+from models.trajectory import Profile, plan, setpoint_joints
+from optimisation.analyses import AnalysisDef, register
 from optimisation.reporting.figures import save_figure
 
 SCHEDULES = ("uncoordinated", "simultaneous")
@@ -52,6 +57,10 @@ STYLE = {"uncoordinated": "-", "simultaneous": "--"}
 MIXED_COLOURS = ("tab:orange", "tab:pink", "tab:brown")
 DENSE_SPACING_M = 5e-4  # Hausdorff distances are exact to a quarter of a millimetre
 ARM_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple")
+SERVO = "pd_gravity_table"  # the paper's independent joint servos
+
+
+# --- Path geometry (pure) ---------------------------------------------------------------
 
 
 def point_to_polyline_m(points: np.ndarray, line: np.ndarray) -> np.ndarray:
@@ -124,13 +133,15 @@ def waist_scaled(design, k: float):
 
 
 def reference_path(design, trajectory, period_s: float = 0.002) -> np.ndarray:
+    """The planned tool path (n, 3), m: the trajectory sampled every ``period_s`` s."""
     t = np.arange(0.0, trajectory.duration_s + period_s, period_s)
     return tool_position(design, trajectory.sample(t)[0])
 
 
 def per_joint_gains(design, trajectory, w: tuple[float, float, float], zeta: float = 1.0):
-    """ControllerSettings with natural frequency w_i on drive i, tuned as the controllers
-    tune a uniform one: Kp = M_y,ii w_i^2, Kd = 2 z w_i M_y,ii on the nominal inertia."""
+    """ControllerSettings with natural frequency w_i (rad/s) on drive i, tuned as the
+    controllers tune a uniform one: Kp = M_y,ii w_i^2 (N m/rad), Kd = 2 z w_i M_y,ii
+    (N m s/rad) on the nominal inertia M_y (kg m^2)."""
     m_y = build_controller_model(
         design, ControllerSettings(), q_nominal=trajectory.q_start
     ).nominal_inertia_kg_m2
@@ -141,303 +152,429 @@ def per_joint_gains(design, trajectory, w: tuple[float, float, float], zeta: flo
     )
 
 
-@analysis("coordinated_motion")
-def coordinated_motion(a, *, quick: bool = False) -> Findings:
-    """See the module docstring for the parameters."""
-    par = a.parameters(quick=quick)
-    names = list(par.get("move", ["chuck", "measuring_station"]))
-    settle = par.get("settle_s", None)
-    payload = float(par.get("payload_kg", 0.0))
-    profile = str(par.get("profile", "trapezoid"))
-    gains = [float(g) for g in par.get("gains_rad_per_s", [3.0, 6.0, 15.0])]
-    mixed = [tuple(float(x) for x in g) for g in par.get("mixed_gains_rad_per_s", [])]
-    other = str(par.get("comparison_controller", "computed_torque"))
-    waist_scales = [float(k) for k in par.get("waist_limit_scales", [0.5, 2.0])]
-    n_arc = int(par.get("arc_points", 400))
+def uniform_gain(g: float) -> ControllerSettings:
+    """The controllers' own tuning at servo natural frequency ``g`` (rad/s)."""
+    return ControllerSettings(natural_frequency_rad_per_s=g)
 
-    import matplotlib
 
-    matplotlib.use("Agg")
+# --- Parameters and result --------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class Parameters:
+    """``move``: [from, to] set-point names of the preset's task; ``settle_s``: dwell at
+    the end of the move (s; None: the task's own); ``payload_kg``; ``profile``;
+    ``gains_rad_per_s``: uniform servo natural frequencies; ``mixed_gains_rad_per_s``:
+    waist/shoulder/elbow natural frequencies of the unequal-gain runs;
+    ``comparison_controller``: the model-based controller run at the same gains;
+    ``waist_limit_scales``: k of the waist's speed x k, acceleration x k^2 (plan only);
+    ``arc_points``: arc-length resampling for the RMS distance."""
+
+    move: tuple[str, str] = ("chuck", "measuring_station")
+    settle_s: float | None = None
+    payload_kg: float = 0.0
+    profile: Profile = "trapezoid"
+    gains_rad_per_s: tuple[float, ...] = (3.0, 6.0, 15.0)
+    mixed_gains_rad_per_s: tuple[tuple[float, float, float], ...] = ()
+    comparison_controller: str = "computed_torque"
+    waist_limit_scales: tuple[float, ...] = (0.5, 2.0)
+    arc_points: int = 400
+
+
+@dataclass(frozen=True)
+class Move:
+    """One arm's move: the design, the two-set-point task, the set-points' joint angles
+    (rad) and tool positions (m), and the tool path of straight-line joint interpolation
+    ((801, 3), m)."""
+
+    label: str
+    design: object
+    task: Task
+    q0_rad: np.ndarray
+    q1_rad: np.ndarray
+    p0_m: np.ndarray
+    p1_m: np.ndarray
+    joint_line_m: np.ndarray
+
+    def side_view(self, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(horizontal distance along the chord p0-p1, height z) of each point, m: the
+        side view looks at the chord's vertical plane."""
+        chord = self.p1_m - self.p0_m
+        u_h = np.array([chord[0], chord[1], 0.0]) / np.hypot(chord[0], chord[1])
+        return (path - self.p0_m) @ u_h, path[:, 2]
+
+
+@dataclass(frozen=True)
+class ScheduleRun:
+    """One arm, one schedule: the planned tool path and the closed-loop ones ((n, 3), m;
+    one per uniform gain under PD + gravity table, one per unequal-gain set), and per
+    uniform gain the distances plotted against it (mm): max and RMS from the straight
+    line, and Hausdorff from the planned path under PD and the comparison controller."""
+
+    schedule: str
+    reference_m: np.ndarray
+    pd_paths_m: tuple[np.ndarray, ...]
+    mixed_paths_m: tuple[np.ndarray, ...]
+    line_max_mm: tuple[float, ...]
+    line_rms_mm: tuple[float, ...]
+    from_reference_mm: tuple[float, ...]
+    comparison_from_reference_mm: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ArmRun:
+    """One arm: its move and a run per schedule (SCHEDULES order)."""
+
+    move: Move
+    schedules: tuple[ScheduleRun, ...]
+
+
+@dataclass(frozen=True)
+class Result:
+    parameters: Parameters
+    arms: tuple[ArmRun, ...]
+    numbers: dict = field(default_factory=dict)
+
+    @property
+    def labels(self) -> list[str]:
+        return [arm.move.label for arm in self.arms]
+
+
+# --- Computation ------------------------------------------------------------------------
+
+
+def closed_loop(move: Move, trajectory, controller: str, p: Parameters, settings, what: str):
+    """One closed-loop run of ``trajectory`` on the move's arm -> SimulationResult;
+    RuntimeError naming ``what`` if it fails."""
+    r: SimulationResult = simulate(
+        design=move.design,
+        trajectory=trajectory,
+        controller=controller,
+        payload_kg=p.payload_kg,
+        controller_settings=settings,
+    )
+    if r.failed:
+        raise RuntimeError(f"{what}: {r.reason}")
+    return r
+
+
+def arm_move(label: str, design, full_task: Task, p: Parameters) -> Move:
+    """The move of ``p.move`` on one arm, with its set-points and joint-interpolated path."""
+    task = move_task(full_task, p.move, p.settle_s)
+    q0, q1 = setpoint_joints(design, task)
+    p0, p1 = tool_position(design, q0), tool_position(design, q1)
+    joint_line = tool_position(design, q0 + np.linspace(0, 1, 801)[:, None] * (q1 - q0))
+    return Move(label, design, task, q0, q1, p0, p1, joint_line)
+
+
+def gain_sweep(move: Move, tr, ref: np.ndarray, schedule: str, p: Parameters, numbers: dict):
+    """The planned move ``tr`` in closed loop at each uniform gain, under PD + gravity
+    table and the comparison controller: ({gain: PD tool path}, {gain: comparison tool
+    path}, per-gain curves (line max, line RMS, PD from plan, comparison from plan; mm)).
+    Adds the per-gain numbers."""
+    other, pre = p.comparison_controller, f"{move.label}_{schedule}"
+    paths, ct_paths = {}, {}
+    curves: tuple[list, list, list, list] = ([], [], [], [])
+    for g in p.gains_rad_per_s:
+        for ctrl, store in ((SERVO, paths), (other, ct_paths)):
+            what = f"{move.label} {schedule} {ctrl} {g:g} rad/s"
+            store[g] = closed_loop(move, tr, ctrl, p, uniform_gain(g), what).tool_position_m
+        path = paths[g]
+        m, s = line_deviation_mm(path, move.p0_m, move.p1_m, p.arc_points)
+        h = 1e3 * hausdorff_m(path, ref)
+        hc = 1e3 * hausdorff_m(ct_paths[g], ref)
+        key = f"{pre}_w{g:g}"
+        numbers[f"{key}_line_deviation_max_mm"] = m
+        numbers[f"{key}_line_deviation_rms_mm"] = s
+        numbers[f"{key}_from_reference_mm"] = h
+        numbers[f"{key}_{other}_from_reference_mm"] = hc
+        numbers[f"{key}_from_joint_interpolation_mm"] = 1e3 * hausdorff_m(path, move.joint_line_m)
+        for curve, x in zip(curves, (m, s, h, hc), strict=True):
+            curve.append(x)
+    return paths, ct_paths, curves
+
+
+def mixed_gain_paths(
+    move: Move, tr, top_path: np.ndarray, schedule: str, p: Parameters, numbers: dict
+) -> list[np.ndarray]:
+    """Unequal gains per joint (Figure 1's X/Y case) under PD + gravity table: each set's
+    tool path (m), compared with ``top_path`` (the highest uniform gain's).  Adds the
+    numbers, ending with the largest change (mm)."""
+    pre = f"{move.label}_{schedule}"
+    change, out = [], []
+    for i, w in enumerate(p.mixed_gains_rad_per_s):
+        settings = per_joint_gains(move.design, tr, w)
+        what = f"{move.label} {schedule} gains {w}"
+        path = closed_loop(move, tr, SERVO, p, settings, what).tool_position_m
+        h = 1e3 * hausdorff_m(path, top_path)
+        change.append(h)
+        key = f"{pre}_mixed{i}"
+        numbers[f"{key}_gains_rad_per_s"] = list(w)
+        numbers[f"{key}_from_uniform_{max(p.gains_rad_per_s):g}_mm"] = h
+        numbers[f"{key}_line_deviation_max_mm"] = line_deviation_mm(
+            path, move.p0_m, move.p1_m, p.arc_points
+        )[0]
+        out.append(path)
+    numbers[f"{pre}_mixed_gains_path_change_mm"] = max(change, default=0.0)
+    return out
+
+
+def waist_setting_change_mm(move: Move, schedule: str, ref: np.ndarray, p: Parameters) -> float:
+    """The operator's speed setting of one joint moves the planned path itself: the largest
+    Hausdorff distance (mm) of the plan with the waist k times as fast from ``ref``."""
+    setting = [
+        1e3
+        * hausdorff_m(
+            reference_path(
+                move.design,
+                plan(waist_scaled(move.design, k), move.task, schedule=schedule, profile=p.profile),
+            ),
+            ref,
+        )
+        for k in p.waist_limit_scales
+    ]
+    return max(setting, default=0.0)
+
+
+def schedule_run(move: Move, schedule: str, p: Parameters, numbers: dict) -> ScheduleRun:
+    """One arm, one schedule: the plan against the straight line and joint interpolation,
+    the gain sweep, the unequal gains and the waist's speed setting; numbers added."""
+    tr = plan(move.design, move.task, schedule=schedule, profile=p.profile)
+    ref = reference_path(move.design, tr)
+    pre = f"{move.label}_{schedule}"
+    numbers[f"{pre}_move_time_s"] = tr.stops[0].t_arrive_s
+    rmax, rrms = line_deviation_mm(ref, move.p0_m, move.p1_m, p.arc_points)
+    numbers[f"{pre}_reference_line_deviation_max_mm"] = rmax
+    numbers[f"{pre}_reference_line_deviation_rms_mm"] = rrms
+    numbers[f"{pre}_reference_from_joint_interpolation_mm"] = 1e3 * hausdorff_m(
+        ref, move.joint_line_m
+    )
+    paths, ct_paths, curves = gain_sweep(move, tr, ref, schedule, p, numbers)
+    numbers[f"{pre}_path_change_with_gain_mm"] = path_change_mm(paths)
+    numbers[f"{pre}_{p.comparison_controller}_path_change_with_gain_mm"] = path_change_mm(ct_paths)
+    top = paths[max(p.gains_rad_per_s)]
+    mixed = mixed_gain_paths(move, tr, top, schedule, p, numbers)
+    numbers[f"{pre}_waist_setting_path_change_mm"] = waist_setting_change_mm(move, schedule, ref, p)
+    return ScheduleRun(
+        schedule,
+        ref,
+        tuple(paths[g] for g in p.gains_rad_per_s),
+        tuple(mixed),
+        *(tuple(c) for c in curves),
+    )
+
+
+def waist_only_task(move: Move) -> Task:
+    """The move of the waist alone: shoulder and elbow told to stay at their start."""
+    q0, q1 = move.q0_rad, move.q1_rad
+    return Task(
+        name="waist only",
+        setpoints=(
+            replace(move.task.setpoints[0], position_m=None, joints_rad=tuple(map(float, q0))),
+            replace(
+                move.task.setpoints[1],
+                position_m=None,
+                joints_rad=(float(q1[0]), float(q0[1]), float(q0[2])),
+            ),
+        ),
+        cyclic=False,
+    )
+
+
+def waist_only_numbers(move: Move, p: Parameters, numbers: dict) -> None:
+    """Where the gain dependence comes from: the waist alone moves, so any arm-joint error
+    (rad) is the coupling torques' work; its path's change with gain (mm).  Numbers added."""
+    label = move.label
+    tr = plan(move.design, waist_only_task(move), schedule="simultaneous", profile=p.profile)
+    ref = reference_path(move.design, tr)
+    waist_paths = {}
+    for g in p.gains_rad_per_s:
+        what = f"{label} waist-only move {g:g} rad/s"
+        r = closed_loop(move, tr, SERVO, p, uniform_gain(g), what)
+        waist_paths[g] = r.tool_position_m
+        arm_error = np.abs(r.q_ref_rad - r.q_rad)[:, 1:].max()
+        numbers[f"{label}_waist_only_w{g:g}_arm_joint_error_max_rad"] = float(arm_error)
+        numbers[f"{label}_waist_only_w{g:g}_from_reference_mm"] = 1e3 * hausdorff_m(
+            r.tool_position_m, ref
+        )
+    numbers[f"{label}_waist_only_path_change_with_gain_mm"] = path_change_mm(waist_paths)
+
+
+def arm_run(label: str, design, full_task: Task, p: Parameters, numbers: dict) -> ArmRun:
+    """One arm: the move's length and joint interpolation, both schedules, the waist-only
+    move; numbers added in that order."""
+    move = arm_move(label, design, full_task, p)
+    numbers[f"{label}_move_length_mm"] = 1e3 * float(np.linalg.norm(move.p1_m - move.p0_m))
+    dev = line_deviation_mm(move.joint_line_m, move.p0_m, move.p1_m, p.arc_points)
+    numbers[f"{label}_joint_interpolation_line_deviation_max_mm"] = dev[0]
+    schedules = tuple(schedule_run(move, s, p, numbers) for s in SCHEDULES)
+    waist_only_numbers(move, p, numbers)
+    return ArmRun(move, schedules)
+
+
+def compute(a, p: Parameters) -> Result:
+    """Every arm's runs and the headline numbers."""
+    numbers: dict = {}
+    arms = tuple(arm_run(label, design, task, p, numbers) for label, design, task in a.arms)
+    return Result(parameters=p, arms=arms, numbers=numbers)
+
+
+# --- Figures ----------------------------------------------------------------------------
+
+
+def controller_name(controller: str) -> str:
+    """The controller's name as text ("computed_torque" -> "computed torque")."""
+    return controller.replace("_", " ")
+
+
+def draw_schedule_paths(top, sv, move: Move, s: ScheduleRun, p: Parameters, gain_colours):
+    """One schedule's tool paths on its top view (x, y) and side view axes."""
+    ref = s.reference_m
+    for ax, (x, y) in ((top, (ref[:, 0], ref[:, 1])), (sv, move.side_view(ref))):
+        ax.plot(x, y, "k--", lw=1.3, label="reference (planned)")
+    top.plot(*move.joint_line_m[:, :2].T, ":", color="0.45", lw=1.3, label="joint interpolation")
+    sv.plot(*move.side_view(move.joint_line_m), ":", color="0.45", lw=1.3)
+    line = np.stack([move.p0_m, move.p1_m])
+    top.plot(*line[:, :2].T, "r-", lw=2.0, alpha=0.6, label="Cartesian straight line")
+    sv.plot(*move.side_view(line), "r-", lw=2.0, alpha=0.6)
+    for g, c, path in zip(p.gains_rad_per_s, gain_colours, s.pd_paths_m, strict=True):
+        top.plot(*path[:, :2].T, color=c, lw=1.2, label=f"closed loop, {g:g} rad/s")
+        sv.plot(*move.side_view(path), color=c, lw=1.2)
+    joints = "/".join(JOINT_NAMES)
+    for i, (w, path) in enumerate(zip(p.mixed_gains_rad_per_s, s.mixed_paths_m, strict=True)):
+        wl = "/".join(f"{x:g}" for x in w)
+        mc = MIXED_COLOURS[i % len(MIXED_COLOURS)]
+        top.plot(*path[:, :2].T, "-.", color=mc, lw=1.1, label=f"closed loop, {joints} {wl} rad/s")
+        sv.plot(*move.side_view(path), "-.", color=mc, lw=1.1)
+    top.plot(*line[:, :2].T, "ks", ms=6)
+    sv.plot(*move.side_view(line), "ks", ms=6)
+    title = f"{move.label}, {s.schedule}"
+    top.set(xlabel="x [m]", ylabel="y [m]", aspect="equal", title=f"{title}: top view")
+    sv.set(
+        xlabel="horizontal distance along the straight line [m]",
+        ylabel="height z [m]",
+        title=f"{title}: side view",
+    )
+
+
+def tool_paths_figure(arm: ArmRun, p: Parameters):
+    """tool_paths_LABEL.png: top and side view of every tool path, one row per schedule."""
     from matplotlib import colormaps
     from matplotlib.figure import Figure
 
-    gain_colours = colormaps["viridis"](np.linspace(0.0, 0.85, len(gains)))
-    numbers: dict = {}
-    figures = []
-    fig_d = Figure(figsize=(15, 4.6))
-    ax_d = fig_d.subplots(1, 3)
-    fig_c = Figure(figsize=(12, 4.4))
-    ax_c = fig_c.subplots(1, len(a.arms), squeeze=False)[0]
+    gain_colours = colormaps["viridis"](np.linspace(0.0, 0.85, len(p.gains_rad_per_s)))
+    fig = Figure(figsize=(13, 10))
+    axes = fig.subplots(2, 2, width_ratios=(1, 1.6))
+    for row, s in enumerate(arm.schedules):
+        draw_schedule_paths(axes[row, 0], axes[row, 1], arm.move, s, p, gain_colours)
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=8)
+    fig.suptitle(
+        f"{arm.move.label}: tool paths {p.move[0]} -> {p.move[1]} (PD + gravity table, "
+        f"{p.payload_kg:g} kg payload); squares: the set-points"
+    )
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig
 
-    for arm_i, (label, design, full_task) in enumerate(a.arms):
-        task = move_task(full_task, names, settle)
-        q0, q1 = setpoint_joints(design, task)
-        p0, p1 = tool_position(design, q0), tool_position(design, q1)
-        numbers[f"{label}_move_length_mm"] = 1e3 * float(np.linalg.norm(p1 - p0))
-        joint_line = tool_position(design, q0 + np.linspace(0, 1, 801)[:, None] * (q1 - q0))
-        dev = line_deviation_mm(joint_line, p0, p1, n_arc)
-        numbers[f"{label}_joint_interpolation_line_deviation_max_mm"] = dev[0]
-        # Horizontal unit vector of the chord: the side view looks at its vertical plane.
-        chord = p1 - p0
-        u_h = np.array([chord[0], chord[1], 0.0]) / np.hypot(chord[0], chord[1])
 
-        def side(path, p0=p0, u_h=u_h):
-            return (path - p0) @ u_h, path[:, 2]
-
-        fig = Figure(figsize=(13, 10))
-        axes = fig.subplots(2, 2, width_ratios=(1, 1.6))
+def plot_deviation_curves(ax_d, r: Result) -> None:
+    """Each arm's and schedule's distances against gain on the three axes."""
+    gains, other = r.parameters.gains_rad_per_s, controller_name(r.parameters.comparison_controller)
+    for arm_i, arm in enumerate(r.arms):
         colour = ARM_COLOURS[arm_i % len(ARM_COLOURS)]
-        for row, schedule in enumerate(SCHEDULES):
-            tr = plan(design, task, schedule=schedule, profile=profile)
-            ref = reference_path(design, tr)
-            pre = f"{label}_{schedule}"
-            numbers[f"{pre}_move_time_s"] = tr.stops[0].t_arrive_s
-            rmax, rrms = line_deviation_mm(ref, p0, p1, n_arc)
-            numbers[f"{pre}_reference_line_deviation_max_mm"] = rmax
-            numbers[f"{pre}_reference_line_deviation_rms_mm"] = rrms
-            numbers[f"{pre}_reference_from_joint_interpolation_mm"] = 1e3 * hausdorff_m(
-                ref, joint_line
-            )
-            top, sv = axes[row, 0], axes[row, 1]
-            for ax, (x, y) in ((top, (ref[:, 0], ref[:, 1])), (sv, side(ref))):
-                ax.plot(x, y, "k--", lw=1.3, label="reference (planned)")
-            top.plot(*joint_line[:, :2].T, ":", color="0.45", lw=1.3, label="joint interpolation")
-            sv.plot(*side(joint_line), ":", color="0.45", lw=1.3)
-            line = np.stack([p0, p1])
-            top.plot(*line[:, :2].T, "r-", lw=2.0, alpha=0.6, label="Cartesian straight line")
-            sv.plot(*side(line), "r-", lw=2.0, alpha=0.6)
-
-            paths, ct_paths = {}, {}
-            max_dev, rms_dev, to_ref, ct_to_ref = [], [], [], []
-            for g, c in zip(gains, gain_colours, strict=True):
-                for ctrl, store in (("pd_gravity_table", paths), (other, ct_paths)):
-                    r = simulate(
-                        design=design,
-                        trajectory=tr,
-                        controller=ctrl,
-                        payload_kg=payload,
-                        controller_settings=ControllerSettings(natural_frequency_rad_per_s=g),
-                    )
-                    if r.failed:
-                        raise RuntimeError(f"{label} {schedule} {ctrl} {g:g} rad/s: {r.reason}")
-                    store[g] = r.tool_position_m
-                path = paths[g]
-                m, s = line_deviation_mm(path, p0, p1, n_arc)
-                h = 1e3 * hausdorff_m(path, ref)
-                hc = 1e3 * hausdorff_m(ct_paths[g], ref)
-                key = f"{pre}_w{g:g}"
-                numbers[f"{key}_line_deviation_max_mm"] = m
-                numbers[f"{key}_line_deviation_rms_mm"] = s
-                numbers[f"{key}_from_reference_mm"] = h
-                numbers[f"{key}_{other}_from_reference_mm"] = hc
-                numbers[f"{key}_from_joint_interpolation_mm"] = 1e3 * hausdorff_m(path, joint_line)
-                max_dev.append(m)
-                rms_dev.append(s)
-                to_ref.append(h)
-                ct_to_ref.append(hc)
-                lbl = f"closed loop, {g:g} rad/s"
-                top.plot(*path[:, :2].T, color=c, lw=1.2, label=lbl)
-                sv.plot(*side(path), color=c, lw=1.2)
-
-            numbers[f"{pre}_path_change_with_gain_mm"] = path_change_mm(paths)
-            numbers[f"{pre}_{other}_path_change_with_gain_mm"] = path_change_mm(ct_paths)
-
-            # Unequal gains per joint (Figure 1's X/Y case) against the top uniform gain.
-            mixed_change = []
-            for i, w in enumerate(mixed):
-                r = simulate(
-                    design=design,
-                    trajectory=tr,
-                    controller="pd_gravity_table",
-                    payload_kg=payload,
-                    controller_settings=per_joint_gains(design, tr, w),
-                )
-                if r.failed:
-                    raise RuntimeError(f"{label} {schedule} gains {w}: {r.reason}")
-                path = r.tool_position_m
-                h = 1e3 * hausdorff_m(path, paths[max(gains)])
-                mixed_change.append(h)
-                key = f"{pre}_mixed{i}"
-                numbers[f"{key}_gains_rad_per_s"] = list(w)
-                numbers[f"{key}_from_uniform_{max(gains):g}_mm"] = h
-                numbers[f"{key}_line_deviation_max_mm"] = line_deviation_mm(path, p0, p1, n_arc)[0]
-                wl = "/".join(f"{x:g}" for x in w)
-                mc = MIXED_COLOURS[i % len(MIXED_COLOURS)]
-                top.plot(
-                    *path[:, :2].T,
-                    "-.",
-                    color=mc,
-                    lw=1.1,
-                    label=f"closed loop, waist/shoulder/elbow {wl} rad/s",
-                )
-                sv.plot(*side(path), "-.", color=mc, lw=1.1)
-            numbers[f"{pre}_mixed_gains_path_change_mm"] = max(mixed_change, default=0.0)
-
-            # The operator's speed setting of one joint moves the planned path itself.
-            setting = [
-                1e3
-                * hausdorff_m(
-                    reference_path(
-                        design,
-                        plan(waist_scaled(design, k), task, schedule=schedule, profile=profile),
-                    ),
-                    ref,
-                )
-                for k in waist_scales
-            ]
-            numbers[f"{pre}_waist_setting_path_change_mm"] = max(setting, default=0.0)
-
-            ax_d[0].plot(
+        for s in arm.schedules:
+            name = f"{arm.move.label}, {s.schedule}"
+            style = dict(color=colour, marker="o")
+            ax_d[0].plot(gains, s.line_max_mm, STYLE[s.schedule], **style, label=name)
+            ax_d[1].plot(gains, s.line_rms_mm, STYLE[s.schedule], **style, label=name)
+            ax_d[2].plot(
                 gains,
-                max_dev,
-                STYLE[schedule],
-                color=colour,
-                marker="o",
-                label=f"{label}, {schedule}",
-            )
-            ax_d[1].plot(
-                gains,
-                rms_dev,
-                STYLE[schedule],
-                color=colour,
-                marker="o",
-                label=f"{label}, {schedule}",
+                s.from_reference_mm,
+                STYLE[s.schedule],
+                **style,
+                label=f"{name}, PD + gravity table",
             )
             ax_d[2].plot(
                 gains,
-                to_ref,
-                STYLE[schedule],
-                color=colour,
-                marker="o",
-                label=f"{label}, {schedule}, PD + gravity table",
-            )
-            ax_d[2].plot(
-                gains,
-                ct_to_ref,
-                STYLE[schedule],
+                s.comparison_from_reference_mm,
+                STYLE[s.schedule],
                 color=colour,
                 marker="x",
                 alpha=0.5,
-                label=f"{label}, {schedule}, {other.replace('_', ' ')}",
+                label=f"{name}, {other}",
             )
 
-            top.plot(*np.stack([p0, p1])[:, :2].T, "ks", ms=6)
-            sv.plot(*side(np.stack([p0, p1])), "ks", ms=6)
-            top.set(
-                xlabel="x [m]",
-                ylabel="y [m]",
-                aspect="equal",
-                title=f"{label}, {schedule}: top view",
-            )
-            sv.set(
-                xlabel="horizontal distance along the straight line [m]",
-                ylabel="height z [m]",
-                title=f"{label}, {schedule}: side view",
-            )
-        fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=8)
-        fig.suptitle(
-            f"{label}: tool paths {names[0]} -> {names[1]} (PD + gravity table, "
-            f"{payload:g} kg payload); squares: the set-points"
-        )
-        fig.tight_layout(rect=(0, 0.07, 1, 1))
-        figures.append(save_figure(fig, a.out_dir / f"tool_paths_{label}.png"))
 
-        # Where the gain dependence comes from: the waist alone moves (shoulder and elbow
-        # told to stay), so any arm-joint error is the coupling torques' work.
-        still = Task(
-            name="waist only",
-            setpoints=(
-                replace(task.setpoints[0], position_m=None, joints_rad=tuple(map(float, q0))),
-                replace(
-                    task.setpoints[1],
-                    position_m=None,
-                    joints_rad=(float(q1[0]), float(q0[1]), float(q0[2])),
-                ),
-            ),
-            cyclic=False,
-        )
-        tr = plan(design, still, schedule="simultaneous", profile=profile)
-        ref = reference_path(design, tr)
-        waist_paths = {}
-        for g in gains:
-            r = simulate(
-                design=design,
-                trajectory=tr,
-                controller="pd_gravity_table",
-                payload_kg=payload,
-                controller_settings=ControllerSettings(natural_frequency_rad_per_s=g),
-            )
-            if r.failed:
-                raise RuntimeError(f"{label} waist-only move {g:g} rad/s: {r.reason}")
-            waist_paths[g] = r.tool_position_m
-            arm_error = np.abs(r.q_ref_rad - r.q_rad)[:, 1:].max()
-            numbers[f"{label}_waist_only_w{g:g}_arm_joint_error_max_rad"] = float(arm_error)
-            numbers[f"{label}_waist_only_w{g:g}_from_reference_mm"] = 1e3 * hausdorff_m(
-                r.tool_position_m, ref
-            )
-        numbers[f"{label}_waist_only_path_change_with_gain_mm"] = path_change_mm(waist_paths)
-
-        # Path sensitivity summary.
-        ax = ax_c[arm_i]
-        kinds = [
-            ("path_change_with_gain_mm", "uniform gain\n(PD)"),
-            (f"{other}_path_change_with_gain_mm", f"uniform gain\n({other.replace('_', ' ')})"),
-            ("mixed_gains_path_change_mm", "unequal gains\n(PD)"),
-            ("waist_setting_path_change_mm", "waist speed\nsetting (plan)"),
-            ("reference_from_joint_interpolation_mm", "plan vs joint\ninterpolation"),
-        ]
-        x = np.arange(len(kinds))
-        for i, schedule in enumerate(SCHEDULES):
-            ax.bar(
-                x + (i - 0.5) * 0.38,
-                [numbers[f"{label}_{schedule}_{k}"] for k, _ in kinds],
-                0.38,
-                label=schedule,
-                color=("tab:red", "tab:green")[i],
-            )
-        ax.set_xticks(x, [t for _, t in kinds], fontsize=7)
-        ax.set(
-            ylabel="Hausdorff distance between paths [mm]",
-            title=f"{label}: how much the path moves",
-        )
-        ax.legend(fontsize=8)
-
-    ax_d[0].set(
-        xlabel="servo natural frequency [rad/s]",
-        ylabel="max distance from straight line [mm]",
-        title="Deviation from the Cartesian line (max)",
-        xscale="log",
-    )
-    ax_d[1].set(
-        xlabel="servo natural frequency [rad/s]",
-        ylabel="RMS distance over arc length [mm]",
-        title="Deviation from the Cartesian line (RMS)",
-        xscale="log",
-    )
-    ax_d[2].set(
-        xlabel="servo natural frequency [rad/s]",
-        ylabel="Hausdorff distance [mm]",
-        title="Closed-loop path vs its planned path",
-        xscale="log",
-    )
+def deviation_figure(r: Result):
+    """deviation_vs_gain.png: distance from the straight line (max, RMS) and from the
+    planned path against the servo natural frequency."""
+    from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
+    p = r.parameters
+    fig = Figure(figsize=(15, 4.6))
+    ax_d = fig.subplots(1, 3)
+    plot_deviation_curves(ax_d, r)
+    x = "servo natural frequency [rad/s]"
+    ax_d[0].set(xlabel=x, ylabel="max distance from straight line [mm]", xscale="log")
+    ax_d[0].set(title="Deviation from the Cartesian line (max)")
+    ax_d[1].set(xlabel=x, ylabel="RMS distance over arc length [mm]", xscale="log")
+    ax_d[1].set(title="Deviation from the Cartesian line (RMS)")
+    ax_d[2].set(xlabel=x, ylabel="Hausdorff distance [mm]", xscale="log")
+    ax_d[2].set(title="Closed-loop path vs its planned path")
     for ax in ax_d:
-        ax.set_xticks(gains, [f"{g:g}" for g in gains])
+        ax.set_xticks(p.gains_rad_per_s, [f"{g:g}" for g in p.gains_rad_per_s])
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_ylim(bottom=0)
     ax_d[0].legend(fontsize=7)
     ax_d[2].legend(fontsize=6)
-    fig_d.text(
+    fig.text(
         0.01,
         0.01,
-        f"Move {names[0]} -> {names[1]}; solid: uncoordinated, dashed: simultaneous.  Right: "
-        "the Hausdorff distance of the closed-loop tool path from the planned one; x: "
-        f"{other.replace('_', ' ')} at the same natural frequency.",
+        f"Move {p.move[0]} -> {p.move[1]}; solid: uncoordinated, dashed: simultaneous.  "
+        "Right: the Hausdorff distance of the closed-loop tool path from the planned one; "
+        f"x: {controller_name(p.comparison_controller)} at the same natural frequency.",
         fontsize=8,
     )
-    fig_d.tight_layout(rect=(0, 0.04, 1, 1))
-    fig_c.text(
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig
+
+
+def draw_sensitivity_bars(ax, label: str, r: Result) -> None:
+    """One arm's bars: how much the path moves under each change, per schedule (mm)."""
+    other = r.parameters.comparison_controller
+    kinds = [
+        ("path_change_with_gain_mm", "uniform gain\n(PD)"),
+        (f"{other}_path_change_with_gain_mm", f"uniform gain\n({controller_name(other)})"),
+        ("mixed_gains_path_change_mm", "unequal gains\n(PD)"),
+        ("waist_setting_path_change_mm", "waist speed\nsetting (plan)"),
+        ("reference_from_joint_interpolation_mm", "plan vs joint\ninterpolation"),
+    ]
+    x = np.arange(len(kinds))
+    for i, schedule in enumerate(SCHEDULES):
+        ax.bar(
+            x + (i - 0.5) * 0.38,
+            [r.numbers[f"{label}_{schedule}_{k}"] for k, _ in kinds],
+            0.38,
+            label=schedule,
+            color=("tab:red", "tab:green")[i],
+        )
+    ax.set_xticks(x, [t for _, t in kinds], fontsize=7)
+    ax.set(
+        ylabel="Hausdorff distance between paths [mm]",
+        title=f"{label}: how much the path moves",
+    )
+    ax.legend(fontsize=8)
+
+
+def sensitivity_figure(r: Result):
+    """path_sensitivity.png: one bar chart per arm."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 4.4))
+    ax_c = fig.subplots(1, len(r.arms), squeeze=False)[0]
+    for ax, label in zip(ax_c, r.labels, strict=True):
+        draw_sensitivity_bars(ax, label, r)
+    fig.text(
         0.01,
         0.01,
         "Hausdorff distances: the largest gap between paths at different uniform gains, "
@@ -445,83 +582,131 @@ def coordinated_motion(a, *, quick: bool = False) -> Findings:
         "between the plan and straight-line joint interpolation.",
         fontsize=8,
     )
-    fig_c.tight_layout(rect=(0, 0.04, 1, 1))
-    figures += [
-        save_figure(fig_d, a.out_dir / "deviation_vs_gain.png"),
-        save_figure(fig_c, a.out_dir / "path_sensitivity.png"),
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    return fig
+
+
+def figures(r: Result, out_dir: Path) -> list[Path]:
+    """tool_paths_LABEL.png per arm, deviation_vs_gain.png, path_sensitivity.png."""
+    paths = [
+        save_figure(
+            tool_paths_figure(arm, r.parameters), out_dir / f"tool_paths_{arm.move.label}.png"
+        )
+        for arm in r.arms
     ]
-    verdict = coordination_verdict(numbers, [lbl for lbl, _, _ in a.arms], gains, other)
-    return Findings(numbers=numbers, figures=[f.name for f in figures], verdict=verdict)
+    paths.append(save_figure(deviation_figure(r), out_dir / "deviation_vs_gain.png"))
+    paths.append(save_figure(sensitivity_figure(r), out_dir / "path_sensitivity.png"))
+    return paths
 
 
-def coordination_verdict(numbers: dict, labels: list[str], gains: list[float], other: str) -> str:
-    """One sentence from the numbers: the planned path (uncontrolled or predictable) and the
-    closed-loop path's dependence on the servo gain decide."""
+# --- Verdict ----------------------------------------------------------------------------
 
-    def per_arm(key: str, fmt: str = "{:.0f}") -> str:
-        return " / ".join(fmt.format(numbers[f"{lbl}_{key}"]) for lbl in labels)
 
-    def every(test) -> bool:
-        return all(test(lambda key, lbl=lbl: numbers[f"{lbl}_{key}"]) for lbl in labels)
+def each_arm(r: Result, key: str, fmt: str = "{:.0f}") -> str:
+    """The number ``key`` of every arm, "a / b"."""
+    return " / ".join(fmt.format(r.numbers[f"{lbl}_{key}"]) for lbl in r.labels)
 
-    g = max(gains)
+
+def every_arm(r: Result, test) -> bool:
+    """Whether ``test(n)`` holds on every arm, ``n(key)`` being that arm's number ``key``."""
+    return all(test(lambda key, lbl=lbl: r.numbers[f"{lbl}_{key}"]) for lbl in r.labels)
+
+
+def verdict_tests(r: Result) -> dict[str, bool]:
+    """The claim's tests on every arm: the uncoordinated plan is uncontrolled (far from
+    joint interpolation, moved by the waist's setting); the time-coordinated path changes
+    with gain about as much; the waist's coupling explains it; the comparison controller
+    removes it; the simultaneous path is near the straight line (< 10 mm)."""
     unc, sim = "uncoordinated", "simultaneous"
-    plan_uncontrolled = every(
-        lambda n: (
-            n(f"{unc}_reference_from_joint_interpolation_mm")
-            > 3.0 * n(f"{sim}_reference_from_joint_interpolation_mm")
-            and n(f"{unc}_waist_setting_path_change_mm")
-            > 3.0 * n(f"{sim}_waist_setting_path_change_mm")
-        )
-    )
-    gain_alike = every(
-        lambda n: n(f"{sim}_path_change_with_gain_mm") > 0.5 * n(f"{unc}_path_change_with_gain_mm")
-    )
-    coupling = every(
-        lambda n: (
-            n("waist_only_path_change_with_gain_mm") > 0.5 * n(f"{sim}_path_change_with_gain_mm")
-        )
-    )
-    model_fixes = every(
-        lambda n: (
-            n(f"{sim}_{other}_path_change_with_gain_mm")
-            < 0.1 * n(f"{sim}_path_change_with_gain_mm")
-        )
-    )
-    straight = every(lambda n: n(f"{sim}_w{g:g}_line_deviation_max_mm") < 10.0)
-    if plan_uncontrolled and not gain_alike:
-        head = "holds"
-    elif plan_uncontrolled:
-        head = "holds partly"
-    else:
-        head = "fails"
-    out = (
-        f"{head} ({' / '.join(labels)}): the uncoordinated plan's tool path leaves the "
-        f"joint-interpolated one by {per_arm(f'{unc}_reference_from_joint_interpolation_mm')} mm "
-        f"(simultaneous {per_arm(f'{sim}_reference_from_joint_interpolation_mm')} mm) and moves "
-        f"{per_arm(f'{unc}_waist_setting_path_change_mm')} mm with the waist's speed setting "
-        f"(simultaneous {per_arm(f'{sim}_waist_setting_path_change_mm')} mm); with independent "
-        "PD servos the closed-loop path changes with the gain "
+    other, g = r.parameters.comparison_controller, max(r.parameters.gains_rad_per_s)
+    return {
+        "plan_uncontrolled": every_arm(
+            r,
+            lambda n: (
+                n(f"{unc}_reference_from_joint_interpolation_mm")
+                > 3.0 * n(f"{sim}_reference_from_joint_interpolation_mm")
+                and n(f"{unc}_waist_setting_path_change_mm")
+                > 3.0 * n(f"{sim}_waist_setting_path_change_mm")
+            ),
+        ),
+        "gain_alike": every_arm(
+            r,
+            lambda n: (
+                n(f"{sim}_path_change_with_gain_mm") > 0.5 * n(f"{unc}_path_change_with_gain_mm")
+            ),
+        ),
+        "coupling": every_arm(
+            r,
+            lambda n: (
+                n("waist_only_path_change_with_gain_mm")
+                > 0.5 * n(f"{sim}_path_change_with_gain_mm")
+            ),
+        ),
+        "comparison_fixes": every_arm(
+            r,
+            lambda n: (
+                n(f"{sim}_{other}_path_change_with_gain_mm")
+                < 0.1 * n(f"{sim}_path_change_with_gain_mm")
+            ),
+        ),
+        "straight": every_arm(r, lambda n: n(f"{sim}_w{g:g}_line_deviation_max_mm") < 10.0),
+    }
+
+
+def plan_and_gain_text(r: Result, gain_alike: bool) -> str:
+    """The verdict's first part: the plans' paths and the PD path's change with gain."""
+    unc, sim = "uncoordinated", "simultaneous"
+    gains = r.parameters.gains_rad_per_s
+    return (
+        f"the uncoordinated plan's tool path leaves the joint-interpolated one by "
+        f"{each_arm(r, f'{unc}_reference_from_joint_interpolation_mm')} mm "
+        f"(simultaneous {each_arm(r, f'{sim}_reference_from_joint_interpolation_mm')} mm) and "
+        f"moves {each_arm(r, f'{unc}_waist_setting_path_change_mm')} mm with the waist's speed "
+        f"setting (simultaneous {each_arm(r, f'{sim}_waist_setting_path_change_mm')} mm); with "
+        "independent PD servos the closed-loop path changes with the gain "
         + ("about as much" if gain_alike else "far less")
         + " under the time-coordinated schedule "
-        f"({per_arm(f'{sim}_path_change_with_gain_mm')} mm between {min(gains):g} and {g:g} "
-        f"rad/s) as under the uncoordinated one ({per_arm(f'{unc}_path_change_with_gain_mm')} mm)"
+        f"({each_arm(r, f'{sim}_path_change_with_gain_mm')} mm between {min(gains):g} and "
+        f"{max(gains):g} rad/s) as under the uncoordinated one "
+        f"({each_arm(r, f'{unc}_path_change_with_gain_mm')} mm)"
     )
-    if coupling:
+
+
+def verdict(r: Result) -> str:
+    """One sentence from the numbers: the planned path (uncontrolled or predictable) and the
+    closed-loop path's dependence on the servo gain decide."""
+    t = verdict_tests(r)
+    other, g = r.parameters.comparison_controller, max(r.parameters.gains_rad_per_s)
+    head = "fails"
+    if t["plan_uncontrolled"]:
+        head = "holds partly" if t["gain_alike"] else "holds"
+    out = f"{head} ({' / '.join(r.labels)}): " + plan_and_gain_text(r, t["gain_alike"])
+    if t["coupling"]:
         out += (
             ", because the waist's coupling torques bend the arm joints (a waist-only move "
-            f"changes {per_arm('waist_only_path_change_with_gain_mm')} mm)"
+            f"changes {each_arm(r, 'waist_only_path_change_with_gain_mm')} mm)"
         )
-    if model_fixes:
+    if t["comparison_fixes"]:
         out += (
-            f", which {other.replace('_', ' ')} removes "
-            f"({per_arm(f'{sim}_{other}_path_change_with_gain_mm', '{:.1f}')} mm)"
+            f", which {controller_name(other)} removes "
+            f"({each_arm(r, f'simultaneous_{other}_path_change_with_gain_mm', '{:.1f}')} mm)"
         )
-    out += (
+    return out + (
         "; "
-        + ("the simultaneous path follows" if straight else "neither schedule comes near")
+        + ("the simultaneous path follows" if t["straight"] else "neither schedule comes near")
         + " the Cartesian straight line "
-        f"({per_arm(f'{unc}_w{g:g}_line_deviation_max_mm')} mm uncoordinated, "
-        f"{per_arm(f'{sim}_w{g:g}_line_deviation_max_mm')} mm simultaneous at {g:g} rad/s, max)."
+        f"({each_arm(r, f'uncoordinated_w{g:g}_line_deviation_max_mm')} mm uncoordinated, "
+        f"{each_arm(r, f'simultaneous_w{g:g}_line_deviation_max_mm')} mm simultaneous at "
+        f"{g:g} rad/s, max)."
     )
-    return out
+
+
+register(
+    AnalysisDef(
+        name="coordinated_motion",
+        parameters=Parameters,
+        compute=compute,
+        figures=figures,
+        verdict=verdict,
+    )
+)

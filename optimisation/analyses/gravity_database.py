@@ -1,9 +1,9 @@
-"""Claim 4 (report, section 4(a), Figure 5): the static torques T2s, T3s can be
+"""Claim 4 (paper, section 4(a), Figure 5): the static torques T2s, T3s can be
 "pre-calculated and stored in the robot control memory, ideally in a data base"; on
 motion the database supplies the static torque of the instantaneous pose and the
 controller adds the dynamic torque.
 
-Method.  The report's scheme is the ``pd_gravity_table`` servo: independent-joint PD
+Method.  The paper's scheme is the ``pd_gravity_table`` servo: independent-joint PD
 plus the static torque interpolated bilinearly from a table with nodes every
 ``resolution`` degrees in (theta2, theta3) (models/gravity_database.py).  It is compared
 with *exact* model-based compensation, the same PD servo with the exact static torque of
@@ -14,50 +14,115 @@ difference between a run and its exact twin is then the table's resolution.  The
 payload is not in the controller's model (``model_payload: none``) in either, so the
 payload's own error is the same in both and the comparison isolates the table.
 
-For each arm, table resolution and payload, closed-loop runs of the task give: the
-settled error (tool error at the end of each dwell), the *settled shift* (max over the
-set-points of |p_tool,table - p_tool,exact| at the end of the dwell: what the table alone
-moves the tool), the largest tool-path difference along the task, the largest
-motor-torque difference max_t |u_table - u_exact| and the peak-torque difference per
-drive.  The table's interpolation error (max and RMS |T_table - T_exact| over random
-poses) comes from ``interpolation_error_N_m`` against the closed-form static torques,
-and a dense static curve (``static_settled_pose``: the servo's rest pose, no simulation)
-fills in the resolutions between the simulated ones.
+For each arm (``compute_arm``), table resolution and payload, closed-loop runs of the
+task give (``compare_runs``): the settled error (tool error at the end of each dwell),
+the *settled shift* (max over the set-points of |p_tool,table - p_tool,exact| at the end
+of the dwell: what the table alone moves the tool), the largest tool-path difference
+along the task, the largest motor-torque difference max_t |u_table - u_exact| and the
+peak-torque difference per drive.  The table's interpolation error (max and RMS
+|T_table - T_exact| over random poses) comes from ``interpolation_error_N_m`` against the
+closed-form static torques, and a dense static curve (``static_curve``: the servo's rest
+pose from ``static_settled_pose``, no simulation) fills in the resolutions between the
+simulated ones.  ``compute`` gathers the arms into a ``Result``; ``figures`` and
+``verdict`` draw and judge from it alone.
 
 Parameters: resolutions_deg (closed-loop table resolutions), static_resolutions_deg
 (the dense static curve: [min, max, points], log-spaced), exact_resolution_deg,
 payloads_kg (per arm label, or one list for all), model_payload (the controller's
-payload belief), samples (random poses for the interpolation error).
+payload belief: none, balanced or kg), samples (random poses for the interpolation
+error).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+from pathlib import Path
+
 import numpy as np
 
 from design import paper_parameters
+from design.arm import JOINT_NAMES
+from design.schema import ConfigError, Problem
 from design.settings import ControllerSettings, EvaluationSettings
 from models import paper
 from models.controllers import build_controller_model, model_payload_kg
 from models.gravity_database import interpolation_error_N_m
 from models.kinematics import tool_position
 from models.perfect_tracking import static_settled_pose
+from optimisation.analyses import AnalysisDef, register
+from optimisation.analyses.common import per_arm
 from optimisation.evaluation import evaluate
-from optimisation.metrics.error import settled_indices
-from optimisation.analyses import Findings, analysis
+from optimisation.metrics.error import settled_errors_m, settled_indices
 from optimisation.reporting.figures import save_figure
 
-DRIVES = ("waist", "shoulder", "elbow")
+#: The closed-loop table resolution the headline numbers are taken at (or the nearest
+#: simulated one), deg: the paper's likely table.
+HEADLINE_RESOLUTION_DEG = 5.0
 
 
-def per_arm(value, label: str):
-    """A parameter given either as one value for every arm or as {label: value}."""
-    return value[label] if isinstance(value, dict) else value
+@dataclass(frozen=True, kw_only=True)
+class Parameters:
+    """``resolutions_deg``: closed-loop table resolutions (deg); ``static_resolutions_deg``:
+    the dense static curve, (min deg, max deg, points), log-spaced; ``exact_resolution_deg``:
+    the exact twin's table (deg); ``payloads_kg``: per arm, or one list for all (kg);
+    ``model_payload``: the controller's payload belief (none, balanced or kg);
+    ``samples``: random poses for the interpolation error."""
+
+    resolutions_deg: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0, 20.0)
+    static_resolutions_deg: tuple[float, float, int] = (0.5, 30.0, 15)
+    exact_resolution_deg: float = 0.1
+    payloads_kg: tuple[float, ...] | dict[str, tuple[float, ...]] = (0.0, 5.0, 10.0)
+    model_payload: float | str = "none"
+    samples: int = 20_000
+
+
+@dataclass(frozen=True)
+class Headline:
+    """One arm's headline: the settled shift (mm) of the table nearest 5 deg and of the
+    coarsest, against the settled error (mm) the heaviest unmodelled payload causes."""
+
+    resolution_deg: float
+    settled_shift_max_mm: float
+    coarsest_resolution_deg: float
+    coarsest_settled_shift_max_mm: float
+    torque_difference_max_N_m: float
+    heaviest_payload_kg: float
+    payload_error_mm: float
+    shift_spread_across_payloads_max_mm: float
+
+
+@dataclass(frozen=True)
+class ArmResult:
+    """One arm: per payload the exact twin's settled error (mm); per resolution the
+    table's interpolation error (N m); per (resolution, payload) the comparison with the
+    exact twin (``compare_runs``); the static settled shift (mm) per payload along the
+    dense static resolutions (deg), and its log-log slope."""
+
+    label: str
+    payloads_kg: tuple[float, ...]
+    resolutions_deg: tuple[float, ...]
+    exact_table_error: dict[str, float]
+    exact_settled_error_max_mm: tuple[float, ...]
+    table_error: dict[float, dict[str, float]]
+    rows: dict[tuple[float, float], dict[str, float]]
+    static_resolutions_deg: tuple[float, ...]
+    static_shift_mm: dict[float, tuple[float, ...]]
+    static_order: float
+    headline: Headline
+
+
+@dataclass(frozen=True)
+class Result:
+    exact_resolution_deg: float
+    arms: tuple[ArmResult, ...]
+    numbers: dict = field(default_factory=dict)
 
 
 def compare_runs(table, exact, trajectory) -> dict[str, float]:
-    """Differences of a table run against its exact twin (same arm, payload, gains)."""
+    """Differences of a table run against its exact twin (same arm, payload, gains): tool
+    errors, settled shift and path difference (mm), torque differences per drive (N m)."""
     n = min(len(table.t_s), len(exact.t_s))
-    err_t = np.linalg.norm(table.tool_position_m - table.tool_reference_m, axis=1)
+    err_t = table.tool_error_m
     idx = settled_indices(table, trajectory)
     shift = np.linalg.norm(table.tool_position_m[idx] - exact.tool_position_m[idx], axis=1)
     du = np.abs(table.motor_torque_N_m[:n] - exact.motor_torque_N_m[:n]).max(axis=0)
@@ -72,7 +137,7 @@ def compare_runs(table, exact, trajectory) -> dict[str, float]:
             * 1e3
         ),
     }
-    for j, name in enumerate(DRIVES):
+    for j, name in enumerate(JOINT_NAMES):
         if name == "waist":  # T1s = 0: the table never acts on the waist
             continue
         out[f"torque_difference_max_{name}_N_m"] = float(du[j])
@@ -105,247 +170,340 @@ def loglog_slope(x, y) -> float:
     return float(np.polyfit(np.log(x[keep]), np.log(y[keep]), 1)[0])
 
 
-@analysis("gravity_database")
-def gravity_database(a, *, quick: bool = False) -> Findings:
-    """Parameters: see the module docstring."""
-    par = a.parameters(quick=quick)
-    resolutions = [float(r) for r in par.get("resolutions_deg", [1, 2, 5, 10, 20])]
-    lo, hi, n_static = par.get("static_resolutions_deg", [0.5, 30.0, 15])
-    static_res = np.geomspace(float(lo), float(hi), int(n_static))
-    exact_deg = float(par.get("exact_resolution_deg", 0.1))
-    model_payload = par.get("model_payload", "none")
-    samples = int(par.get("samples", 20_000))
+def table_settings(resolution_deg: float, model_payload) -> ControllerSettings:
+    """The servo's settings with a gravity table every ``resolution_deg`` degrees."""
+    return ControllerSettings(
+        gravity_resolution_rad=np.radians(resolution_deg), model_payload=model_payload
+    )
 
-    import matplotlib
 
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
+def table_evaluation(design, task, payloads, cs: ControllerSettings, what: str):
+    """Closed-loop runs of the pd_gravity_table servo, one per payload (kg); RuntimeError
+    naming ``what`` if the evaluation fails."""
+    ev = evaluate(
+        design,
+        task,
+        EvaluationSettings(
+            controller="pd_gravity_table",
+            payloads_kg=tuple(payloads),
+            controller_settings=cs,
+        ),
+    )
+    if ev.failed:
+        raise RuntimeError(f"{what}: run failed: {ev.reason}")
+    return ev
 
-    numbers: dict = {"exact_resolution_deg": exact_deg}
-    n_arms = len(a.arms)
-    fig_e = Figure(figsize=(5.2 * n_arms, 4.4))
-    ax_e = fig_e.subplots(1, n_arms, squeeze=False)[0]
-    fig_t = Figure(figsize=(5.2 * n_arms, 4.4))
-    ax_t = fig_t.subplots(1, n_arms, squeeze=False)[0]
-    fig_i = Figure(figsize=(6.5, 4.4))
-    ax_i = fig_i.subplots()
-    verdict_parts = []
-    for col, (label, design, task) in enumerate(a.arms):
-        payloads = [float(p) for p in per_arm(par.get("payloads_kg", [0.0, 5.0, 10.0]), label)]
-        exact_cs = ControllerSettings(
-            gravity_resolution_rad=np.radians(exact_deg), model_payload=model_payload
-        )
-        # The exact twin: one run per payload.
-        exact_ev = evaluate(
-            design,
-            task,
-            EvaluationSettings(
-                controller="pd_gravity_table",
-                payloads_kg=tuple(payloads),
-                controller_settings=exact_cs,
-            ),
-        )
-        if exact_ev.failed:
-            raise RuntimeError(f"{label}: exact-compensation run failed: {exact_ev.reason}")
-        traj = exact_ev.trajectory
-        believed = paper_parameters(design, payload_kg=model_payload_kg(design, exact_cs))
 
-        def exact_static(q, p=believed):
-            return paper.static_torque(p, q)
+def static_torque_of(design, cs: ControllerSettings):
+    """q (n, 3) -> the exact static torques (n, 3; N m) of the controller's model."""
+    believed = paper_parameters(design, payload_kg=model_payload_kg(design, cs))
 
-        exact_db = exact_ev.controller_model.gravity
-        ie = interpolation_error_N_m(exact_db, exact_static, samples=samples)
-        numbers[f"{label}_exact_table_max_error_N_m"] = max(
-            ie["max_T2s_error_N_m"], ie["max_T3s_error_N_m"]
-        )
-        for p, run in zip(payloads, exact_ev.runs, strict=True):
-            err = np.linalg.norm(run.tool_position_m - run.tool_reference_m, axis=1)
-            numbers[f"{label}_exact_{p:g}kg_settled_error_max_mm"] = float(
-                err[settled_indices(run, traj)].max() * 1e3
-            )
+    def exact_static(q, p=believed):
+        return paper.static_torque(p, q)
 
-        table_err, rows = {}, {}
-        for res in resolutions:
-            cs = ControllerSettings(
-                gravity_resolution_rad=np.radians(res), model_payload=model_payload
-            )
-            ev = evaluate(
-                design,
-                task,
-                EvaluationSettings(
-                    controller="pd_gravity_table",
-                    payloads_kg=tuple(payloads),
-                    controller_settings=cs,
-                ),
-            )
-            if ev.failed:
-                raise RuntimeError(f"{label}, {res:g} deg table: run failed: {ev.reason}")
-            ie = interpolation_error_N_m(ev.controller_model.gravity, exact_static, samples=samples)
-            table_err[res] = ie
-            for key, value in ie.items():
-                numbers[f"{label}_{res:g}deg_{key}"] = value
-            for p, run, twin in zip(payloads, ev.runs, exact_ev.runs, strict=True):
-                row = compare_runs(run, twin, traj)
-                rows[(res, p)] = row
-                for key, value in row.items():
-                    numbers[f"{label}_{res:g}deg_{p:g}kg_{key}"] = value
+    return exact_static
 
-        # Dense static curve (no simulation) between and beyond the simulated resolutions.
-        exact_rest = rest_tool_positions(exact_ev.controller_model, exact_cs, traj, payloads)
-        static = {p: [] for p in payloads}
-        for r in static_res:
-            cs = ControllerSettings(
-                gravity_resolution_rad=np.radians(r), model_payload=model_payload
-            )
-            model = build_controller_model(design, cs, q_nominal=traj.q_start)
-            rest = rest_tool_positions(model, cs, traj, payloads)
-            for p in payloads:
-                shift = np.linalg.norm(rest[p] - exact_rest[p], axis=1).max()
-                static[p].append(float(shift * 1e3))
-        slope = loglog_slope(static_res, static[payloads[0]])
-        numbers[f"{label}_static_shift_order_in_resolution"] = slope
 
-        # Settled error and its shift against resolution.
-        ax = ax_e[col]
-        for k, p in enumerate(payloads):
-            colour = f"C{k}"
-            ax.plot(static_res, static[p], "--", color=colour, lw=1, alpha=0.8)
-            ax.plot(
-                resolutions,
-                [rows[(r, p)]["settled_shift_max_mm"] for r in resolutions],
-                "o-",
-                color=colour,
-                label=f"payload {p:g} kg (settled error "
-                f"{numbers[f'{label}_exact_{p:g}kg_settled_error_max_mm']:.1f} mm exact)",
-            )
-        ax.set(
-            xscale="log",
-            yscale="log",
-            xlabel="table resolution [deg]",
-            ylabel="settled shift |p_table - p_exact| [mm]",
-            title=f"{label}: what the table moves the tool",
-        )
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+def static_curve(design, exact_ev, exact_cs, payloads, static_res, model_payload):
+    """Per payload, the settled shift (mm) of the static rest pose (no simulation) with a
+    table at each of ``static_res`` (deg) against the exact twin's."""
+    traj = exact_ev.trajectory
+    exact_rest = rest_tool_positions(exact_ev.controller_model, exact_cs, traj, payloads)
+    static = {p: [] for p in payloads}
+    for r in static_res:
+        cs = table_settings(r, model_payload)
+        model = build_controller_model(design, cs, q_nominal=traj.q_start)
+        rest = rest_tool_positions(model, cs, traj, payloads)
+        for p in payloads:
+            shift = np.linalg.norm(rest[p] - exact_rest[p], axis=1).max()
+            static[p].append(float(shift * 1e3))
+    return {p: tuple(v) for p, v in static.items()}
 
-        # Torque differences against resolution, with the table's interpolation error.
-        ax = ax_t[col]
-        for k, p in enumerate(payloads):
-            for joint, style in (("shoulder", "o-"), ("elbow", "s:")):
-                ax.plot(
-                    resolutions,
-                    [rows[(r, p)][f"torque_difference_max_{joint}_N_m"] for r in resolutions],
-                    style,
-                    color=f"C{k}",
-                    ms=4,
-                    label=f"max |du| {joint}, {p:g} kg",
-                )
-        ax.plot(
-            resolutions,
-            [
-                max(table_err[r]["max_T2s_error_N_m"], table_err[r]["max_T3s_error_N_m"])
-                for r in resolutions
-            ],
-            "k--",
-            lw=1.5,
-            label="table interpolation error (max)",
-        )
-        ax.set(
-            xscale="log",
-            yscale="log",
-            xlabel="table resolution [deg]",
-            ylabel="motor torque difference vs exact [N m]",
-            title=f"{label}: torque, table vs exact",
-        )
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=6, ncol=2)
 
-        for key, style in (("max_T2s_error_N_m", "o-"), ("max_T3s_error_N_m", "s-")):
-            ax_i.plot(
-                resolutions,
-                [table_err[r][key] for r in resolutions],
-                style,
-                color=f"C{col}",
-                label=f"{label}, {'T2s' if 'T2s' in key else 'T3s'} max",
-            )
-        ax_i.plot(
-            resolutions,
-            [table_err[r]["rms_T2s_error_N_m"] for r in resolutions],
-            ":",
-            color=f"C{col}",
-            label=f"{label}, T2s RMS",
-        )
-
-        # Headline: the report's likely table (5 deg, or the nearest simulated) at the
-        # heaviest payload, against the payload's own error.
-        r5 = min(resolutions, key=lambda r: abs(r - 5.0))
-        p_max = max(payloads)
-        shift5 = max(rows[(r5, p)]["settled_shift_max_mm"] for p in payloads)
-        r_max = max(resolutions)
-        shift_max = max(rows[(r_max, p)]["settled_shift_max_mm"] for p in payloads)
-        payload_err = numbers[f"{label}_exact_{p_max:g}kg_settled_error_max_mm"]
-        numbers[f"{label}_headline_resolution_deg"] = r5
-        numbers[f"{label}_headline_settled_shift_max_mm"] = shift5
-        numbers[f"{label}_coarsest_settled_shift_max_mm"] = shift_max
-        numbers[f"{label}_headline_torque_difference_max_N_m"] = max(
+def headline(resolutions, payloads, rows, exact_settled_mm) -> Headline:
+    """The headline at the table nearest 5 deg and the coarsest, heaviest payload."""
+    r5 = min(resolutions, key=lambda r: abs(r - HEADLINE_RESOLUTION_DEG))
+    p_max = max(payloads)
+    r_max = max(resolutions)
+    # Does the table's cost depend on the payload?  Spread of the shift across payloads.
+    spread = max(
+        max(rows[(r, p)]["settled_shift_max_mm"] for p in payloads)
+        - min(rows[(r, p)]["settled_shift_max_mm"] for p in payloads)
+        for r in resolutions
+    )
+    return Headline(
+        resolution_deg=r5,
+        settled_shift_max_mm=max(rows[(r5, p)]["settled_shift_max_mm"] for p in payloads),
+        coarsest_resolution_deg=r_max,
+        coarsest_settled_shift_max_mm=max(
+            rows[(r_max, p)]["settled_shift_max_mm"] for p in payloads
+        ),
+        torque_difference_max_N_m=max(
             rows[(r5, p)][f"torque_difference_max_{j}_N_m"]
             for p in payloads
             for j in ("shoulder", "elbow")
-        )
-        numbers[f"{label}_headline_payload_error_mm"] = payload_err
-        numbers[f"{label}_headline_shift_over_payload_error"] = shift5 / payload_err
-        # Does the table's cost depend on the payload?  Spread of the shift across payloads.
-        spread = max(
-            max(rows[(r, p)]["settled_shift_max_mm"] for p in payloads)
-            - min(rows[(r, p)]["settled_shift_max_mm"] for p in payloads)
-            for r in resolutions
-        )
-        numbers[f"{label}_shift_spread_across_payloads_max_mm"] = spread
-        verdict_parts.append(
-            f"{label}: a {r5:g} deg table moves the settled tool by at most {shift5:.2f} mm "
-            f"from exact compensation ({100 * shift5 / payload_err:.2f}% of the "
-            f"{payload_err:.1f} mm a {p_max:g} kg unmodelled payload causes; "
-            f"{shift_max:.2f} mm at {r_max:g} deg, order h^{slope:.1f})"
-        )
+        ),
+        heaviest_payload_kg=p_max,
+        payload_error_mm=exact_settled_mm[payloads.index(p_max)],
+        shift_spread_across_payloads_max_mm=spread,
+    )
 
-    fig_e.text(
+
+def compute_arm(label: str, design, task, p: Parameters) -> ArmResult:
+    """One arm: the exact twin, every table resolution against it, the static curve."""
+    payloads = per_arm(p.payloads_kg, label)
+    exact_cs = table_settings(p.exact_resolution_deg, p.model_payload)
+    exact_ev = table_evaluation(design, task, payloads, exact_cs, f"{label}: exact-compensation")
+    traj = exact_ev.trajectory
+    exact_static = static_torque_of(design, exact_cs)
+    exact_ie = interpolation_error_N_m(
+        exact_ev.controller_model.gravity, exact_static, samples=p.samples
+    )
+    exact_settled = tuple(
+        float(settled_errors_m(exact_ev, run).max() * 1e3) for run in exact_ev.runs
+    )
+    table_err, rows = {}, {}
+    for res in p.resolutions_deg:
+        cs = table_settings(res, p.model_payload)
+        ev = table_evaluation(design, task, payloads, cs, f"{label}, {res:g} deg table")
+        table_err[res] = interpolation_error_N_m(
+            ev.controller_model.gravity, exact_static, samples=p.samples
+        )
+        for pl, run, twin in zip(payloads, ev.runs, exact_ev.runs, strict=True):
+            rows[(res, pl)] = compare_runs(run, twin, traj)
+    lo, hi, n_static = p.static_resolutions_deg
+    static_res = np.geomspace(float(lo), float(hi), int(n_static))
+    static = static_curve(design, exact_ev, exact_cs, payloads, static_res, p.model_payload)
+    return ArmResult(
+        label=label,
+        payloads_kg=payloads,
+        resolutions_deg=p.resolutions_deg,
+        exact_table_error=exact_ie,
+        exact_settled_error_max_mm=exact_settled,
+        table_error=table_err,
+        rows=rows,
+        static_resolutions_deg=tuple(static_res),
+        static_shift_mm=static,
+        static_order=loglog_slope(static_res, static[payloads[0]]),
+        headline=headline(p.resolutions_deg, payloads, rows, exact_settled),
+    )
+
+
+def arm_numbers(arm: ArmResult) -> dict:
+    """The arm's headline numbers for findings.json, keys prefixed with its label."""
+    lbl, h = arm.label, arm.headline
+    ie = arm.exact_table_error
+    out: dict = {
+        f"{lbl}_exact_table_max_error_N_m": max(ie["max_T2s_error_N_m"], ie["max_T3s_error_N_m"])
+    }
+    for pl, err in zip(arm.payloads_kg, arm.exact_settled_error_max_mm, strict=True):
+        out[f"{lbl}_exact_{pl:g}kg_settled_error_max_mm"] = err
+    for res in arm.resolutions_deg:
+        for key, value in arm.table_error[res].items():
+            out[f"{lbl}_{res:g}deg_{key}"] = value
+        for pl in arm.payloads_kg:
+            for key, value in arm.rows[(res, pl)].items():
+                out[f"{lbl}_{res:g}deg_{pl:g}kg_{key}"] = value
+    out[f"{lbl}_static_shift_order_in_resolution"] = arm.static_order
+    out[f"{lbl}_headline_resolution_deg"] = h.resolution_deg
+    out[f"{lbl}_headline_settled_shift_max_mm"] = h.settled_shift_max_mm
+    out[f"{lbl}_coarsest_settled_shift_max_mm"] = h.coarsest_settled_shift_max_mm
+    out[f"{lbl}_headline_torque_difference_max_N_m"] = h.torque_difference_max_N_m
+    out[f"{lbl}_headline_payload_error_mm"] = h.payload_error_mm
+    out[f"{lbl}_headline_shift_over_payload_error"] = h.settled_shift_max_mm / h.payload_error_mm
+    out[f"{lbl}_shift_spread_across_payloads_max_mm"] = h.shift_spread_across_payloads_max_mm
+    return out
+
+
+def check_model_payload(a, value) -> None:
+    """ConfigError at parameters.model_payload unless none, balanced or a mass >= 0 kg."""
+    if value in ("none", "balanced") or (isinstance(value, float) and value >= 0):
+        return
+    reason = f"must be none, balanced or a non-negative mass in kg (got {value!r})"
+    raise ConfigError([Problem(a.source, "parameters.model_payload", reason)])
+
+
+def compute(a, p: Parameters) -> Result:
+    """Every arm's runs and static curve, and the headline numbers."""
+    check_model_payload(a, p.model_payload)
+    numbers: dict = {"exact_resolution_deg": p.exact_resolution_deg}
+    arms = []
+    for label, design, task in a.arms:
+        arm = compute_arm(label, design, task, p)
+        numbers.update(arm_numbers(arm))
+        arms.append(arm)
+    return Result(exact_resolution_deg=p.exact_resolution_deg, arms=tuple(arms), numbers=numbers)
+
+
+def draw_settled_shift(ax, arm: ArmResult) -> None:
+    """Settled shift (mm) against resolution: closed-loop markers, static dashed."""
+    for k, (pl, exact_mm) in enumerate(zip(arm.payloads_kg, arm.exact_settled_error_max_mm)):
+        colour = f"C{k}"
+        ax.plot(
+            arm.static_resolutions_deg, arm.static_shift_mm[pl], "--", color=colour, lw=1, alpha=0.8
+        )
+        ax.plot(
+            arm.resolutions_deg,
+            [arm.rows[(r, pl)]["settled_shift_max_mm"] for r in arm.resolutions_deg],
+            "o-",
+            color=colour,
+            label=f"payload {pl:g} kg (settled error {exact_mm:.1f} mm exact)",
+        )
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="table resolution [deg]",
+        ylabel="settled shift |p_table - p_exact| [mm]",
+        title=f"{arm.label}: what the table moves the tool",
+    )
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+
+
+def settled_shift_figure(r: Result):
+    """settled_error_vs_resolution.png: one panel per arm."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2 * len(r.arms), 4.4))
+    axes = fig.subplots(1, len(r.arms), squeeze=False)[0]
+    for ax, arm in zip(axes, r.arms):
+        draw_settled_shift(ax, arm)
+    fig.text(
         0.01,
         0.01,
         f"Markers: closed-loop runs; dashed: static rest pose (no simulation).  Exact = the "
-        f"same PD servo with a {exact_deg:g} deg table.  The payload is unknown to both.",
+        f"same PD servo with a {r.exact_resolution_deg:g} deg table.  The payload is unknown "
+        "to both.",
         fontsize=8,
     )
-    fig_e.tight_layout(rect=(0, 0.05, 1, 1))
-    fig_t.tight_layout()
-    ax_i.set(
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def draw_torque_difference(ax, arm: ArmResult) -> None:
+    """Motor-torque differences (N m) against resolution, with the interpolation error."""
+    res = arm.resolutions_deg
+    for k, pl in enumerate(arm.payloads_kg):
+        for joint, style in (("shoulder", "o-"), ("elbow", "s:")):
+            ax.plot(
+                res,
+                [arm.rows[(r, pl)][f"torque_difference_max_{joint}_N_m"] for r in res],
+                style,
+                color=f"C{k}",
+                ms=4,
+                label=f"max |du| {joint}, {pl:g} kg",
+            )
+    ax.plot(
+        res,
+        [
+            max(arm.table_error[r]["max_T2s_error_N_m"], arm.table_error[r]["max_T3s_error_N_m"])
+            for r in res
+        ],
+        "k--",
+        lw=1.5,
+        label="table interpolation error (max)",
+    )
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="table resolution [deg]",
+        ylabel="motor torque difference vs exact [N m]",
+        title=f"{arm.label}: torque, table vs exact",
+    )
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+
+
+def torque_difference_figure(r: Result):
+    """torque_difference_vs_resolution.png: one panel per arm."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2 * len(r.arms), 4.4))
+    axes = fig.subplots(1, len(r.arms), squeeze=False)[0]
+    for ax, arm in zip(axes, r.arms):
+        draw_torque_difference(ax, arm)
+    fig.tight_layout()
+    return fig
+
+
+def interpolation_figure(r: Result):
+    """table_interpolation_error.png: max and RMS interpolation error (N m), every arm."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.5, 4.4))
+    ax = fig.subplots()
+    for col, arm in enumerate(r.arms):
+        res, err = arm.resolutions_deg, arm.table_error
+        for key, style in (("max_T2s_error_N_m", "o-"), ("max_T3s_error_N_m", "s-")):
+            ax.plot(
+                res,
+                [err[x][key] for x in res],
+                style,
+                color=f"C{col}",
+                label=f"{arm.label}, {'T2s' if 'T2s' in key else 'T3s'} max",
+            )
+        ax.plot(
+            res,
+            [err[x]["rms_T2s_error_N_m"] for x in res],
+            ":",
+            color=f"C{col}",
+            label=f"{arm.label}, T2s RMS",
+        )
+    ax.set(
         xscale="log",
         yscale="log",
         xlabel="table resolution [deg]",
         ylabel="|T_table - T_exact| [N m]",
         title="Gravity table interpolation error (random poses)",
     )
-    ax_i.grid(True, which="both", alpha=0.3)
-    ax_i.legend(fontsize=8)
-    fig_i.tight_layout()
-    figures = [
-        save_figure(fig_e, a.out_dir / "settled_error_vs_resolution.png"),
-        save_figure(fig_t, a.out_dir / "torque_difference_vs_resolution.png"),
-        save_figure(fig_i, a.out_dir / "table_interpolation_error.png"),
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def figures(r: Result, out_dir: Path) -> list[Path]:
+    """settled_error_vs_resolution.png, torque_difference_vs_resolution.png,
+    table_interpolation_error.png."""
+    return [
+        save_figure(settled_shift_figure(r), out_dir / "settled_error_vs_resolution.png"),
+        save_figure(torque_difference_figure(r), out_dir / "torque_difference_vs_resolution.png"),
+        save_figure(interpolation_figure(r), out_dir / "table_interpolation_error.png"),
     ]
-    holds = all(numbers[f"{lbl}_headline_shift_over_payload_error"] < 0.05 for lbl, _, _ in a.arms)
-    payload_free = all(
-        numbers[f"{lbl}_shift_spread_across_payloads_max_mm"]
-        < 0.2 * numbers[f"{lbl}_coarsest_settled_shift_max_mm"]
-        for lbl, _, _ in a.arms
+
+
+def arm_verdict(arm: ArmResult) -> str:
+    """What the headline table moves the settled tool, against the payload's error."""
+    h = arm.headline
+    shift, payload_err = h.settled_shift_max_mm, h.payload_error_mm
+    return (
+        f"{arm.label}: a {h.resolution_deg:g} deg table moves the settled tool by at most "
+        f"{shift:.2f} mm from exact compensation ({100 * shift / payload_err:.2f}% of the "
+        f"{payload_err:.1f} mm a {h.heaviest_payload_kg:g} kg unmodelled payload causes; "
+        f"{h.coarsest_settled_shift_max_mm:.2f} mm at {h.coarsest_resolution_deg:g} deg, "
+        f"order h^{arm.static_order:.1f})"
     )
-    verdict = (
+
+
+def verdict(r: Result) -> str:
+    """Holds where the headline table's shift is under 5 % of the payload's error on every
+    arm; the table's cost is payload-free where its spread is under 20 % of the coarsest."""
+    n = r.numbers
+    labels = [arm.label for arm in r.arms]
+    holds = all(n[f"{lbl}_headline_shift_over_payload_error"] < 0.05 for lbl in labels)
+    payload_free = all(
+        n[f"{lbl}_shift_spread_across_payloads_max_mm"]
+        < 0.2 * n[f"{lbl}_coarsest_settled_shift_max_mm"]
+        for lbl in labels
+    )
+    return (
         (
             "holds"
             if holds
             else "holds only partly (the table's own error is not small against the payload's)"
         )
-        + (" on both presets: " if n_arms > 1 else ": ")
-        + "; ".join(verdict_parts)
+        + (" on both presets: " if len(r.arms) > 1 else ": ")
+        + "; ".join(arm_verdict(arm) for arm in r.arms)
         + (
             "; the table's cost is the same for every payload, so what limits accuracy is the "
             "payload the table does not hold, not the table"
@@ -353,4 +511,14 @@ def gravity_database(a, *, quick: bool = False) -> Findings:
             else ""
         )
     )
-    return Findings(numbers=numbers, figures=[f.name for f in figures], verdict=verdict)
+
+
+register(
+    AnalysisDef(
+        name="gravity_database",
+        parameters=Parameters,
+        compute=compute,
+        figures=figures,
+        verdict=verdict,
+    )
+)

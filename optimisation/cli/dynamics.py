@@ -31,13 +31,18 @@ def register(sub) -> None:
         epilog=EPILOG,
     )
     cmd.add_argument("design", help="design YAML file")
-    cmd.add_argument("--q", type=vector3, required=True, metavar="Q1,Q2,Q3", help="joint angles, rad")
+    cmd.add_argument(
+        "--q", type=vector3, required=True, metavar="Q1,Q2,Q3", help="joint angles, rad"
+    )
     cmd.add_argument("--v", type=vector3, metavar="V1,V2,V3", help="joint rates, rad/s (default 0)")
     cmd.add_argument(
         "--vdot", type=vector3, metavar="A1,A2,A3", help="joint accelerations, rad/s^2 (default 0)"
     )
     cmd.add_argument(
-        "--payload", type=non_negative_kg, metavar="KG", help="payload mass, kg (default: the design's)"
+        "--payload",
+        type=non_negative_kg,
+        metavar="KG",
+        help="payload mass, kg (default: the design's)",
     )
     cmd.add_argument(
         "--model", choices=("drake", "paper"), default="drake", help="which model (default drake)"

@@ -17,7 +17,8 @@ def register(sub) -> None:
         help="write the arm as URDF or SDFormat",
         description="Write the arm (counterweight, gripper and payload as links; joint limits; "
         "drives) as a model file that Drake and other tools load.",
-        epilog="example:\n  armopt export studies/designs/trallfa.yaml --format urdf -o trallfa.urdf",
+        epilog="example:\n"
+        "  armopt export studies/designs/trallfa.yaml --format urdf -o trallfa.urdf",
     )
     cmd.add_argument("design", help="design YAML file")
     cmd.add_argument("--format", choices=("urdf", "sdf"), required=True)

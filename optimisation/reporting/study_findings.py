@@ -7,6 +7,7 @@ import math
 from optimisation.reporting.study_results import StudyResults, number_of
 from optimisation.reporting.units import fmt, unit_of, with_unit
 
+
 def _change(name: str, before: float, after: float) -> str:
     """'lowers name from a to b unit (-x %)'."""
     unit = unit_of(name)
@@ -75,4 +76,3 @@ def findings(res: StudyResults) -> list[tuple[str, str]]:
                 )
             )
     return out
-

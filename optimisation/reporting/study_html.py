@@ -22,6 +22,7 @@ from optimisation.reporting.units import fmt
 from optimisation.results.files import write_text_atomically
 from optimisation.results.rows import CaseRow
 
+
 def knee_animation(study, knee: CaseRow) -> str:
     """The arm animation (a self-contained HTML page) of the knee design on the study's task."""
     from models.animation import animation_html
@@ -106,7 +107,12 @@ def _table(header: list[str], rows: list[list[str]], *, id_: str = "", classes=N
 
 
 def _design_table(
-    res: StudyResults, rows: list[CaseRow], labels: list[str], *, id_: str, label_header: str = "design"
+    res: StudyResults,
+    rows: list[CaseRow],
+    labels: list[str],
+    *,
+    id_: str,
+    label_header: str = "design",
 ) -> str:
     """Labelled rows: variables, objectives and constraint margins."""
     objectives = [m for m, _ in res.objectives]
@@ -124,8 +130,7 @@ def _design_table(
 def _pareto_table(res: StudyResults) -> str:
     knee_id = res.knee_row.case_id if res.knee_row else None
     labels = [
-        '<span class="tag">knee</span>' if r.case_id == knee_id else _e(r.stage)
-        for r in res.front
+        '<span class="tag">knee</span>' if r.case_id == knee_id else _e(r.stage) for r in res.front
     ]
     return _design_table(res, res.front, labels, id_="pareto", label_header="stage")
 
@@ -224,10 +229,7 @@ def _img(path: Path) -> str:
 def _failed_section(res: StudyResults) -> str:
     if not res.failed:
         return '<p class="note">No case failed.</p>'
-    rows = [
-        [_e(r.case_id), _e(r.stage), _e(r.reason)]
-        for r in res.failed
-    ]
+    rows = [[_e(r.case_id), _e(r.stage), _e(r.reason)] for r in res.failed]
     table = _table(["<case", "<stage", "~reason"], rows, id_="failed")
     return f"<details><summary>{len(res.failed)} failed cases and why</summary>{table}</details>"
 

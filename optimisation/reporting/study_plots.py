@@ -1,10 +1,10 @@
 """The plots of a study's results folder (PNG).
 
-  pareto_<a>__<b>.png        each pair of objectives: feasible, infeasible, the front,
-                             its knee and the baseline
-  parallel_coordinates.png   variables and objectives normalised over the feasible cases
-  scatter_matrix.png         variables and objectives pairwise
-  hypervolume.png            hypervolume per optimiser generation (and the sweep's)
+pareto_<a>__<b>.png        each pair of objectives: feasible, infeasible, the front,
+                           its knee and the baseline
+parallel_coordinates.png   variables and objectives normalised over the feasible cases
+scatter_matrix.png         variables and objectives pairwise
+hypervolume.png            hypervolume per optimiser generation (and the sweep's)
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from optimisation.reporting.figures import placeholder_figure, save_figure
 from optimisation.reporting.study_results import StudyResults, number_of, sort_results
 from optimisation.reporting.units import fmt
 from optimisation.results.rows import CaseRow
-
 
 _FEASIBLE = "0.55"
 _INFEASIBLE = "#e6a0a0"
@@ -213,8 +212,8 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
 def plot_hypervolume(history: list[dict], path: Path) -> Path:
     """Hypervolume of the optimiser's front after each generation; the sweep's as a line."""
     title = "Hypervolume of the feasible front (normalised objectives, reference 1.1)"
-    sweep = [h for h in history if h.stage == "sweep"]
-    gens = [h for h in history if h.stage == "optimise"]
+    sweep = [h for h in history if h["stage"] == "sweep"]
+    gens = [h for h in history if h["stage"] == "optimise"]
     if not sweep and not gens:
         return placeholder_figure(path, title, "no feasible case: no hypervolume")
     fig = Figure(figsize=(7.5, 4.0))
@@ -256,7 +255,9 @@ def pair_plot_name(a: str, b: str) -> str:
     return f"pareto_{a}__{b}.png"
 
 
-def write_plots(study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]):
+def write_plots(
+    study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]
+):
     """Every PNG of the report into ``out``; returns [(title, path)] in report order."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -277,4 +278,3 @@ def write_plots_of(res: StudyResults, out: Path, history: list[dict]) -> list[tu
     plots.append(("Scatter matrix", plot_scatter_matrix(res, out / "scatter_matrix.png")))
     plots.append(("Hypervolume", plot_hypervolume(history, out / "hypervolume.png")))
     return plots
-

@@ -78,4 +78,3 @@ def sort_results(study, rows: list[CaseRow], front: list[CaseRow]) -> StudyResul
             res.knee = knee_index(f)
             res.best = {m: int(np.argmin(f[:, j])) for j, (m, _) in enumerate(res.objectives)}
     return res
-

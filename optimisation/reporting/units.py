@@ -56,4 +56,3 @@ def fmt(value: float, sig: int = 3) -> str:
 def with_unit(value: float, name: str) -> str:
     unit = unit_of(name)
     return f"{fmt(value)} {unit}" if unit else fmt(value)
-

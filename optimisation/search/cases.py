@@ -167,7 +167,6 @@ def sweep_cases(study: Study) -> list[Case]:
     ]
 
 
-
 def objective_matrix(study: Study, rows: Iterable[CaseRow]) -> tuple[np.ndarray, np.ndarray]:
     """(F, feasible): objectives as minimisation (maximised ones negated), one row per case;
     an objective without a value is +inf."""

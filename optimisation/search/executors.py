@@ -107,7 +107,6 @@ class Executor:
             self._cluster.close()
 
 
-
 class Progress:
     """A progress bar with rate and ETA on stderr (tqdm), quiet when disabled."""
 
@@ -142,5 +141,3 @@ def run_cases(
         bar.update()
     bar.close()
     return len(todo)
-
-

@@ -12,6 +12,7 @@ from optimisation.results.rows import CaseRow
 from optimisation.search.cases import Case, margin_column, objective_matrix
 from optimisation.search.executors import Executor, Progress
 
+
 def initial_population(study: Study) -> np.ndarray:
     """NSGA-II's first generation: the corners of the design box (up to half the
     population; fronts of sizing problems often lie on bounds, which random sampling

@@ -9,7 +9,7 @@ import numpy as np
 
 from design import ArmDesign, Counterweight, Drive, Drives, Gripper, Link, Waist, load_design
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TRALLFA = ROOT / "studies/designs/trallfa.yaml"
 PUMA560 = ROOT / "studies/designs/puma560.yaml"
 

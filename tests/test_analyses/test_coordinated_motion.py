@@ -3,18 +3,9 @@ with a joint's speed setting, the time-coordinated plan is predictable; but with
 PD servos both closed-loop paths move with the servo gain (the waist's coupling torques),
 which a model-based controller removes; neither follows the Cartesian straight line."""
 
-from helpers.factories import ROOT
 
-from design.analysis import load_analysis
-from optimisation.analyses import run_analysis
-
-
-def test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain(tmp_path):
-    import dataclasses
-
-    a = load_analysis(ROOT / "studies/paper/coordinated_motion.yaml")
-    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
-    n = run_analysis(a, quick=True).numbers
+def test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain(quick_analysis, tmp_path):
+    n = quick_analysis("coordinated_motion", tmp_path)
     for arm in ("trallfa", "puma560"):
         unc, sim = f"{arm}_uncoordinated", f"{arm}_simultaneous"
         # The plan: uncoordinated leaves joint interpolation and moves with the waist's setting.

@@ -2,18 +2,9 @@
 only with the nominal drives, by a longer cycle; finishing in the same time it needs about
 twice the peak power of time-coordinated simultaneous motion, and no less than uncoordinated."""
 
-from helpers.factories import ROOT
 
-from design.analysis import load_analysis
-from optimisation.analyses import run_analysis
-
-
-def test_decoupling_needs_more_peak_power_at_equal_cycle_time(tmp_path):
-    import dataclasses
-
-    a = load_analysis(ROOT / "studies/paper/decoupled_waist.yaml")
-    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
-    n = run_analysis(a, quick=True).numbers
+def test_decoupling_needs_more_peak_power_at_equal_cycle_time(quick_analysis, tmp_path):
+    n = quick_analysis("decoupled_waist", tmp_path)
     for arm in ("trallfa", "puma560"):
         dec, sim, unc = (f"{arm}_{s}" for s in ("decoupled_waist", "simultaneous", "uncoordinated"))
         # Nominal drives: the decoupled cycle is longer, and its peak below the uncoordinated one.
@@ -35,3 +26,4 @@ def test_decoupling_needs_more_peak_power_at_equal_cycle_time(tmp_path):
         assert n[f"{sim}_cycle_time_at_power_budget_s"] < n[f"{dec}_cycle_time_s"] - 0.5
     for name in ("total_power_vs_time.png", "schedule_metrics.png", "peak_power_vs_cycle_time.png"):
         assert (tmp_path / name).stat().st_size > 1000
+    assert (tmp_path / "findings.json").exists()

@@ -2,18 +2,9 @@
 and a fine table leaves the settled tool where exact compensation does, far inside the
 error of a payload the controller does not know."""
 
-from helpers.factories import ROOT
 
-from design.analysis import load_analysis
-from optimisation.analyses import run_analysis
-
-
-def test_gravity_table_converges_to_exact_compensation(tmp_path):
-    import dataclasses
-
-    a = load_analysis(ROOT / "studies/paper/gravity_database.yaml")
-    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
-    n = run_analysis(a, quick=True).numbers
+def test_gravity_table_converges_to_exact_compensation(quick_analysis, tmp_path):
+    n = quick_analysis("gravity_database", tmp_path)
     payloads = {"trallfa": (0, 10), "puma560": (0, 4)}
     for arm, (p0, p1) in payloads.items():
         # The table's interpolation error grows with its spacing (bilinear: ~h^2).

@@ -3,18 +3,9 @@ settled error only when the gains are re-tuned to its inertia; with the base des
 gains fixed the error stays where it was, while peak power and energy rise and the
 drives' torque limits cap the mass sooner with a heavier payload."""
 
-from helpers.factories import ROOT
 
-from design.analysis import load_analysis
-from optimisation.analyses import run_analysis
-
-
-def test_heavy_third_link_pays_only_through_the_tuning_rule(tmp_path):
-    import dataclasses
-
-    a = load_analysis(ROOT / "studies/paper/heavy_third_link.yaml")
-    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
-    n = run_analysis(a, quick=True).numbers
+def test_heavy_third_link_pays_only_through_the_tuning_rule(quick_analysis, tmp_path):
+    n = quick_analysis("heavy_third_link", tmp_path)
     for arm, p in (("trallfa", 10), ("puma560", 4)):
         # Re-tuned gains (Kp = M w^2): a 2x link cuts the settled error (as its Kp rises).
         assert n[f"{arm}_tuned_{p}kg_error_ratio_2x"] < 0.85

@@ -3,18 +3,9 @@ model lacks, MRAC's adapted gains leave far less settled error than the PD servo
 improve from one visit of a set-point to the next; sliding mode is no less sensitive than
 PD to the payload, and chatters in the dwells."""
 
-from helpers.factories import ROOT
 
-from design.analysis import load_analysis
-from optimisation.analyses import run_analysis
-
-
-def test_rival_controllers(tmp_path):
-    import dataclasses
-
-    a = load_analysis(ROOT / "studies/paper/rival_controllers.yaml")
-    a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=str(tmp_path)))
-    n = run_analysis(a, quick=True).numbers
+def test_rival_controllers(quick_analysis, tmp_path):
+    n = quick_analysis("rival_controllers", tmp_path)
     assert n["failed_runs"] == 0
     for arm, heavy in (("trallfa", 10), ("puma560", 4)):
         err = {

@@ -2,13 +2,12 @@
 the design space's dotted paths, link-mass scaling rule and level snapping."""
 
 import copy
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from conftest import run_cli
 from helpers.factories import PUMA560, TRALLFA
 
 from design import ConfigError, link_mass_properties, load_design
@@ -220,14 +219,8 @@ def test_overrides_argument_is_checked_like_the_file(tmp_path):
 
 
 def _run_cli(*args):
-    proc = subprocess.run(
-        [sys.executable, "-m", "optimisation.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=ROOT,
-    )
-    return proc.returncode, proc.stdout, proc.stderr
+    result = run_cli(*args)
+    return result.code, result.out, result.err
 
 
 def test_cli_rejects_unknown_metric_and_controller_before_any_work(tmp_path):

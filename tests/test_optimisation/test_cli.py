@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 import yaml
+from conftest import run_cli
 from helpers.factories import PUMA560, TRALLFA
 
 from design import load_design, paper_parameters
@@ -17,14 +18,20 @@ KEYS = {"mass_matrix", "bias", "static_torque", "torque", "motor_torque", "tool_
 
 
 def _run(*args):
-    """The real console entry point in a subprocess (exit code, stdout, stderr)."""
+    """`armopt ARGS` in this process: (exit code, stdout, stderr)."""
+    result = run_cli(*args)
+    return result.code, result.out, result.err
+
+
+def test_the_console_entry_point_runs_in_a_fresh_process():
+    """The one subprocess test: `python -m optimisation.cli` is the installed command."""
     proc = subprocess.run(
-        [sys.executable, "-m", "optimisation.cli", *map(str, args)],
+        [sys.executable, "-m", "optimisation.cli", "validate", str(TRALLFA)],
         capture_output=True,
         text=True,
         check=False,
     )
-    return proc.returncode, proc.stdout, proc.stderr
+    assert proc.returncode == 0 and proc.stdout.startswith("OK"), proc.stderr
 
 
 def test_dynamics_json_drake_and_paper_agree(capsys):

@@ -154,7 +154,9 @@ def test_plant_cache_reuse_gives_the_same_metrics(monkeypatch):
     base = preset("trallfa")
     other = replace(base, counterweight=replace(base.counterweight, mass_kg=20.0))
     task = _hold_task((0.2, 0.3, 0.6))
-    settings = EvaluationSettings(fidelity="perfect_tracking", workspace_grid=9, payloads_kg=(0.0, 5.0))
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", workspace_grid=9, payloads_kg=(0.0, 5.0)
+    )
     cache = plants.PlantCache()
     monkeypatch.setattr(plants, "PLANTS", cache)
     first = compute_metrics(evaluate(other, task, settings))

@@ -1,27 +1,37 @@
-"""Plots: each writes a readable PNG of the expected size; the power data is tau * omega."""
+"""Plots: each writes a readable PNG of the expected size (drawn from a synthetic log);
+the power data is tau * omega, and integrates to the work a real run's energy meter
+measured."""
 
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
 from helpers.factories import TRALLFA
+from helpers.synthetic import synthetic_run
 
 from design import load_design
 from design.task import task_from_mapping
 from models.simulation import SimulationSettings, simulate
 from models.trajectory import plan
 from optimisation.reporting import run_plots as plots
+from optimisation.reporting.figures import DPI
 
 SETPOINTS = np.array([[1.45, -0.35, 0.85], [1.2, 0.6, 0.7]])
 
 
 def _pixels(size_in):
     """(height, width) in pixels of a figure of ``size_in`` inches at the plots' DPI."""
-    return round(size_in[1] * plots.DPI), round(size_in[0] * plots.DPI)
+    return round(size_in[1] * DPI), round(size_in[0] * DPI)
 
 
 @pytest.fixture(scope="module")
 def design():
     return load_design(TRALLFA)
+
+
+@pytest.fixture(scope="module")
+def synthetic(design):
+    """A log to draw: no simulation."""
+    return synthetic_run(design)
 
 
 @pytest.fixture(scope="module")
@@ -56,35 +66,37 @@ def _check_png(path, size_in):
     assert image.std() > 0.01  # not a blank canvas
 
 
-def test_plot_joints(result, tmp_path):
-    out = plots.plot_joints(result, tmp_path / "joints.png")
+def test_plot_joints(synthetic, tmp_path):
+    out = plots.plot_joints(synthetic, tmp_path / "joints.png")
     assert out == tmp_path / "joints.png"
     _check_png(out, plots.STACKED_SIZE_IN)
 
 
-def test_plot_tool_error(result, tmp_path):
-    _check_png(plots.plot_tool_error(result, tmp_path / "sub" / "err.png"), plots.SINGLE_SIZE_IN)
+def test_plot_tool_error(synthetic, tmp_path):
+    _check_png(plots.plot_tool_error(synthetic, tmp_path / "sub" / "err.png"), plots.SINGLE_SIZE_IN)
 
 
-def test_tool_error_mm(result):
-    err = plots.tool_error_mm(result)
-    assert err.shape == result.t_s.shape
+def test_tool_error_mm(synthetic):
+    err = plots.tool_error_mm(synthetic)
+    assert err.shape == synthetic.t_s.shape
     k = len(err) // 2
-    expected = 1e3 * np.sqrt(np.sum((result.tool_position_m[k] - result.tool_reference_m[k]) ** 2))
+    expected = 1e3 * np.sqrt(
+        np.sum((synthetic.tool_position_m[k] - synthetic.tool_reference_m[k]) ** 2)
+    )
     assert err[k] == pytest.approx(expected)
     assert err[0] == pytest.approx(0.0, abs=1e-9)  # starts at rest on the reference
 
 
-def test_plot_torques(result, design, tmp_path):
+def test_plot_torques(synthetic, design, tmp_path):
     limits = [d.torque_limit_N_m for d in design.drives.as_tuple()]
-    out = plots.plot_torques(result, tmp_path / "torques.png", torque_limits_N_m=limits)
+    out = plots.plot_torques(synthetic, tmp_path / "torques.png", torque_limits_N_m=limits)
     _check_png(out, plots.STACKED_SIZE_IN)
     with pytest.raises(ValueError, match="3 values"):
-        plots.plot_torques(result, tmp_path / "bad.png", torque_limits_N_m=[1.0, 2.0])
+        plots.plot_torques(synthetic, tmp_path / "bad.png", torque_limits_N_m=[1.0, 2.0])
 
 
-def test_plot_power(result, tmp_path):
-    _check_png(plots.plot_power(result, tmp_path / "power.png"), plots.SINGLE_SIZE_IN)
+def test_plot_power(synthetic, tmp_path):
+    _check_png(plots.plot_power(synthetic, tmp_path / "power.png"), plots.SINGLE_SIZE_IN)
 
 
 def test_joint_power_is_torque_times_speed_and_integrates_to_the_work(result):
@@ -103,10 +115,10 @@ def test_joint_power_is_torque_times_speed_and_integrates_to_the_work(result):
     assert work == pytest.approx(metered, rel=0.05)
 
 
-def test_plot_tool_paths(result, tmp_path):
-    shifted = result.tool_position_m + np.array([0.0, 0.05, 0.02])
+def test_plot_tool_paths(synthetic, tmp_path):
+    shifted = synthetic.tool_position_m + np.array([0.0, 0.05, 0.02])
     out = plots.plot_tool_paths(
-        {"simultaneous": result.tool_position_m, "shifted": shifted},
+        {"simultaneous": synthetic.tool_position_m, "shifted": shifted},
         tmp_path / "paths.png",
         title="two paths",
         setpoints=SETPOINTS,
@@ -125,10 +137,10 @@ def test_plot_tool_paths_rejects_bad_input(tmp_path):
     assert not (tmp_path / "x.png").exists()
 
 
-def test_failed_run_is_flagged_in_the_title(result, tmp_path):
-    """A failed result still plots (its partial log); the title says FAILED."""
+def test_failed_run_is_flagged_in_the_title(synthetic, tmp_path):
+    """A failed synthetic still plots (its partial log); the title says FAILED."""
     from dataclasses import replace
 
-    failed = replace(result, failed=True, reason="test")
+    failed = replace(synthetic, failed=True, reason="test")
     assert "FAILED" in plots._run_label(failed)
     _check_png(plots.plot_joints(failed, tmp_path / "failed.png"), plots.STACKED_SIZE_IN)

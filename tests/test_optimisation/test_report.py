@@ -2,29 +2,22 @@
 
 import csv
 import re
-import subprocess
-import sys
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli
+from helpers.browser import find_browser, render_to_png
 from PIL import Image
 
-from design.study import load_study
-from helpers.browser import find_browser, render_to_png
-from optimisation.search.flow import run_study
-
 ROOT = Path(__file__).resolve().parents[2]
-SMOKE = ROOT / "studies" / "smoke.yaml"
 
 
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    """The smoke study run once, with its report (about 5 s)."""
-    out = tmp_path_factory.mktemp("smoke")
-    study = load_study(SMOKE)
-    summary = run_study(study, out_dir=out, progress=False, report=True)
-    return study, out, summary
+@pytest.fixture
+def smoke(smoke_run):
+    """The session's smoke-study run (study, folder, summary): read it, don't change it."""
+    return smoke_run
 
 
 def _expected_pngs(study) -> list[str]:
@@ -84,22 +77,19 @@ def test_report_is_self_contained_and_complete(smoke):
     assert '<table id="best">' in text
 
 
-def test_armopt_report_rebuilds_without_evaluating(smoke):
-    study, out, _ = smoke
+def test_armopt_report_rebuilds_without_evaluating(smoke, tmp_path):
+    study, results, _ = smoke
+    out = tmp_path / "copy"
+    shutil.copytree(results, out)
     before = (out / "cases.csv").read_bytes()
-    names = [*_expected_pngs(study), "report.html"]
+    pareto = (out / "pareto.csv").read_bytes()
+    names = [*_expected_pngs(study), "report.html", "pareto.csv"]
     for name in names:
         (out / name).unlink()
-    proc = subprocess.run(
-        [sys.executable, "-m", "optimisation.cli", "report", str(out)],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=ROOT,
-        timeout=120,
-    )
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    result = run_cli("report", out)
+    assert result.code == 0, result.out[-2000:] + result.err[-2000:]
     assert (out / "cases.csv").read_bytes() == before
+    assert (out / "pareto.csv").read_bytes() == pareto  # typed rows format back exactly
     for name in names:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
 

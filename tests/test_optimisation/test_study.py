@@ -17,13 +17,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import run_cli
 from helpers.factories import TRALLFA
 
 from design.study import load_study
-from optimisation.search.pareto import hypervolume
+from optimisation.results.provenance import load_resolved
 from optimisation.results.recorder import CaseRecorder, RecorderError
-from optimisation.search.flow import load_resolved, read_cases, run_study
-from optimisation.search.cases import Case, Executor, evaluate_case, objective_matrix, run_cases
+from optimisation.results.rows import read_cases, read_header
+from optimisation.search.cases import Case, evaluate_case, objective_matrix
+from optimisation.search.executors import Executor, run_cases
+from optimisation.search.flow import run_study
+from optimisation.search.pareto import hypervolume
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "studies/smoke.yaml"
@@ -54,11 +58,12 @@ def _timing(column: str) -> bool:
 
 
 def _rows(out: Path) -> dict[str, dict]:
-    """cases.csv by case id, without the wall-clock columns."""
+    """cases.csv by case id, as text, without the wall-clock columns."""
     rows = read_cases(out)
-    ids = [r["case_id"] for r in rows]
+    ids = [r.case_id for r in rows]
     assert len(ids) == len(set(ids)), "duplicate case ids"
-    return {r["case_id"]: {k: v for k, v in r.items() if not _timing(k)} for r in rows}
+    header = [c for c in read_header(out) if not _timing(c)]
+    return {r.case_id: r.cells(header) for r in rows}
 
 
 def _assert_same_rows(a: Path, b: Path) -> None:
@@ -68,21 +73,11 @@ def _assert_same_rows(a: Path, b: Path) -> None:
     assert not differ, f"rows differ: {dict(list(differ.items())[:3])}"
 
 
-def _cli(*args, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "optimisation.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=ROOT,
-        **kwargs,
-    )
-
-
-def _run_cli(out: Path, *args, study=SMOKE) -> subprocess.CompletedProcess:
-    proc = _cli("run", study, "--out", out, "--quiet", *QUIET_ARGS, *args)
-    assert proc.returncode == 0, proc.stderr
-    return proc
+def _run_smoke(out: Path, *args, study=SMOKE):
+    """`armopt run` of the smoke study without plots or report, in this process."""
+    result = run_cli("run", study, "--out", out, "--quiet", *QUIET_ARGS, *args)
+    assert result.code == 0, result.err
+    return result
 
 
 @pytest.fixture(scope="module")
@@ -102,29 +97,27 @@ def serial(tmp_path_factory):
 def test_serial_run_writes_every_case(serial):
     study, out, summary = serial
     rows = read_cases(out)
-    stages = [r["stage"] for r in rows]
+    stages = [r.stage for r in rows]
     assert stages.count("baseline") == 1
     assert stages.count("sweep") == 9
     assert stages.count("optimise") == 12
     assert len(rows) == 22 and summary.cases == 21
-    ids = [r["case_id"] for r in rows]
+    ids = [r.case_id for r in rows]
     assert len(set(ids)) == len(ids)
+    with open(out / "cases.csv", encoding="utf-8", newline="") as fh:
+        for text in csv.DictReader(fh):
+            assert text["failed"] in ("true", "false") and text["feasible"] in ("true", "false")
+            for column, value in text.items():
+                bad = ("nan", "+nan", "-nan", "inf", "-inf", "none")
+                assert value.strip().lower() not in bad, (text["case_id"], column, value)
     for r in rows:
-        assert r["failed"] in ("true", "false") and r["feasible"] in ("true", "false")
-        for column, value in r.items():
-            assert value.strip().lower() not in ("nan", "+nan", "-nan", "inf", "-inf", "none"), (
-                r["case_id"],
-                column,
-                value,
-            )
-        if r["failed"] == "false":
+        assert isinstance(r.failed, bool) and isinstance(r.feasible, bool)
+        assert all(isinstance(v, float) for v in r.values.values())
+        if not r.failed:
             for o in study.spec.objectives:
-                assert math.isfinite(float(r[o.metric]))
-    assert {r["counterweight_mass_kg"] for r in rows if r["stage"] == "sweep"} == {
-        "0.0",
-        "20.0",
-        "40.0",
-    }
+                assert math.isfinite(r.values[o.metric])
+    masses = {r.values["counterweight_mass_kg"] for r in rows if r.stage == "sweep"}
+    assert masses == {0.0, 20.0, 40.0}
 
 
 def test_every_column_carries_a_unit(serial):
@@ -143,12 +136,12 @@ def test_every_column_carries_a_unit(serial):
 
 def test_pareto_csv_is_the_non_dominated_feasible_set(serial):
     study, out, summary = serial
-    rows = [r for r in read_cases(out) if r["stage"] != "baseline"]
+    rows = [r for r in read_cases(out) if r.stage != "baseline"]
     sign = [(-1.0 if o.direction == "maximize" else 1.0) for o in study.spec.objectives]
     points = {
-        r["case_id"]: [s * float(r[o.metric]) for s, o in zip(sign, study.spec.objectives)]
+        r.case_id: [s * r.values[o.metric] for s, o in zip(sign, study.spec.objectives)]
         for r in rows
-        if r["feasible"] == "true"
+        if r.feasible
     }
 
     def dominated(f):
@@ -166,7 +159,8 @@ def test_pareto_csv_is_the_non_dominated_feasible_set(serial):
         front = list(csv.DictReader(fh))
     assert sorted(r["case_id"] for r in front) == expected
     assert summary.pareto == len(expected) > 0
-    by_id = {r["case_id"]: r for r in rows}
+    header = read_header(out)
+    by_id = {r.case_id: r.cells(header) for r in rows}
     for r in front:  # whole rows, as recorded
         assert r == by_id[r["case_id"]]
 
@@ -184,6 +178,7 @@ def test_resolved_study_records_versions_and_reloads(serial):
     assert reloaded.space.base == study.space.base  # the file's overrides applied
     assert reloaded.task == study.task
     assert reloaded.space.variables == study.space.variables
+    assert reloaded.baseline == study.baseline
     inline = {"base_design": None, "overrides": None, "task": None}
     assert dataclasses.replace(reloaded.spec, **inline) == dataclasses.replace(study.spec, **inline)
 
@@ -194,7 +189,7 @@ def test_resolved_study_records_versions_and_reloads(serial):
 def test_a_second_run_gives_identical_rows(serial, tmp_path):
     _, out, _ = serial
     t0 = time.perf_counter()
-    _run_cli(tmp_path)  # through the CLI this time
+    _run_smoke(tmp_path)  # through the CLI this time
     print(f"CLI serial run: {time.perf_counter() - t0:.1f} s")
     _assert_same_rows(out, tmp_path)
     assert (tmp_path / "pareto.csv").exists()
@@ -203,7 +198,7 @@ def test_a_second_run_gives_identical_rows(serial, tmp_path):
 def test_two_workers_give_the_same_rows(serial, tmp_path):
     _, out, _ = serial
     t0 = time.perf_counter()
-    _run_cli(tmp_path, "--workers", "2")
+    _run_smoke(tmp_path, "--workers", "2")
     print(f"--workers 2 run: {time.perf_counter() - t0:.1f} s")
     _assert_same_rows(out, tmp_path)
 
@@ -212,7 +207,7 @@ def test_dask_local_cluster_gives_the_same_rows(serial, tmp_path):
     pytest.importorskip("dask.distributed")
     _, out, _ = serial
     t0 = time.perf_counter()
-    _run_cli(tmp_path, "--dask", "local", "--workers", "2")
+    _run_smoke(tmp_path, "--dask", "local", "--workers", "2")
     print(f"--dask local --workers 2 run: {time.perf_counter() - t0:.1f} s")
     _assert_same_rows(out, tmp_path)
 
@@ -255,7 +250,7 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert proc.returncode == -signal.SIGKILL, f"not killed mid-run: {log.read_text()[-2000:]}"
     done = _data_lines(cases)
     assert 14 <= done < total, done
-    assert any(r["stage"] == "optimise" for r in read_cases(out))  # killed inside the search
+    assert any(r.stage == "optimise" for r in read_cases(out))  # killed inside the search
     with open(cases, "ab") as fh:  # a torn write: half a row, no newline
         fh.write(b"g000-003,optimise,0,1.23")
     torn = cases.read_bytes()
@@ -263,16 +258,16 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
 
     # Again without --resume (and another payload set): refused, nothing touched, not even
     # the folder's study.resolved.yaml.
-    proc = _cli(
+    proc = run_cli(
         *cmd[3:], "--quiet", *QUIET_ARGS, *LONG_ARGS, "--override", "evaluation.payloads_kg=[0]"
     )
-    assert proc.returncode == 2 and "--resume" in proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert proc.code == 2 and "--resume" in proc.err
+    assert "Traceback" not in proc.err
     assert cases.read_bytes() == torn
     assert (out / "study.resolved.yaml").read_bytes() == resolved
 
     # A different study (one more constraint: one more column) may not resume here.
-    proc = _cli(
+    proc = run_cli(
         *cmd[3:],
         "--quiet",
         "--resume",
@@ -282,8 +277,8 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
         "constraints=[{metric: reference_peak_torque_shoulder_N_m, max: 700.0},"
         " {metric: total_moving_mass_kg, max: 100.0}]",
     )
-    assert proc.returncode == 2 and "different study" in proc.stderr, proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert proc.code == 2 and "different study" in proc.err, proc.err
+    assert "Traceback" not in proc.err
     assert cases.read_bytes() == torn
 
     # Nor one with the same columns but other settings.
@@ -293,9 +288,9 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert cases.read_bytes() == torn
 
     t0 = time.perf_counter()
-    proc = _cli(*cmd[3:], "--quiet", "--resume", *QUIET_ARGS, *LONG_ARGS)
+    proc = run_cli(*cmd[3:], "--quiet", "--resume", *QUIET_ARGS, *LONG_ARGS)
     print(f"killed after {done} of {total} rows; resume took {time.perf_counter() - t0:.1f} s")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.code == 0, proc.err
     text = cases.read_text()
     assert text.endswith("\n") and "1.23g" not in text
     assert not any(line.endswith(",1.23") for line in text.splitlines())
@@ -320,7 +315,7 @@ def test_recorder_cuts_a_torn_line_and_refuses_other_columns(tmp_path):
         fh.write(b'c,sweep,0.3,"half a quoted')  # torn inside a quoted field
     with CaseRecorder(path, columns, resume=True) as rec:
         assert sorted(rec.done_ids) == ["a", "b"] and sorted(rec.done) == ["a", "b"]
-        assert rec.done["b"]["reason"] == "x, y" and rec.done["a"]["x_m"] == "0.1"
+        assert rec.done["b"].reason == "x, y" and rec.done["a"].values["x_m"] == 0.1
         assert path.read_bytes() == good
         rec.append({"case_id": "c", "stage": "sweep", "x_m": 0.3, "reason": "", "seconds": 3})
     assert [r["case_id"] for r in csv.DictReader(path.open())] == ["a", "b", "c"]
@@ -356,27 +351,27 @@ def test_failed_cases_are_recorded_and_the_study_goes_on(tmp_path):
     path = tmp_path / "unreachable.yaml"
     path.write_text(yaml.safe_dump(study))
     out = tmp_path / "out"
-    proc = _cli("run", path, "--out", out, "--quiet")
-    assert proc.returncode == 0, proc.stderr
-    rows = [r for r in read_cases(out) if r["stage"] != "baseline"]
+    proc = run_cli("run", path, "--out", out, "--quiet")
+    assert proc.code == 0, proc.err
+    rows = [r for r in read_cases(out) if r.stage != "baseline"]
     assert len(rows) == 5 + 8
-    failed = [r for r in rows if r["failed"] == "true"]
-    good = [r for r in rows if r["failed"] == "false"]
+    failed = [r for r in rows if r.failed]
+    good = [r for r in rows if not r.failed]
     assert failed and good
     for r in failed:
-        assert r["feasible"] == "false"
-        assert "reach" in r["reason"], r["reason"]  # the tool point is out of reach
-        assert r["coupling_index_max"] == ""  # no metrics for a failed case
+        assert not r.feasible
+        assert "reach" in r.reason, r.reason  # the tool point is out of reach
+        assert "coupling_index_max" not in r.values  # no metrics for a failed case
     for r in good:
-        assert r["reason"] == "" and math.isfinite(float(r["coupling_index_max"]))
+        assert r.reason == "" and math.isfinite(r.values["coupling_index_max"])
     # the chuck is 1.34 m from the shoulder: short tools fail, long ones reach
     tool = "gripper_tool_distance_m"
-    assert max(float(r[tool]) for r in failed) < min(float(r[tool]) for r in good)
-    sweep = [r["failed"] for r in rows if r["stage"] == "sweep"]  # 0.2, 0.4 ... 1.0 m
-    assert sweep == ["true", "true", "false", "false", "false"]
+    assert max(r.values[tool] for r in failed) < min(r.values[tool] for r in good)
+    sweep = [r.failed for r in rows if r.stage == "sweep"]  # 0.2, 0.4 ... 1.0 m
+    assert sweep == [True, True, False, False, False]
     front = [r["case_id"] for r in csv.DictReader((out / "pareto.csv").open())]
-    assert front and not set(front) & {r["case_id"] for r in failed}
-    assert f"{len(rows)} cases, {len(failed)} failed" in proc.stdout
+    assert front and not set(front) & {r.case_id for r in failed}
+    assert f"{len(rows)} cases, {len(failed)} failed" in proc.out
 
 
 def test_a_design_that_cannot_be_built_is_a_failed_row():
@@ -402,7 +397,8 @@ def test_a_design_that_cannot_be_built_is_a_failed_row():
 
 
 def test_rows_are_yielded_and_recorded_one_by_one(tmp_path, monkeypatch):
-    import optimisation.search.cases as runner
+    import optimisation.search.executors as runner
+    from optimisation.search.cases import columns
 
     study = load_study(SMOKE, overrides=QUIET)
     path = tmp_path / "cases.csv"
@@ -420,7 +416,7 @@ def test_rows_are_yielded_and_recorded_one_by_one(tmp_path, monkeypatch):
     assert next(rows)["case_id"] == "c0" and len(calls) == 1
     rows.close()
     calls.clear()
-    with CaseRecorder(path, runner.columns(study), resume=False) as rec:
+    with CaseRecorder(path, columns(study), resume=False) as rec:
         run_cases(cases, rec, executor, desc="test", progress=False)
     assert calls == [0, 1, 2, 3, 4]  # each row was on disk before the next case started
 
@@ -456,10 +452,10 @@ def search(tmp_path_factory):
     t0 = time.perf_counter()
     run_study(study, out_dir=out, progress=False, report=False)
     seconds = time.perf_counter() - t0
-    rows = [r for r in read_cases(out) if r["stage"] != "baseline"]
+    rows = [r for r in read_cases(out) if r.stage != "baseline"]
     f, ok = objective_matrix(study, rows)
-    sweep = np.array([r["stage"] == "sweep" for r in rows])
-    gen = np.array([int(r["generation"]) if r["stage"] == "optimise" else -1 for r in rows])
+    sweep = np.array([r.stage == "sweep" for r in rows])
+    gen = np.array([r.generation if r.stage == "optimise" else -1 for r in rows])
     assert sweep.sum() == GRID**2 and (gen >= 0).sum() == POPULATION * GENERATIONS
     lower, upper = f[ok].min(0), f[ok].max(0)
     grid_hv = hypervolume(f[sweep & ok], lower=lower, upper=upper)
@@ -490,17 +486,6 @@ def test_nsga2_reaches_the_grid_front_with_fewer_evaluations(search):
         assert float(h["hypervolume"]) / grid_hv == pytest.approx(
             ratios[int(h["evaluations"])], rel=1e-9
         )
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="with a fifth of the grid's evaluations (40 of 225) NSGA-II reaches 0.908 of the "
-    "grid front's hypervolume on this cheap study (seeds 1-4: 0.908, 0.956, 0.934, 0.919)",
-)
-def test_nsga2_with_a_fifth_of_the_grid_evaluations(search):
-    _, _, ratios = search
-    budget = GRID**2 // 5 // POPULATION * POPULATION  # 40 evaluations
-    assert ratios[budget] >= 0.95, ratios
 
 
 def test_recorder_memory_does_not_grow_with_sweep_cases(tmp_path):

@@ -1,0 +1,42 @@
+"""Synthetic logs for tests that only draw or format data: shaped like a real run, made
+in microseconds, with no simulation."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from models.kinematics import tool_position
+from models.simulation import SimulationResult
+
+
+def synthetic_run(design, *, duration_s: float = 1.4, period_s: float = 0.01, payload_kg=5.0):
+    """A SimulationResult whose joints follow smooth sinusoids about a reachable pose, with
+    a small tracking lag, torques and reactions of plausible size (SI units)."""
+    t = np.arange(0.0, duration_s + 0.5 * period_s, period_s)
+    n = len(t)
+    w = 2.0 * np.pi / duration_s
+    amp = np.array([0.6, 0.3, 0.4])
+    base = np.array([0.0, 0.3, 0.9])
+    q_ref = base + amp * np.sin(w * t)[:, None] * np.array([1.0, 0.8, -0.6])
+    v_ref = amp * w * np.cos(w * t)[:, None] * np.array([1.0, 0.8, -0.6])
+    a_ref = -amp * w**2 * np.sin(w * t)[:, None] * np.array([1.0, 0.8, -0.6])
+    q = q_ref - 0.01 * np.sin(w * t)[:, None] ** 2  # starts on the reference, lags behind
+    v = np.gradient(q, t, axis=0)
+    torque = np.array([40.0, 300.0, 90.0]) * np.cos(w * t)[:, None] + np.array([0, 250, 60])
+    return SimulationResult(
+        t_s=t,
+        q_rad=q,
+        v_rad_per_s=v,
+        q_ref_rad=q_ref,
+        v_ref_rad_per_s=v_ref,
+        a_ref_rad_per_s2=a_ref,
+        motor_torque_N_m=torque,
+        joint_torque_N_m=torque,
+        tool_position_m=tool_position(design, q),
+        tool_reference_m=tool_position(design, q_ref),
+        reaction_force_N=np.ones((n, 3, 3)),
+        reaction_moment_N_m=np.ones((n, 3, 3)),
+        payload_kg=payload_kg,
+        model_payload_kg=0.0,
+        controller="pd_gravity_table",
+    )
