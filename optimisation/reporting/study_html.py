@@ -234,11 +234,9 @@ def _failed_section(res: StudyResults) -> str:
     return f"<details><summary>{len(res.failed)} failed cases and why</summary>{table}</details>"
 
 
-def render_html(study, out: Path, res: StudyResults, history: list[dict], plots, animation) -> str:
+def _head(study) -> list[str]:
     spec = study.spec
-    resolved = Path(out) / "study.resolved.yaml"
-    resolved_text = resolved.read_text(encoding="utf-8") if resolved.exists() else "(missing)"
-    s = [
+    return [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
@@ -246,69 +244,98 @@ def render_html(study, out: Path, res: StudyResults, history: list[dict], plots,
         f"<h1>Study <code>{_e(spec.name)}</code></h1>",
         f'<p class="lead">{_e(spec.description) if spec.description else ""}</p>',
         _problem_text(study),
-        "<h2>Summary</h2>",
-        _summary(res, history),
-        "<h2>What the front says</h2>",
     ]
-    s.append('<ul class="findings">')
+
+
+def _findings_section(res: StudyResults) -> list[str]:
+    """What the front says, one sentence per objective."""
+    s = ["<h2>What the front says</h2>", '<ul class="findings">']
     for metric, sentence in findings(res):
         s.append(f'<li class="finding" data-objective="{_e(metric)}">{_e(sentence)}</li>')
     s.append("</ul>")
-    if res.knee_row is not None:
-        s.append(
-            '<p class="note">The knee is the front\'s balanced compromise: the Pareto design '
-            "nearest the ideal point with each objective scaled to the front's own range.</p>"
-        )
-        s += ["<h2>Best designs</h2>", _best_table(res)]
-        s += [f"<h2>Pareto front ({len(res.front)} designs)</h2>", _pareto_table(res)]
-        if res.margins:
-            s.append(
-                '<p class="note">margin_*: constraint margins (value − min or max − value, '
-                "units of the metric); ≥ 0 satisfied.</p>"
-            )
-    else:
-        s += [
+    return s
+
+
+def _front_section(res: StudyResults) -> list[str]:
+    """The best designs and the Pareto table, or why there is no front."""
+    if res.knee_row is None:
+        return [
             "<h2>Pareto front</h2>",
             '<p class="note">No feasible case, so there is no Pareto front.</p>',
         ]
-    s.append("<h2>Plots</h2>")
+    s = [
+        '<p class="note">The knee is the front\'s balanced compromise: the Pareto design '
+        "nearest the ideal point with each objective scaled to the front's own range.</p>"
+    ]
+    s += ["<h2>Best designs</h2>", _best_table(res)]
+    s += [f"<h2>Pareto front ({len(res.front)} designs)</h2>", _pareto_table(res)]
+    if res.margins:
+        s.append(
+            '<p class="note">margin_*: constraint margins (value − min or max − value, '
+            "units of the metric); ≥ 0 satisfied.</p>"
+        )
+    return s
+
+
+def _figure(title: str, path) -> str:
+    return (
+        f'<figure><img alt="{_e(title)}" src="{_img(path)}">'
+        f"<figcaption>{_e(title)} ({_e(Path(path).name)})</figcaption></figure>"
+    )
+
+
+def _plots_section(res: StudyResults, plots) -> list[str]:
+    """The objective pairs side by side, then the other plots, inline as data: URIs."""
+    s = ["<h2>Plots</h2>"]
     if len(res.objectives) < 2:
         s.append('<p class="note">A single objective: no objective-pair plots.</p>')
     if plots is None:
         s.append('<p class="note">Plots are turned off (outputs.plots: false).</p>')
-    else:
+        return s
+    pairs = [p for p in plots if Path(p[1]).name.startswith("pareto_")]
+    if pairs:
+        s.append('<div class="pairs">' + "".join(_figure(*p) for p in pairs) + "</div>")
+    return s + [_figure(*p) for p in plots if p not in pairs]
 
-        def figure(title, path):
-            return (
-                f'<figure><img alt="{_e(title)}" src="{_img(path)}">'
-                f"<figcaption>{_e(title)} ({_e(Path(path).name)})</figcaption></figure>"
-            )
 
-        pairs = [p for p in plots if Path(p[1]).name.startswith("pareto_")]
-        if pairs:
-            s.append('<div class="pairs">' + "".join(figure(*p) for p in pairs) + "</div>")
-        s += [figure(*p) for p in plots if p not in pairs]
-    if animation is not None:
-        s.append("<h2>The knee design in motion</h2>")
-        if animation.startswith("error:"):
-            s.append(f'<p class="note">No animation: {_e(animation[6:])}</p>')
-        else:
-            knee = res.knee_row
-            s.append(
-                f"<p>Knee design {_e(knee.case_id)} on task <code>{_e(study.task.name)}</code>"
-                f" (planned reference motion, {_e(spec.evaluation.schedule)} schedule, "
-                f"{_e(spec.evaluation.profile)} profile, no payload). Drag to orbit.</p>"
-            )
-            s.append(f'<iframe title="knee animation" srcdoc="{_e(animation)}"></iframe>')
-    s += ["<h2>Failed cases</h2>", _failed_section(res)]
-    s += [
+def _animation_section(study, res: StudyResults, animation: str | None) -> list[str]:
+    """The knee's Meshcat animation in an iframe, or why there is none."""
+    if animation is None:
+        return []
+    s = ["<h2>The knee design in motion</h2>"]
+    if animation.startswith("error:"):
+        return [*s, f'<p class="note">No animation: {_e(animation[6:])}</p>']
+    ev = study.spec.evaluation
+    s.append(
+        f"<p>Knee design {_e(res.knee_row.case_id)} on task <code>{_e(study.task.name)}</code>"
+        f" (planned reference motion, {_e(ev.schedule)} schedule, "
+        f"{_e(ev.profile)} profile, no payload). Drag to orbit.</p>"
+    )
+    return [*s, f'<iframe title="knee animation" srcdoc="{_e(animation)}"></iframe>']
+
+
+def _resolved_section(out: Path) -> list[str]:
+    resolved = Path(out) / "study.resolved.yaml"
+    resolved_text = resolved.read_text(encoding="utf-8") if resolved.exists() else "(missing)"
+    return [
         "<h2>Resolved study</h2>",
         "<details><summary>study.resolved.yaml (defaults filled in, design and task inline, "
         "versions, commit, seeds)</summary>",
         f"<pre>{_e(resolved_text)}</pre></details>",
         f'<p class="note">Rebuild with <code>armopt report {_e(Path(out))}</code>.</p>',
-        "</body></html>",
     ]
+
+
+def render_html(study, out: Path, res: StudyResults, history: list[dict], plots, animation) -> str:
+    """report.html: every section in order, one self-contained page."""
+    s = [*_head(study), "<h2>Summary</h2>", _summary(res, history)]
+    s += _findings_section(res)
+    s += _front_section(res)
+    s += _plots_section(res, plots)
+    s += _animation_section(study, res, animation)
+    s += ["<h2>Failed cases</h2>", _failed_section(res)]
+    s += _resolved_section(out)
+    s.append("</body></html>")
     return "\n".join(s)
 
 

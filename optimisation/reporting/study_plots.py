@@ -35,11 +35,9 @@ def _direction_label(metric: str, direction: str) -> str:
     return f"{metric}  ({'higher' if direction == 'maximize' else 'lower'} is better)"
 
 
-def plot_objective_pair(res: StudyResults, i: int, j: int, path: Path) -> Path:
-    """Objectives i (x) and j (y): every evaluated case, the front, its knee, the baseline."""
-    (a, da), (b, db) = res.objectives[i], res.objectives[j]
-    fig = Figure(figsize=(7.5, 5.5))
-    ax = fig.subplots()
+def _scatter_cases(ax, res: StudyResults, a: str, b: str) -> None:
+    """Infeasible cases as crosses, feasible ones as grey dots, the front in blue (joined
+    as a staircase when there are two objectives)."""
     pts = _xy(res.infeasible, a, b)
     if len(pts):
         ax.scatter(
@@ -64,6 +62,10 @@ def plot_objective_pair(res: StudyResults, i: int, j: int, path: Path) -> Path:
             label=f"Pareto front ({len(res.front)})",
             zorder=4,
         )
+
+
+def _mark_knee_and_baseline(ax, res: StudyResults, a: str, b: str) -> None:
+    """The knee as a red star, the baseline as an open diamond."""
     knee = res.knee_row
     if knee is not None:
         ax.scatter(
@@ -90,6 +92,15 @@ def plot_objective_pair(res: StudyResults, i: int, j: int, path: Path) -> Path:
             label=f"baseline, {res.baseline_label}{note}",
             zorder=5,
         )
+
+
+def plot_objective_pair(res: StudyResults, i: int, j: int, path: Path) -> Path:
+    """Objectives i (x) and j (y): every evaluated case, the front, its knee, the baseline."""
+    (a, da), (b, db) = res.objectives[i], res.objectives[j]
+    fig = Figure(figsize=(7.5, 5.5))
+    ax = fig.subplots()
+    _scatter_cases(ax, res, a, b)
+    _mark_knee_and_baseline(ax, res, a, b)
     if not ax.collections:
         ax.text(0.5, 0.5, "no evaluated case", ha="center", va="center", transform=ax.transAxes)
     ax.set_xlabel(_direction_label(a, da))

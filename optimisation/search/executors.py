@@ -124,6 +124,17 @@ class Progress:
         self._bar.close()
 
 
+def record_cases(cases: list[Case], recorder: CaseRecorder, executor: Executor, bar) -> int:
+    """Evaluate the cases not yet recorded, appending each row as it arrives and advancing
+    ``bar`` (already-recorded cases count as done); return how many were evaluated now."""
+    todo = [c for c in cases if c.case_id not in recorder.done_ids]
+    bar.update(len(cases) - len(todo))
+    for row in executor.map(todo):
+        recorder.append(row)
+        bar.update()
+    return len(todo)
+
+
 def run_cases(
     cases: list[Case],
     recorder: CaseRecorder,
@@ -132,12 +143,9 @@ def run_cases(
     desc: str,
     progress: bool,
 ) -> int:
-    """Evaluate the cases not yet recorded; return how many were evaluated now."""
-    todo = [c for c in cases if c.case_id not in recorder.done_ids]
+    """``record_cases`` under its own progress bar."""
     bar = Progress(len(cases), desc, progress)
-    bar.update(len(cases) - len(todo))
-    for row in executor.map(todo):
-        recorder.append(row)
-        bar.update()
-    bar.close()
-    return len(todo)
+    try:
+        return record_cases(cases, recorder, executor, bar)
+    finally:
+        bar.close()

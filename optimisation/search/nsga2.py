@@ -10,7 +10,7 @@ from design.study import Study
 from optimisation.results.recorder import CaseRecorder
 from optimisation.results.rows import CaseRow
 from optimisation.search.cases import Case, margin_column, objective_matrix
-from optimisation.search.executors import Executor, Progress
+from optimisation.search.executors import Executor, Progress, record_cases
 
 
 def initial_population(study: Study) -> np.ndarray:
@@ -34,6 +34,55 @@ def initial_population(study: Study) -> np.ndarray:
     return np.vstack([corners, lhs]) if rest else corners
 
 
+def nsga2(study: Study):
+    """pymoo's problem (bounds, objectives, inequality constraints) and NSGA-II, set up with
+    the study's population, generations, seed and SBX/PM distribution indices."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem as PymooProblem
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+
+    spec = study.spec.optimiser
+    problem = PymooProblem(
+        n_var=len(study.space.variables),
+        n_obj=len(study.spec.objectives),
+        n_ieq_constr=len(study.spec.constraints),
+        xl=study.space.lower,
+        xu=study.space.upper,
+    )
+    algorithm = NSGA2(
+        pop_size=spec.population,
+        sampling=initial_population(study),
+        crossover=SBX(eta=spec.crossover_eta, prob=0.9),
+        mutation=PM(eta=spec.mutation_eta),
+    )
+    algorithm.setup(problem, termination=("n_gen", spec.generations), seed=spec.seed)
+    return problem, algorithm
+
+
+def generation_cases(generation: int, x: np.ndarray) -> list[Case]:
+    """One generation's children as cases, ids g<generation>-<index>."""
+    return [
+        Case(f"g{generation:03d}-{i:03d}", "optimise", generation, tuple(float(v) for v in xi))
+        for i, xi in enumerate(x)
+    ]
+
+
+def search_values(study: Study, rows: list[CaseRow]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F, G, ok) for pymoo: objectives as minimisation, constraints as g <= 0 (minus the
+    margins), and which rows are feasible.  A failed case, or one without every objective,
+    gets 1e30 everywhere, so the search steers away from it without crashing on inf."""
+    f, feasible = objective_matrix(study, rows)
+    g = np.zeros((len(rows), len(study.spec.constraints)))
+    for j, c in enumerate(study.spec.constraints):
+        col = margin_column(c.metric)
+        g[:, j] = [-r.values[col] if col in r.values else 1e30 for r in rows]
+    failed = ~np.isfinite(f).all(axis=1) | np.array([r.failed for r in rows])
+    f[failed] = 1e30
+    g[failed] = 1e30
+    return f, g, feasible & ~failed
+
+
 def optimise(
     study: Study,
     recorder: CaseRecorder,
@@ -42,63 +91,29 @@ def optimise(
     progress: bool,
     on_generation: Callable[[int, np.ndarray, np.ndarray], None] | None = None,
 ) -> dict[str, CaseRow]:
-    """NSGA-II over the design space; returns every optimiser case's row."""
-    from pymoo.algorithms.moo.nsga2 import NSGA2
+    """NSGA-II over the design space (ask, evaluate and record, tell); returns every
+    optimiser case's row.  Cases already recorded (a resumed run) are read back, not
+    evaluated again, so a resumed search takes the same path."""
     from pymoo.core.evaluator import Evaluator
-    from pymoo.core.problem import Problem as PymooProblem
     from pymoo.problems.static import StaticProblem
 
     spec = study.spec.optimiser
-    n_obj = len(study.spec.objectives)
-    n_con = len(study.spec.constraints)
-    problem = PymooProblem(
-        n_var=len(study.space.variables),
-        n_obj=n_obj,
-        n_ieq_constr=n_con,
-        xl=study.space.lower,
-        xu=study.space.upper,
-    )
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
-
-    algorithm = NSGA2(
-        pop_size=spec.population,
-        sampling=initial_population(study),
-        crossover=SBX(eta=spec.crossover_eta, prob=0.9),
-        mutation=PM(eta=spec.mutation_eta),
-    )
-    algorithm.setup(problem, termination=("n_gen", spec.generations), seed=spec.seed)
+    problem, algorithm = nsga2(study)
     rows: dict[str, CaseRow] = {}
     gen = 0
     bar = Progress(spec.population * spec.generations, "optimise", progress)
     while algorithm.has_next():
         pop = algorithm.ask()
-        x = pop.get("X")
-        cases = [
-            Case(f"g{gen:03d}-{i:03d}", "optimise", gen, tuple(float(v) for v in xi))
-            for i, xi in enumerate(x)
-        ]
-        todo = [c for c in cases if c.case_id not in recorder.done_ids]
-        bar.update(len(cases) - len(todo))
-        for row in executor.map(todo):
-            recorder.append(row)
-            bar.update()
+        cases = generation_cases(gen, pop.get("X"))
+        record_cases(cases, recorder, executor, bar)
         gen_rows = [recorder.done[c.case_id] for c in cases]
         rows.update({c.case_id: r for c, r in zip(cases, gen_rows)})
-        f, feasible = objective_matrix(study, gen_rows)
-        g = np.zeros((len(cases), n_con))
-        for j, c in enumerate(study.spec.constraints):
-            col = margin_column(c.metric)
-            g[:, j] = [-r.values[col] if col in r.values else 1e30 for r in gen_rows]
-        failed = ~np.isfinite(f).all(axis=1) | np.array([r.failed for r in gen_rows])
-        f[failed] = 1e30
-        g[failed] = 1e30
-        Evaluator().eval(
-            StaticProblem(problem, F=f, G=g) if n_con else StaticProblem(problem, F=f), pop
-        )
+        f, g, ok = search_values(study, gen_rows)
+        static = StaticProblem(problem, F=f, G=g) if g.shape[1] else StaticProblem(problem, F=f)
+        Evaluator().eval(static, pop)
         algorithm.tell(infills=pop)
         if on_generation is not None:
-            on_generation(gen, f, feasible & ~failed)
+            on_generation(gen, f, ok)
         gen += 1
     bar.close()
     return rows

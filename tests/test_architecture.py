@@ -1,0 +1,103 @@
+"""The layout holds: each package imports only the ones below it, design/ never touches
+Drake, and no function in optimisation/ grows past one screen."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Each package, and how far up the data flow it sits (docs/architecture.md): a module may
+#: import its own level and the levels below, never one above.
+LEVELS = {
+    "design": 0,
+    "models": 1,
+    "optimisation.evaluation": 2,
+    "optimisation.metrics": 3,
+    "optimisation.results": 3,
+    "optimisation.search": 4,
+    "optimisation.reporting": 4,
+    "optimisation.analyses": 5,
+    "optimisation.cli": 6,
+}
+MAX_LINES = 80  # no function longer than this
+EXPLAIN_LINES = 60  # longer than this: a comment inside says why ("# long: ...")
+
+
+def _modules() -> list[Path]:
+    return sorted(
+        p for pkg in ("design", "models", "optimisation") for p in (ROOT / pkg).rglob("*.py")
+    )
+
+
+def _name(path: Path) -> str:
+    return ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+
+
+def _level(module: str) -> int | None:
+    best = None
+    for package, level in LEVELS.items():
+        if module == package or module.startswith(package + "."):
+            if best is None or len(package) > len(best[0]):
+                best = (package, level)
+    return None if best is None else best[1]
+
+
+def _imports(path: Path) -> list[tuple[int, str]]:
+    """Every module a file imports, at the top or inside functions: (line, name)."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append((node.lineno, node.module))
+            out += [(node.lineno, f"{node.module}.{a.name}") for a in node.names]
+    return out
+
+
+def test_design_never_imports_pydrake():
+    bad = [
+        f"{p.relative_to(ROOT)}:{line} {name}"
+        for p in (ROOT / "design").rglob("*.py")
+        for line, name in _imports(p)
+        if name == "pydrake" or name.startswith("pydrake.")
+    ]
+    assert not bad, bad
+
+
+def test_no_module_imports_a_package_above_its_own():
+    bad = []
+    for path in _modules():
+        own = _level(_name(path))
+        for line, name in _imports(path):
+            other = _level(name)
+            if own is not None and other is not None and other > own:
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_layering_check_would_catch_an_upward_import():
+    assert _level("optimisation.cli.main") > _level("optimisation.search.flow")
+    assert _level("design.arm") < _level("models.plant") < _level("optimisation.metrics.error")
+    assert _level("numpy") is None
+
+
+def _functions(path: Path):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    lines = path.read_text(encoding="utf-8").splitlines()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            body = lines[node.lineno - 1 : node.end_lineno]
+            yield node.name, node.lineno, node.end_lineno - node.lineno + 1, body
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "optimisation").rglob("*.py")), ids=str)
+def test_functions_stay_short(path):
+    for name, line, length, body in _functions(path):
+        where = f"{path.relative_to(ROOT)}:{line} {name} ({length} lines)"
+        assert length <= MAX_LINES, where
+        if length > EXPLAIN_LINES:
+            assert any("# long:" in text for text in body), f"{where}: say why with '# long:'"
