@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test study lint format bench clean
+.PHONY: venv test test-fast study lint format bench clean
 
 venv: $(STAMP)
 
@@ -17,6 +17,10 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# Everything but the tests marked slow (under a minute on a 2-core machine).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow"
 
 study: $(STAMP)
 	$(BIN)/armopt run studies/trallfa_counterweight.yaml --workers 2 --resume

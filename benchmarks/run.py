@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from design import load_design, paper_parameters
+from design.loader import ROOT
 from models import dynamics as dy
 from models import paper
 from models.plant import apply_design, build_arm_plant
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _median_s(fn: Callable[[], object], *, repeats: int, inner: int) -> float:
@@ -223,6 +222,56 @@ def bench_search() -> list[dict]:
     return summary.hypervolume_history
 
 
+def bench_cheap_search(grid: int = 15, population: int = 8, generations: int = 20) -> dict:
+    """The smoke study's two variables and two objectives: a 15 x 15 grid against NSGA-II
+    (population 8, 20 generations), as the share of the grid front's hypervolume that the
+    search's cases reach after each generation, on the same normalisation.  The tests
+    assert the shares at 36% and 71% of the grid's evaluations; the share at a fifth
+    (40 of 225) is a measurement, reported here (seeds 1-4 gave 0.908-0.956)."""
+    import tempfile
+
+    from design.study import load_study
+    from optimisation.results.rows import read_cases
+    from optimisation.search.cases import objective_matrix
+    from optimisation.search.flow import run_study
+    from optimisation.search.pareto import hypervolume
+
+    shares = {}
+    for seed in (1, 2, 3, 4):
+        overrides = {
+            "outputs.report": False,
+            "outputs.plots": False,
+            "variables": [
+                {"path": "counterweight.mass_kg", "bounds": [0.0, 40.0], "grid_points": grid},
+                {"path": "link3.mass_kg", "bounds": [5.0, 15.0], "grid_points": grid},
+            ],
+            "objectives": [
+                {"metric": "coupling_index_max"},
+                {"metric": "reference_peak_total_power_W"},
+            ],
+            "optimiser": {"population": population, "generations": generations, "seed": seed},
+        }
+        study = load_study(ROOT / "studies/smoke.yaml", overrides=overrides)
+        with tempfile.TemporaryDirectory() as tmp:
+            run_study(study, out_dir=Path(tmp), progress=False, report=False)
+            rows = [r for r in read_cases(tmp) if r.stage != "baseline"]
+        f, ok = objective_matrix(study, rows)
+        sweep = np.array([r.stage == "sweep" for r in rows])
+        gen = np.array([r.generation if r.stage == "optimise" else -1 for r in rows])
+        lower, upper = f[ok].min(0), f[ok].max(0)
+        grid_hv = hypervolume(f[sweep & ok], lower=lower, upper=upper)
+        budget = grid**2 // 5 // population  # generations within a fifth of the grid
+        upto = (gen >= 0) & (gen < budget) & ok
+        shares[seed] = hypervolume(f[upto], lower=lower, upper=upper) / grid_hv
+    print(
+        f"\ncheap study: NSGA-II with a fifth of the {grid}x{grid} grid's evaluations "
+        f"({budget * population}) reaches, by seed: "
+        + ", ".join(f"{k}: {v:.3f}" for k, v in shares.items())
+        + " of the grid front's hypervolume"
+    )
+    return shares
+
+
 def main() -> None:
     print(
         f"armopt benchmarks on {platform.processor() or platform.machine()}, Python {platform.python_version()}"
@@ -243,7 +292,9 @@ def main() -> None:
         print(f"| {name} | {t * 1e3:,.1f} |")
     st = bench_study()
     one = st[1]
-    print(f"\ndefault study (trallfa_counterweight, model fidelity), {st['cases']} grid cases:")
+    print(
+        f"\ndefault study (trallfa_counterweight, perfect-tracking fidelity), {st['cases']} grid cases:"
+    )
     print("| workers | wall s | designs/s | time in dynamics / wall |\n|---|---|---|---|")
     for w in (1, 2):
         r = st[w]
@@ -256,6 +307,7 @@ def main() -> None:
         f"(our overhead {1 - one['dynamics_s'] / one['wall_s']:.0%})"
     )
     bench_search()
+    bench_cheap_search()
     drake_id = calls[4][1]
     vec_id = calls[-1][1]
     print(

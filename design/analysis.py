@@ -1,8 +1,8 @@
-"""Analysis studies: a named analysis of the report's claims, run on one or more designs.
+"""Analysis studies: a named analysis of the paper's claims, run on one or more designs.
 
 A study file with a top-level ``analysis`` key is an analysis study (studies/paper/):
-``armopt run`` runs the named analysis from the registry in optimisation/paper/
-instead of a sweep or a search.  Plain data and loading only.
+``armopt run`` runs the named analysis from the registry in optimisation/analyses/ (one
+module per analysis, named like it) instead of a sweep or a search.  Plain data and loading only.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """What an arm is: the frozen, SI-unit description of a waist-shoulder-elbow arm.
 
-Plain data only (no pydrake import).  The angle conventions are the report's
+Plain data only (no pydrake import).  The angle conventions are the paper's
 (Hou, DeSilva and Wright 1980, Figure 4; ``docs/architecture.md``):
 
 * theta1: waist, about the vertical axis;
@@ -9,11 +9,11 @@ Plain data only (no pydrake import).  The angle conventions are the report's
   angle from the downward vertical (phi = 0: link 3 hangs straight down).
 
 Every moment of inertia named ``inertia_kg_m2`` on a link is about the joint
-axis (it contains m*c^2, as the report's I2 and I3 do).  Links are treated as
+axis (it contains m*c^2, as the paper's I2 and I3 do).  Links are treated as
 axisymmetric about their own centre line: the inertia about the second axis
 perpendicular to the link equals the one about the joint axis, and
 ``axial_inertia_kg_m2`` is the inertia about the centre line itself (zero for
-the report's slender links).
+the paper's slender links).
 """
 
 from __future__ import annotations
@@ -44,10 +44,10 @@ class Material:
 
 @dataclass(frozen=True, kw_only=True)
 class Waist:
-    """Link 1, turning about the vertical axis (the report's theta1).
+    """Link 1, turning about the vertical axis (the paper's theta1).
 
-    ``shoulder_offset_m`` is the report's l1 (radius of the shoulder axis from
-    the waist axis); ``inertia_kg_m2`` is the report's I1 (link 1's own moment
+    ``shoulder_offset_m`` is the paper's l1 (radius of the shoulder axis from
+    the waist axis); ``inertia_kg_m2`` is the paper's I1 (link 1's own moment
     about the vertical axis).  ``mass_kg`` does not enter the dynamics of the
     moving arm; it is kept for the base reaction load.
     """
@@ -69,7 +69,7 @@ class Link:
       ``axial_inertia_kg_m2`` (about the link's own centre line) as given;
     * ``tube``: a uniform hollow tube of ``section`` and ``material``;
     * ``slender``: the same tube with its cross-section shrunk to a line, the
-      report's model (I = m L^2 / 3 about the joint, no axial inertia).
+      paper's model (I = m L^2 / 3 about the joint, no axial inertia).
 
     ``length_m`` is the joint-to-joint length l2 for link 2, and the physical
     length of the link beyond the elbow for link 3.
@@ -101,7 +101,7 @@ class Counterweight:
 @dataclass(frozen=True, kw_only=True)
 class Gripper:
     """The gripper, a point mass at the tool point, ``tool_distance_m`` (the
-    report's l3) from the elbow along link 3.  The payload sits at the same
+    paper's l3) from the elbow along link 3.  The payload sits at the same
     point."""
 
     mass_kg: float
@@ -136,7 +136,7 @@ class Drive:
 
 @dataclass(frozen=True, kw_only=True)
 class Drives:
-    """The three joint drives, in the report's joint order."""
+    """The three joint drives, in the paper's joint order."""
 
     waist: Drive
     shoulder: Drive

@@ -55,7 +55,7 @@ def tube_mass_properties(
 
     m = rho A L, c = L / 2, I_joint = m L^2 / 3 + m (ro^2 + ri^2) / 4 and
     J_axial = m (ro^2 + ri^2) / 2.  ``slender`` drops the cross-section terms,
-    which is the report's slender-link model.
+    which is the paper's slender-link model.
     """
     mass = material.density_kg_per_m3 * tube_area_m2(section) * length_m
     ro = section.outer_diameter_m / 2.0
@@ -145,7 +145,7 @@ def third_link_parts(design: ArmDesign, *, payload_kg: float | None = None) -> l
 
 
 def composite_third_link(design: ArmDesign, *, payload_kg: float | None = None) -> MassProperties:
-    """The report's m3, c3, I3: link 3 + counterweight + gripper + payload.
+    """The paper's m3, c3, I3: link 3 + counterweight + gripper + payload.
 
     c3 = (m_link c_link + m_g l3 + m_p l3 - m_cw d) / m3 and
     I3 = I_link + (k_cw + m_cw d^2) + (m_g + m_p) l3^2, about the elbow axis.
@@ -154,7 +154,7 @@ def composite_third_link(design: ArmDesign, *, payload_kg: float | None = None) 
 
 
 def balancing_counterweight_mass_kg(design: ArmDesign, *, payload_kg: float | None = None) -> float:
-    """Counterweight mass that makes the composite c3 zero (report, section 5).
+    """Counterweight mass that makes the composite c3 zero (paper, section 5).
 
     Solves m_cw d = m_link c_link + (m_g + m_p) l3 for m_cw at the design's
     counterweight distance d.  The sphere's own inertia does not move its
@@ -220,10 +220,10 @@ def with_link_mass(link: Link, mass_kg: float) -> Link:
 
 @dataclass(frozen=True, kw_only=True)
 class PaperParameters:
-    """The report's symbols for one design and payload (Figure 4, equations 1-15).
+    """The paper's symbols for one design and payload (Figure 4, equations 1-15).
 
     I2 and I3 are about the joint axes; J2 and J3 are the axial inertias the
-    report neglects (zero for slender links), carried so the closed form stays
+    paper neglects (zero for slender links), carried so the closed form stays
     exact for real links.  m3, c3, I3 are the composite third link's.
     """
 
@@ -242,7 +242,7 @@ class PaperParameters:
 
 
 def paper_parameters(design: ArmDesign, *, payload_kg: float | None = None) -> PaperParameters:
-    """Map a design onto the report's symbols."""
+    """Map a design onto the paper's symbols."""
     link2 = link_mass_properties(design.link2)
     link3 = composite_third_link(design, payload_kg=payload_kg)
     return PaperParameters(

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Re-derive the equations of motion of Hou, DeSilva & Wright (1980) and check the printed ones.
 
-Report: "Structural analysis and design optimization of industrial robots" (1980);
+Paper: "Structural analysis and design optimization of industrial robots" (1980);
 the text used is the OCR in
 ../shared/reference/hou-desilva-wright-1980-structural-analysis-and-design-optimization-of-industrial-robots.txt
 (equations (1)-(15) in sections 3-5 and the T3, T2, T1 expressions of Appendix B).
@@ -11,7 +11,7 @@ What this script does (run it as ``.venv/bin/python docs/derive_paper_equations.
 (a) Builds the kinetic energy from the geometry of the slender links (moments m, m c, I of each
     link about its joint), checks it equals the mass matrix stated in docs/paper_errata.md, and
     derives the equations of motion  M q'' + C(q, q') q' + G(q) = T  by Lagrange.
-(b) Forms the explicit solved forms the report prints: eq (1) M11 θ1'' = ..., eqs (2), (3)
+(b) Forms the explicit solved forms the paper prints: eq (1) M11 θ1'' = ..., eqs (2), (3)
     Δ θ2'' = ..., Δ θ3'' = ...; the gravity-compensated forms (4)-(6) (T2 = T2d + T2s,
     T3 = T3d + T3s); the decoupled-waist forms (7)-(9) (θ2' = θ3' = 0 in (7), θ1' = 0 in
     (8), (9)); the X-variable forms (10)-(12) (X1 = θ1', X2 = θ2', X3 = θ2' + θ3', eq (12) being
@@ -245,7 +245,7 @@ assert all(is_zero(M[i, j] - M_STATED[i, j]) for i in range(3) for j in range(3)
 assert all(is_zero(G[i] - sp.diff(V, q)) for i, q in enumerate((q1, q2, q3)))
 assert M[0, 1] == 0 and M[0, 2] == 0  # waist decoupled in inertia
 
-# Static (gravity) torques as the report prints them (section 4a).
+# Static (gravity) torques as the paper prints them (section 4a).
 T1S_PRINTED = sp.S.Zero
 T2S_PRINTED = m3 * g * (l2 * C2 + c3 * SP) + m2 * g * c2 * C2
 T3S_PRINTED = m3 * c3 * g * SP
@@ -880,7 +880,7 @@ def report_appendix() -> bool:
     same1 = is_zero(sp.diff(APPENDIX_T1, a1) - M11) and is_zero(sol1 - RHS1)
     print("  Appendix T1 solved for M11 θ1'' == derived eq (1):", "YES" if same1 else "NO")
     print("  Hence every disagreement of the printed (1)-(3) with the derivation listed above")
-    print("  is equally a disagreement with the report's own Appendix B.")
+    print("  is equally a disagreement with the paper's own Appendix B.")
     return ok and same and same1
 
 
@@ -1032,7 +1032,7 @@ def main() -> int:
         print(f"  {lab} =")
         for term in sp.Add.make_args(e):
             print(f"      {fmt(term.subs(back))}")
-    print("\nCorrected numerators of (2) and (3), the report's layout, corrected:")
+    print("\nCorrected numerators of (2) and (3), the paper's layout, corrected:")
     for eq in EQUATIONS[1:3]:
         print(f"  Δ {eq.unknown} =")
         for tm in eq.rhs:

@@ -1,4 +1,4 @@
-"""Physics: the Drake plant of an arm, the report's closed-form models, dynamics queries.
+"""Physics: the Drake plant of an arm, the paper's closed-form models, dynamics queries.
 
 Knows designs (``design``) and Drake; knows nothing of studies.
 """

@@ -1,4 +1,4 @@
-"""The whole arm in closed form, vectorised over states: the report's corrected
+"""The whole arm in closed form, vectorised over states: the paper's corrected
 equations (models/paper.py) plus what the drives add, reflected rotor inertia on
 the diagonal (G^2 J_rotor) and viscous joint friction (D v).
 

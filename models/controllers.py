@@ -1,4 +1,4 @@
-"""Rival controllers (the report's section 2), each a sampled-data Drake system.
+"""Rival controllers (the paper's section 2), each a sampled-data Drake system.
 
 Every controller carries its own model of the arm (a Drake plant built with
 the payload it *believes* the arm carries) and runs at ``rate_Hz`` with a
@@ -135,7 +135,7 @@ def _gravity_motor_torque(model: ControllerModel, q) -> np.ndarray:
 
 
 def pd_gravity_table(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
-    """Independent-joint PD servos plus the gravity database (the report's scheme, Fig. 5).
+    """Independent-joint PD servos plus the gravity database (the paper's scheme, Fig. 5).
 
     u = Kp e + Kd e' + B^-1 G_db(q), with the table indexed by the measured pose, so a
     payload the model lacks leaves the static error e = Kp^-1 B^-1 dG(q).
@@ -171,7 +171,7 @@ def _smooth_sign(x, width):
 
 
 def sliding_mode(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
-    """The variable-structure law of the report's section 2, per actuated coordinate.
+    """The variable-structure law of the paper's section 2, per actuated coordinate.
 
     Sliding line S = -C e + w with e = y_ref - y and w = y' - y_ref' (the joint rate
     relative to the reference).  Region 1 (e S > 0): u = (1/p1) sgn(e) + y1 w; region 2

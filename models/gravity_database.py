@@ -1,4 +1,4 @@
-"""The report's gravity database (section 4(a), Figure 5): static torques on a grid.
+"""The paper's gravity database (section 4(a), Figure 5): static torques on a grid.
 
 The static torques T2s(theta2, theta3) and T3s(theta2, theta3) of the
 controller's model are precomputed on a regular grid (on its Drake plant, so

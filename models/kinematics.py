@@ -1,4 +1,4 @@
-"""Closed-form forward kinematics in the report's conventions (no Drake)."""
+"""Closed-form forward kinematics in the paper's conventions (no Drake)."""
 
 from __future__ import annotations
 

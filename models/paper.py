@@ -1,6 +1,6 @@
-"""The report's closed-form models (Hou, DeSilva and Wright 1980), in corrected form.
+"""The paper's closed-form models (Hou, DeSilva and Wright 1980), in corrected form.
 
-Every function takes the report's symbols (``design.PaperParameters``) and
+Every function takes the paper's symbols (``design.PaperParameters``) and
 states as arrays whose last axis is the joint (theta1, theta2, theta3), so a
 whole grid or trajectory is evaluated in one call.  Units: rad, rad/s,
 rad/s^2, N m.  The misprints of the printed equations, and how each term
@@ -8,10 +8,10 @@ below was checked, are in ``docs/paper_errata.md``.
 
 Two generalisations keep the closed form exact for real (non-slender)
 links: J2 and J3, the inertias about the links' own centre lines, which the
-report's slender links do not have.  They only enter the waist terms, as
+paper's slender links do not have.  They only enter the waist terms, as
 I1 -> I1 + J2 + J3, I2 -> I2 - J2 and I3 -> I3 - J3 (since
 I cos^2 + J sin^2 = J + (I - J) cos^2).  With J2 = J3 = 0 every expression
-is the report's.
+is the paper's.
 
 Equation of motion, in the form Drake uses: M(q) vdot + C(q, v) v + G(q) = T,
 with G(q) = (T1s, T2s, T3s) the static holding torques of section 4(a).
@@ -82,7 +82,7 @@ def arm_inertia(p: PaperParameters, q: np.ndarray) -> np.ndarray:
 
     [[I2 + m3 l2^2 + I3 + 2 m3 l2 c3 sin(theta3), I3 + m3 l2 c3 sin(theta3)],
      [I3 + m3 l2 c3 sin(theta3),                  I3                       ]]
-    Its determinant is the report's (I2 + m3 l2^2) I3 - m3^2 l2^2 c3^2 sin^2(theta3).
+    Its determinant is the paper's (I2 + m3 l2^2) I3 - m3^2 l2^2 c3^2 sin^2(theta3).
     """
     t = _trig(q)
     b = p.m3 * p.l2 * p.c3 * t.s3
@@ -110,7 +110,7 @@ def bias(
     -1/2 dM11/dtheta2 w1^2 + m3 l2 c3 cos(theta3) (2 w2 w3 + w3^2) and
     -1/2 dM11/dtheta3 w1^2 - m3 l2 c3 cos(theta3) w2^2.
     ``waist_coupling=False`` drops every term that needs the waist and the arm to
-    move at once, the report's decoupled schedule of section 4(b).
+    move at once, the paper's decoupled schedule of section 4(b).
     """
     t = _trig(q)
     v = np.asarray(v, dtype=float)
@@ -151,7 +151,7 @@ def inverse_dynamics(p: PaperParameters, q, v, vdot) -> np.ndarray:
 
 
 def _solve(p: PaperParameters, q, rhs: np.ndarray) -> np.ndarray:
-    """Accelerations from M vdot = rhs in the report's explicit form.
+    """Accelerations from M vdot = rhs in the paper's explicit form.
 
     theta1'' = rhs1 / M11 and, with D = (I2 + m3 l2^2) I3 - m3^2 l2^2 c3^2 sin^2(theta3),
     D theta2'' = I3 rhs2 - (I3 + m3 l2 c3 sin theta3) rhs3,
@@ -249,7 +249,7 @@ def balanced_dynamics(p: PaperParameters, q, v, dynamic_torque) -> np.ndarray:
     )
 
 
-#: The report's models by name, each (params, q, v, torque) -> vdot.  The torque is the
+#: The paper's models by name, each (params, q, v, torque) -> vdot.  The torque is the
 #: total joint torque for ``full`` and the dynamic torque Td = T - Ts for the others
 #: (``reduced`` takes and returns the X variables).
 MODELS: dict[str, Callable[..., np.ndarray]] = {

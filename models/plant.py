@@ -1,9 +1,9 @@
 """The arm as a Drake MultibodyPlant, built from an ArmDesign.
 
-Frames (Drake monogram notation) and the report's conventions:
+Frames (Drake monogram notation) and the paper's conventions:
 
 * World W: z up.  The waist joint turns link 1 about +z (theta1).
-* Link 1 (L1): at theta1 = 0 its x axis is the report's radial direction i_r
+* Link 1 (L1): at theta1 = 0 its x axis is the paper's radial direction i_r
   and its y axis is i_theta.  The shoulder frame S sits at (l1, 0, 0) in L1.
 * Link 2 (L2): origin on the shoulder axis, the link along +x.  The shoulder
   axis is -y, so positive theta2 lifts the link from +x toward +z.

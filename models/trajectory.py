@@ -14,10 +14,10 @@ Schedules (how the three joints share a move):
 
 * ``simultaneous``: all joints start together and arrive together (each
   stretched to the slowest joint's time);
-* ``decoupled_waist``: the report's section 4(b): the waist moves alone, then
+* ``decoupled_waist``: the paper's section 4(b): the waist moves alone, then
   shoulder and elbow move together with the waist still;
 * ``uncoordinated``: each joint runs its own fastest profile from the same
-  start, as the limited-sequence robots of the report's Figure 1; the next
+  start, as the limited-sequence robots of the paper's Figure 1; the next
   move starts when the last joint arrives.
 """
 

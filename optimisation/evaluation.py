@@ -1,8 +1,8 @@
 """One design fully evaluated: the task planned and run for each payload case.
 
-Fidelity ``simulation`` runs the closed loop; ``model`` takes the perfect-tracking
-inverse-dynamics run (models/reference_run.py), whose actuator and structural
-metrics are those of exact tracking, and reports the positional error as the
+Fidelity ``closed_loop`` simulates the servo on the Drake plant; ``perfect_tracking``
+takes the perfect-tracking run (models/perfect_tracking.py), whose actuator and
+structural metrics are those of exact tracking, and reports the positional error as the
 servo's static settled error (``settled_error_static_mm``), which needs no
 simulation.
 

@@ -1,5 +1,5 @@
 """Assemble docs/findings.md from the sections the paper studies' authors keep beside their
-figures (docs/findings/<study>/FINDINGS.md), in the order of the report's claims, with a
+figures (docs/findings/<study>/FINDINGS.md), in the order of the paper's claims, with a
 verdict table read from each study's findings.json.
 
 Run after `armopt run studies/paper/*.yaml`:  .venv/bin/python scripts/build_findings.py
@@ -8,9 +8,9 @@ Run after `armopt run studies/paper/*.yaml`:  .venv/bin/python scripts/build_fin
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from design.loader import ROOT
+
 ORDER = [
     ("counterweight_balancing", "1. Counterweight balancing makes the arm linear and decoupled"),
     ("heavy_third_link", "2. A heavily built third link offsets the gripper load"),
@@ -21,13 +21,13 @@ ORDER = [
     ("coordinated_motion", "7. Coordinated against uncoordinated motion"),
 ]
 
-HEADER = """# Findings: the report's conclusions, tested
+HEADER = """# Findings: the paper's conclusions, tested
 
 Each section is produced by a shipped study: `armopt run studies/paper/NAME.yaml` regenerates its
 figures and `findings.json` in `docs/findings/NAME/`; every number quoted here is one those files
-hold. Both presets are used: `trallfa` (an arm of the report's kind; every number an assumption,
+hold. Both presets are used: `trallfa` (an arm of the paper's kind; every number an assumption,
 documented in `studies/designs/trallfa.yaml`) and `puma560` (published parameters, mapped onto
-the report's topology). The tests in `tests/test_paper/` run each study's reduced version and
+the paper's topology). The tests in `tests/test_analyses/` run each study's reduced version and
 assert the direction of its finding.
 
 | claim | study | verdict (from the study's findings.json) |

@@ -7,16 +7,15 @@ Run: .venv/bin/python scripts/trallfa_metrics.py > docs/trallfa_metrics.md
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 from design import balanced, load_design
+from design.loader import ROOT
 from design.settings import EvaluationSettings
 from design.task import load_task
 from models.controllers import CONTROLLERS
 from optimisation.evaluation import evaluate
 from optimisation.metrics import per_payload_metrics
 
-ROOT = Path(__file__).resolve().parents[1]
 COLUMNS = [
     "coupling_index_max",
     "tool_error_max_mm",

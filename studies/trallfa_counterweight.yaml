@@ -1,5 +1,5 @@
 # The default study (`make study`): how heavy should the third link be, and where and how
-# heavy its counterweight?  The report's question (Hou, DeSilva and Wright 1980, section 5),
+# heavy its counterweight?  The paper's question (Hou, DeSilva and Wright 1980, section 5),
 # asked of the trallfa preset on the machining-cell cycle with the decoupled-waist schedule.
 #
 # Objectives, each the worst case over the payload range 0-10 kg:
@@ -46,4 +46,6 @@ constraints:
   - {metric: within_drive_limits, min: 1.0}
 sampler: {kind: grid, seed: 0}       # 10 x 10 x 10 = 1,000 cases
 optimiser: {kind: nsga2, population: 16, generations: 12, seed: 4}   # 192 cases: < 1/5 of the grid
+# The reference on every plot: the preset as it is, which carries no counterweight.
+baseline: {label: no counterweight, overrides: {counterweight.mass_kg: 0.0}}
 outputs: {plots: true, report: true, animation: true}

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from design.loader import ROOT
+
 sys.path.insert(0, str(ROOT / "tests"))
 SMOKE = ROOT / "studies" / "smoke.yaml"
 

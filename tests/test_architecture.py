@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from design.loader import ROOT
 
 #: Each package, and how far up the data flow it sits (docs/architecture.md): a module may
 #: import its own level and the levels below, never one above.
@@ -38,12 +38,9 @@ def _name(path: Path) -> str:
 
 
 def _level(module: str) -> int | None:
-    best = None
-    for package, level in LEVELS.items():
-        if module == package or module.startswith(package + "."):
-            if best is None or len(package) > len(best[0]):
-                best = (package, level)
-    return None if best is None else best[1]
+    """The level of the longest package in LEVELS that holds ``module`` (None: outside)."""
+    holders = [p for p in LEVELS if module == p or module.startswith(p + ".")]
+    return LEVELS[max(holders, key=len)] if holders else None
 
 
 def _imports(path: Path) -> list[tuple[int, str]]:

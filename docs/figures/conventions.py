@@ -1,4 +1,4 @@
-"""Draw docs/figures/conventions.png: the arm and the report's angle conventions.
+"""Draw docs/figures/conventions.png: the arm and the paper's angle conventions.
 
 Run: .venv/bin/python docs/figures/conventions.py
 """

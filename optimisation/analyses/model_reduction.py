@@ -940,7 +940,7 @@ def _accuracy_text(r: Result) -> str:
         parts.append(f"under the simultaneous schedule (7)-(12) err by up to {sim:.3g} mm per move")
     fwd = _worst(r, "replay_tool_error_max_mm", "full_without_drives")
     # The wording of the verdict is output, kept as findings.json has it.
-    parts.append(f"leaving out the drives, as the report does, costs up to {fwd:.3g} mm")
+    parts.append(f"leaving out the drives, as the paper does, costs up to {fwd:.3g} mm")
     return "; ".join(parts)
 
 

@@ -342,7 +342,7 @@ def render_html(study, out: Path, res: StudyResults, history: list[dict], plots,
 def build_report(
     study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]
 ) -> Path:
-    """Write the plots and report.html into ``out``; return the report's path."""
+    """Write the plots and report.html into ``out``; return the paper's path."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     res = sort_results(study, rows, front)

@@ -1,7 +1,7 @@
-# A Trallfa-type arm of the 1980 report's kind and era (Hou, DeSilva and Wright 1980, Figure 4):
+# A Trallfa-type arm of the 1980 paper's kind and era (Hou, DeSilva and Wright 1980, Figure 4):
 # hydraulic waist, shoulder and elbow, steel tube links, a gripper for loading a machining cell.
 #
-# The report prints no numbers, so every value below is an assumption, stated beside it. The
+# The paper prints no numbers, so every value below is an assumption, stated beside it. The
 # orders of magnitude follow the hydraulic Trallfa TR-3000 class of the late 1970s (reach about
 # 1.8 m from the waist axis, a floor-standing column, a few kilograms at the wrist); they are
 # not manufacturer data.

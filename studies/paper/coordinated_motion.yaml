@@ -2,7 +2,7 @@
 # (uncoordinated), the tool path between set-points is not controlled and changes with the
 # servo gains; coordinated motion follows a predictable path.  One move of the machining
 # cell, uncoordinated and simultaneous (coordinated in time) schedules, closed loop with the
-# report's PD servos + gravity table at several gains; tool paths against the Cartesian
+# paper's PD servos + gravity table at several gains; tool paths against the Cartesian
 # straight line.  `armopt run studies/paper/coordinated_motion.yaml`
 name: coordinated_motion
 description: tool paths of one move against servo gain, uncoordinated and time-coordinated

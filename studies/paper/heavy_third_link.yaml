@@ -13,7 +13,7 @@ cases:
   - {design: trallfa, task: machining_cell}
   - {design: puma560, task: machining_cell_puma560}
 parameters:
-  # multiples of the preset's link-3 mass (trallfa 7.4 kg, PUMA 6.05 kg): dense, model fidelity
+  # multiples of the preset's link-3 mass (trallfa 7.4 kg, PUMA 6.05 kg): dense, perfect-tracking fidelity
   mass_factors: [0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0, 3.25, 3.5, 3.75, 4.0]
   closed_loop_factors: [0.5, 1.0, 1.5, 2.0, 3.0]   # confirmed by closed-loop simulation
   payloads_kg:                     # the gripper loads (kg); the PUMA's scaled to its size

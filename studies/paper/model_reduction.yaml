@@ -6,7 +6,7 @@
 # and simultaneous schedules.  (b) time per derivative evaluation and per simulated second.
 # `armopt run studies/paper/model_reduction.yaml`
 name: model_reduction
-description: accuracy and cost of the report's reduced models against the Drake plant
+description: accuracy and cost of the paper's reduced models against the Drake plant
 analysis: model_reduction
 cases:
   - {design: trallfa, task: machining_cell}

@@ -1,4 +1,4 @@
-# Machining-cell loading cycle (the report's application, section 1): pick a part at the
+# Machining-cell loading cycle (the paper's application, section 1): pick a part at the
 # lathe chuck, show it to a measuring station, place it on a fixture, return to the chuck.
 # Laid out for the trallfa preset (shoulder 0.90 m above the floor, reach 1.8 m from the
 # shoulder); positions are the tool point in the world frame, with the waist axis at the origin.

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
 from design import ArmDesign, Counterweight, Drive, Drives, Gripper, Link, Waist, load_design
+from design.loader import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 TRALLFA = ROOT / "studies/designs/trallfa.yaml"
 PUMA560 = ROOT / "studies/designs/puma560.yaml"
 
@@ -46,7 +45,7 @@ def random_design(
     friction: bool = False,
     elbow_actuation: str = "relative",
 ) -> ArmDesign:
-    """A random physically valid design.  ``slender`` gives the report's links (no axial
+    """A random physically valid design.  ``slender`` gives the paper's links (no axial
     inertia, point-mass counterweight); otherwise links and counterweight have their own
     axial inertia."""
     l2 = float(rng.uniform(0.3, 1.2))

@@ -3,6 +3,11 @@ with a joint's speed setting, the time-coordinated plan is predictable; but with
 PD servos both closed-loop paths move with the servo gain (the waist's coupling torques),
 which a model-based controller removes; neither follows the Cartesian straight line."""
 
+import pytest
+
+# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain(quick_analysis, tmp_path):
     n = quick_analysis("coordinated_motion", tmp_path)

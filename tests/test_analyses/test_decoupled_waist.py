@@ -2,6 +2,11 @@
 only with the nominal drives, by a longer cycle; finishing in the same time it needs about
 twice the peak power of time-coordinated simultaneous motion, and no less than uncoordinated."""
 
+import pytest
+
+# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_decoupling_needs_more_peak_power_at_equal_cycle_time(quick_analysis, tmp_path):
     n = quick_analysis("decoupled_waist", tmp_path)

@@ -2,6 +2,11 @@
 and a fine table leaves the settled tool where exact compensation does, far inside the
 error of a payload the controller does not know."""
 
+import pytest
+
+# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_gravity_table_converges_to_exact_compensation(quick_analysis, tmp_path):
     n = quick_analysis("gravity_database", tmp_path)

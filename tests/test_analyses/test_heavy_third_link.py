@@ -3,6 +3,11 @@ settled error only when the gains are re-tuned to its inertia; with the base des
 gains fixed the error stays where it was, while peak power and energy rise and the
 drives' torque limits cap the mass sooner with a heavier payload."""
 
+import pytest
+
+# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_heavy_third_link_pays_only_through_the_tuning_rule(quick_analysis, tmp_path):
     n = quick_analysis("heavy_third_link", tmp_path)

@@ -3,6 +3,11 @@ near-exact only while the arm moves alone, and err while the waist turns or all 
 together; the balanced model (13)-(15) needs c3 = 0.  The cost side (speedups over the Drake
 plant) is timing: reported, not asserted on."""
 
+import pytest
+
+# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_reduced_models_are_exact_only_where_the_paper_says(quick_analysis, tmp_path):
     n = quick_analysis("model_reduction", tmp_path)

@@ -3,6 +3,11 @@ model lacks, MRAC's adapted gains leave far less settled error than the PD servo
 improve from one visit of a set-point to the next; sliding mode is no less sensitive than
 PD to the payload, and chatters in the dwells."""
 
+import pytest
+
+# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_rival_controllers(quick_analysis, tmp_path):
     n = quick_analysis("rival_controllers", tmp_path)

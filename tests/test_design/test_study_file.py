@@ -11,12 +11,12 @@ from conftest import run_cli
 from helpers.factories import PUMA560, TRALLFA
 
 from design import ConfigError, link_mass_properties, load_design
+from design.loader import ROOT
 from design.space import DesignSpace, Variable, get_field, resolve_path, set_field
 from design.study import load_study
 from optimisation.cli import main
 from optimisation.search.cases import check_study
 
-ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "studies/smoke.yaml"
 
 
@@ -387,3 +387,57 @@ def test_unusable_evaluation_settings_are_rejected_before_any_case(key, value, w
     with pytest.raises(ConfigError) as info:
         load_study(ROOT / "studies/smoke.yaml", overrides={key: value})
     assert any(where in p.path for p in info.value.problems), info.value
+
+
+# --- fidelity names and the baseline --------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("old", "new"), [("model", "perfect_tracking"), ("simulation", "closed_loop")]
+)
+def test_an_old_fidelity_name_exits_2_and_says_the_new_one(tmp_path, old, new):
+    data = _smoke_data()
+    data["evaluation"]["fidelity"] = old
+    path = _write(tmp_path, data)
+    _assert_rejected(_problems(path), path, "evaluation.fidelity", repr(old), new)
+    code, _, err = _run_cli("run", path, "--out", tmp_path / "out", "--quiet")
+    assert code == 2 and f"fidelity: {new}" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+    # --override reaches the same check
+    code, _, err = _run_cli(
+        "run", SMOKE, "--out", tmp_path / "o2", "--override", f"evaluation.fidelity={old}"
+    )
+    assert code == 2 and new in err
+
+
+def test_fidelity_is_typed_on_every_run():
+    from design.settings import EvaluationSettings
+    from optimisation.evaluation import evaluate
+
+    study = load_study(SMOKE)
+    ev = evaluate(study.space.base, study.task, study.spec.evaluation)
+    assert {r.fidelity for r in ev.runs} == {"perfect_tracking"}
+    assert EvaluationSettings().fidelity == "closed_loop"
+
+
+def test_the_baseline_is_the_base_design_unless_the_study_names_one(tmp_path):
+    from optimisation.search.flow import baseline_case
+
+    study = load_study(SMOKE)
+    assert study.baseline == study.space.base and study.spec.baseline.label == "base design"
+    data = _smoke_data()
+    data["baseline"] = {
+        "label": "heavy counterweight",
+        "overrides": {"counterweight.mass_kg": 12.5},
+    }
+    named = load_study(_write(tmp_path, data))
+    case = baseline_case(named)
+    names = [v.path for v in named.space.variables]
+    assert case.x[names.index("counterweight.mass_kg")] == 12.5
+    assert named.baseline.counterweight.mass_kg == 12.5
+    assert named.space.base.counterweight.mass_kg == study.space.base.counterweight.mass_kg
+    data["baseline"] = {"overrides": {"counterweight.colour": 1.0, "link3.mass_kg": "heavy"}}
+    path = _write(tmp_path, data, "bad.yaml")
+    problems = _problems(path)
+    _assert_rejected(problems, path, "baseline.overrides.counterweight.colour")
+    _assert_rejected(problems, path, "baseline.overrides.link3.mass_kg", "number")

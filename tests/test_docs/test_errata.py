@@ -10,6 +10,7 @@ SCRIPT = Path(__file__).resolve().parents[2] / "docs" / "derive_paper_equations.
 
 
 @pytest.mark.slow
+@pytest.mark.slow  # sympy re-derives every equation (about 11 s)
 def test_derivation_script_confirms_the_corrected_forms():
     pytest.importorskip("sympy")
     proc = subprocess.run(

@@ -1,4 +1,4 @@
-"""The report's reduced models (4)-(15) against the Drake plant, where each is exact."""
+"""The paper's reduced models (4)-(15) against the Drake plant, where each is exact."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ from models import dynamics as dy
 from models import paper
 from models.plant import build_arm_plant
 
-# theta = J (theta1, theta2, phi): the change to the report's (theta2, phi) arm coordinates.
+# theta = J (theta1, theta2, phi): the change to the paper's (theta2, phi) arm coordinates.
 J_PHI = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 1.0]])
 J_PHI_INV = np.linalg.inv(J_PHI)
 

@@ -1,6 +1,6 @@
 """Closed-loop runs (models/simulation.py, models/controllers.py) against the physics they obey.
 
-Every check compares a simulated quantity with one computed independently: the report's
+Every check compares a simulated quantity with one computed independently: the paper's
 closed-form static torques (models/paper.py), Drake's inverse dynamics of a separately
 built plant, the energy balance, or the sliding line's own kinematics.
 """
@@ -45,7 +45,7 @@ def _tool_error_m(result) -> np.ndarray:
 
 
 def _static_torque(design, q, payload_kg):
-    """The closed-form static joint torques G(q) of the report (independent of Drake)."""
+    """The closed-form static joint torques G(q) of the paper (independent of Drake)."""
     return paper.static_torque(paper_parameters(design, payload_kg=payload_kg), q)
 
 
@@ -252,7 +252,7 @@ def test_decoupled_waist_never_moves_with_the_arm(profile):
     arm_moves = np.abs(v[:, 1:]).max(axis=1) > 1e-12
     assert waist_moves.mean() > 0.05 and arm_moves.mean() > 0.05  # both do move
     assert not np.any(waist_moves & arm_moves)
-    for w in trajectory.windows:  # the report's order: the waist first, then the arm
+    for w in trajectory.windows:  # the paper's order: the waist first, then the arm
         if w.joint == 0:
             later = [u for u in trajectory.windows if u.joint > 0 and u.t0 >= w.t0]
             assert all(u.t0 >= w.t0 + w.duration - 1e-12 for u in later)
@@ -320,7 +320,7 @@ def test_sliding_mode_error_decays_at_the_sliding_slope(joint, offset_rad):
     that is 15% (two time constants): below |e| ~ U1 / ((m C + D) C) (1-5 mrad here) the
     region-1 term U1 sgn(e) pushes harder toward the reference than the damping brakes,
     and with the region switch's boundary layer the state drifts off the line, so sliding
-    ends there, as the report's law implies.  Tolerance 4% of the initial error: the law is
+    ends there, as the paper's law implies.  Tolerance 4% of the initial error: the law is
     sampled at 500 Hz (3% of 1/C per period) and blended over a boundary layer that lets
     S sit up to ~(phi/e)^2 C|e| off the line; measured 1.5-1.9%.  A PD-like decay
     (1 + C t) exp(-C t), or a slope off by 2x, misses by 25-37% of e(t_r)."""

@@ -1,4 +1,4 @@
-"""The gravity database (models/gravity_database.py) against the report's closed-form torques."""
+"""The gravity database (models/gravity_database.py) against the paper's closed-form torques."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Drake's tool frame against the closed-form kinematics of the report's conventions."""
+"""Drake's tool frame against the closed-form kinematics of the paper's conventions."""
 
 import numpy as np
 from helpers.factories import preset, random_design

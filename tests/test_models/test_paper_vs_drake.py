@@ -1,4 +1,4 @@
-"""The Drake plant against the report's corrected closed form, at many random states.
+"""The Drake plant against the paper's corrected closed form, at many random states.
 
 Independent check: Drake computes M, C v and gravity by its own recursive
 algorithms from body inertias and joint frames; models/paper.py evaluates the

@@ -51,7 +51,7 @@ def test_dynamics_json_drake_and_paper_agree(capsys):
     assert main([*args, "--payload", "4", "--model", "paper"]) == 0
     closed = json.loads(capsys.readouterr().out)
     assert set(drake) == set(closed) == KEYS
-    # trallfa has joint friction, which the report's model lacks: compare without it.
+    # trallfa has joint friction, which the paper's model lacks: compare without it.
     design = load_design(TRALLFA)
     friction = np.array([d.viscous_friction_N_m_s_per_rad for d in design.drives.as_tuple()]) * [
         0.5,
@@ -65,7 +65,7 @@ def test_dynamics_json_drake_and_paper_agree(capsys):
     )
     np.testing.assert_allclose(np.array(drake["torque"]) - friction, closed["torque"], rtol=1e-10)
     np.testing.assert_allclose(drake["tool_position_m"], closed["tool_position_m"], atol=1e-14)
-    # And the static torque is the report's T2s at this pose, by hand.
+    # And the static torque is the paper's T2s at this pose, by hand.
     p = paper_parameters(design, payload_kg=4.0)
     t2, phi = 0.3, 0.8
     t2s = p.m3 * p.g * (p.l2 * np.cos(t2) + p.c3 * np.sin(phi)) + p.m2 * p.g * p.c2 * np.cos(t2)

@@ -72,7 +72,7 @@ def test_unbalanced_parallelogram_is_coupled():
 
 def test_static_hold_loads_by_hand():
     """Held still by exact compensation: the waist carries the whole weight, the shoulder
-    the report's T2s as bending moment, the elbow T3s; nothing moves, no power."""
+    the paper's T2s as bending moment, the elbow T3s; nothing moves, no power."""
     design = preset("trallfa")
     q = (0.0, 0.35, 0.9)
     ev = _evaluate(
@@ -185,3 +185,17 @@ def test_gravity_table_error_is_reported_and_falls_with_resolution():
         )
     assert errors[0] > 0.1  # N m: a coarse table is visibly wrong
     assert 3.0 < errors[0] / errors[1] < 5.0  # bilinear: error ~ h^2
+
+
+def test_every_metric_carries_its_unit_and_family_and_its_name_ends_in_it():
+    from optimisation.metrics import FAMILIES
+    from optimisation.reporting.units import unit_of
+
+    families = {f.removesuffix("_metrics") for f in FAMILIES}
+    for name, metric in METRICS.items():
+        assert metric.unit == unit_of(name), (name, metric.unit)
+        assert metric.family in families, (name, metric.family)
+    assert METRICS["cycle_time_s"].family == "task"
+    assert METRICS["gravity_table_error_max_N_m"].family == "controller"
+    assert METRICS["peak_torque_shoulder_N_m"].unit == "N m"
+    assert METRICS["coupling_index_max"].unit == ""

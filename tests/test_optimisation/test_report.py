@@ -11,8 +11,6 @@ from conftest import run_cli
 from helpers.browser import find_browser, render_to_png
 from PIL import Image
 
-ROOT = Path(__file__).resolve().parents[2]
-
 
 @pytest.fixture
 def smoke(smoke_run):

@@ -20,6 +20,7 @@ import yaml
 from conftest import run_cli
 from helpers.factories import TRALLFA
 
+from design.loader import ROOT
 from design.study import load_study
 from optimisation.results.provenance import load_resolved
 from optimisation.results.recorder import CaseRecorder, RecorderError
@@ -29,7 +30,6 @@ from optimisation.search.executors import Executor, run_cases
 from optimisation.search.flow import run_study
 from optimisation.search.pareto import hypervolume
 
-ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "studies/smoke.yaml"
 QUIET = {"outputs.report": False, "outputs.plots": False}
 QUIET_ARGS = ["--override", "outputs.report=false", "--override", "outputs.plots=false"]
@@ -203,6 +203,7 @@ def test_two_workers_give_the_same_rows(serial, tmp_path):
     _assert_same_rows(out, tmp_path)
 
 
+@pytest.mark.slow  # a LocalCluster starts two processes (about 3 s)
 def test_dask_local_cluster_gives_the_same_rows(serial, tmp_path):
     pytest.importorskip("dask.distributed")
     _, out, _ = serial
@@ -225,6 +226,7 @@ def _data_lines(path: Path) -> int:
         return 0
 
 
+@pytest.mark.slow  # a reference run, a killed run and its resume (about 5 s)
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     reference = tmp_path / "reference"
     study = load_study(SMOKE, overrides={**QUIET, **LONG})
@@ -471,6 +473,7 @@ def search(tmp_path_factory):
     return out, grid_hv, ratios
 
 
+@pytest.mark.slow  # 385 cases (about 7 s)
 def test_nsga2_reaches_the_grid_front_with_fewer_evaluations(search):
     out, grid_hv, ratios = search
     assert ratios[80] >= 0.95, ratios  # 36 % of the grid's cases (measured 0.968)
