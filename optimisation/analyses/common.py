@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from design.task import Task
@@ -21,3 +22,15 @@ def short_task(task: Task, n: int, dwell_s: float | None = None) -> Task:
     if dwell_s is not None:
         task = replace(task, setpoints=tuple(replace(sp, dwell_s=dwell_s) for sp in task.setpoints))
     return task
+
+
+def arm_panels(arms: Sequence, draw: Callable, *, panel_width_in: float, height_in: float):
+    """A Figure with one panel per arm side by side, ``draw(ax, arm)`` in each (not yet
+    laid out, so a caller may add a note before ``tight_layout``)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(panel_width_in * len(arms), height_in))
+    axes = fig.subplots(1, len(arms), squeeze=False)[0]
+    for ax, arm in zip(axes, arms):
+        draw(ax, arm)
+    return fig

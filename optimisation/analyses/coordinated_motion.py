@@ -50,7 +50,7 @@ from models.kinematics import tool_position
 from models.simulation import SimulationResult, simulate
 from models.trajectory import Profile, plan, setpoint_joints
 from optimisation.analyses import AnalysisDef, register
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import footnote, save_figure
 
 SCHEDULES = ("uncoordinated", "simultaneous")
 STYLE = {"uncoordinated": "-", "simultaneous": "--"}
@@ -527,15 +527,13 @@ def deviation_figure(r: Result):
         ax.set_ylim(bottom=0)
     ax_d[0].legend(fontsize=7)
     ax_d[2].legend(fontsize=6)
-    fig.text(
-        0.01,
-        0.01,
+    footnote(
+        fig,
         f"Move {p.move[0]} -> {p.move[1]}; solid: uncoordinated, dashed: simultaneous.  "
         "Right: the Hausdorff distance of the closed-loop tool path from the planned one; "
         f"x: {controller_name(p.comparison_controller)} at the same natural frequency.",
-        fontsize=8,
+        bottom=0.04,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
 
 
@@ -574,15 +572,13 @@ def sensitivity_figure(r: Result):
     ax_c = fig.subplots(1, len(r.arms), squeeze=False)[0]
     for ax, label in zip(ax_c, r.labels, strict=True):
         draw_sensitivity_bars(ax, label, r)
-    fig.text(
-        0.01,
-        0.01,
+    footnote(
+        fig,
         "Hausdorff distances: the largest gap between paths at different uniform gains, "
         "between unequal and uniform gains, between plans at other waist speed settings, and "
         "between the plan and straight-line joint interpolation.",
-        fontsize=8,
+        bottom=0.04,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
 
 

@@ -20,7 +20,7 @@ from design import balancing_counterweight_mass_kg, paper_parameters
 from models import closed_form, paper
 from models.plant import actuation_matrix
 from optimisation.analyses import AnalysisDef, register
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import footnote, save_figure
 
 ACTUATIONS = ("relative", "parallelogram")
 
@@ -202,14 +202,12 @@ def coupling_figure(r: Result):
         title="Configuration variation",
     )
     axes[0, 0].legend(fontsize=8)
-    fig.text(
-        0.01,
-        0.01,
+    footnote(
+        fig,
         "Dotted: the mass that makes c3 = 0 (empty gripper).  Actuated coordinates: relative "
         "(theta1, theta2, theta3), parallelogram (theta1, theta2, phi).",
-        fontsize=8,
+        bottom=0.05,
     )
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 

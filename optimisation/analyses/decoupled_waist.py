@@ -50,7 +50,7 @@ from optimisation.analyses.common import per_arm
 from optimisation.evaluation import evaluate
 from optimisation.metrics import compute_metrics
 from optimisation.metrics.actuator import motor_power_W
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import footnote, save_figure
 
 ORDER = ("decoupled_waist", "simultaneous", "uncoordinated")  # the claim's schedule first
 OTHERS = ORDER[1:]  # the schedules the decoupled one is compared with
@@ -449,14 +449,13 @@ def power_figure(r: Result):
         )
         ax.set_ylim(0, 1.3 * max(float(c.power_W.max()) for c in arm.equal_time_power))
         ax.legend(fontsize=7, ncol=3, loc="upper center")
-    fig.text(
-        0.01,
-        0.005,
+    footnote(
+        fig,
         "Total power: sum over the drives of max(u y', 0), the supply a central pump delivers.  "
         "Right: the drives scaled so that every schedule's cycle lasts the same time.",
-        fontsize=8,
+        y=0.005,
+        bottom=0.03,
     )
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
 
 
@@ -541,14 +540,13 @@ def sweep_figure(r: Result):
     axes = fig.subplots(1, len(r.arms), squeeze=False)
     for col, arm in enumerate(r.arms):
         draw_sweep(axes[0, col], arm)
-    fig.text(
-        0.01,
-        0.005,
+    footnote(
+        fig,
         "Circles: nominal drives; x: a drive over its torque or (scaled) speed limit; "
         "dotted: the decoupled schedule's nominal peak; dashed: the equal-time targets.",
-        fontsize=8,
+        y=0.005,
+        bottom=0.04,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
 
 

@@ -50,10 +50,10 @@ from models.gravity_database import interpolation_error_N_m
 from models.kinematics import tool_position
 from models.perfect_tracking import static_settled_pose
 from optimisation.analyses import AnalysisDef, register
-from optimisation.analyses.common import per_arm
+from optimisation.analyses.common import arm_panels, per_arm
 from optimisation.evaluation import evaluate
 from optimisation.metrics.error import settled_errors_m, settled_indices
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import footnote, save_figure
 
 #: The closed-loop table resolution the headline numbers are taken at (or the nearest
 #: simulated one), deg: the paper's likely table.
@@ -362,21 +362,14 @@ def draw_settled_shift(ax, arm: ArmResult) -> None:
 
 def settled_shift_figure(r: Result):
     """settled_error_vs_resolution.png: one panel per arm."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(5.2 * len(r.arms), 4.4))
-    axes = fig.subplots(1, len(r.arms), squeeze=False)[0]
-    for ax, arm in zip(axes, r.arms):
-        draw_settled_shift(ax, arm)
-    fig.text(
-        0.01,
-        0.01,
+    fig = arm_panels(r.arms, draw_settled_shift, panel_width_in=5.2, height_in=4.4)
+    footnote(
+        fig,
         f"Markers: closed-loop runs; dashed: static rest pose (no simulation).  Exact = the "
         f"same PD servo with a {r.exact_resolution_deg:g} deg table.  The payload is unknown "
         "to both.",
-        fontsize=8,
+        bottom=0.05,
     )
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 
@@ -416,12 +409,7 @@ def draw_torque_difference(ax, arm: ArmResult) -> None:
 
 def torque_difference_figure(r: Result):
     """torque_difference_vs_resolution.png: one panel per arm."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(5.2 * len(r.arms), 4.4))
-    axes = fig.subplots(1, len(r.arms), squeeze=False)[0]
-    for ax, arm in zip(axes, r.arms):
-        draw_torque_difference(ax, arm)
+    fig = arm_panels(r.arms, draw_torque_difference, panel_width_in=5.2, height_in=4.4)
     fig.tight_layout()
     return fig
 

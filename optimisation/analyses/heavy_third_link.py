@@ -57,7 +57,7 @@ from optimisation.analyses import AnalysisDef, register
 from optimisation.analyses.common import per_arm
 from optimisation.evaluation import evaluate
 from optimisation.metrics import per_payload_metrics
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import footnote, save_figure
 from optimisation.results.files import write_csv
 
 GAINS = ("tuned", "fixed")
@@ -666,8 +666,7 @@ def add_note(fig) -> None:
         "perfect-tracking torques stay within the drives' limits, per payload (colour); grey "
         "dotted: the preset's link-3 mass."
     )
-    fig.text(0.01, 0.005, note, fontsize=7.5)
-    fig.tight_layout(rect=(0, 0.035, 1, 1))
+    footnote(fig, note, y=0.005, fontsize=7.5, bottom=0.035)
 
 
 def error_figure(r: Result):

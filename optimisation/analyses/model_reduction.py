@@ -64,7 +64,7 @@ from models.simulation import simulate
 from models.trajectory import plan
 from optimisation.analyses import AnalysisDef, register
 from optimisation.analyses.common import short_task
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import footnote, save_figure
 
 #: The models compared, in order.  All but the first carry the drives' R and D.
 MODEL_NAMES = (
@@ -866,14 +866,12 @@ def speed_figure(r: Result):
         lo, hi = ax.get_ylim()
         ax.set_ylim(lo, hi * 30.0)  # room for the legend above the bars
         ax.legend(fontsize=7, loc="upper center", ncol=2)
-    fig.text(
-        0.01,
-        0.01,
+    footnote(
+        fig,
         "drake: MultibodyPlant time derivatives, one state per call (its 'vectorised' and "
         "'together' bars repeat the one-state cost).  Closed forms: models/paper.py in numpy.",
-        fontsize=8,
+        bottom=0.04,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
 
 

@@ -50,7 +50,7 @@ from design.arm import JOINT_NAMES
 from design.settings import ControllerSettings, EvaluationSettings, SimulationSettings
 from models.controllers import CONTROLLERS
 from optimisation.analyses import AnalysisDef, register
-from optimisation.analyses.common import per_arm, short_task
+from optimisation.analyses.common import arm_panels, per_arm, short_task
 from optimisation.evaluation import evaluate
 from optimisation.metrics import METRICS
 from optimisation.metrics.error import settled_errors_m
@@ -438,12 +438,7 @@ def draw_adaptation(ax, arm: ArmResult, cycles: int) -> None:
 
 def panel_figure(r: Result, draw: Callable, height: float):
     """One panel per preset, ``draw(ax, arm)`` in each."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.2 * len(r.arms), height))
-    axes = fig.subplots(1, len(r.arms), squeeze=False)[0]
-    for ax, arm in zip(axes, r.arms):
-        draw(ax, arm)
+    fig = arm_panels(r.arms, draw, panel_width_in=6.2, height_in=height)
     fig.tight_layout()
     return fig
 

@@ -25,6 +25,16 @@ def save_figure(fig: Figure, path: str | Path, *, tight_layout: bool = False) ->
     return path
 
 
+def footnote(
+    fig: Figure, text: str, *, bottom: float | None = 0.04, y: float = 0.01, fontsize=8
+) -> None:
+    """A note along the figure's foot; with ``bottom``, lay the axes out above it (the
+    figure fraction the note keeps)."""
+    fig.text(0.01, y, text, fontsize=fontsize)
+    if bottom is not None:
+        fig.tight_layout(rect=(0, bottom, 1, 1))
+
+
 def placeholder_figure(path: str | Path, title: str, message: str, size=(7.0, 3.0)) -> Path:
     """A figure that says why there is nothing to draw."""
     fig = Figure(figsize=size)
