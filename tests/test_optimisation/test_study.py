@@ -80,15 +80,10 @@ def _run_smoke(out: Path, *args, study=SMOKE):
     return result
 
 
-@pytest.fixture(scope="module")
-def serial(tmp_path_factory):
-    """The smoke study, run serially in-process."""
-    out = tmp_path_factory.mktemp("serial")
-    study = load_study(SMOKE, overrides=QUIET)
-    t0 = time.perf_counter()
-    summary = run_study(study, out_dir=out, progress=False, report=False)
-    print(f"serial smoke run: {time.perf_counter() - t0:.1f} s")
-    return study, out, summary
+@pytest.fixture
+def serial(smoke_run):
+    """The smoke study, run serially in-process once a session (tests/conftest.py)."""
+    return smoke_run
 
 
 # --- 1. the outputs of a serial run ---------------------------------------------------------
