@@ -1,0 +1,52 @@
+"""The one way armopt writes a whole file: atomically, with the umask's permissions.
+
+A reader (a browser, a resumed run, another tool) sees the old file or the new one,
+never half of one, and a failure leaves no temporary file behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_text_atomically(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder and
+    rename it into place.  The file gets the permissions ``open()`` would give it (mkstemp
+    makes 0600); on any error the temporary file is removed and ``path`` is untouched."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def csv_text(rows: Iterable[Mapping], header: list[str]) -> str:
+    """CSV with ``header``, one line per row (keys outside the header are left out)."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=header, lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def write_csv(path: str | Path, rows: Iterable[Mapping], header: list[str]) -> Path:
+    """``csv_text`` written atomically."""
+    return write_text_atomically(path, csv_text(rows, header))

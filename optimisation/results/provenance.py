@@ -1,0 +1,90 @@
+"""study.resolved.yaml: the study with every default filled in, its design and task
+inline, the package versions, the git commit and the seeds, so a results folder says
+exactly what produced it (and a resumed run can check it continues the same study)."""
+
+from __future__ import annotations
+
+import dataclasses
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from design.loader import ROOT
+from design.study import Study, study_from_mapping
+
+RESOLVED_NAME = "study.resolved.yaml"
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of Python and the packages the numbers depend on."""
+    out = {"python": platform.python_version()}
+    for name in ("armopt", "drake", "numpy", "scipy", "pandas", "matplotlib", "pyyaml"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def git_commit() -> str:
+    """The checkout's HEAD commit, or 'unknown' outside a git checkout."""
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=False,
+            timeout=5,
+        )
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def plain(obj):
+    """Dataclasses, tuples and numpy scalars as YAML-safe plain data."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {str(k): plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [plain(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def resolved_document(study: Study) -> dict:
+    """The study with every default filled in and the design and task inline."""
+    spec = plain(study.spec)
+    spec["base_design"] = plain(study.space.base)
+    spec["overrides"] = {}
+    spec["task"] = plain(study.task)
+    return {
+        "study": spec,
+        "source": study.source,
+        "versions": package_versions(),
+        "git_commit": git_commit(),
+        "seeds": {
+            "sampler": study.spec.sampler.seed if study.spec.sampler else None,
+            "optimiser": study.spec.optimiser.seed if study.spec.optimiser else None,
+        },
+    }
+
+
+def rows_deciding(spec: dict | None) -> dict | None:
+    """The parts of a resolved study that decide its rows (not where or what it draws)."""
+    if spec is None:
+        return None
+    return {k: v for k, v in spec.items() if k != "outputs"}
+
+
+def load_resolved(out_dir: Path) -> Study:
+    """The study of a results folder, from its study.resolved.yaml."""
+    path = Path(out_dir) / RESOLVED_NAME
+    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    return study_from_mapping(doc["study"], source=str(path), path=path)
