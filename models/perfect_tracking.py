@@ -1,10 +1,11 @@
 """The ``perfect_tracking`` fidelity: the fast counterpart of a closed-loop run.
 
 ``perfect_tracking_run``: the arm follows the reference exactly; its motor torques
-are inverse dynamics of the true arm (payload included) and its joint reactions
-Drake's reaction forces at those states and torques.  Actuator and structural
-metrics computed on it are those of perfect tracking.  Its torques come from the
-closed form with the drives (models/closed_form.py), its reactions from Drake.
+are inverse dynamics of the true arm (payload included) and its joint reactions those
+the arm transmits at those states and accelerations.  Actuator and structural metrics
+computed on it are those of perfect tracking.  Both come from closed forms equal to
+the Drake plant to 1e-9: the torques with the drives (models/closed_form.py), the
+reactions from a Newton-Euler pass (models/reactions.py), so no Drake plant is needed.
 
 ``static_settled_pose``: where a servo with the controller's model really comes
 to rest at a set-point while carrying a payload it does not know: the pose q at
@@ -25,7 +26,8 @@ from models import dynamics as dy
 from models import plant as plants
 from models.controllers import ControllerModel
 from models.kinematics import tool_position
-from models.simulation import SimulationResult, reaction_forces
+from models.reactions import joint_reactions
+from models.simulation import SimulationResult
 from models.timing import dynamics_call
 from models.trajectory import JointTrajectory
 
@@ -38,18 +40,17 @@ def perfect_tracking_run(
     sample_period_s: float = 0.02,
 ) -> SimulationResult:
     """A SimulationResult of perfect tracking, sampled every ``sample_period_s``."""
-    arm, context = plants.PLANTS.get(design, payload_kg=payload_kg, role="true")
     # A regular grid plus the profiles' breakpoints, where the peaks of torque and power sit.
     t = np.arange(0.0, trajectory.duration_s + 0.5 * sample_period_s, sample_period_s)
     # Both sides of each breakpoint: the profile switches there (a peak is its left limit).
     b = trajectory.breakpoints()
     t = np.unique(np.clip(np.concatenate([t, b - 1e-9, b + 1e-9]), 0.0, trajectory.duration_s))
     q, v, a = trajectory.sample(t)
-    # Torques in one vectorised closed-form call (equal to Drake's to 1e-9, tested); the
-    # joint reactions need Drake's reaction-force output, sample by sample.
+    # Torques and joint reactions in vectorised closed-form calls (equal to Drake's
+    # inverse dynamics and reaction-force output to 1e-9, tested).
     tau = closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload_kg)
-    u = np.linalg.solve(arm.actuation_matrix, tau.T).T
-    forces, moments = reaction_forces(arm, context, q, v, tau)
+    u = np.linalg.solve(plants.actuation_matrix(design.elbow_actuation), tau.T).T
+    forces, moments = joint_reactions(design, q, v, a, payload_kg=payload_kg)
     p = tool_position(design, q)
     return SimulationResult(
         t_s=t,

@@ -1,0 +1,179 @@
+"""Joint reaction forces in closed form, vectorised over states: a Newton-Euler pass.
+
+Drake's reaction-force output (``MultibodyPlant.get_reaction_forces_output_port``) gives,
+per joint, the spatial force the parent exerts on the child at the child joint frame's
+origin, expressed in that frame, which is the child link's frame (models/plant.py).  It
+is what moves the child and everything outboard of it against gravity: joint constraint,
+actuation and joint friction together.  This module computes the same from the design's
+mass properties, for every state at once:
+
+* kinematics, outward: each link's rotation R_WB, angular velocity w and acceleration
+  alpha, and its origin's acceleration a_o, from (q, v, vdot) in the paper's angles;
+* per body, about its own origin o (world frame): f = m (a_o + alpha x r + w x (w x r)) - m g
+  and n = I_o alpha + w x (I_o w) + r x m (a_o - g), with r = R_WB c its centroid offset and
+  I_o its rotational inertia about o;
+* inward: the wrench at joint i is body i's plus joint i+1's, its moment shifted by the
+  offset between the two origins; then expressed in the child's frame.
+
+Link 3 carries the counterweight, gripper and payload (welded at its origin), so its mass
+properties are their sum.  Rotor inertia is not a body: Drake's reactions leave it out, and
+so does this pass.  Equal to Drake's output to 1e-9 (tests/test_models/test_reactions.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.arm import ArmDesign
+from design.mass_properties import (
+    MassProperties,
+    counterweight_mass_properties,
+    link_mass_properties,
+    point_mass_properties,
+)
+from models.timing import dynamics_call
+
+_X = np.array([1.0, 0.0, 0.0])
+_Y = np.array([0.0, 1.0, 0.0])
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class BodyInertia:
+    """A body's mass (kg), first moment m c about its origin (kg m, body frame) and
+    rotational inertia about its origin (kg m^2, body frame)."""
+
+    mass_kg: float
+    first_moment_kg_m: np.ndarray
+    inertia_kg_m2: np.ndarray
+
+    def __add__(self, other: BodyInertia) -> BodyInertia:
+        return BodyInertia(
+            self.mass_kg + other.mass_kg,
+            self.first_moment_kg_m + other.first_moment_kg_m,
+            self.inertia_kg_m2 + other.inertia_kg_m2,
+        )
+
+
+def on_line(mp: MassProperties, axis: np.ndarray) -> BodyInertia:
+    """An axisymmetric body on the line ``axis`` through its origin: inertia I about every
+    perpendicular axis through the origin and J about the line (models/plant.py)."""
+    outer = np.outer(axis, axis)
+    inertia = mp.inertia_kg_m2 * (np.eye(3) - outer) + mp.axial_inertia_kg_m2 * outer
+    return BodyInertia(mp.mass_kg, mp.mass_kg * mp.centroid_m * axis, inertia)
+
+
+def body_inertias(design: ArmDesign, *, payload_kg: float) -> tuple[BodyInertia, ...]:
+    """Links 1, 2 and the composite link 3 (with counterweight, gripper and payload), as
+    the Drake plant carries them."""
+    waist = design.waist
+    # As in the plant: only I1 enters the dynamics; the horizontal moments are a disc's.
+    link1 = BodyInertia(
+        waist.mass_kg, np.zeros(3), np.diag([waist.inertia_kg_m2 / 2] * 2 + [waist.inertia_kg_m2])
+    )
+    down = -_Z
+    l3 = design.gripper.tool_distance_m
+    link3 = (
+        on_line(link_mass_properties(design.link3), down)
+        + on_line(counterweight_mass_properties(design.counterweight), down)
+        + on_line(point_mass_properties(mass_kg=design.gripper.mass_kg, distance_m=l3), down)
+        + on_line(point_mass_properties(mass_kg=payload_kg, distance_m=l3), down)
+    )
+    return link1, on_line(link_mass_properties(design.link2), _X), link3
+
+
+def _rot_z(a: np.ndarray) -> np.ndarray:
+    c, s, z, o = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
+    return np.stack(
+        [np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2
+    )
+
+
+def _rot_minus_y(a: np.ndarray) -> np.ndarray:
+    """Rotation by ``a`` about -y (the shoulder and elbow axes)."""
+    c, s, z, o = np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
+    return np.stack(
+        [np.stack([c, z, -s], -1), np.stack([z, o, z], -1), np.stack([s, z, c], -1)], -2
+    )
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Per link (axis 1: link 1, 2, 3), in the world frame: R_WB (n, 3, 3, 3), angular
+    velocity and acceleration (n, 3, 3) and the origin's acceleration (n, 3, 3), and the
+    offsets from each joint's origin to the next (n, 2, 3)."""
+
+    rotation: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    origin_accel: np.ndarray
+    offsets: np.ndarray
+
+
+def kinematics(design: ArmDesign, q, v, vdot) -> Kinematics:
+    """Link rotations, rates and origin accelerations of states (q, v, vdot), (n, 3) each."""
+    q, v, a = (np.atleast_2d(np.asarray(x, float)) for x in (q, v, vdot))
+    r1 = _rot_z(q[:, 0])
+    r2 = r1 @ _rot_minus_y(q[:, 1])
+    r3 = r2 @ _rot_minus_y(q[:, 2])
+    axis = -r1[:, :, 1]  # the shoulder and elbow axis -y, in the world (fixed in link 1)
+    w1 = v[:, :1] * _Z
+    w2 = w1 + v[:, 1:2] * axis
+    w3 = w2 + v[:, 2:3] * axis
+    axis_rate = np.cross(w1, axis)  # d(axis)/dt: it turns with link 1
+    al1 = a[:, :1] * _Z
+    al2 = al1 + a[:, 1:2] * axis + v[:, 1:2] * axis_rate
+    al3 = al2 + a[:, 2:3] * axis + v[:, 2:3] * axis_rate
+    d12 = r1 @ (design.waist.shoulder_offset_m * _X)
+    d23 = r2 @ (design.link2.length_m * _X)
+    a1 = np.zeros_like(w1)
+    a2 = a1 + np.cross(al1, d12) + np.cross(w1, np.cross(w1, d12))
+    a3 = a2 + np.cross(al2, d23) + np.cross(w2, np.cross(w2, d23))
+    return Kinematics(
+        rotation=np.stack([r1, r2, r3], 1),
+        omega=np.stack([w1, w2, w3], 1),
+        alpha=np.stack([al1, al2, al3], 1),
+        origin_accel=np.stack([a1, a2, a3], 1),
+        offsets=np.stack([d12, d23], 1),
+    )
+
+
+def body_wrench(body: BodyInertia, rot, omega, alpha, a_o, g) -> tuple[np.ndarray, np.ndarray]:
+    """(force, moment about the body's origin) that moves ``body`` against gravity, world
+    frame, (n, 3) each: f = m (a_o - g) + alpha x h + w x (w x h), and
+    n = I_o alpha + w x (I_o w) + h x (a_o - g), with h = R m c the first moment."""
+    h = rot @ body.first_moment_kg_m
+    inertia = rot @ body.inertia_kg_m2 @ np.swapaxes(rot, -1, -2)
+    lin = a_o - g
+    force = body.mass_kg * lin + np.cross(alpha, h) + np.cross(omega, np.cross(omega, h))
+    i_alpha = np.einsum("nij,nj->ni", inertia, alpha)
+    i_omega = np.einsum("nij,nj->ni", inertia, omega)
+    moment = i_alpha + np.cross(omega, i_omega) + np.cross(h, lin)
+    return force, moment
+
+
+@dynamics_call
+def joint_reactions(design: ArmDesign, q, v, vdot, *, payload_kg: float):
+    """Reaction forces (N) and moments (N m) at the waist, shoulder and elbow joints,
+    (n, 3, 3) each: sample, joint, component in the child link's frame, as Drake's
+    reaction-force output gives them for the state (q, v) accelerating at ``vdot``."""
+    k = kinematics(design, q, v, vdot)
+    g = np.array([0.0, 0.0, -design.gravity_m_per_s2])
+    bodies = body_inertias(design, payload_kg=payload_kg)
+    wrenches = [
+        body_wrench(b, k.rotation[:, i], k.omega[:, i], k.alpha[:, i], k.origin_accel[:, i], g)
+        for i, b in enumerate(bodies)
+    ]
+    forces, moments = [None] * 3, [None] * 3
+    forces[2], moments[2] = wrenches[2]
+    for i in (1, 0):  # inward: add the outboard joint's wrench, moved to this origin
+        f, n = wrenches[i]
+        forces[i] = f + forces[i + 1]
+        moments[i] = n + moments[i + 1] + np.cross(k.offsets[:, i], forces[i + 1])
+    # Express each in its child link's frame: R_WB^T x.
+    rt = np.swapaxes(k.rotation, -1, -2)
+    f_b = np.einsum("njab,njb->nja", rt, np.stack(forces, 1))
+    m_b = np.einsum("njab,njb->nja", rt, np.stack(moments, 1))
+    return f_b, m_b
