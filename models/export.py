@@ -4,12 +4,21 @@ The file is written from the built plant, so it holds exactly the inertias,
 offsets and drives the plant has: one link per body (the counterweight,
 gripper and payload included), revolute joints with position, velocity and
 effort limits and damping, and Drake's rotor-inertia and gear-ratio tags on
-the actuators.  A parallelogram elbow's actuation map has no place in either
-format; it is stated in a comment at the top of the file.
+the actuators.  What a format cannot carry (gravity, the drives' reflected
+inertia for tools other than Drake, a parallelogram elbow's actuation map) is
+stated in a comment at the top of the file.
+
+The URDF declares its ``world`` link: urdfdom, the parser of Pinocchio, ROS,
+MoveIt and RViz, refuses a joint whose parent link is not declared, and Drake
+takes a link named ``world`` for its world body either way.  The design's name
+is free text: in the header comment it is escaped (XML forbids "--" there, so
+"-->" cannot end the comment early); a name with characters XML cannot hold
+at all is refused (``name_problem``).
 """
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -42,18 +51,60 @@ def _joint_parent_offset(joint) -> np.ndarray:
     return joint.frame_on_parent().GetFixedPoseInBodyFrame().translation()
 
 
-def _header(design: ArmDesign, payload_kg: float) -> str:
+def _is_xml_char(c: str) -> bool:
+    """XML 1.0's Char production: tab, newline, carriage return and the printable planes."""
+    n = ord(c)
+    return c in "\t\n\r" or 0x20 <= n <= 0xD7FF or 0xE000 <= n <= 0xFFFD or 0x10000 <= n <= 0x10FFFF
+
+
+def name_problem(name: str) -> str | None:
+    """Why a design name cannot be exported (characters no XML file can hold), or None."""
+    bad = sorted({c for c in name if not _is_xml_char(c)})
+    if bad:
+        listed = ", ".join(repr(c) for c in bad)
+        return f"holds characters an XML file cannot carry ({listed}); rename the design"
+    return None
+
+
+def xml_comment_text(text: str) -> str:
+    """``text`` made safe as the body of an XML comment: XML forbids "--" inside a comment
+    (so "-->" cannot close it early and inject elements) and a "-" just before its end."""
+    text = re.sub(r"-(?=-)", "- ", text)
+    return text + " " if text.endswith("-") else text
+
+
+#: Where each format keeps the drives, and so what tools other than Drake lose.
+_DRIVES_KEPT = {
+    "urdf": (
+        "drake:rotor_inertia and drake:gear_ratio tags on the transmissions",
+        "<dynamics damping> on each joint",
+    ),
+    "sdf": (
+        "drake:rotor_inertia and drake:gear_ratio elements on the joints",
+        "<axis><dynamics><damping> on each joint",
+    ),
+}
+
+
+def _header(design: ArmDesign, payload_kg: float, fmt: str) -> str:
+    """The file's opening comment: what it is and what the format does not carry."""
+    drive_tags, damping = _DRIVES_KEPT[fmt]
     note = (
         f" armopt export of design {design.name!r} carrying payload {payload_kg} kg."
         f" Elbow actuation: {design.elbow_actuation}. Gravity: {design.gravity_m_per_s2} m/s^2"
         " (set it on the loading plant; neither format carries it)."
+        f" Not carried for tools other than Drake: the drives' rotor inertia and gear ratio are"
+        f" kept only as {drive_tags}, so other tools' mass matrices lack each joint's reflected"
+        " inertia gear_ratio^2 * rotor_inertia on the diagonal. Joint friction is viscous only"
+        f" and is kept as {damping} (N m s/rad); no Coulomb friction is written (the design has"
+        " none). Acceleration limits (a planning figure) are not written."
     )
     if design.elbow_actuation == "parallelogram":
         note += (
             " The elbow motor drives phi = theta2 + theta3: joint torques are"
             " tau = B u with B = [[1,0,0],[0,1,1],[0,0,1]]; the actuators below are joint torques."
         )
-    return note + " "
+    return xml_comment_text(note + " ")
 
 
 def _urdf_visual(parent: ET.Element, v: Visual) -> None:
@@ -75,7 +126,9 @@ def to_urdf(arm: ArmPlant, design: ArmDesign, *, payload_kg: float) -> str:
     """The arm as a URDF string."""
     ET.register_namespace("drake", _DRAKE_NS)
     robot = ET.Element("robot", name=design.name)
-    robot.append(ET.Comment(_header(design, payload_kg)))
+    robot.append(ET.Comment(_header(design, payload_kg, "urdf")))
+    # urdfdom (Pinocchio, ROS, MoveIt, RViz) needs the waist joint's parent declared.
+    ET.SubElement(robot, "link", name="world")
     by_body: dict[str, list[Visual]] = {}
     for v in visuals(design):
         by_body.setdefault(v.body, []).append(v)
@@ -166,7 +219,7 @@ def to_sdf(arm: ArmPlant, design: ArmDesign, *, payload_kg: float) -> str:
     """The arm as an SDFormat 1.9 string (one model; link poses at q = 0)."""
     ET.register_namespace("drake", _DRAKE_NS)
     sdf = ET.Element("sdf", version="1.9")
-    sdf.append(ET.Comment(_header(design, payload_kg)))
+    sdf.append(ET.Comment(_header(design, payload_kg, "sdf")))
     model = ET.SubElement(sdf, "model", name=design.name)
     context = arm.plant.CreateDefaultContext()
     by_body: dict[str, list[Visual]] = {}
@@ -224,7 +277,11 @@ FORMATS = {"urdf": to_urdf, "sdf": to_sdf}
 
 
 def export_model(design: ArmDesign, *, fmt: str, payload_kg: float | None = None) -> str:
-    """Build the plant of ``design`` and return it as a ``fmt`` ('urdf' or 'sdf') string."""
+    """Build the plant of ``design`` and return it as a ``fmt`` ('urdf' or 'sdf') string.
+    Raises ValueError for a name no XML file can hold (the CLI refuses it first)."""
+    reason = name_problem(design.name)
+    if reason:
+        raise ValueError(f"design name {design.name!r} {reason}")
     payload = design.payload_kg if payload_kg is None else payload_kg
     arm = build_arm_plant(design=design, payload_kg=payload)
     return FORMATS[fmt](arm, design, payload_kg=payload)

@@ -51,6 +51,14 @@ def state_dynamics(
     return drake_report(arm, arm.plant.CreateDefaultContext(), q=q, v=v, vdot=vdot)
 
 
+def non_finite_quantities(report: DynamicsReport) -> list[str]:
+    """The names of the report's quantities holding an inf or a NaN (in field order): finite
+    inputs can still overflow, e.g. v^2 in the bias at 1e200 rad/s."""
+    return [
+        key for key, value in report.__dict__.items() if not np.all(np.isfinite(np.asarray(value)))
+    ]
+
+
 def report_lists(report: DynamicsReport) -> dict[str, list]:
     """The report as plain lists (JSON)."""
     return {key: np.asarray(value).tolist() for key, value in report.__dict__.items()}

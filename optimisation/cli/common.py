@@ -1,19 +1,24 @@
 """What every command shares: the parser that exits 2, argument types, and problems.
 
-Exit codes: 0 success, 2 bad input (invalid file, unknown key, bad argument); bad input
-prints the reasons, never a traceback.
+Exit codes: 0 success, 1 a failure during the run (a failed evaluation, a non-finite
+result), 2 bad input (invalid file, unknown key, bad argument); bad input prints the
+reasons, never a traceback.  Numbers on the command line are plain decimals (``1.5``,
+``-2e-3``): Python's ``float`` would also take ``1_0`` (10), ``inf`` and ``nan``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from design import Problem
 
+EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
 VECTOR_OPTIONS = ("--q", "--v", "--vdot")
 
@@ -39,34 +44,62 @@ def add_command(sub, name: str, *, help: str, description: str, epilog: str) -> 
 
 
 def problem(source: str, path: str, reason: str) -> Problem:
+    """One bad input: its file (or option), key path and reason."""
     return Problem(source, path, reason)
 
 
+#: A plain decimal number: sign, digits with at most one point, optional exponent.
+PLAIN_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+def plain_number(text: str) -> float | None:
+    """``text`` (surrounding blanks allowed) as a finite float, or None if it is not a plain
+    decimal number or overflows (``1e999``)."""
+    text = text.strip()
+    if not PLAIN_NUMBER.fullmatch(text):
+        return None
+    value = float(text)
+    return value if math.isfinite(value) else None
+
+
 def vector3(text: str) -> np.ndarray:
-    """Parse 'a,b,c' into three finite floats."""
-    parts = [p for p in text.replace(" ", "").split(",") if p]
-    try:
-        values = np.array([float(p) for p in parts])
-    except ValueError:
+    """Parse 'a,b,c' into exactly three finite plain decimal numbers."""
+    parts = text.split(",")
+    values = [plain_number(p) for p in parts]
+    if len(values) != 3 or any(v is None for v in values):
         raise argparse.ArgumentTypeError(
-            f"expected three numbers like 0,0.3,-0.5; got {text!r}"
-        ) from None
-    if values.shape != (3,) or not np.all(np.isfinite(values)):
-        raise argparse.ArgumentTypeError(
-            f"expected three finite numbers like 0,0.3,-0.5; got {text!r}"
+            f"expected exactly three finite decimal numbers like 0,0.3,-0.5; got {text!r}"
         )
-    return values
+    return np.array(values, dtype=float)
 
 
 def non_negative_kg(text: str) -> float:
     """A finite, non-negative mass in kg."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a mass in kg, got {text!r}") from None
-    if not np.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"payload must be a non-negative mass in kg, got {text!r}")
+    value = plain_number(text)
+    if value is None or value < 0:
+        raise argparse.ArgumentTypeError(
+            f"payload must be a finite, non-negative mass in kg, got {text!r}"
+        )
     return value
+
+
+def positive_finite(*, maximum: float) -> Callable[[str], float]:
+    """An argument type for a finite positive number no larger than ``maximum``.
+
+    The ceiling keeps a finite but absurd value (a 1e300 Hz controller, a 1e200 rad/s
+    bandwidth) from crashing the run deep inside numpy instead of being refused here.
+    """
+
+    def parse(text: str) -> float:
+        value = plain_number(text)
+        if value is None or not 0 < value <= maximum:
+            raise argparse.ArgumentTypeError(
+                f"expected a finite positive number up to {maximum:g}, got {text!r}"
+            )
+        return value
+
+    parse.__name__ = "positive_finite"
+    return parse
 
 
 def join_negative_vectors(argv: Sequence[str]) -> list[str]:

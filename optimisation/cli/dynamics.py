@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from design import load_design
-from optimisation.cli.common import add_command, non_negative_kg, vector3
+from optimisation.cli.common import EXIT_FAILURE, add_command, non_negative_kg, vector3
 
 EPILOG = """\
 examples:
@@ -18,7 +18,8 @@ examples:
 --payload 2 --json
 JSON keys: mass_matrix (kg m^2), bias (C(q,v)v, N m), static_torque (T1s,T2s,T3s, N m),
 torque (inverse dynamics incl. gravity and friction, N m), motor_torque (N m),
-tool_position_m (world frame, m)."""
+tool_position_m (world frame, m).  The JSON is strict (RFC 8259): a state whose dynamics are
+not finite (an overflow) prints nothing and exits 1, naming the quantities."""
 
 
 def register(sub) -> None:
@@ -78,17 +79,29 @@ def print_report(report: dict, *, design, model: str, q, v, vdot, payload_kg: fl
 
 
 def run(args: argparse.Namespace) -> int:
-    from models.state_dynamics import report_lists, state_dynamics
+    """Evaluate the state, refuse a non-finite result, print it as JSON or a table."""
+    from models import state_dynamics as sd
 
     design = load_design(args.design)
     payload = design.payload_kg if args.payload is None else args.payload
     v = np.zeros(3) if args.v is None else args.v
     vdot = np.zeros(3) if args.vdot is None else args.vdot
-    report = report_lists(
-        state_dynamics(design, model=args.model, q=args.q, v=v, vdot=vdot, payload_kg=payload)
+    result = sd.state_dynamics(
+        design, model=args.model, q=args.q, v=v, vdot=vdot, payload_kg=payload
     )
+    bad = sd.non_finite_quantities(result)
+    if bad:
+        # Refused rather than written as null: a consumer that skips the exit code would
+        # take null for a number and fail far from here; no output fails at once.
+        print(
+            f"error: non-finite dynamics at this state ({', '.join(bad)}): the inputs overflow "
+            "double precision; nothing printed",
+            file=sys.stderr,
+        )
+        return EXIT_FAILURE
+    report = sd.report_lists(result)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(json.dumps(report, indent=2, allow_nan=False))
     else:
         print_report(
             report, design=design, model=args.model, q=args.q, v=v, vdot=vdot, payload_kg=payload

@@ -3,17 +3,38 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from design import ConfigError, load_design
 from design.loader import resolve_shipped
-from optimisation.cli.common import add_command, non_negative_kg, problem
+from optimisation.cli.common import (
+    EXIT_FAILURE,
+    add_command,
+    non_negative_kg,
+    positive_finite,
+    problem,
+)
 
 EPILOG = """\
 example:
   armopt evaluate studies/designs/trallfa.yaml --task machining_cell \
---controller pd_gravity_table --payload 0 5 10 -o results/trallfa"""
+--controller pd_gravity_table --payload 0 5 10 -o results/trallfa
+exit codes: 0 every payload case finished, 1 the evaluation failed (its files are still
+written and the reason printed), 2 bad input."""
+
+#: Ceilings of the servo options: far beyond any servo, and below the values at which the
+#: gains overflow (the stiffness grows with the bandwidth squared) or the reference grid,
+#: sampled every 1/rate seconds, no longer fits in memory (1e5 Hz over the 10.8 s machining
+#: cycle is already a million samples per payload).
+MAX_NATURAL_FREQUENCY_RAD_PER_S = 1e6
+MAX_DAMPING_RATIO = 1e6
+MAX_RATE_HZ = 1e5
+
+#: Files every evaluation writes into -o whatever its payloads (write_outputs); a folder in
+#: their place would only be found when the run is over.
+FIXED_OUTPUTS = ("metrics.json", "metrics.csv")
 
 
 def model_payload(text: str):
@@ -59,16 +80,23 @@ def register(sub) -> None:
     )
     cmd.add_argument(
         "--natural-frequency",
-        type=float,
+        type=positive_finite(maximum=MAX_NATURAL_FREQUENCY_RAD_PER_S),
         default=15.0,
         metavar="RAD_PER_S",
         help="servo bandwidth (default 15)",
     )
     cmd.add_argument(
-        "--damping-ratio", type=float, default=1.0, help="servo damping ratio (default 1)"
+        "--damping-ratio",
+        type=positive_finite(maximum=MAX_DAMPING_RATIO),
+        default=1.0,
+        help="servo damping ratio (default 1)",
     )
     cmd.add_argument(
-        "--rate", type=float, default=500.0, metavar="HZ", help="controller rate (default 500)"
+        "--rate",
+        type=positive_finite(maximum=MAX_RATE_HZ),
+        default=500.0,
+        metavar="HZ",
+        help="controller rate (default 500)",
     )
     cmd.add_argument(
         "-o",
@@ -102,7 +130,35 @@ def settings_from(args: argparse.Namespace):
     return settings
 
 
+def _nearest_existing(path: Path) -> Path:
+    """``path`` itself or its closest ancestor that exists (the folder mkdir starts from)."""
+    for candidate in (path, *path.parents):
+        if candidate.exists():
+            return candidate
+    return Path.cwd()
+
+
+def check_output_folder(out: Path) -> None:
+    """Refuse, before any work, an -o folder the outputs could not be written to: an
+    existing file, a path below a file, a read-only folder, or a folder where one of the
+    evaluation's files would go."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError([problem(str(out), "-o", "exists and is not a folder")])
+    base = _nearest_existing(out)
+    if not base.is_dir():
+        reason = f"is not a folder, so {out} cannot be made"
+        raise ConfigError([problem(str(base), "-o", reason)])
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise ConfigError([problem(str(base), "-o", "is not writable")])
+    for name in FIXED_OUTPUTS:
+        if (out / name).is_dir():
+            reason = "is a folder; the evaluation writes a file there"
+            raise ConfigError([problem(str(out / name), "-o", reason)])
+
+
 def run(args: argparse.Namespace) -> int:
+    """Check every input and the output folder, evaluate, print and write; exit 1 if the
+    evaluation failed (after writing what it has: a failed case is still a result)."""
     from design.task import load_task
     from optimisation.evaluation import evaluate
     from optimisation.reporting.evaluate_report import (
@@ -115,18 +171,19 @@ def run(args: argparse.Namespace) -> int:
     # A task file relative to the working directory, or a shipped task's name.
     task = load_task(resolve_shipped(args.task, Path.cwd() / "armopt", "tasks"))
     settings = settings_from(args)
+    out = Path(args.output) if args.output else None
+    if out is not None:
+        check_output_folder(out)
     ev = evaluate(design, task, settings)
     print(
         f"design {design.name!r}, task {task.name!r}, controller {args.controller}, "
         f"schedule {args.schedule}, profile {args.profile}"
     )
     print(metrics_table(metrics_document(ev)))
-    if args.output:
-        out = Path(args.output)
-        if out.exists() and not out.is_dir():
-            raise ConfigError([problem(str(out), "", "exists and is not a folder")])
+    if out is not None:
         written = write_outputs(ev, out, animate=not args.no_animation)
         print(f"wrote {len(written)} files to {out}")
     if ev.failed:
         print(f"evaluation failed: {ev.reason}", file=sys.stderr)
+        return EXIT_FAILURE
     return 0

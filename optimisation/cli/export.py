@@ -27,13 +27,30 @@ def register(sub) -> None:
     cmd.set_defaults(func=run)
 
 
+def check_output_file(out: Path) -> None:
+    """Refuse, before building the plant, an -o that is a folder or lies in no folder."""
+    if out.is_dir():
+        reason = f"is a folder; give a file name such as {out / 'arm.urdf'}"
+        raise ConfigError([problem(str(out), "-o", reason)])
+    if not out.parent.is_dir():
+        reason = (
+            f"the output folder {out.parent} is a file"
+            if out.parent.exists()
+            else "the output folder does not exist"
+        )
+        raise ConfigError([problem(str(out), "-o", reason)])
+
+
 def run(args: argparse.Namespace) -> int:
-    from models.export import export_model
+    """Check the design's name and the output path, export, write with the umask's mode."""
+    from models.export import export_model, name_problem
 
     design = load_design(args.design)
+    reason = name_problem(design.name)
+    if reason:
+        raise ConfigError([problem(args.design, "name", reason)])
     out = Path(args.output)
-    if not out.parent.is_dir():
-        raise ConfigError([problem(str(out), "", "the output folder does not exist")])
+    check_output_file(out)
     text = export_model(design, fmt=args.format, payload_kg=args.payload)
     write_text_atomically(out, text)
     print(f"wrote {out} ({args.format}, {len(text)} bytes)")

@@ -1,12 +1,15 @@
 """The `armopt` command line: the parser, built from one module per command.
 
-Exit codes: 0 success, 2 bad input (invalid file, unknown key, bad argument); bad input
-prints the reasons, never a traceback.
+Exit codes: 0 success, 1 a failure during the run, 2 bad input (invalid file, unknown key,
+bad argument); bad input prints the reasons, never a traceback.  A reader that closes the
+pipe early (`armopt metrics | head`) ends the command quietly with 141, as the shell
+reports for a Unix tool stopped by SIGPIPE.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -20,6 +23,9 @@ armopt: design-optimisation studies for waist-shoulder-elbow robot arms, on Drak
 Angles follow Hou, DeSilva and Wright (1980): theta1 waist about the vertical,
 theta2 elevation of link 2 above the horizontal, theta3 elbow relative to link 2
 (phi = theta2 + theta3 is link 3's angle from the downward vertical)."""
+
+#: 128 + SIGPIPE: what a shell reports for `cat` or `seq` whose reader went away.
+EXIT_BROKEN_PIPE = 141
 
 #: The commands in the order `armopt --help` lists them.
 COMMANDS = (dynamics, export, evaluate, study, report, metrics, validate)
@@ -38,9 +44,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(join_negative_vectors(sys.argv[1:] if argv is None else argv))
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush of what is still buffered
+    cannot raise BrokenPipeError again on its way out."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # no file descriptor (stdout replaced in-process)
+        pass
+
+
+def run_command(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """Run the parsed command; bad input prints its problems and exits 2."""
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
@@ -50,6 +66,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         for p in exc.problems:
             print(f"error: {p}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`armopt ARGV`: its exit code."""
+    try:
+        try:
+            parser = build_parser()
+            args = parser.parse_args(join_negative_vectors(sys.argv[1:] if argv is None else argv))
+            return run_command(parser, args)
+        finally:
+            # Flush here, not at exit (also on argparse's SystemExit for --help), so a closed
+            # pipe surfaces where it is caught below.
+            sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":
