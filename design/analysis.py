@@ -12,9 +12,10 @@ from pathlib import Path
 from typing import Any
 
 from design.arm import ArmDesign
-from design.loader import ROOT, load_design, resolve_shipped
+from design.loader import ROOT, design_from_mapping
 from design.schema import ConfigError, Problem, load_mapping, read_yaml
-from design.task import Task, load_task
+from design.study import check_name, load_named_file
+from design.task import Task, task_from_mapping
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,20 +66,41 @@ def is_analysis_file(data: Any) -> bool:
     return isinstance(data, dict) and "analysis" in data
 
 
+def _arm(case: AnalysisCase, i: int, *, source: str, path: Path) -> tuple[ArmDesign, Task]:
+    """Case ``i``'s design and task, every problem reported at ``cases[i].design`` or
+    ``cases[i].task`` with the file as the study writes it."""
+    problems: list = []
+    loaded = []
+    for key, value, folder, build in (
+        ("design", case.design, "designs", design_from_mapping),
+        ("task", case.task, "tasks", task_from_mapping),
+    ):
+        try:
+            loaded.append(
+                load_named_file(value, path, folder, build, source=source, key=f"cases[{i}].{key}")
+            )
+        except ConfigError as exc:
+            problems += exc.problems
+    if problems:
+        raise ConfigError(problems)
+    return loaded[0], loaded[1]
+
+
 def analysis_from_mapping(data: Any, *, source: str, path: Path) -> Analysis:
     spec = load_mapping(AnalysisFile, data, source=source)
+    problems = check_name(spec.name, source=source)
     if not spec.cases:
-        raise ConfigError([Problem(source, "cases", "needs at least one case (design and task)")])
+        problems.append(Problem(source, "cases", "needs at least one case (design and task)"))
     arms = []
     for i, case in enumerate(spec.cases):
         try:
-            design = load_design(resolve_shipped(case.design, path, "designs"))
-            task = load_task(resolve_shipped(case.task, path, "tasks"))
+            design, task = _arm(case, i, source=source, path=path)
         except ConfigError as exc:
-            raise ConfigError(
-                [Problem(source, f"cases[{i}]", str(p)) for p in exc.problems]
-            ) from None
+            problems += exc.problems
+            continue
         arms.append((Path(case.design).stem, design, task))
+    if problems:
+        raise ConfigError(problems)
     return Analysis(spec=spec, source=source, arms=tuple(arms))
 
 

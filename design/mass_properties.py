@@ -7,6 +7,7 @@ through the joint centre; "axial" means about the link's own centre line.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from design.arm import ArmDesign, Counterweight, Link, Material, TubeSection
@@ -32,6 +33,15 @@ class MassProperties:
     def central_inertia_kg_m2(self) -> float:
         """Inertia about the perpendicular axis through the centroid, I - m c^2."""
         return self.inertia_kg_m2 - self.mass_kg * self.centroid_m**2
+
+    def is_finite(self) -> bool:
+        """Every property and m c^2 is a finite number: nothing overflowed to inf or NaN.
+
+        Products, not powers: ``c**2`` raises OverflowError where ``c * c`` gives inf.
+        """
+        values = (self.mass_kg, self.centroid_m, self.inertia_kg_m2, self.axial_inertia_kg_m2)
+        mc2 = self.mass_kg * self.centroid_m * self.centroid_m
+        return all(math.isfinite(v) for v in (*values, mc2))
 
 
 def tube_area_m2(section: TubeSection) -> float:
@@ -151,6 +161,34 @@ def composite_third_link(design: ArmDesign, *, payload_kg: float | None = None) 
     I3 = I_link + (k_cw + m_cw d^2) + (m_g + m_p) l3^2, about the elbow axis.
     """
     return combine(third_link_parts(design, payload_kg=payload_kg))
+
+
+def derived_bodies(
+    design: ArmDesign,
+) -> tuple[tuple[str, str, Callable[[], MassProperties]], ...]:
+    """The bodies the models build from a design, each as (the design key it comes from, what
+    it is, its mass properties computed lazily, so that a caller can tell which overflows).
+
+    The waist is on no line: its MassProperties carry I1 about the vertical axis.  The
+    gripper and payload are point masses on link 3; ``composite_third_link`` sums them.
+    """
+    waist = design.waist
+    return (
+        (
+            "waist",
+            "the waist (link 1)",
+            lambda: MassProperties(
+                mass_kg=waist.mass_kg, centroid_m=0.0, inertia_kg_m2=waist.inertia_kg_m2
+            ),
+        ),
+        ("link2", "link 2", lambda: link_mass_properties(design.link2)),
+        ("link3", "link 3", lambda: link_mass_properties(design.link3)),
+        (
+            "counterweight",
+            "the counterweight",
+            lambda: counterweight_mass_properties(design.counterweight),
+        ),
+    )
 
 
 def balancing_counterweight_mass_kg(design: ArmDesign, *, payload_kg: float | None = None) -> float:

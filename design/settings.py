@@ -5,6 +5,7 @@ Kept in design/ because study files carry them; models/ and optimisation/ read t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -12,6 +13,30 @@ from typing import Literal
 Fidelity = Literal["closed_loop", "perfect_tracking"]
 #: Fidelity names of earlier versions, and what they are called now.
 RENAMED_FIDELITIES = {"simulation": "closed_loop", "model": "perfect_tracking"}
+#: Drake's integration schemes, the names ``ResetIntegratorFromFlags`` accepts (pydrake's
+#: ``GetIntegrationSchemes()``; a test holds the two together, as design/ never imports pydrake).
+Integrator = Literal[
+    "bogacki_shampine3",
+    "cenic",
+    "explicit_euler",
+    "implicit_euler",
+    "radau1",
+    "radau3",
+    "runge_kutta2",
+    "runge_kutta3",
+    "runge_kutta5",
+    "semi_explicit_euler",
+    "velocity_implicit_euler",
+]
+#: The schemes without an error estimate: Drake refuses them under error control, so they run
+#: only with ``fixed_step: true`` (a test asks Drake which schemes these are).
+FIXED_STEP_ONLY = frozenset({"explicit_euler", "runge_kutta2", "semi_explicit_euler"})
+#: The coupling metrics hold one 3 x 3 float64 matrix per (theta2, theta3) node and payload
+#: case; this bounds that array at 256 MiB.  Measured, a case peaks at about 5 times it (both
+#: payloads' arrays are cached, plus the closed form's temporaries): about 1.3 GiB, which an
+#: ordinary machine's worker process can hold.  The default grid, 25, is far below.
+MAX_WORKSPACE_BYTES = 256 * 2**20
+MAX_WORKSPACE_GRID = math.isqrt(MAX_WORKSPACE_BYTES // (3 * 3 * 8))  # 1930 nodes per axis
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,11 +70,14 @@ class SimulationSettings:
     """How to simulate: log period, integrator accuracy and the divergence guards."""
 
     log_period_s: float = 0.01
-    integrator: str = "runge_kutta3"
+    integrator: Integrator = "runge_kutta3"
     accuracy: float = 1e-6
     max_speed_factor: float = 5.0  # fail when |v| exceeds this many times the speed limit
     max_tool_error_m: float = 1.0  # fail when the tool strays this far from its reference
-    max_wall_time_s: float | None = None  # a wall-clock guard; None: results don't depend on speed
+    # A wall-clock guard, checked after every integrator step; None (the default): a result
+    # never depends on the machine's speed.  models/simulation.py's step budget stops a run
+    # whose integrator crawls whatever this says.
+    max_wall_time_s: float | None = None
     fixed_step: bool = False  # one integrator step per controller period, no error control
     meter_energy: bool = False  # integrate actuator work and friction loss (slower: Python)
 
@@ -68,6 +96,15 @@ class EvaluationSettings:
     controller_settings: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     workspace_grid: int = 25  # nodes per axis of the (theta2, theta3) coupling grid
+
+
+def _model_payload_ok(value: object) -> bool:
+    """``none``, ``balanced`` or a finite mass >= 0 (a float the typed load let through)."""
+    if value in ("none", "balanced"):
+        return True
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    return math.isfinite(value) and value >= 0
 
 
 def check_evaluation(
@@ -96,10 +133,9 @@ def check_evaluation(
     )
     mp = c.model_payload
     need(
-        mp in ("none", "balanced")
-        or (isinstance(mp, int | float) and not isinstance(mp, bool) and mp >= 0),
+        _model_payload_ok(mp),
         "controller_settings.model_payload",
-        f"must be none, balanced or a non-negative mass in kg (got {mp!r})",
+        f"must be none, balanced or a finite, non-negative mass in kg (got {mp!r})",
     )
     need(
         c.gravity_resolution_rad > 0,
@@ -122,7 +158,25 @@ def check_evaluation(
     need(s.accuracy > 0, "simulation.accuracy", "must be positive")
     need(s.max_speed_factor > 0, "simulation.max_speed_factor", "must be positive")
     need(s.max_tool_error_m > 0, "simulation.max_tool_error_m", "must be positive")
+    need(
+        s.max_wall_time_s is None or s.max_wall_time_s > 0,
+        "simulation.max_wall_time_s",
+        "must be positive (or null: no wall-clock guard)",
+    )
+    need(
+        s.fixed_step or s.integrator not in FIXED_STEP_ONLY,
+        "simulation.integrator",
+        f"{s.integrator} has no error estimate: Drake runs it only with fixed_step: true "
+        "(or choose an error-controlled scheme such as runge_kutta3)",
+    )
     need(settings.workspace_grid >= 2, "workspace_grid", "must be at least 2")
+    need(
+        settings.workspace_grid <= MAX_WORKSPACE_GRID,
+        "workspace_grid",
+        f"must be at most {MAX_WORKSPACE_GRID} (got {settings.workspace_grid}): its "
+        f"{settings.workspace_grid}^2 poses of 3 x 3 inertias would need more than "
+        f"{MAX_WORKSPACE_BYTES // 2**20} MiB per payload case",
+    )
     need(
         bool(settings.payloads_kg) and all(p >= 0 for p in settings.payloads_kg),
         "payloads_kg",

@@ -19,6 +19,7 @@ import numpy as np
 
 from design.arm import ArmDesign
 from design.mass_properties import with_link_mass
+from design.schema import Problem
 
 
 def _field_type(cls: Any, name: str) -> Any:
@@ -110,6 +111,33 @@ class Variable:
             levels = np.array(self.levels)
             return float(levels[np.argmin(np.abs(levels - x))])
         return float(np.clip(x, *self.bounds))
+
+
+def check_variable(
+    var: Variable, base: ArmDesign, *, source: str, where: str, max_levels: int
+) -> list[Problem]:
+    """A variable's path names a numeric field of ``base``, its bounds are ordered, its levels
+    (when given) are at least one and lie within them, and its grid has 2 to ``max_levels``
+    points (a grid beyond that is a typo no run could finish)."""
+    out: list[Problem] = []
+    reason = resolve_path(base, var.path)
+    if reason:
+        out.append(Problem(source, f"{where}.path", reason))
+    lo, hi = var.bounds
+    if not lo < hi:
+        out.append(Problem(source, f"{where}.bounds", f"lower bound {lo} must be below upper {hi}"))
+    if var.levels is not None and not var.levels:
+        reason = "needs at least one level (or leave levels out to use grid_points)"
+        out.append(Problem(source, f"{where}.levels", reason))
+    elif var.levels is not None and any(not lo <= x <= hi for x in var.levels):
+        reason = f"levels must lie within bounds [{lo}, {hi}]"
+        out.append(Problem(source, f"{where}.levels", reason))
+    if var.grid_points < 2:
+        out.append(Problem(source, f"{where}.grid_points", "must be at least 2"))
+    elif var.grid_points > max_levels:
+        reason = f"must be at most {max_levels:,} (got {var.grid_points:,})"
+        out.append(Problem(source, f"{where}.grid_points", reason))
+    return out
 
 
 @dataclass(frozen=True)

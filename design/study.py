@@ -9,16 +9,40 @@ optimisation/ and checks the metric names before any work starts).
 
 from __future__ import annotations
 
+import math
+import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from design.arm import ArmDesign
-from design.loader import design_from_mapping, load_design, resolve_shipped
-from design.schema import ConfigError, Problem, load_mapping, read_yaml
+from design.loader import ROOT, design_from_mapping, resolve_shipped
+from design.schema import ConfigError, Problem, load_mapping, read_yaml, shown
 from design.settings import RENAMED_FIDELITIES, EvaluationSettings, check_evaluation
-from design.space import DesignSpace, Variable, resolve_path, set_field
-from design.task import Task, load_task, task_from_mapping
+from design.space import (
+    DesignSpace,
+    Variable,
+    check_variable,
+    get_field,
+    resolve_path,
+    set_field,
+)
+from design.task import Task, task_from_mapping
+from design.validation import check_design
+
+#: The most cases one run may ask for: a grid's product of levels, a sampler's samples or
+#: the optimiser's population x generations.  At perfect tracking a case takes about 50 ms
+#: (the smoke study), so a million is some 14 hours on one process, and `finish` reads every
+#: row of cases.csv (some 70 values each) into memory, several GB at a million.  A count
+#: past it is a typo (grid_points: 1e12) that would only fail after hours: refused up front.
+MAX_CASES = 1_000_000
+#: NSGA-II's first generation lists all 2^d corners of the design box before drawing from
+#: them (optimisation/search/nsga2.py): 2^20 is a million corners, held in memory at once.
+MAX_OPTIMISER_VARIABLES = 20
+#: A study's name is a folder (results/<name>): letters, digits, _, - and ., not starting
+#: with a dot, so never a path, ``..`` or a hidden folder.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,11 +145,58 @@ class Study:
         return Path(self.spec.outputs.dir or f"results/{self.spec.name}")
 
 
+def _not_a_mapping(data: Any) -> str:
+    """What a file's top level is, said without quoting the file."""
+    if data is None:
+        return "it is empty"
+    kind = {str: "text", list: "a list"}.get(type(data), type(data).__name__)
+    return f"its top level is {kind}, not a mapping"
+
+
+def load_named_file[T](
+    value: str, study_path: Path, folder: str, build: Callable[..., T], *, source: str, key: str
+) -> T:
+    """The design or task file a study names (``value``, as written: a path relative to the
+    study file or a shipped name in studies/<folder>/), built by ``build(data, source=...)``.
+    Every problem is reported at the study file's ``key`` with ``value`` as written: the
+    resolved path means little to the reader, and the file may not be a design at all."""
+    kind = folder.removesuffix("s")  # designs -> design
+    path = resolve_shipped(value, study_path, folder)
+    if not path.is_file():
+        why = "is not a regular file" if path.exists() else "no such file"
+        if Path(value).suffix not in (".yaml", ".yml"):  # it may have meant a shipped name
+            shipped = ", ".join(sorted(p.stem for p in (ROOT / "studies" / folder).glob("*.yaml")))
+            why += f" and no shipped {kind} of that name ({shipped})"
+        raise ConfigError([Problem(source, key, f"{value}: {why}")])
+    try:
+        data = read_yaml(path)
+    except ConfigError as exc:
+        raise _at_key(exc, source, key, value) from None
+    if not isinstance(data, dict):
+        reason = f"{value}: not a {kind} file: {_not_a_mapping(data)}"
+        raise ConfigError([Problem(source, key, reason)])
+    try:
+        return build(data, source=str(path))
+    except ConfigError as exc:
+        raise _at_key(exc, source, key, value) from None
+
+
+def _at_key(exc: ConfigError, source: str, key: str, value: str) -> ConfigError:
+    """The problems of the file ``value`` names, moved to the study file's ``key``."""
+    moved = []
+    for p in exc.problems:
+        inner = f"{p.path}: " if p.path else ""
+        moved.append(Problem(source, key, f"{value}: {inner}{p.reason}"))
+    return ConfigError(moved)
+
+
 def _base_design(spec: StudyFile, source: str, path: Path) -> ArmDesign:
     if isinstance(spec.base_design, dict):
         return design_from_mapping(spec.base_design, source=source, path="base_design")
     if isinstance(spec.base_design, str):
-        return load_design(resolve_shipped(spec.base_design, path, "designs"))
+        return load_named_file(
+            spec.base_design, path, "designs", design_from_mapping, source=source, key="base_design"
+        )
     raise ConfigError([Problem(source, "base_design", "must be a design file path or a mapping")])
 
 
@@ -133,71 +204,219 @@ def _task(spec: StudyFile, source: str, path: Path) -> Task:
     if isinstance(spec.task, dict):
         return task_from_mapping(spec.task, source=source, path="task")
     if isinstance(spec.task, str):
-        return load_task(resolve_shipped(spec.task, path, "tasks"))
+        return load_named_file(
+            spec.task, path, "tasks", task_from_mapping, source=source, key="task"
+        )
     raise ConfigError(
         [Problem(source, "task", "must be a task file, a shipped task name or a mapping")]
     )
 
 
+def check_name(name: str, *, source: str, key: str = "name") -> list[Problem]:
+    """A study's name becomes a folder (results/<name>, docs/findings/<name>): a plain file
+    name, so that no name (``../../x``, ``a/b``, ``..``) writes outside that folder."""
+    if NAME_PATTERN.fullmatch(name):
+        return []
+    reason = (
+        f"must be a plain file name: letters, digits, _, - and ., not starting with . "
+        f"(got {name!r}); it names the results folder"
+    )
+    return [Problem(source, key, reason)]
+
+
+def _override_reason(base: ArmDesign, key: str, value: Any) -> str | None:
+    """Why ``value`` cannot be set at the dotted design path ``key`` (None: it can)."""
+    reason = resolve_path(base, key)
+    if reason:
+        return reason
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return f"must be a number (got {shown(value)})"
+    if not math.isfinite(value):
+        return f"must be a finite number (got {shown(value)})"
+    return None
+
+
+def _set_override(design: ArmDesign, key: str, value: float) -> tuple[ArmDesign, str | None]:
+    """``design`` with ``key`` set, or the unchanged design and why it cannot be."""
+    try:
+        changed = set_field(design, key, value)
+        result = get_field(changed, key)
+    except ArithmeticError as exc:  # a link mass set after its density became 0, ...
+        return design, f"cannot be applied: {exc}"
+    if not math.isfinite(result):  # a link mass of 1e308 scales the density past a float
+        return design, f"gives a design whose {key} is not finite ({result!r})"
+    return changed, None
+
+
+def _culprit(design_path: str, keys: list[str]) -> str | None:
+    """The override that a design problem at ``design_path`` comes from: the one sharing the
+    longest dotted prefix with it (``link3.mass_kg`` for ``link3.material.density_kg_per_m3``)."""
+
+    def shared(key: str) -> int:
+        n = 0
+        for a, b in zip(key.split("."), design_path.split(".")):
+            if a != b:
+                break
+            n += 1
+        return n
+
+    best = max(keys, key=shared, default=None)
+    return best if best is not None and shared(best) > 0 else None
+
+
+def _design_problems(
+    before: ArmDesign, after: ArmDesign, keys: list[str], *, source: str, where: str
+) -> list[Problem]:
+    """The physical checks on the overridden design (design.validation), each problem at the
+    override it comes from; problems ``before`` already had are not repeated."""
+    old = {(p.path, p.reason) for p in check_design(before, source=source)}
+    out = []
+    for p in check_design(after, source=source):
+        if (p.path, p.reason) in old:
+            continue
+        key = _culprit(p.path, keys)
+        reason = p.reason if key == p.path else f"makes {p.path} invalid: {p.reason}"
+        out.append(Problem(source, f"{where}.{key}" if key else where, reason))
+    return out
+
+
 def _with_overrides(
     base: ArmDesign, overrides: Any, source: str, where: str
 ) -> tuple[ArmDesign, list[Problem]]:
-    """``base`` with dotted-path numbers set, and the problems of the paths and values."""
+    """``base`` with dotted-path numbers set, and the problems of the paths, the values and
+    the design they give (refused here, not as a failed row in every case)."""
     if not isinstance(overrides, dict):
         return base, [Problem(source, where, "must be a mapping of dotted paths to numbers")]
     problems: list[Problem] = []
     design = base
     for key, value in overrides.items():
-        reason = resolve_path(base, str(key))
+        key = str(key)
+        reason = _override_reason(base, key, value)
+        if reason is None:
+            design, reason = _set_override(design, key, float(value))
         if reason:
             problems.append(Problem(source, f"{where}.{key}", reason))
-        elif isinstance(value, bool) or not isinstance(value, int | float):
-            problems.append(Problem(source, f"{where}.{key}", f"must be a number (got {value!r})"))
-        else:
-            design = set_field(design, str(key), float(value))
+    if not problems:  # a design check of half-applied overrides would blame the wrong key
+        keys = [str(k) for k in overrides]
+        problems = _design_problems(base, design, keys, source=source, where=where)
     return design, problems
 
 
-def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesign, list[Problem]]:
-    design, problems = _with_overrides(base, spec.overrides, source, "overrides")
+def _check_variables(spec: StudyFile, base: ArmDesign, source: str) -> list[Problem]:
+    """Each variable on its own, each path once, at least one variable."""
+    problems = []
     seen = set()
     for i, var in enumerate(spec.variables):
         where = f"variables[{i}]"
-        reason = resolve_path(base, var.path)
-        if reason:
-            problems.append(Problem(source, f"{where}.path", reason))
+        problems += check_variable(var, base, source=source, where=where, max_levels=MAX_CASES)
         if var.path in seen:
             problems.append(Problem(source, f"{where}.path", f"{var.path} is listed twice"))
         seen.add(var.path)
-        lo, hi = var.bounds
-        if not lo < hi:
-            problems.append(
-                Problem(source, f"{where}.bounds", f"lower bound {lo} must be below upper {hi}")
-            )
-        if var.levels is not None and any(not lo <= x <= hi for x in var.levels):
-            problems.append(
-                Problem(source, f"{where}.levels", f"levels must lie within bounds [{lo}, {hi}]")
-            )
-        if var.grid_points < 2:
-            problems.append(Problem(source, f"{where}.grid_points", "must be at least 2"))
     if not spec.variables:
         problems.append(Problem(source, "variables", "needs at least one design variable"))
+    return problems
+
+
+def _check_goals(spec: StudyFile, source: str) -> list[Problem]:
+    """Objectives and constraints: at least one objective, each metric once in each list
+    (a second constraint on a metric would replace the first's margin column)."""
+    problems = []
     if not spec.objectives:
         problems.append(Problem(source, "objectives", "needs at least one objective"))
+    first: dict[str, int] = {}
+    for i, o in enumerate(spec.objectives):
+        if o.metric in first:
+            reason = f"{o.metric} is already objectives[{first[o.metric]}]: list each metric once"
+            problems.append(Problem(source, f"objectives[{i}].metric", reason))
+        first.setdefault(o.metric, i)
+    first = {}
     for i, c in enumerate(spec.constraints):
         if c.min is None and c.max is None:
             problems.append(Problem(source, f"constraints[{i}]", "give min, max or both"))
         elif c.min is not None and c.max is not None and c.min > c.max:
             problems.append(Problem(source, f"constraints[{i}]", "min exceeds max"))
+        if c.metric in first:
+            reason = (
+                f"{c.metric} is already constrained by constraints[{first[c.metric]}]: "
+                "give min and max in one constraint"
+            )
+            problems.append(Problem(source, f"constraints[{i}].metric", reason))
+        first.setdefault(c.metric, i)
+    return problems
+
+
+def _too_many(count: int, what: str) -> str:
+    """The reason for a product of sizes (``what``) past MAX_CASES."""
+    return f"{what} gives {count:,} cases; a run may have at most {MAX_CASES:,}"
+
+
+def _at_most(count: int) -> str:
+    """The reason for a single size past MAX_CASES."""
+    return f"must be at most {MAX_CASES:,} (got {count:,}): more cases than a run may have"
+
+
+def _check_sampler(spec: StudyFile, source: str) -> list[Problem]:
+    """The sweep's size and seed."""
+    sampler, problems = spec.sampler, []
+    if sampler is None:
+        return []
+    if sampler.samples < 1:
+        problems.append(Problem(source, "sampler.samples", "must be at least 1"))
+    if sampler.seed < 0:
+        problems.append(
+            Problem(source, "sampler.seed", f"must not be negative (got {sampler.seed})")
+        )
+    if sampler.kind != "grid":
+        if sampler.samples > MAX_CASES:
+            problems.append(Problem(source, "sampler.samples", _at_most(sampler.samples)))
+        return problems
+    counts = [len(v.levels) if v.levels is not None else v.grid_points for v in spec.variables]
+    cases = math.prod(counts)
+    # A single variable's grid_points past the limit is reported at that variable.
+    if cases > MAX_CASES and max(counts, default=0) <= MAX_CASES:
+        levels = " x ".join(f"{n:,}" for n in counts)
+        problems.append(
+            Problem(source, "sampler", _too_many(cases, f"the grid of {levels} levels"))
+        )
+    return problems
+
+
+def _check_optimiser(spec: StudyFile, source: str) -> list[Problem]:
+    """The search's size and seed, and a design box whose corners can be enumerated."""
+    opt, problems = spec.optimiser, []
+    if opt is None:
+        return []
+    if opt.population < 2:
+        problems.append(Problem(source, "optimiser.population", "must be at least 2"))
+    elif opt.population > MAX_CASES:
+        problems.append(Problem(source, "optimiser.population", _at_most(opt.population)))
+    if opt.generations < 1:
+        problems.append(Problem(source, "optimiser.generations", "must be at least 1"))
+    cases = opt.population * opt.generations
+    if opt.population <= MAX_CASES and cases > MAX_CASES:
+        what = f"population {opt.population:,} x generations {opt.generations:,}"
+        problems.append(Problem(source, "optimiser", _too_many(cases, what)))
+    if opt.seed < 0:
+        problems.append(Problem(source, "optimiser.seed", f"must not be negative (got {opt.seed})"))
+    if len(spec.variables) > MAX_OPTIMISER_VARIABLES:
+        reason = (
+            f"the optimiser takes at most {MAX_OPTIMISER_VARIABLES} variables (got "
+            f"{len(spec.variables)}): its first generation draws from the 2^d corners of the "
+            "design box; use a sampler for more"
+        )
+        problems.append(Problem(source, "variables", reason))
+    return problems
+
+
+def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesign, list[Problem]]:
+    design, problems = _with_overrides(base, spec.overrides, source, "overrides")
+    problems += check_name(spec.name, source=source)
+    problems += _check_variables(spec, base, source)
+    problems += _check_goals(spec, source)
     if spec.sampler is None and spec.optimiser is None:
         problems.append(Problem(source, "sampler", "give a sampler, an optimiser or both"))
-    if spec.sampler is not None and spec.sampler.samples < 1:
-        problems.append(Problem(source, "sampler.samples", "must be at least 1"))
-    if spec.optimiser is not None:
-        if spec.optimiser.population < 2:
-            problems.append(Problem(source, "optimiser.population", "must be at least 2"))
-        if spec.optimiser.generations < 1:
-            problems.append(Problem(source, "optimiser.generations", "must be at least 1"))
+    problems += _check_sampler(spec, source)
+    problems += _check_optimiser(spec, source)
     problems += check_evaluation(spec.evaluation, source=source)
     return design, problems
 

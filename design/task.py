@@ -14,6 +14,12 @@ from design.schema import Problem, load_checked, read_yaml
 
 ElbowBranch = Literal["up", "down"]
 
+#: The longest dwell at one set-point (s).  A closed-loop run simulates every dwell at the
+#: controller's rate and logs it (measured: about 0.07 s of computing per simulated second at
+#: 500 Hz), so a dwell of 1e9 s would never finish; ten minutes is far beyond any servo's
+#: settling (seconds) and still runs in under a minute per payload case.
+MAX_DWELL_S = 600.0
+
 
 @dataclass(frozen=True, kw_only=True)
 class SetPoint:
@@ -42,7 +48,7 @@ class Task:
 
 
 def check_task(task: Task, *, source: str, path: str = "") -> list[Problem]:
-    """Each set-point names exactly one target; dwell times are not negative."""
+    """Each set-point names exactly one target; dwell times lie in [0, MAX_DWELL_S]."""
 
     def at(key: str) -> str:
         return f"{path}.{key}" if path else key
@@ -58,6 +64,9 @@ def check_task(task: Task, *, source: str, path: str = "") -> list[Problem]:
             out.append(
                 Problem(source, f"{where}.dwell_s", f"must not be negative (got {sp.dwell_s})")
             )
+        elif sp.dwell_s > MAX_DWELL_S:
+            reason = f"must be at most {MAX_DWELL_S:g} s (got {sp.dwell_s:g}): too long to simulate"
+            out.append(Problem(source, f"{where}.dwell_s", reason))
     return out
 
 

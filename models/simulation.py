@@ -6,6 +6,14 @@ payload) -> state back to the controller.  The log holds joint states,
 reference, torques, tool position and the joints' reaction forces (Drake's
 reaction-force output, evaluated at each logged sample).  A run that diverges
 is stopped and returned as failed, with its reason.
+
+What stops a run: the end of the planned cycle; the ``Watchdog`` (a non-finite state, a
+joint faster than ``max_speed_factor`` times its limit, the tool ``max_tool_error_m`` off
+its reference), checked every log period of simulated time; the integrator giving up
+(a RuntimeError); and the ``StepGuard``, after every integrator step: the step budget
+(``step_budget``), a count and so the same on every machine, which stops an integrator
+that crawls (ever smaller error-controlled steps, so simulated time, and with it the
+Watchdog, hardly advances), and the optional wall-clock guard ``max_wall_time_s``.
 """
 
 from __future__ import annotations
@@ -33,6 +41,20 @@ from models.controllers import (
 from models.plant import build_arm_plant
 from models.timing import dynamics_call, dynamics_time
 from models.trajectory import JointTrajectory
+
+#: The integrator steps a run may take per controller period (continuous control: per
+#: millisecond, its largest step), over the whole cycle.  A healthy run takes 1 to 5 (measured
+#: on the smoke task at 500 Hz: 1.0 with the Runge-Kutta and Bogacki-Shampine schemes, 2.2
+#: with cenic, 3.3 with implicit Euler, 4.5 with radau1); 200 leaves a 40-fold margin and
+#: still stops a crawling integrator after a bounded amount of work.
+MAX_STEPS_PER_PERIOD = 200
+#: The least budget, so a very short cycle keeps room for its first steps.
+MIN_STEP_BUDGET = 10_000
+
+
+def step_budget(duration_s: float, period_s: float) -> int:
+    """The integrator steps a run of ``duration_s`` may take at ``period_s`` per period."""
+    return max(MIN_STEP_BUDGET, math.ceil(MAX_STEPS_PER_PERIOD * duration_s / period_s))
 
 
 class ReferenceSource(LeafSystem):
@@ -136,12 +158,11 @@ class Watchdog(LeafSystem):
     """Stops a run that diverges: checked every ``period_s`` (a periodic publish event
     that returns ReachedTermination), which costs far less than a per-step monitor."""
 
-    def __init__(self, design: ArmDesign, settings, source, *, wall0: float, period_s: float):
+    def __init__(self, design: ArmDesign, settings, source, *, period_s: float):
         super().__init__()
         self._design = design
         self._settings = settings
         self._source = source
-        self._wall0 = wall0
         self._speed_limit = np.array([d.speed_limit_rad_per_s for d in design.drives.as_tuple()])
         self._x = self.DeclareVectorInputPort("state", 6)
         self.DeclarePeriodicPublishEvent(period_s, 0.0, self._check)
@@ -163,14 +184,42 @@ class Watchdog(LeafSystem):
             err = _tool_distance_m(self._design, x[:3], self._source.nearest(t)[:3])
             if err > s.max_tool_error_m:
                 reason = f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
-            elif (
-                s.max_wall_time_s is not None
-                and time.perf_counter() - self._wall0 > s.max_wall_time_s
-            ):
-                reason = f"wall-clock budget of {s.max_wall_time_s} s exhausted at t = {t:.3f} s"
         if reason:
             self.reason = reason
             return EventStatus.ReachedTermination(self, reason)
+        return EventStatus.Succeeded()
+
+
+class StepGuard:
+    """The simulator's monitor, called after every step: stops the run past its step budget
+    or its wall-clock budget (``max_wall_time_s``, when set).  Checked per step, not per log
+    period like the Watchdog, because a crawling integrator barely advances simulated time;
+    it only reads two counters, so it costs little (one step per controller period)."""
+
+    def __init__(self, simulator, diagram, *, budget: int, max_wall_time_s, wall0: float):
+        self._integrator = simulator.get_integrator()
+        self._diagram = diagram
+        self._budget = budget
+        self._max_wall_time_s = max_wall_time_s
+        self._wall0 = wall0
+        self.reason = ""
+
+    def __call__(self, root_context) -> EventStatus:
+        t = root_context.get_time()
+        if self._integrator.get_num_steps_taken() > self._budget:
+            self.reason = (
+                f"integrator step budget of {self._budget} steps ({MAX_STEPS_PER_PERIOD} per "
+                f"controller period) exhausted at t = {t:.3f} s: the integrator crawled"
+            )
+        elif (
+            self._max_wall_time_s is not None
+            and time.perf_counter() - self._wall0 > self._max_wall_time_s
+        ):
+            self.reason = (
+                f"wall-clock budget of {self._max_wall_time_s} s exhausted at t = {t:.3f} s"
+            )
+        if self.reason:
+            return EventStatus.ReachedTermination(self._diagram, self.reason)
         return EventStatus.Succeeded()
 
 
@@ -267,9 +316,7 @@ def simulate(
     builder.Connect(plant.get_state_output_port(), log_x.get_input_port())
     builder.Connect(ctrl.get_output_port(0), log_u.get_input_port())
     builder.Connect(source.get_output_port(0), log_r.get_input_port())
-    watchdog = builder.AddSystem(
-        Watchdog(design, settings, source, wall0=wall0, period_s=max(period, 0.01))
-    )
+    watchdog = builder.AddSystem(Watchdog(design, settings, source, period_s=max(period, 0.01)))
     builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     diagram = builder.Build()
 
@@ -286,6 +333,11 @@ def simulate(
         integrator.set_fixed_step_mode(True)
     else:
         integrator.set_target_accuracy(settings.accuracy)
+    budget = step_budget(trajectory.duration_s, 1.0 / rate if rate else 1e-3)
+    guard = StepGuard(
+        simulator, diagram, budget=budget, max_wall_time_s=settings.max_wall_time_s, wall0=wall0
+    )
+    simulator.set_monitor(guard)
 
     failure: list[str] = []
     t_built = time.perf_counter()
@@ -295,8 +347,9 @@ def simulate(
             simulator.AdvanceTo(trajectory.duration_s)
     except RuntimeError as exc:  # integrator gave up: the run diverged or stiffened
         failure.append(f"simulation error: {str(exc).splitlines()[0]}")
-    if watchdog.reason:
-        failure.insert(0, watchdog.reason)
+    for reason in (guard.reason, watchdog.reason):  # the watchdog's first, when both
+        if reason:
+            failure.insert(0, reason)
     t_advanced = time.perf_counter()
 
     energy1 = plant.CalcKineticEnergy(plant_context) + plant.CalcPotentialEnergy(plant_context)

@@ -44,33 +44,8 @@ def model_payload(text: str):
     return non_negative_kg(text)
 
 
-def register(sub) -> None:
-    from models.controllers import CONTROLLERS
-    from models.trajectory import PROFILES, SCHEDULES
-
-    cmd = add_command(
-        sub,
-        "evaluate",
-        help="simulate a task under a controller and payloads; print and write the metrics",
-        description="Plan the task, simulate it with the controller for each payload (which "
-        "the controller's model does not know, unless --model-payload says so), and report "
-        "coupling, positional error, actuator and structural metrics.",
-        epilog=EPILOG,
-    )
-    cmd.add_argument("design", help="design YAML file")
-    cmd.add_argument(
-        "--task", required=True, help="task YAML file, or the name of one in studies/tasks/"
-    )
-    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
-    cmd.add_argument(
-        "--payload",
-        type=non_negative_kg,
-        nargs="+",
-        metavar="KG",
-        help="payload cases, kg (default 0 5 10)",
-    )
-    cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
-    cmd.add_argument("--profile", choices=PROFILES, default="trapezoid")
+def add_servo_arguments(cmd) -> None:
+    """The controller's tuning: its model's payload, bandwidth, damping and rate."""
     cmd.add_argument(
         "--model-payload",
         type=model_payload,
@@ -98,6 +73,36 @@ def register(sub) -> None:
         metavar="HZ",
         help="controller rate (default 500)",
     )
+
+
+def register(sub) -> None:
+    from models.controllers import CONTROLLERS
+    from models.trajectory import PROFILES, SCHEDULES
+
+    cmd = add_command(
+        sub,
+        "evaluate",
+        help="simulate a task under a controller and payloads; print and write the metrics",
+        description="Plan the task, simulate it with the controller for each payload (which "
+        "the controller's model does not know, unless --model-payload says so), and report "
+        "coupling, positional error, actuator and structural metrics.",
+        epilog=EPILOG,
+    )
+    cmd.add_argument("design", help="design YAML file")
+    cmd.add_argument(
+        "--task", required=True, help="task YAML file, or the name of one in studies/tasks/"
+    )
+    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    cmd.add_argument(
+        "--payload",
+        type=non_negative_kg,
+        nargs="+",
+        metavar="KG",
+        help="payload cases, kg (default 0 5 10)",
+    )
+    cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
+    cmd.add_argument("--profile", choices=PROFILES, default="trapezoid")
+    add_servo_arguments(cmd)
     cmd.add_argument(
         "-o",
         "--output",

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
 from design import ConfigError
 from optimisation.cli.common import add_command, problem
+from optimisation.cli.study import STOPPED, Terminated, print_summary, stop_signals
 
 
 def register(sub) -> None:
@@ -24,18 +26,44 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from optimisation.cli.study import print_summary
-    from optimisation.results.provenance import RESOLVED_NAME, load_resolved
-    from optimisation.search.flow import finish
+    """Rebuild the folder's outputs holding its lock, so no run appends meanwhile; a failure
+    (a full disk) or a signal ends it in one line."""
+    from optimisation.results.provenance import RESOLVED_NAME
+    from optimisation.results.recorder import RecorderError
 
     out = Path(args.results)
-    if not (out / "cases.csv").exists() or not (out / RESOLVED_NAME).exists():
+    if not (out / "cases.csv").is_file() or not (out / RESOLVED_NAME).is_file():
         raise ConfigError(
             [problem(str(out), "", "not a results folder (no cases.csv and study.resolved.yaml)")]
         )
-    study = load_resolved(out)
-    # The command rebuilds both, whatever the study's outputs said at run time.
-    outputs = dataclasses.replace(study.spec.outputs, plots=True, report=True)
-    study = dataclasses.replace(study, spec=dataclasses.replace(study.spec, outputs=outputs))
-    print_summary(finish(study, out))
+    try:
+        with stop_signals():
+            summary = rebuild(out)
+    except RecorderError as exc:
+        raise ConfigError([problem(str(out), "", str(exc))]) from None
+    except (KeyboardInterrupt, Terminated) as exc:
+        what, code = STOPPED[type(exc)]
+        print(
+            f"{what}: the report of {out} is not rebuilt; cases.csv is untouched", file=sys.stderr
+        )
+        return code
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    print_summary(summary)
     return 0
+
+
+def rebuild(out: Path):
+    """pareto.csv, hypervolume.csv, the plots and report.html of a results folder, whatever
+    the study's outputs said at run time."""
+    from optimisation.results.provenance import load_resolved
+    from optimisation.results.recorder import ResultsLock
+    from optimisation.search.flow import finish
+
+    with ResultsLock(out):
+        study = load_resolved(out)
+        outputs = dataclasses.replace(study.spec.outputs, plots=True, report=True)
+        study = dataclasses.replace(study, spec=dataclasses.replace(study.spec, outputs=outputs))
+        return finish(study, out)

@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import re
+import signal
+import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from design import ConfigError
@@ -28,7 +34,11 @@ def register(sub) -> None:
         )
         cmd.add_argument("study", help="study YAML file")
         cmd.add_argument(
-            "--workers", type=int, default=1, metavar="N", help="worker processes (default 1)"
+            "--workers",
+            type=worker_count,
+            default=1,
+            metavar="N",
+            help="worker processes (default 1)",
         )
         cmd.add_argument(
             "--resume", action="store_true", help="continue an interrupted run in --out"
@@ -56,8 +66,9 @@ def register(sub) -> None:
 
 
 def parse_overrides(pairs: list[str] | None) -> dict:
-    """--override key.path=value pairs, values parsed as YAML (numbers, lists, names)."""
-    import yaml
+    """--override key.path=value pairs, values parsed as YAML 1.2 like the study file
+    (numbers, lists, names), with the same guards (duplicate keys, size, aliases)."""
+    from design.schema import parse_yaml
 
     out = {}
     for pair in pairs or []:
@@ -65,11 +76,10 @@ def parse_overrides(pairs: list[str] | None) -> dict:
             raise ConfigError([problem("--override", pair, "expected key.path=value")])
         key, _, text = pair.partition("=")
         try:
-            out[key.strip()] = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise ConfigError(
-                [problem("--override", key, f"value {text!r} is not valid YAML")]
-            ) from None
+            out[key.strip()] = parse_yaml(text, source="--override")
+        except ConfigError as exc:
+            reasons = "; ".join(p.reason for p in exc.problems)
+            raise ConfigError([problem("--override", key.strip(), reasons)]) from None
     return out
 
 
@@ -99,18 +109,128 @@ def run_analysis_study(args: argparse.Namespace) -> int:
     return 0
 
 
+class Terminated(BaseException):
+    """SIGTERM (what `timeout` and batch schedulers send), raised in the main thread so the
+    run unwinds as for Ctrl-C: workers ended, rows kept, one line.  A BaseException, so
+    the handlers that turn a failed case into a row do not catch it."""
+
+
+#: Exit codes of a run stopped by a signal: 128 + its number, as a shell reports it.
+STOPPED = {KeyboardInterrupt: ("interrupted (Ctrl-C)", 130), Terminated: ("terminated", 143)}
+
+
+def worker_count(text: str) -> int:
+    """--workers: a whole number of processes, at least 1 (1 runs in this process)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+DASK_ADDRESS = re.compile(r"((tcp|tls|ws|wss|ucx)://)?([\w.-]+|\[[0-9a-fA-F:.]+\]):(\d{1,5})")
+
+
+def check_dask(address: str | None) -> None:
+    """--dask is `local` or a scheduler address (`tcp://host:8786`), and dask is installed;
+    ConfigError before anything runs otherwise."""
+    import importlib.util
+
+    if address is None:
+        return
+    match = DASK_ADDRESS.fullmatch(address)
+    if address != "local" and (match is None or not 0 < int(match.group(4)) < 65536):
+        reason = f"{address!r} is not local or a scheduler address like tcp://host:8786"
+        raise ConfigError([problem("--dask", "", reason)])
+    if importlib.util.find_spec("distributed") is None:
+        reason = "needs dask.distributed: pip install 'dask[distributed]'"
+        raise ConfigError([problem("--dask", "", reason)])
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[None]:
+    """While a run lasts: SIGTERM raises Terminated and SIGINT KeyboardInterrupt in the main
+    thread, and after the first of either both are ignored, so the clean-up that ends the
+    workers is not cut short by a second signal.  Outside the main thread: unchanged."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def stopped(exc: BaseException, out: Path | None) -> int:
+    """One line for a run stopped by a signal: what it kept and how to go on."""
+    what, code = STOPPED[type(exc)]
+    if out is None:  # before a study's run began (or an analysis study)
+        print(what, file=sys.stderr)
+        return code
+    from optimisation.search.flow import kept_cases
+
+    print(
+        f"{what}: {kept_cases(out)} cases kept in {out / 'cases.csv'}; "
+        "run the same command with --resume to continue",
+        file=sys.stderr,
+    )
+    return code
+
+
+def failed(exc: BaseException, out: Path) -> int:
+    """One line for a run that failed midway (a full disk, a cluster gone), exit 1."""
+    from optimisation.search.flow import kept_cases
+
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if exc.filename else ""
+        reason = f"{where}{exc.strerror or exc}"
+    else:
+        reason = str(exc)
+    if not (out / "cases.csv").exists():  # failed before its first write
+        print(f"error: {reason}; nothing was written", file=sys.stderr)
+        return 1
+    print(
+        f"error: {reason}; {kept_cases(out)} cases kept in {out / 'cases.csv'}, "
+        "run the same command with --resume to continue",
+        file=sys.stderr,
+    )
+    return 1
+
+
 def run(args: argparse.Namespace) -> int:
+    """A study (or an analysis study), with Ctrl-C and SIGTERM ending it in one line."""
+    try:
+        with stop_signals():
+            return run_study_command(args)
+    except (KeyboardInterrupt, Terminated) as exc:
+        return stopped(exc, None)
+
+
+def run_study_command(args: argparse.Namespace) -> int:
+    """A study from its file to its results folder: bad input exits 2 before anything
+    runs, a failure midway exits 1, each in one line."""
     from design.analysis import is_analysis_file
     from design.schema import read_yaml
     from design.study import load_study
     from optimisation.results.recorder import RecorderError
+    from optimisation.search.executors import ExecutorError
     from optimisation.search.flow import run_study
 
     if args.command == "run" and is_analysis_file(read_yaml(args.study)):
         return run_analysis_study(args)
+    check_dask(args.dask)
     study = load_study(args.study, overrides=parse_overrides(args.override))
-    if args.dask and args.workers < 1:
-        raise ConfigError([problem("--workers", "", "must be at least 1")])
+    out = Path(args.out) if args.out else Path(study.out_dir)
     try:
         summary = run_study(
             study,
@@ -118,10 +238,14 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             resume=args.resume,
             dask=args.dask,
-            out_dir=Path(args.out) if args.out else None,
+            out_dir=out,
             progress=not args.quiet,
         )
     except RecorderError as exc:
-        raise ConfigError([problem(str(args.out or study.out_dir), "", str(exc))]) from None
+        raise ConfigError([problem(str(out), "", str(exc))]) from None
+    except (KeyboardInterrupt, Terminated) as exc:
+        return stopped(exc, out)
+    except (ExecutorError, OSError) as exc:
+        return failed(exc, out)
     print_summary(summary)
     return 0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from design import ConfigError, load_design
+from design import ConfigError, Problem, load_design
+from design.schema import SHOWN_CHARS, clip
 from optimisation.cli.common import EXIT_BAD_INPUT, add_command
 
 
@@ -22,15 +23,30 @@ def register(sub) -> None:
     cmd.set_defaults(func=run)
 
 
+def file_problems(name: str) -> list[Problem]:
+    """Why the design file ``name`` is invalid; an empty list means it is valid.
+
+    Any exception is this file's problem, not the command's: a bug that one file triggers
+    must not hide the verdict on the files after it, nor print a traceback.
+    """
+    try:
+        load_design(name)
+    except ConfigError as exc:
+        return exc.problems
+    except Exception as exc:  # reported as this file's error line, see above
+        message = " ".join(f"{type(exc).__name__}: {exc}".split())  # one line per problem
+        return [Problem(name, "", f"unexpected error ({clip(message, 4 * SHOWN_CHARS)})")]
+    return []
+
+
 def run(args: argparse.Namespace) -> int:
     bad = 0
     for name in args.files:
-        try:
-            load_design(name)
-        except ConfigError as exc:
+        problems = file_problems(name)
+        for p in problems:
+            print(f"error: {p}", file=sys.stderr)
+        if problems:
             bad += 1
-            for p in exc.problems:
-                print(f"error: {p}", file=sys.stderr)
         else:
             print(f"OK {name}")
     return EXIT_BAD_INPUT if bad else 0

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from design import ConfigError, Problem
 from design.loader import ROOT
 from design.study import Study, study_from_mapping
 
@@ -83,8 +84,40 @@ def rows_deciding(spec: dict | None) -> dict | None:
     return {k: v for k, v in spec.items() if k != "outputs"}
 
 
-def load_resolved(out_dir: Path) -> Study:
-    """The study of a results folder, from its study.resolved.yaml."""
+def _unreadable(path: Path, reason: str) -> ConfigError:
+    """The error for a study.resolved.yaml that cannot be used."""
+    return ConfigError([Problem(str(path), "", reason)])
+
+
+def read_resolved(out_dir: str | Path) -> dict:
+    """A results folder's study.resolved.yaml as the mapping armopt writes (with a ``study``
+    mapping); ConfigError naming the file and why, for one that is missing, unreadable, not
+    YAML, empty or something else (a folder whose record of its study is broken cannot say
+    which study its rows are of)."""
     path = Path(out_dir) / RESOLVED_NAME
-    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    return study_from_mapping(doc["study"], source=str(path), path=path)
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise _unreadable(path, "missing") from None
+    except OSError as exc:
+        raise _unreadable(path, f"cannot read file: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise _unreadable(path, "is not UTF-8 text") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise _unreadable(path, f"invalid YAML{where}: {getattr(exc, 'problem', '')}") from None
+    if doc is None:
+        raise _unreadable(path, "is empty")
+    if not isinstance(doc, dict):
+        raise _unreadable(path, f"holds a {type(doc).__name__}, not a mapping")
+    if not isinstance(doc.get("study"), dict):
+        raise ConfigError([Problem(str(path), "study", "missing, or not a mapping")])
+    return doc
+
+
+def load_resolved(out_dir: Path) -> Study:
+    """The study of a results folder, from its study.resolved.yaml (ConfigError if it is
+    broken)."""
+    path = Path(out_dir) / RESOLVED_NAME
+    return study_from_mapping(read_resolved(out_dir)["study"], source=str(path), path=path)

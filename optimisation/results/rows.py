@@ -8,14 +8,22 @@ floats, ``feasible`` and ``failed`` as bools, and formats back to the same text.
 from __future__ import annotations
 
 import csv
+import io
 import math
-from collections.abc import Mapping
+import re
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from design import ConfigError, Problem
 
 #: Columns that are not numbers: the case's identity and status.
 ID_COLUMNS = ("case_id", "stage", "generation")
 STATUS_COLUMNS = ("feasible", "failed", "reason")
+#: What the ``stage`` column may hold.
+STAGES = ("baseline", "sweep", "optimise")
+#: Bytes that are not UTF-8, as ``surrogateescape`` decodes them.
+_NOT_UTF8 = re.compile("[\udc80-\udcff]")
 
 
 def format_cell(value) -> str:
@@ -65,6 +73,16 @@ def _bool(text: str, column: str) -> bool:
     return text == "true"
 
 
+def _generation(text: str | None) -> int | None:
+    """The generation column: a whole number, or None where it is empty."""
+    if text in ("", None):
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        raise ValueError(f"generation must be a whole number, got {text!r}") from None
+
+
 def parse_row(cells: Mapping[str, str]) -> CaseRow:
     """A CaseRow from one row of cases.csv text; ValueError naming the bad cell."""
     values = {}
@@ -75,11 +93,13 @@ def parse_row(cells: Mapping[str, str]) -> CaseRow:
             values[column] = float(text)
         except ValueError:
             raise ValueError(f"{column} must be a number, got {text!r}") from None
-    generation = cells.get("generation", "")
+    stage = cells["stage"]
+    if stage not in STAGES:
+        raise ValueError(f"stage must be one of {', '.join(STAGES)}, got {stage!r}")
     return CaseRow(
         case_id=cells["case_id"],
-        stage=cells["stage"],
-        generation=int(generation) if generation not in ("", None) else None,
+        stage=stage,
+        generation=_generation(cells.get("generation", "")),
         feasible=_bool(cells.get("feasible", "false"), "feasible"),
         failed=_bool(cells.get("failed", "false"), "failed"),
         reason=cells.get("reason", "") or "",
@@ -92,6 +112,117 @@ def row_from_result(row: Mapping) -> CaseRow:
     return parse_row({k: format_cell(v) for k, v in row.items()})
 
 
+class CasesError(ConfigError):
+    """cases.csv holds something armopt did not write (a torn last line is not that: it is
+    cut, or skipped): the file, the line and why."""
+
+    def __init__(self, path: Path, line: int | None, reason: str):
+        where = f"line {line}" if line else ""
+        super().__init__([Problem(str(path), where, reason)])
+        self.path, self.line, self.reason = path, line, reason
+
+
+@dataclass(frozen=True)
+class _Record:
+    """One CSV record of cases.csv: its first line (from 1), where it starts and ends (in
+    characters of the decoded text) and its fields."""
+
+    line: int
+    start: int
+    end: int
+    fields: list[str]
+
+
+def _records(text: str) -> Iterator[_Record]:
+    """The CSV records of ``text`` with their extent; a quoted field may hold a newline,
+    so a record is not always one line.  csv.reader reads exactly the lines of one record
+    per step, so the characters it has consumed say where each record ends."""
+    consumed = 0
+
+    def lines() -> Iterator[str]:
+        nonlocal consumed
+        for line in io.StringIO(text, newline=""):
+            consumed += len(line)
+            yield line
+
+    start, line = 0, 1
+    reader = csv.reader(lines())
+    while True:
+        try:
+            fields = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:  # e.g. a field past csv's size limit
+            fields = [f"<{exc}>"]  # never the header's width: refused, or cut if last
+        yield _Record(line, start, consumed, fields)
+        line += text.count("\n", start, consumed)
+        start = consumed
+
+
+class CasesFile:
+    """cases.csv read back, checked line by line.  Only a torn last line (no newline at its
+    end, or the wrong number of fields: a write cut short) is left out; any other line that
+    is not a row armopt wrote (garbage, a cell its column cannot hold, bytes that are not
+    UTF-8) raises CasesError naming the line, since cutting it would silently drop (and a
+    resumed run re-run) every row after it.  ``keep`` is the length in bytes of the whole
+    rows, header included: what a resumed run keeps."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        raw = self.path.read_bytes()
+        self.size = len(raw)
+        # surrogateescape keeps every byte (a torn multi-byte character at the end too), so
+        # offsets map back to bytes exactly and bad bytes can be found and named.
+        self._text = raw.decode("utf-8", "surrogateescape")
+        self._records = _records(self._text)
+        first = next(self._records, None)
+        whole = first is not None and self._text[first.end - 1 : first.end] == "\n"
+        self.header: list[str] = first.fields if whole and self._clean(first) else []
+        self.keep = first.end if self.header else 0
+
+    def _clean(self, record: _Record) -> bool:
+        """Whether the record is UTF-8 text."""
+        return not any(_NOT_UTF8.search(f) for f in record.fields)
+
+    def _torn(self, record: _Record) -> bool:
+        """A last record cut short: no newline at its end, or too few or many fields."""
+        ends_line = self._text[record.end - 1 : record.end] == "\n"
+        return not ends_line or len(record.fields) != len(self.header)
+
+    def _row(self, record: _Record) -> CaseRow:
+        """A whole record as a CaseRow; CasesError naming its line if it is not one."""
+        if not self._clean(record):
+            raise CasesError(self.path, record.line, "is not UTF-8 text")
+        if len(record.fields) != len(self.header):
+            reason = f"has {len(record.fields)} fields, the header {len(self.header)}"
+            raise CasesError(self.path, record.line, reason)
+        try:
+            return parse_row(dict(zip(self.header, record.fields)))
+        except ValueError as exc:
+            raise CasesError(self.path, record.line, str(exc)) from None
+
+    def rows(self) -> Iterator[CaseRow]:
+        """Every whole row, typed, one at a time (a sweep of many cases stays flat in
+        memory); afterwards ``keep`` says where the whole rows end, in bytes."""
+        if not self.header:
+            return
+        last = None
+        for record in self._records:
+            if last is not None:
+                yield self._row(last)
+            last = record
+        if last is not None and not self._torn(last):
+            yield self._row(last)
+            last = None
+        if last is not None and "\n" in self._text[last.start : last.end].rstrip("\n"):
+            # armopt writes a row on one line; a record over several is a quote opened by
+            # a line in the middle that swallowed every row after it, not a torn write.
+            reason = "opens a quoted field that runs on to the end of the file"
+            raise CasesError(self.path, last.line, reason)
+        end = last.start if last is not None else len(self._text)
+        self.keep = len(self._text[:end].encode("utf-8", "surrogateescape"))
+
+
 def read_header(out_dir: str | Path) -> list[str]:
     """The column names of a results folder's cases.csv."""
     with open(Path(out_dir) / "cases.csv", encoding="utf-8", newline="") as fh:
@@ -99,6 +230,9 @@ def read_header(out_dir: str | Path) -> list[str]:
 
 
 def read_cases(out_dir: str | Path) -> list[CaseRow]:
-    """Every row of ``out_dir``/cases.csv, typed."""
-    with open(Path(out_dir) / "cases.csv", encoding="utf-8", newline="") as fh:
-        return [parse_row(r) for r in csv.DictReader(fh)]
+    """Every row of ``out_dir``/cases.csv, typed (a torn last line is skipped, not cut: a
+    reader never writes); CasesError for a line armopt did not write."""
+    cases = CasesFile(Path(out_dir) / "cases.csv")
+    if not cases.header and cases.size:
+        raise CasesError(cases.path, 1, "is not a cases.csv header")
+    return list(cases.rows())

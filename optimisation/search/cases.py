@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from design import ConfigError, Problem
+from design.settings import EvaluationSettings
 from design.study import Study
 from design.validation import check_design
 from optimisation.metrics import METRICS, compute_metrics
@@ -28,29 +29,76 @@ FIXED_COLUMNS = ("case_id", "stage", "generation")
 TAIL_COLUMNS = ("feasible", "failed", "reason", "seconds", "dynamics_seconds")
 
 
-def check_study(study: Study) -> None:
-    """Metric and controller names exist: checked before any work starts."""
+#: Metrics only a closed-loop run defines: a perfect-tracking run has no simulated servo,
+#: so these are None for every case at ``fidelity: perfect_tracking`` (optimisation/metrics/
+#: error.py and structure.py).  The registry carries no marker for this, so the list is kept
+#: here; a test holds it to the metrics that a perfect-tracking evaluation leaves None.
+CLOSED_LOOP_ONLY = (
+    "tool_error_max_mm",
+    "tool_error_rms_mm",
+    "settled_error_max_mm",
+    "total_error_max_mm",
+)
+#: Metrics only some controllers define (None for the others, at either fidelity): the
+#: static settled pose is the balance of the PD-type laws (sliding mode's switching terms
+#: and MRAC's adapted gains set theirs), and computed torque has no gravity table.
+CONTROLLER_ONLY = {
+    "settled_error_static_mm": ("pd_gravity_table", "computed_torque"),
+    "gravity_table_error_max_N_m": ("pd_gravity_table", "sliding_mode", "mrac"),
+}
+
+
+def undefined_metrics(settings: EvaluationSettings) -> dict[str, str]:
+    """The metrics that are None for every case run with ``settings``, each with the reason
+    (an objective on one fails every case, a constraint on one makes every case infeasible).
+    An unknown controller is check_study's to report, not its metrics'."""
     from models.controllers import CONTROLLERS
 
+    out = {}
+    if settings.fidelity == "perfect_tracking":
+        for name in CLOSED_LOOP_ONLY:
+            out[name] = (
+                f"{name} is defined only at fidelity: closed_loop "
+                "(a perfect_tracking run has no servo error to measure)"
+            )
+    for name, controllers in CONTROLLER_ONLY.items():
+        if settings.controller in CONTROLLERS and settings.controller not in controllers:
+            out[name] = (
+                f"{name} is defined only for the controllers {', '.join(controllers)} "
+                f"(not {settings.controller})"
+            )
+    return out
+
+
+def _metric_problems(study: Study) -> list[Problem]:
+    """Each objective's and constraint's metric exists and is defined for this evaluation."""
     src, spec = study.source, study.spec
+    undefined = undefined_metrics(spec.evaluation)
     problems = []
     for kind, items in (("objectives", spec.objectives), ("constraints", spec.constraints)):
         for i, item in enumerate(items):
+            where = f"{kind}[{i}].metric"
             if item.metric not in METRICS:
-                problems.append(
-                    Problem(
-                        src,
-                        f"{kind}[{i}].metric",
-                        f"unknown metric {item.metric!r} (see `armopt metrics`)",
-                    )
-                )
-    if spec.evaluation.controller not in CONTROLLERS:
+                reason = f"unknown metric {item.metric!r} (see `armopt metrics`)"
+                problems.append(Problem(src, where, reason))
+            elif item.metric in undefined:
+                problems.append(Problem(src, where, undefined[item.metric]))
+    return problems
+
+
+def check_study(study: Study) -> None:
+    """Metric and controller names exist, and every metric is defined for the study's
+    fidelity and controller: checked before any work starts."""
+    from models.controllers import CONTROLLERS
+
+    problems = _metric_problems(study)
+    controller = study.spec.evaluation.controller
+    if controller not in CONTROLLERS:
         problems.append(
             Problem(
-                src,
+                study.source,
                 "evaluation.controller",
-                f"unknown controller {spec.evaluation.controller!r}; "
-                f"known: {', '.join(CONTROLLERS)}",
+                f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}",
             )
         )
     if problems:

@@ -1,24 +1,54 @@
 """Executors: cases to rows, serially, on N local processes or on a Dask cluster.
 
 Each worker loads the study once and keeps its plants; rows come back as they finish
-and the main process appends them to the recorder, so memory stays flat.
+and the main process appends them to the recorder, so memory stays flat.  Pool workers
+leave Ctrl-C to the main process (which reports it once) and end with it: ``close(abort=
+True)`` ends them at once, and a worker whose parent died without doing so ends itself.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import os
+import signal
+import threading
+import time
 from collections.abc import Iterator
 
 from design.study import Study
 from optimisation.results.recorder import CaseRecorder
 from optimisation.search.cases import Case, evaluate_case
 
+#: How long to wait for a Dask scheduler to answer: an address that does not answer
+#: fails the run in seconds, not after Dask's default of 30.
+DASK_CONNECT_SECONDS = 5
+#: How often a pool worker checks that its parent is alive.
+PARENT_POLL_SECONDS = 1.0
+
 _WORKER_STUDY: Study | None = None
 
 
+class ExecutorError(Exception):
+    """The executor could not start, or lost its workers (a process killed, a cluster gone)."""
+
+
 def _init_worker(study: Study) -> None:
+    """A pool worker's start: keep the study, ignore Ctrl-C (the terminal sends it to the
+    whole process group; only the parent should report it), and watch the parent."""
     global _WORKER_STUDY
     _WORKER_STUDY = study
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    watch = threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True)
+    watch.start()
+
+
+def _watch_parent(parent: int) -> None:
+    """End this worker once its parent is gone (killed without a chance to stop it): the
+    worker is then re-parented, and nobody would read its rows."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_SECONDS)
+    os._exit(1)
 
 
 def _worker_evaluate(case: Case) -> dict:
@@ -36,30 +66,44 @@ class Executor:
         self._pool = None
         self._client = None
         self._cluster = None
-        if dask:
-            from dask.distributed import Client, LocalCluster
+        try:
+            if dask:
+                self._start_dask(dask)
+            elif workers > 1:
+                self._start_pool()
+        except BaseException as exc:
+            self.close(abort=True)
+            if dask and isinstance(exc, OSError | ValueError | TimeoutError):
+                raise ExecutorError(_dask_failure(dask, exc)) from None
+            raise
 
-            if dask == "local":
-                self._cluster = LocalCluster(
-                    n_workers=max(1, workers),
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                )
-                self._client = Client(self._cluster)
-            else:
-                self._client = Client(dask)
-            self._study_future = self._client.scatter(study, broadcast=True)
-        elif workers > 1:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor
+    def _start_dask(self, dask: str) -> None:
+        """Connect to a scheduler (or start a LocalCluster) and send it the study once."""
+        from dask.distributed import Client, LocalCluster
 
-            self._pool = ProcessPoolExecutor(
-                max_workers=workers,
-                mp_context=mp.get_context("spawn"),
-                initializer=_init_worker,
-                initargs=(study,),
+        if dask == "local":
+            self._cluster = LocalCluster(
+                n_workers=max(1, self.workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
             )
+            self._client = Client(self._cluster)
+        else:
+            self._client = Client(dask, timeout=DASK_CONNECT_SECONDS)
+        self._study_future = self._client.scatter(self.study, broadcast=True)
+
+    def _start_pool(self) -> None:
+        """N spawned processes, each loading the study once (``_init_worker``)."""
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._pool = ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=_init_worker,
+            initargs=(self.study,),
+        )
 
     def map(self, cases: list[Case]) -> Iterator[dict]:
         """Rows as they finish (not in order).  At most a few cases per worker are in flight,
@@ -71,40 +115,102 @@ class Executor:
         window = 4 * max(1, self.workers)
         pending = iter(cases)
         if self._client is not None:
-            from dask.distributed import as_completed
+            yield from self._dask_map(pending, window)
+        else:
+            yield from self._pool_map(pending, window)
 
-            def submit(case):
-                return self._client.submit(evaluate_case, self._study_future, case, pure=False)
+    def _dask_map(self, pending: Iterator[Case], window: int) -> Iterator[dict]:
+        """``map`` on the Dask cluster."""
+        from dask.distributed import as_completed
 
-            running = as_completed([submit(c) for c in itertools.islice(pending, window)])
-            for future in running:
-                row = future.result()
-                future.release()
-                nxt = next(pending, None)
-                if nxt is not None:
-                    running.add(submit(nxt))
-                yield row
-            return
+        def submit(case):
+            return self._client.submit(evaluate_case, self._study_future, case, pure=False)
+
+        running = as_completed([submit(c) for c in itertools.islice(pending, window)])
+        for future in running:
+            row = _result(future)
+            future.release()
+            nxt = next(pending, None)
+            if nxt is not None:
+                running.add(submit(nxt))
+            yield row
+
+    def _pool_map(self, pending: Iterator[Case], window: int) -> Iterator[dict]:
+        """``map`` on the process pool."""
         from concurrent.futures import FIRST_COMPLETED, wait
 
-        running = {
-            self._pool.submit(_worker_evaluate, c) for c in itertools.islice(pending, window)
-        }
+        with _sigint_ignored():  # the first submits spawn the workers
+            running = {
+                self._pool.submit(_worker_evaluate, c) for c in itertools.islice(pending, window)
+            }
         while running:
             done, running = wait(running, return_when=FIRST_COMPLETED)
             for future in done:
                 nxt = next(pending, None)
                 if nxt is not None:
                     running.add(self._pool.submit(_worker_evaluate, nxt))
-                yield future.result()
+                yield _result(future)
 
-    def close(self) -> None:
+    def close(self, *, abort: bool = False) -> None:
+        """Shut the workers down: after their cases (the run is done), or at once
+        (``abort``: an interrupted or failed run, whose unfinished cases a resumed run
+        evaluates again)."""
         if self._pool is not None:
-            self._pool.shutdown()
+            if abort:
+                _terminate(self._pool)
+            else:
+                self._pool.shutdown()
+            self._pool = None
         if self._client is not None:
             self._client.close()
+            self._client = None
         if self._cluster is not None:
             self._cluster.close()
+            self._cluster = None
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT while pool workers are spawned: they inherit it, so a Ctrl-C while they
+    still import (before ``_init_worker`` runs) gives no traceback from each of them.  The
+    parent's own handler is back a moment later."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _result(future) -> dict:
+    """A future's row; ExecutorError if the executor lost it (evaluate_case never raises,
+    so any error here is the executor's: a worker killed, a scheduler gone)."""
+    try:
+        return future.result()
+    except Exception as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else ""
+        raise ExecutorError(f"the run lost its workers ({type(exc).__name__}: {reason})") from None
+
+
+def _terminate(pool) -> None:
+    """End a process pool's workers now: cancel the cases not started, terminate the
+    running ones.  ``_processes`` is private, but the only handle on the workers before
+    Python 3.14's ``terminate_workers``."""
+    processes = list((pool._processes or {}).values())
+    for process in processes:
+        process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+    for process in processes:
+        process.join()
+
+
+def _dask_failure(address: str | None, exc: BaseException) -> str:
+    """One line on why the Dask cluster could not be used."""
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    where = "a local Dask cluster" if address == "local" else f"the Dask scheduler at {address}"
+    return f"cannot start {where}: {text}"
 
 
 class Progress:

@@ -22,11 +22,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from design import ConfigError
 from design.study import Study
 from optimisation.results.files import write_csv, write_text_atomically
-from optimisation.results.provenance import RESOLVED_NAME, resolved_document, rows_deciding
-from optimisation.results.recorder import CaseRecorder, RecorderError
-from optimisation.results.rows import CaseRow, read_cases, read_header
+from optimisation.results.provenance import (
+    RESOLVED_NAME,
+    read_resolved,
+    resolved_document,
+    rows_deciding,
+)
+from optimisation.results.recorder import CaseRecorder, RecorderError, ResultsLock
+from optimisation.results.rows import CaseRow, CasesFile, read_cases, read_header
 from optimisation.search.cases import Case, check_study, columns, objective_matrix, sweep_cases
 from optimisation.search.executors import Executor, run_cases
 from optimisation.search.nsga2 import optimise
@@ -104,10 +110,29 @@ def hypervolume_history(study: Study, rows: list[CaseRow]) -> list[dict]:
     return out
 
 
+def _holds_cases(path: Path) -> bool:
+    """Whether cases.csv has anything after its header line."""
+    try:
+        with open(path, "rb") as fh:
+            fh.readline()
+            return bool(fh.read(1))
+    except FileNotFoundError:
+        return False
+
+
 def _check_resume(out: Path, document: dict) -> None:
-    """Refuse to resume into a folder whose study.resolved.yaml is another study's."""
-    previous = yaml.safe_load((out / RESOLVED_NAME).read_text(encoding="utf-8"))
-    if rows_deciding(previous.get("study")) != rows_deciding(document["study"]):
+    """Refuse to resume into a folder whose study.resolved.yaml is another study's, or
+    whose cases cannot be checked against this study (that file missing or broken)."""
+    if not (out / RESOLVED_NAME).exists():
+        if _holds_cases(out / "cases.csv"):
+            raise RecorderError(
+                f"{out} holds cases but no {RESOLVED_NAME}, which says what study they are "
+                "of, so they cannot be checked against this one; restore it, or choose "
+                "another --out folder"
+            )
+        return
+    previous = read_resolved(out)  # ConfigError naming the file if it is broken
+    if rows_deciding(previous["study"]) != rows_deciding(document["study"]):
         raise RecorderError(
             f"{out} holds results of a different study (its study.resolved.yaml differs); "
             "choose another --out folder"
@@ -125,30 +150,54 @@ def run_study(
     progress: bool = True,
     report: bool = True,
 ) -> StudySummary:
-    """Sweep and/or optimise as ``mode`` says (run: both the file asks for)."""
+    """Sweep and/or optimise as ``mode`` says (run: both the file asks for), holding the
+    results folder's lock throughout.  Everything that can refuse the run (the folder, its
+    cases, the executor) does so before the first write; an interrupted or failed run ends
+    its workers at once and keeps every row written."""
     check_study(study)
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
     t0 = time.perf_counter()
-    out = Path(out_dir) if out_dir else study.out_dir
-    out.mkdir(parents=True, exist_ok=True)
-    resolved = out / RESOLVED_NAME
+    out = Path(out_dir) if out_dir else Path(study.out_dir)
     document = resolved_document(study)
-    if resume and resolved.exists():
-        _check_resume(out, document)
-    # The recorder refuses a folder that already holds cases (without --resume) before
-    # anything is written, so a refused run leaves that folder's study.resolved.yaml alone.
-    with CaseRecorder(out / "cases.csv", columns(study), resume=resume) as recorder:
-        if not (resume and resolved.exists()):
-            write_text_atomically(resolved, yaml.safe_dump(document, sort_keys=False))
-        executor = Executor(study, workers=workers, dask=dask)
+    with ResultsLock(out):
+        if resume:
+            _check_resume(out, document)
+        # Reads only: refuses a folder that already holds cases (without --resume) or
+        # holds lines armopt did not write, before anything is written.
+        recorder = CaseRecorder(out / "cases.csv", columns(study), resume=resume)
+        executor = Executor(study, workers=workers, dask=dask)  # fails before any write
         try:
-            run_cases([baseline_case(study)], recorder, executor, desc="baseline", progress=False)
-            if mode in ("run", "sweep") and study.spec.sampler is not None:
-                run_cases(sweep_cases(study), recorder, executor, desc="sweep", progress=progress)
-            if mode in ("run", "optimise") and study.spec.optimiser is not None:
-                optimise(study, recorder, executor, progress=progress)
-        finally:
-            executor.close()
-    return finish(study, out, seconds=time.perf_counter() - t0, report=report)
+            with recorder:
+                if not (resume and (out / RESOLVED_NAME).exists()):
+                    text = yaml.safe_dump(document, sort_keys=False)
+                    write_text_atomically(out / RESOLVED_NAME, text)
+                _run_stages(study, mode, recorder, executor, progress=progress)
+        except BaseException:
+            executor.close(abort=True)
+            raise
+        executor.close()
+        return finish(study, out, seconds=time.perf_counter() - t0, report=report)
+
+
+def _run_stages(
+    study: Study, mode: str, recorder: CaseRecorder, executor: Executor, *, progress: bool
+) -> None:
+    """The baseline, then the sampler's cases, then the optimiser's, as ``mode`` says."""
+    run_cases([baseline_case(study)], recorder, executor, desc="baseline", progress=False)
+    if mode in ("run", "sweep") and study.spec.sampler is not None:
+        run_cases(sweep_cases(study), recorder, executor, desc="sweep", progress=progress)
+    if mode in ("run", "optimise") and study.spec.optimiser is not None:
+        optimise(study, recorder, executor, progress=progress)
+
+
+def kept_cases(out: Path) -> int:
+    """How many whole rows ``out``/cases.csv holds (0 if none or unreadable): what an
+    interrupted run says it kept."""
+    try:
+        return sum(1 for _ in CasesFile(Path(out) / "cases.csv").rows())
+    except (OSError, ConfigError):
+        return 0
 
 
 def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True) -> StudySummary:

@@ -6,7 +6,7 @@ pages), so it needs no network and leaves nothing behind.  The browser is
 ``$ARMOPT_BROWSER`` when set, else the first of chromium, chromium-browser,
 google-chrome and google-chrome-stable found (/usr/bin/chromium first).
 
-    python -m helpers.browser REPORT.html OUT.png [--width W] [--height H]
+    python tests/helpers/browser.py REPORT.html OUT.png [--width W] [--height H]
 """
 
 from __future__ import annotations
