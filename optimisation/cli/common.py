@@ -74,11 +74,18 @@ def vector3(text: str) -> np.ndarray:
 
 
 def non_negative_kg(text: str) -> float:
-    """A finite, non-negative mass in kg."""
+    """A finite, non-negative mass in kg, within the bound a design's masses have."""
+    from design.validation import limit_for
+
     value = plain_number(text)
     if value is None or value < 0:
         raise argparse.ArgumentTypeError(
             f"payload must be a finite, non-negative mass in kg, got {text!r}"
+        )
+    bound, unit = limit_for("payload_kg")
+    if value > bound:
+        raise argparse.ArgumentTypeError(
+            f"payload {text} kg is out of range (at most {bound:g} {unit})"
         )
     return value
 

@@ -291,3 +291,17 @@ def test_exports_get_the_umask_permissions(tmp_path, umask):
         os.umask(old)
     assert result.code == 0, result.err
     assert out.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_a_payload_beyond_a_designs_mass_bound_is_refused_before_any_work(run_cli):
+    result = run_cli(
+        "evaluate",
+        TRALLFA,
+        "--task",
+        "machining_cell",
+        "--controller",
+        "pd_gravity_table",
+        "--payload",
+        "1e300",
+    )
+    assert result.code == 2 and "out of range" in result.err and "Traceback" not in result.err
