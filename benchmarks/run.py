@@ -227,7 +227,7 @@ def bench_cheap_search(grid: int = 15, population: int = 8, generations: int = 2
     (population 8, 20 generations), as the share of the grid front's hypervolume that the
     search's cases reach after each generation, on the same normalisation.  The tests
     assert the shares at 36% and 71% of the grid's evaluations; the share at a fifth
-    (40 of 225) is a measurement, reported here (seeds 1-4 gave 0.908-0.956)."""
+    (40 of 225) is a measurement, reported here per seed."""
     import tempfile
 
     from design.study import load_study
