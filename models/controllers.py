@@ -7,6 +7,11 @@ fast, since the continuous plant is integrated in C++ between samples.
 ``rate_Hz: None`` evaluates the same law continuously (ContinuousController),
 which the exactness tests use.
 
+Batches: every law takes states (..., 3) and works on arrays only, so the same law
+function serves one ``ControllerModel`` (SampledController: one state) and a
+``models.batch.control.BatchedControllerModel`` whose gains, limits, gravity tables and
+model dynamics carry a leading run axis (models/batch/engine.py: many states at once).
+
 Coordinates: the servos act on the actuated coordinates y = B^T q, so a
 parallelogram elbow servo controls phi = theta2 + theta3; motor torques are
 u = B^-1 tau and saturate at the drives' torque limits.
@@ -31,6 +36,7 @@ from design.mass_properties import balanced_payload_kg, link_mass_properties
 from design.settings import ControllerSettings
 from models import dynamics as dy
 from models import plant as plants
+from models.batch.arm import ArmDynamics
 from models.gravity_database import GravityDatabase, gravity_database_from_design
 from models.plant import ArmPlant
 
@@ -46,7 +52,12 @@ def model_payload_kg(design: ArmDesign, settings: ControllerSettings) -> float:
 
 @dataclass(frozen=True, eq=False)
 class ControllerModel:
-    """What a controller knows: its plant model, gravity table, gains and limits."""
+    """What a controller knows: its plant model, gravity table, gains and limits.
+
+    ``arm``/``context`` is its Drake plant (for callers that query Drake); the laws use
+    ``dynamics``, the same believed design and payload in closed form (equal to that
+    plant to 1e-9), which vectorises over a batch of runs.
+    """
 
     arm: ArmPlant
     context: object
@@ -58,6 +69,8 @@ class ControllerModel:
     nominal_inertia_kg_m2: np.ndarray  # diag of M_y at q_nom
     kp: np.ndarray  # N m/rad, actuated coordinates
     kd: np.ndarray  # N m s/rad
+    dynamics: ArmDynamics  # the believed design with the model payload, in closed form
+    acceleration_limit_rad_per_s2: np.ndarray  # per drive (mrac's acceleration scale)
 
 
 def _with_link3_inertia_error(design: ArmDesign, error: float) -> ArmDesign:
@@ -85,13 +98,12 @@ def build_controller_model(
 ) -> ControllerModel:
     """The controller's belief about ``design`` and its tuned gains."""
     believed = _with_link3_inertia_error(design, settings.link3_inertia_error)
-    arm, context = plants.PLANTS.get(
-        believed, payload_kg=model_payload_kg(design, settings), role="controller"
-    )
+    payload = model_payload_kg(design, settings)
+    arm, context = plants.PLANTS.get(believed, payload_kg=payload, role="controller")
     shoulder, elbow = design.drives.shoulder, design.drives.elbow
     gravity = gravity_database_from_design(
         believed,
-        payload_kg=model_payload_kg(design, settings),
+        payload_kg=payload,
         theta2_range_rad=(shoulder.position_min_rad, shoulder.position_max_rad),
         theta3_range_rad=(elbow.position_min_rad, elbow.position_max_rad),
         resolution_rad=settings.gravity_resolution_rad,
@@ -103,11 +115,17 @@ def build_controller_model(
     w, z = settings.natural_frequency_rad_per_s, settings.damping_ratio
     kp = np.array(settings.kp_N_m_per_rad) if settings.kp_N_m_per_rad else m_y * w**2
     kd = np.array(settings.kd_N_m_s_per_rad) if settings.kd_N_m_s_per_rad else 2.0 * z * w * m_y
-    limits = np.array([d.torque_limit_N_m for d in design.drives.as_tuple()])
-    return ControllerModel(arm, context, design, gravity, B, B_inv, limits, m_y, kp, kd)
+    drives = design.drives.as_tuple()
+    limits = np.array([d.torque_limit_N_m for d in drives])
+    accel = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
+    dynamics = ArmDynamics.of(believed, payload_kg=payload)
+    return ControllerModel(
+        arm, context, design, gravity, B, B_inv, limits, m_y, kp, kd, dynamics, accel
+    )
 
 
-# A law maps (t, q, v, q_ref, v_ref, a_ref, memory) to (motor torque, d memory / dt).
+# A law maps (t, q, v, q_ref, v_ref, a_ref, memory) to (motor torque, d memory / dt); the
+# states, reference and memory are (..., k) arrays with the model's leading run axes.
 Law = Callable[..., tuple[np.ndarray, np.ndarray]]
 
 
@@ -116,7 +134,8 @@ class LawSpec:
     """A control law with the initial value of its memory (adaptive gains...).
 
     The law returns the memory's rate of change: a sampled controller integrates it
-    with forward Euler over its period, a continuous one as continuous state.
+    with forward Euler over its period, a continuous one as continuous state.  For a
+    batched model ``memory0`` and ``bounds`` carry its run axis: (n, k).
     """
 
     law: Law
@@ -124,14 +143,29 @@ class LawSpec:
     bounds: tuple[np.ndarray, np.ndarray] | None = None
 
 
+def _matvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for matrices (..., 3, 3) and vectors (..., 3)."""
+    return np.einsum("...ij,...j->...i", matrix, x)
+
+
+def _tmatvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A^T x for matrices (..., 3, 3) and vectors (..., 3)."""
+    return np.einsum("...ji,...j->...i", matrix, x)
+
+
 def _actuated(model: ControllerModel, q, v, q_ref, v_ref):
     """Errors in actuated coordinates: e = B^T (q_ref - q), e' = B^T (v_ref - v)."""
-    return model.B.T @ (q_ref - q), model.B.T @ (v_ref - v)
+    return _tmatvec(model.B, q_ref - q), _tmatvec(model.B, v_ref - v)
 
 
 def _gravity_motor_torque(model: ControllerModel, q) -> np.ndarray:
     """The database's static torque as motor torques, B^-1 G_db(q)."""
-    return model.B_inv @ model.gravity.at(q)
+    return _matvec(model.B_inv, model.gravity.at(q))
+
+
+def _memory0(model: ControllerModel, k0: np.ndarray | None = None) -> np.ndarray:
+    """A law's initial memory with the model's run axes: k0, or nothing (..., 0)."""
+    return np.zeros((*model.kp.shape[:-1], 0)) if k0 is None else k0.copy()
 
 
 def pd_gravity_table(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
@@ -145,24 +179,25 @@ def pd_gravity_table(model: ControllerModel, settings: ControllerSettings) -> La
         e, ed = _actuated(model, q, v, q_ref, v_ref)
         return model.kp * e + model.kd * ed + _gravity_motor_torque(model, q), memory
 
-    return LawSpec(law, np.zeros(0))
+    return LawSpec(law, _memory0(model))
 
 
 def computed_torque(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
     """Inverse dynamics of the controller's model plus PD on the acceleration.
 
     tau = M^(q) (a_ref + w^2 e + 2 z w e') + C^(q, v) v + G^(q) + D v, on the model's
-    Drake plant (its payload belief and inertia error included).
+    design and payload belief (its inertia error included).  The model dynamics are the
+    closed form of the believed design (``model.dynamics``), equal to its Drake plant to
+    1e-9 (tests/test_models/test_batch_engine.py), so the law vectorises over runs.
     """
     w, z = settings.natural_frequency_rad_per_s, settings.damping_ratio
-    arm, context = model.arm, model.context
+    dynamics = model.dynamics
 
     def law(t, q, v, q_ref, v_ref, a_ref, memory):
-        dy.set_state(arm, context, q, v)
         a_cmd = a_ref + w**2 * (q_ref - q) + 2.0 * z * w * (v_ref - v)
-        return model.B_inv @ dy.inverse_dynamics(arm, context, a_cmd), memory
+        return _matvec(model.B_inv, dynamics.inverse_dynamics(q, v, a_cmd)), memory
 
-    return LawSpec(law, np.zeros(0))
+    return LawSpec(law, _memory0(model))
 
 
 def _smooth_sign(x, width):
@@ -193,7 +228,7 @@ def sliding_mode(model: ControllerModel, settings: ControllerSettings) -> LawSpe
         law2 = u2 * _smooth_sign(w, phi * c) + y2 * e
         return region1 * law1 + (1.0 - region1) * law2 + _gravity_motor_torque(model, q), memory
 
-    return LawSpec(law, np.zeros(0))
+    return LawSpec(law, _memory0(model))
 
 
 def mrac(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
@@ -209,28 +244,30 @@ def mrac(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
     lam = settings.natural_frequency_rad_per_s
     g = settings.adaptation_rate_per_s
     scale = settings.adaptation_error_scale_rad
-    k0 = np.concatenate([model.kp, model.kd, model.nominal_inertia_kg_m2])
-    a0 = np.array([d.acceleration_limit_rad_per_s2 for d in model.design.drives.as_tuple()])
+    k0 = np.concatenate([model.kp, model.kd, model.nominal_inertia_kg_m2], axis=-1)
+    kp0, kd0, ka0 = k0[..., :3], k0[..., 3:6], k0[..., 6:]
+    a0 = model.acceleration_limit_rad_per_s2
 
     def law(t, q, v, q_ref, v_ref, a_ref, memory):
-        kp, kd, ka = memory[:3], memory[3:6], memory[6:]
+        kp, kd, ka = memory[..., :3], memory[..., 3:6], memory[..., 6:]
         e, ed = _actuated(model, q, v, q_ref, v_ref)
-        a_y = model.B.T @ a_ref
+        a_y = _tmatvec(model.B, a_ref)
         u = kp * e + kd * ed + ka * a_y + _gravity_motor_torque(model, q)
         s = ed + lam * e
         rates = np.concatenate(
             [
-                g * k0[:3] * s * e / (lam * scale**2),
-                g * k0[3:6] * s * ed / (lam * scale) ** 2,
-                g * k0[6:] * s * a_y / (lam * scale * a0),
-            ]
+                g * kp0 * s * e / (lam * scale**2),
+                g * kd0 * s * ed / (lam * scale) ** 2,
+                g * ka0 * s * a_y / (lam * scale * a0),
+            ],
+            axis=-1,
         )
         # Projection: a gain at its bound stops moving outward.
         rates = np.where((memory <= 0.1 * k0) & (rates < 0), 0.0, rates)
         rates = np.where((memory >= 10.0 * k0) & (rates > 0), 0.0, rates)
         return u, rates
 
-    return LawSpec(law, k0.copy(), bounds=(0.1 * k0, 10.0 * k0))
+    return LawSpec(law, _memory0(model, k0), bounds=(0.1 * k0, 10.0 * k0))
 
 
 CONTROLLERS: dict[str, Callable[[ControllerModel, ControllerSettings], LawSpec]] = {
@@ -239,6 +276,28 @@ CONTROLLERS: dict[str, Callable[[ControllerModel, ControllerSettings], LawSpec]]
     "sliding_mode": sliding_mode,
     "mrac": mrac,
 }
+
+
+def sample_law(
+    spec: LawSpec,
+    torque_limit_N_m: np.ndarray,
+    period_s: float,
+    t_s: float,
+    state_and_reference: tuple[np.ndarray, ...],
+    memory: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One sample of a law: the motor torque to hold (N m, saturated at the drive limits)
+    and the memory after a forward-Euler step over the period (clipped to its bounds).
+
+    ``state_and_reference`` is (q, v, q_ref, v_ref, a_ref), each (..., 3).  The one update
+    rule of SampledController and of the batched engine (models/batch/engine.py).
+    """
+    u, rate = spec.law(t_s, *state_and_reference, memory)
+    if memory.shape[-1]:
+        memory = memory + period_s * rate
+        if spec.bounds is not None:
+            memory = np.clip(memory, *spec.bounds)
+    return np.clip(u, -torque_limit_N_m, torque_limit_N_m), memory
 
 
 class SampledController(LeafSystem):
@@ -269,15 +328,14 @@ class SampledController(LeafSystem):
         x = self._state_in.Eval(context)
         ref = self._ref_in.Eval(context)
         memory = context.get_discrete_state(self._xd).get_value()[3:]
-        u, rate = self._spec.law(
-            context.get_time(), x[:3], x[3:], ref[:3], ref[3:6], ref[6:], memory
+        u, memory = sample_law(
+            self._spec,
+            self._model.torque_limit_N_m,
+            self._period,
+            context.get_time(),
+            (x[:3], x[3:], ref[:3], ref[3:6], ref[6:]),
+            memory,
         )
-        if memory.size:
-            memory = memory + self._period * rate
-            if self._spec.bounds is not None:
-                memory = np.clip(memory, *self._spec.bounds)
-        limit = self._model.torque_limit_N_m
-        u = np.clip(u, -limit, limit)
         discrete_state.get_mutable_vector(self._xd).SetFromVector(np.concatenate([u, memory]))
 
     def _output(self, context, output):

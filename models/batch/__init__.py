@@ -1,0 +1,16 @@
+"""Many closed-loop runs advanced in lockstep as numpy arrays (the batched engine).
+
+* ``arm.py``: ``ArmDynamics``, the closed form with the drives (models/closed_form.py)
+  with its coefficients precomputed, for one design or stacked over runs.
+* ``gravity.py``: ``GravityTables``, controllers' gravity databases stacked over runs,
+  looked up as ``GravityDatabase.at`` does.
+* ``control.py``: ``BatchedControllerModel``, controller models stacked over runs, which
+  the laws of models/controllers.py accept as they accept one ``ControllerModel``.
+* ``grid.py``, ``integrate.py``, ``watchdog.py``: the event grid, the fixed-step schemes
+  and the divergence checks.
+* ``engine.py``: ``simulate_batch``, the sampled-data loop; ``results.py``: its logs and
+  the ``SimulationResult`` of each run.
+
+Nothing is imported here: models/controllers.py imports ``arm``, and ``engine`` imports
+models/controllers.py.
+"""

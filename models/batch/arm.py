@@ -1,0 +1,182 @@
+"""The arm's closed form with its drives, coefficients precomputed, over a batch of runs.
+
+The same physics as models/closed_form.py (the paper's corrected M(q), C(q, v) v and
+G(q) of models/paper.py, plus the drives' reflected inertia G^2 J on the diagonal and
+viscous friction D v), which equals the Drake plant to 1e-9: ``mass_matrix``, ``bias``
+and ``static_torque`` below are models/paper.py's expressions regrouped by the powers of
+the same sines and cosines (tests/test_models/test_batch_engine.py checks them against
+models/closed_form.py and Drake).  Why not call models/paper.py: the engine evaluates the
+dynamics four times per integration step for every run, and paper.py recomputes the
+trigonometry and the design's products in each of its functions; here they are computed
+once per state (trigonometry) or once per run (coefficients), which halves the cost.
+
+Every coefficient is a float (one design) or an (n,) array (n runs), so states (..., 3)
+with a matching leading axis broadcast against them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.arm import ArmDesign
+from design.mass_properties import paper_parameters
+from models.closed_form import damping_N_m_s_per_rad, reflected_inertia_kg_m2
+
+
+@dataclass(frozen=True, eq=False)
+class ArmDynamics:
+    """Coefficients of M(q), C(q, v) v, G(q), D v and the potential energy (SI).
+
+    With s2 = sin theta2, c2 = cos theta2, s3, c3 likewise and sp, cp of phi = theta2 +
+    theta3 (the paper's symbols p = models/paper.py's ``PaperParameters``, r_i the
+    reflected inertias):
+    M11 = m11 + m11_sp2 sp^2 + m11_c2c2 c2^2 + m11_c2 c2 + m11_sp sp + m11_c2sp c2 sp,
+    M22 = m22 + 2 k3 s3, M23 = m23 + k3 s3, M33 = m33,
+    G2 = g_c2 c2 + g_sp sp, G3 = g_sp sp, potential V = v0 + g_c2 s2 - g_sp cp.
+    """
+
+    m11: np.ndarray | float  # I1 + J2 + J3 + (m2 + m3) l1^2 + r1
+    m11_sp2: np.ndarray | float  # I3 - J3
+    m11_c2c2: np.ndarray | float  # I2 - J2 + m3 l2^2
+    m11_c2: np.ndarray | float  # 2 l1 (m2 c2 + m3 l2)
+    m11_sp: np.ndarray | float  # 2 m3 l1 c3
+    m11_c2sp: np.ndarray | float  # 2 m3 l2 c3
+    m22: np.ndarray | float  # I2 + m3 l2^2 + I3 + r2
+    m23: np.ndarray | float  # I3
+    m33: np.ndarray | float  # I3 + r3
+    k3: np.ndarray | float  # m3 l2 c3
+    g_c2: np.ndarray | float  # g (m2 c2 + m3 l2)
+    g_sp: np.ndarray | float  # g m3 c3
+    v0: np.ndarray | float  # g h (m1 + m2 + m3): the bodies at the shoulder height
+    damping_N_m_s_per_rad: np.ndarray  # (..., 3)
+
+    @classmethod
+    def of(cls, design: ArmDesign, *, payload_kg: float) -> ArmDynamics:
+        """The closed form of ``design`` carrying ``payload_kg`` (kg)."""
+        p = paper_parameters(design, payload_kg=payload_kg)
+        r = reflected_inertia_kg_m2(design)
+        a = p.I2 + p.m3 * p.l2**2
+        mass = design.waist.mass_kg + p.m2 + p.m3
+        return cls(
+            m11=p.I1 + p.J2 + p.J3 + (p.m2 + p.m3) * p.l1**2 + r[0],
+            m11_sp2=p.I3 - p.J3,
+            m11_c2c2=p.I2 - p.J2 + p.m3 * p.l2**2,
+            m11_c2=2.0 * p.l1 * (p.m2 * p.c2 + p.m3 * p.l2),
+            m11_sp=2.0 * p.m3 * p.l1 * p.c3,
+            m11_c2sp=2.0 * p.m3 * p.l2 * p.c3,
+            m22=a + p.I3 + r[1],
+            m23=p.I3,
+            m33=p.I3 + r[2],
+            k3=p.m3 * p.l2 * p.c3,
+            g_c2=p.g * (p.m2 * p.c2 + p.m3 * p.l2),
+            g_sp=p.g * p.m3 * p.c3,
+            v0=p.g * design.waist.shoulder_height_m * mass,
+            damping_N_m_s_per_rad=damping_N_m_s_per_rad(design),
+        )
+
+    @classmethod
+    def stack(cls, items: Sequence[ArmDynamics]) -> ArmDynamics:
+        """One batch from single-run closed forms: every coefficient an (n,) array."""
+        return cls(
+            **{
+                f.name: np.stack([np.asarray(getattr(i, f.name), float) for i in items])
+                for f in dataclasses.fields(cls)
+            }
+        )
+
+    def take(self, index: np.ndarray) -> ArmDynamics:
+        """The runs ``index`` of a stacked batch."""
+        return ArmDynamics(
+            **{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)}
+        )
+
+    def _terms(self, q, v):
+        """(M11, M22, M23, M33) in kg m^2 and the components of C v + G + D v in N m at
+        states (..., 3): arrays, or floats for one state (see ``_split``)."""
+        (t2, t3), (w1, w2, w3) = _split(q, 1, 2), _split(v, 0, 1, 2)
+        if isinstance(t2, float):
+            s2, c2, s3, c3 = math.sin(t2), math.cos(t2), math.sin(t3), math.cos(t3)
+        else:
+            s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
+        sp, cp = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3  # phi = theta2 + theta3
+        m11 = (
+            self.m11
+            + (self.m11_sp2 * sp + self.m11_sp) * sp
+            + (self.m11_c2c2 * c2 + self.m11_c2) * c2
+            + self.m11_c2sp * c2 * sp
+        )
+        ks3 = self.k3 * s3
+        # dM11/dtheta3 and dM11/dtheta2, the braces of the paper's eq. (1).
+        shared = (2.0 * self.m11_sp2 * sp + self.m11_sp) * cp
+        d3 = shared + self.m11_c2sp * c2 * cp
+        d2 = (
+            shared
+            - (2.0 * self.m11_c2c2 * c2 + self.m11_c2) * s2
+            + self.m11_c2sp * (c2 * cp - s2 * sp)
+        )
+        kc3 = self.k3 * c3
+        g_sp = self.g_sp * sp
+        d1, d2_, d3_ = _split(self.damping_N_m_s_per_rad, 0, 1, 2)
+        half_w1_sq = 0.5 * w1 * w1
+        h1 = w1 * (d2 * w2 + d3 * w3) + d1 * w1
+        h2 = kc3 * (2.0 * w2 + w3) * w3 - d2 * half_w1_sq + self.g_c2 * c2 + g_sp + d2_ * w2
+        h3 = -kc3 * w2 * w2 - d3 * half_w1_sq + g_sp + d3_ * w3
+        return (m11, self.m22 + 2.0 * ks3, self.m23 + ks3, self.m33), (h1, h2, h3)
+
+    def forward_dynamics(self, q, v, joint_torque) -> np.ndarray:
+        """vdot = M(q)^-1 (tau - C v - G - D v), (..., 3); rad/s^2 from N m.
+
+        M is block diagonal (waist | shoulder, elbow), so the solve is explicit."""
+        (m11, m22, m23, m33), (h1, h2, h3) = self._terms(q, v)
+        t1, t2, t3 = _split(joint_torque, 0, 1, 2)
+        r2, r3 = t2 - h2, t3 - h3
+        det = m22 * m33 - m23 * m23
+        return _pack((t1 - h1) / m11, (m33 * r2 - m23 * r3) / det, (m22 * r3 - m23 * r2) / det)
+
+    def inverse_dynamics(self, q, v, vdot) -> np.ndarray:
+        """Joint torques M vdot + C v + G + D v, (..., 3); N m."""
+        (m11, m22, m23, m33), (h1, h2, h3) = self._terms(q, v)
+        a1, a2, a3 = _split(vdot, 0, 1, 2)
+        return _pack(m11 * a1 + h1, m22 * a2 + m23 * a3 + h2, m23 * a2 + m33 * a3 + h3)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """M(q) with the reflected inertia, (..., 3, 3); kg m^2."""
+        q = np.asarray(q, float)
+        (m11, m22, m23, m33), _ = self._terms(q, np.zeros_like(q))
+        out = np.zeros((*np.shape(m11), 3, 3))
+        out[..., 0, 0], out[..., 1, 1], out[..., 2, 2] = m11, m22, m33
+        out[..., 1, 2] = out[..., 2, 1] = m23
+        return out
+
+    def mechanical_energy(self, q, v) -> np.ndarray:
+        """Kinetic (1/2 v^T M v, rotors' reflected inertia included) plus potential energy
+        (zero at the floor, as Drake's), (...,); J."""
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        m = self.mass_matrix(q)
+        kinetic = 0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
+        t2, phi = q[..., 1], q[..., 1] + q[..., 2]
+        return kinetic + self.v0 + self.g_c2 * np.sin(t2) - self.g_sp * np.cos(phi)
+
+
+def _split(x, *columns: int) -> tuple:
+    """The columns of states (..., 3) as arrays; for one state (3,), as Python floats,
+    which numpy's 0-d arithmetic is about five times slower than (SampledController runs
+    computed torque's law on one state 500 times per simulated second)."""
+    x = np.asarray(x, float)
+    if x.ndim == 1:
+        out = tuple(float(x[i]) for i in columns)
+        if all(math.isfinite(c) for c in out):  # math.sin(inf) raises; numpy's gives NaN
+            return out
+    return tuple(x[..., i] for i in columns)
+
+
+def _pack(a, b, c) -> np.ndarray:
+    """Three components back into (..., 3)."""
+    if isinstance(a, float) and isinstance(b, float) and isinstance(c, float):
+        return np.array([a, b, c])
+    return np.stack(np.broadcast_arrays(a, b, c), -1)

@@ -1,0 +1,351 @@
+"""The batched closed-loop engine: many runs (designs x payload cases) in lockstep.
+
+The loop of models/simulation.py's Drake diagram, as arrays over runs:
+
+* plant: the closed form with the drives (models/batch/arm.py, equal to Drake to 1e-9),
+  vdot = M^-1 (tau - C v - G - D v) with tau = B u clamped at the joints' effort limits
+  as Drake clamps its actuation input (a parallelogram shoulder joint at u2 + u3 limits;
+  the controller has already saturated u at the drive limits, so this never binds);
+* controller: the law of models/controllers.py, the very function the Drake diagram runs,
+  called on a ``BatchedControllerModel``, sampled every 1/rate_Hz through ``sample_law``
+  (saturation, forward-Euler memory) and held;
+* integration: a fixed-step scheme (models/batch/integrate.py, default rk3) over each
+  grid step, where the held torque is constant;
+* events in Drake's order: at t = 0 the initialization update, the publishes (log sample
+  0, watchdog), then the periodic update at t = 0 (the law runs twice at t = 0, as in
+  Drake); at each later event time the publishes see the state and the torque held over
+  the period just ended, then the update runs.  The last step is cut at the trajectory's
+  end, where Drake's AdvanceTo stops;
+* watchdog: models/simulation.py's tests and reasons at its period (watchdog.py); a
+  failed run stops there, its log ending at the failing check, and the others go on.
+
+Runs are simulated in chunks of ``EngineSettings.chunk_runs``: memory is the logs (72 B
+per run and log sample: 80 kB per run for the 10.8 s machining cycle) and the reference
+table (72 B per distinct trajectory and grid step: 0.4 MB for that cycle at 500 Hz).
+Runs that have ended are dropped from the arrays once they are a quarter of them.
+Results (models/batch/results.py) are the ``SimulationResult`` ``simulate`` returns.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from design.arm import ArmDesign
+from design.settings import ControllerSettings, SimulationSettings
+from models.batch.arm import ArmDynamics
+from models.batch.control import BatchedControllerModel
+from models.batch.grid import Grid
+from models.batch.integrate import integrate
+from models.batch.results import ChunkLog, Outcome, assemble_results
+from models.batch.watchdog import failures
+from models.controllers import (
+    CONTROLLERS,
+    ControllerModel,
+    LawSpec,
+    build_controller_model,
+    sample_law,
+)
+
+# The plant's own effort limits (one truth with the Drake plant's actuators).
+from models.plant import _joint_effort_limits, actuation_matrix
+from models.simulation import SimulationResult
+from models.timing import dynamics_time
+from models.trajectory import JointTrajectory
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """One closed-loop run: ``design`` carrying ``payload_kg`` (kg) along ``trajectory``,
+    from rest at ``q_initial`` (rad; default the trajectory's start)."""
+
+    design: ArmDesign
+    trajectory: JointTrajectory
+    payload_kg: float
+    q_initial: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class EngineSettings:
+    """How the engine integrates and how many runs it holds in memory at once."""
+
+    scheme: str = "rk3"  # of models/batch/integrate.py's TABLEAUS: rk3 matches Drake's accuracy
+    substeps: int = 1  # scheme steps per grid step (the controller period at 500 Hz)
+    chunk_runs: int = 600  # runs advanced together; larger chunks amortise numpy's overhead
+    compact_fraction: float = 0.25  # drop ended runs from the arrays once they are this share
+
+
+def simulate_batch(
+    runs: Sequence[Run],
+    *,
+    controller: str,
+    controller_settings: ControllerSettings | None = None,
+    settings: SimulationSettings | None = None,
+    engine: EngineSettings | None = None,
+) -> list[SimulationResult]:
+    """Every run under ``controller`` as ``simulate`` runs it; one result per run, in order.
+
+    Unknown controllers raise KeyError and a continuous controller (rate_Hz None)
+    ValueError; a diverging run is a failed result with its reason.  Controller models are
+    built once per (design, trajectory) object pair: pass a design's payload cases with
+    the same two objects.
+    """
+    controller_settings = controller_settings or ControllerSettings()
+    settings = settings or SimulationSettings()
+    engine = engine or EngineSettings()
+    factory = CONTROLLERS[controller]
+    grid = Grid.of(controller_settings, settings)
+    t0 = time.perf_counter()
+    models: dict[tuple[int, int], ControllerModel] = {}
+    for r in runs:
+        key = (id(r.design), id(r.trajectory))
+        if key not in models:
+            models[key] = build_controller_model(
+                r.design, controller_settings, q_nominal=r.trajectory.q_start
+            )
+    models_s = (time.perf_counter() - t0) / max(len(runs), 1)
+    results: list[SimulationResult] = []
+    for start in range(0, len(runs), engine.chunk_runs):
+        chunk = list(runs[start : start + engine.chunk_runs])
+        context = _Chunk(
+            runs=chunk,
+            models=[models[(id(r.design), id(r.trajectory))] for r in chunk],
+            controller=controller,
+            factory=factory,
+            controller_settings=controller_settings,
+            settings=settings,
+            engine=engine,
+            grid=grid,
+        )
+        results += _simulate_chunk(context, models_s)
+    return results
+
+
+@dataclass(frozen=True, eq=False)
+class _Chunk:
+    """What stays fixed while a chunk runs."""
+
+    runs: list[Run]
+    models: list[ControllerModel]
+    controller: str
+    factory: Callable[..., LawSpec]
+    controller_settings: ControllerSettings
+    settings: SimulationSettings
+    engine: EngineSettings
+    grid: Grid
+
+
+#: The per-run arrays of ``_Active``, taken together when it is compacted.
+_PER_RUN = (
+    *("index", "alive", "q", "v", "u", "memory", "work", "B", "joint_limit", "speed_limit"),
+    *("lengths", "reference", "last_step", "duration_s"),
+)
+
+
+@dataclass(eq=False)
+class _Active:
+    """The runs in the arrays: the loop's state, so mutable.  ``index`` maps them to the
+    chunk's runs; ``alive`` marks those still running (ended or failed runs stay, frozen
+    by a 0 s step, until the next compaction)."""
+
+    index: np.ndarray
+    alive: np.ndarray
+    q: np.ndarray  # rad
+    v: np.ndarray  # rad/s
+    u: np.ndarray  # held motor torque, N m
+    memory: np.ndarray  # the law's (adaptive gains...)
+    work: np.ndarray  # (n, 2): actuator work and friction loss so far, J
+    B: np.ndarray  # (n, 3, 3): joint torque = B u
+    joint_limit: np.ndarray  # the plant's effort limits, N m
+    speed_limit: np.ndarray  # rad/s
+    lengths: np.ndarray  # (n, 3): l1, l2, l3 (m), for the watchdog's tool distance
+    reference: np.ndarray  # each run's trajectory in the chunk's reference table
+    last_step: np.ndarray  # each run's last grid step at or before its end
+    duration_s: np.ndarray
+    plant: ArmDynamics
+    model: BatchedControllerModel
+    spec: LawSpec  # the law over these runs
+
+    def take(self, keep: np.ndarray, chunk: _Chunk) -> _Active:
+        """The runs ``keep`` (positions in this set), with the law rebuilt over them."""
+        model = self.model.take(keep)
+        return _Active(
+            **{name: getattr(self, name)[keep] for name in _PER_RUN},
+            plant=self.plant.take(keep),
+            model=model,
+            spec=chunk.factory(model, chunk.controller_settings),
+        )
+
+
+def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
+    """One chunk: set up, step to its last run's end, assemble the results."""
+    wall0 = time.perf_counter()
+    grid, n = chunk.grid, len(chunk.runs)
+    trajectories, table = _reference_table(chunk.runs, grid)
+    active = _initial_set(chunk, trajectories)
+    last = int(active.last_step.max())
+    log = ChunkLog.empty(n, last // grid.log_every + 1)
+    outcome = Outcome.empty(active.last_step // grid.log_every + 1, active.duration_s)
+    energy0 = active.plant.mechanical_energy(active.q, active.v)
+    t_setup = time.perf_counter()
+    with dynamics_time(), np.errstate(all="ignore"):  # a diverging run may overflow
+        _update(active, table, 0, grid)  # Drake's initialization event
+        log.record(0, active)
+        _watch(active, table, 0, chunk, outcome, wall0)
+        for k in range(last + 1):
+            _step(k, active, table, chunk, log, outcome, wall0)
+            if not active.alive.any():
+                break
+            ended = int((~active.alive).sum())
+            if ended and ended >= chunk.engine.compact_fraction * len(active.alive):
+                active = active.take(np.flatnonzero(active.alive), chunk)
+    t_advanced = time.perf_counter()
+    if not chunk.settings.meter_energy:
+        outcome.work[:] = np.nan
+    results = assemble_results(chunk, table, trajectories, log, outcome, energy0)
+    stages = {
+        "controller_model_s": models_s,
+        "setup_s": (t_setup - wall0) / n,
+        "advance_s": (t_advanced - t_setup) / n,
+        "postprocess_s": (time.perf_counter() - t_advanced) / n,
+    }
+    return [_with_stages(r, stages, n, chunk.engine) for r in results]
+
+
+def _with_stages(result: SimulationResult, stages: dict, n: int, engine: EngineSettings):
+    """The result with its share of the chunk's time (s) in ``wall_time_s`` and extras."""
+    extras = {
+        **result.extras,
+        "stages_s": stages,
+        "engine": {"runs_in_chunk": n, "scheme": engine.scheme, "substeps": engine.substeps},
+    }
+    return replace(result, wall_time_s=sum(stages.values()), extras=extras)
+
+
+def _reference_table(runs: list[Run], grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Each run's trajectory index and the table (steps, trajectories, 9) of (q_ref,
+    v_ref, a_ref) at k * step_s, as ReferenceSource samples it, past the last run's end
+    by a controller period (the watchdog's nearest sample may round up)."""
+    index: dict[int, int] = {}
+    unique: list[JointTrajectory] = []
+    for r in runs:
+        if id(r.trajectory) not in index:
+            index[id(r.trajectory)] = len(unique)
+            unique.append(r.trajectory)
+    last = max(grid.last_step(t.duration_s) for t in unique)
+    times = np.arange(last + grid.control_every + 1) * grid.step_s
+    table = np.empty((times.size, len(unique), 9))
+    for i, t in enumerate(unique):
+        table[:, i, :] = np.hstack(t.sample(times))
+    return np.array([index[id(r.trajectory)] for r in runs]), table
+
+
+def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _Active:
+    """Every run of the chunk at rest at its initial pose, before any event."""
+    runs, n = chunk.runs, len(chunk.runs)
+    designs = [r.design for r in runs]
+    model = BatchedControllerModel.stack(chunk.models)
+    spec = chunk.factory(model, chunk.controller_settings)
+    q0 = [r.trajectory.q_start if r.q_initial is None else r.q_initial for r in runs]
+    drives = [d.drives.as_tuple() for d in designs]
+    return _Active(
+        index=np.arange(n),
+        alive=np.ones(n, bool),
+        q=np.array(q0, float),
+        v=np.zeros((n, 3)),
+        u=np.zeros((n, 3)),
+        memory=np.array(spec.memory0, float),
+        work=np.zeros((n, 2)),
+        B=np.stack([actuation_matrix(d.elbow_actuation) for d in designs]),
+        joint_limit=np.array([_joint_effort_limits(d) for d in designs], float),
+        speed_limit=np.array([[x.speed_limit_rad_per_s for x in ds] for ds in drives]),
+        lengths=np.array(
+            [
+                (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m)
+                for d in designs
+            ]
+        ),
+        reference=trajectories,
+        last_step=np.array([chunk.grid.last_step(r.trajectory.duration_s) for r in runs]),
+        duration_s=np.array([r.trajectory.duration_s for r in runs]),
+        plant=ArmDynamics.stack([ArmDynamics.of(r.design, payload_kg=r.payload_kg) for r in runs]),
+        model=model,
+        spec=spec,
+    )
+
+
+def _update(active: _Active, table: np.ndarray, k: int, grid: Grid) -> None:
+    """The controller's sample at t_k: the torque to hold, the memory after the period."""
+    ref = table[k][active.reference]
+    active.u, active.memory = sample_law(
+        active.spec,
+        active.model.torque_limit_N_m,
+        grid.control_period_s,
+        k * grid.step_s,
+        (active.q, active.v, ref[:, :3], ref[:, 3:6], ref[:, 6:]),
+        active.memory,
+    )
+
+
+def _step(k: int, active: _Active, table, chunk: _Chunk, log, outcome, wall0: float) -> None:
+    """From t_k to t_k+1: the controller's update if one falls at t_k, the plant over the
+    step (cut at each run's end), the runs that end there, then the publishes at t_k+1."""
+    grid = chunk.grid
+    if k % grid.control_every == 0:
+        _update(active, table, k, grid)
+    t = k * grid.step_s
+    h = np.where(active.alive, np.clip(active.duration_s - t, 0.0, grid.step_s), 0.0)
+    tau = np.einsum("nij,nj->ni", active.B, active.u)
+    tau = np.clip(tau, -active.joint_limit, active.joint_limit)
+    work = active.work if chunk.settings.meter_energy else None
+    active.q, active.v, work = integrate(
+        active.plant,
+        active.q,
+        active.v,
+        tau,
+        h,
+        scheme=chunk.engine.scheme,
+        substeps=chunk.engine.substeps,
+        work=work,
+    )
+    if work is not None:
+        active.work = work
+    ending = active.alive & (active.last_step == k)
+    if ending.any():
+        outcome.finish(active, ending)
+        if not active.alive.any():  # the last runs ended: no publish is due any more
+            return
+    if (k + 1) % grid.log_every == 0:
+        log.record((k + 1) // grid.log_every, active)
+    if (k + 1) % grid.watch_every == 0:
+        _watch(active, table, k + 1, chunk, outcome, wall0)
+
+
+def _watch(active: _Active, table, k: int, chunk: _Chunk, outcome, wall0: float) -> None:
+    """The watchdog at t_k over the running runs; failing runs stop there."""
+    grid, alive = chunk.grid, active.alive
+    ref = table[grid.nearest_control(k)][active.reference]
+    found = failures(
+        q=active.q[alive],
+        v=active.v[alive],
+        q_ref=ref[alive, :3],
+        speed_limit=active.speed_limit[alive],
+        lengths=active.lengths[alive],
+        settings=chunk.settings,
+        t_s=k * grid.step_s,
+        wall_share_s=(time.perf_counter() - wall0) / len(chunk.runs),
+    )
+    if not found:
+        return
+    positions = np.flatnonzero(alive)
+    which = np.zeros_like(alive)
+    reasons = {}
+    for p, reason in found.items():
+        which[positions[p]] = True
+        reasons[positions[p]] = reason
+    outcome.finish(
+        active, which, reasons=reasons, t_s=k * grid.step_s, n_log=k // grid.log_every + 1
+    )

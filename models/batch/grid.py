@@ -1,0 +1,60 @@
+"""The engine's event grid: where Drake's controller, log and watchdog events fall."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.settings import ControllerSettings, SimulationSettings
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The engine steps ``step_s`` at a time; the controller samples every
+    ``control_every`` steps, the log every ``log_every`` and the watchdog every
+    ``watch_every``, so all of the Drake diagram's event times fall on the grid."""
+
+    step_s: float
+    control_every: int
+    log_every: int
+    watch_every: int
+    control_period_s: float
+    log_period_s: float  # log samples at k * log_period_s, as Drake times them
+
+    @classmethod
+    def of(cls, controller: ControllerSettings, settings: SimulationSettings) -> Grid:
+        """The coarsest grid holding the controller, log and watchdog periods: the
+        controller period divided by the smallest whole number that makes the other two
+        whole multiples of it.  Raises ValueError for a continuous controller, or for
+        periods with no such grid (up to 1000 steps per controller period)."""
+        if controller.rate_Hz is None:
+            raise ValueError("the batched engine needs a sampled controller (rate_Hz)")
+        period = 1.0 / controller.rate_Hz
+        log = settings.log_period_s
+        watch = max(log, 0.01)  # the watchdog's period, as simulate() builds it
+
+        def whole(span: float, step: float) -> int | None:
+            k = round(span / step)
+            return k if k >= 1 and abs(k * step - span) <= 1e-9 * span else None
+
+        for m in range(1, 1001):
+            step = period / m
+            log_every, watch_every = whole(log, step), whole(watch, step)
+            if log_every and watch_every:
+                return cls(step, m, log_every, watch_every, period, log)
+        raise ValueError(f"log period {log} s and controller period {period} s share no grid")
+
+    def last_step(self, duration_s: float) -> int:
+        """The index of the last grid time at or before ``duration_s`` (s)."""
+        n = int(np.floor(duration_s / self.step_s))
+        while (n + 1) * self.step_s <= duration_s:
+            n += 1
+        while n > 0 and n * self.step_s > duration_s:
+            n -= 1
+        return n
+
+    def nearest_control(self, k: int) -> int:
+        """The grid index of the controller sample nearest step k: the reference sample
+        models/simulation.py's watchdog compares with (ReferenceSource.nearest)."""
+        return round(k * self.step_s / self.control_period_s) * self.control_every

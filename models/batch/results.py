@@ -1,0 +1,138 @@
+"""The engine's logs and outcomes, and each run's ``SimulationResult`` built from them.
+
+The fields are ``simulate``'s (models/simulation.py): log samples at k * log period up to
+the run's end or failing check; the motor torque logged at t_k is the one held over
+[t_k - period, t_k) (the publish at t_k precedes the update at t_k, as in Drake); the
+joint torque is B u; the reactions are models/reactions.py's Newton-Euler pass at the
+logged state with its acceleration under that torque (Drake's reaction output, to 1e-9).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from models import kinematics
+from models.batch.arm import ArmDynamics
+from models.controllers import model_payload_kg
+from models.plant import _joint_effort_limits, actuation_matrix
+from models.reactions import joint_reactions
+from models.simulation import SimulationResult
+
+
+@dataclass(frozen=True, eq=False)
+class ChunkLog:
+    """Logged q (rad), v (rad/s) and held motor torque u (N m) of a chunk's runs,
+    (runs, samples, 3) each; a run's samples past its end are never read."""
+
+    q: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+
+    @classmethod
+    def empty(cls, runs: int, samples: int) -> ChunkLog:
+        return cls(*(np.zeros((runs, samples, 3)) for _ in range(3)))
+
+    def record(self, sample: int, active) -> None:
+        """Log sample ``sample`` of the runs in ``active`` (the engine's ``_Active``)."""
+        self.q[active.index, sample] = active.q
+        self.v[active.index, sample] = active.v
+        self.u[active.index, sample] = active.u
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """Per chunk run, filled in as runs stop: log length, failure reason ("" when it
+    finished), end time (s), final state (q, v) and actuator work and friction loss (J)."""
+
+    n_log: np.ndarray
+    reasons: list[str]
+    t_end_s: np.ndarray
+    x_end: np.ndarray
+    work: np.ndarray
+
+    @classmethod
+    def empty(cls, n_log: np.ndarray, duration_s: np.ndarray) -> Outcome:
+        """As if every run finished its trajectory (``n_log`` samples)."""
+        n = len(n_log)
+        return cls(n_log.copy(), [""] * n, duration_s.copy(), np.zeros((n, 6)), np.zeros((n, 2)))
+
+    def finish(self, active, which: np.ndarray, *, reasons=None, t_s=None, n_log=None):
+        """Runs ``which`` (positions in ``active``) stop: at their end, or failed at t_s
+        with ``reasons`` (position -> reason) and a log of ``n_log`` samples."""
+        for p in np.flatnonzero(which):
+            r = active.index[p]
+            self.x_end[r] = np.concatenate([active.q[p], active.v[p]])
+            self.work[r] = active.work[p]
+            if reasons is not None:
+                self.reasons[r] = reasons[p]
+                self.t_end_s[r] = t_s
+                self.n_log[r] = n_log
+        active.alive &= ~which
+
+
+def assemble_results(chunk, table, trajectories, log: ChunkLog, outcome: Outcome, energy0):
+    """One ``SimulationResult`` per run of ``chunk`` (the engine's ``_Chunk``); ``table``
+    is its reference table on the grid, ``trajectories`` each run's column of it and
+    ``energy0`` (J) each run's initial mechanical energy."""
+    grid = chunk.grid
+    out = []
+    for r, run in enumerate(chunk.runs):
+        n = int(outcome.n_log[r])
+        reference = table[np.arange(n) * grid.log_every, trajectories[r]]
+        extras = {
+            "actuator_work_J": float(outcome.work[r, 0]),
+            "friction_loss_J": float(outcome.work[r, 1]),
+            "energy_start_J": float(energy0[r]),
+            "t_end_s": float(outcome.t_end_s[r]),
+        }
+        out.append(
+            _result(
+                run,
+                (log.q[r, :n], log.v[r, :n], log.u[r, :n]),
+                reference,
+                t_s=np.arange(n) * grid.log_period_s,
+                controller=chunk.controller,
+                model_payload=model_payload_kg(run.design, chunk.controller_settings),
+                reason=outcome.reasons[r],
+                x_end=outcome.x_end[r],
+                extras=extras,
+            )
+        )
+    return out
+
+
+def _result(run, logs, reference, *, t_s, controller, model_payload, reason, x_end, extras):
+    """A run's ``SimulationResult`` from its logs (q, v, u) and reference samples (n, 9);
+    ``x_end`` (its final state) gives the final mechanical energy."""
+    design, payload = run.design, run.payload_kg
+    q, v, u = logs
+    u_joint = u @ actuation_matrix(design.elbow_actuation).T
+    limit = np.array(_joint_effort_limits(design), float)
+    plant = ArmDynamics.of(design, payload_kg=payload)
+    # The acceleration Drake's reaction output sees: the plant's, under the clamped input.
+    vdot = plant.forward_dynamics(q, v, np.clip(u_joint, -limit, limit))
+    forces, moments = joint_reactions(design, q, v, vdot, payload_kg=payload)
+    extras["energy_end_J"] = float(plant.mechanical_energy(x_end[:3], x_end[3:]))
+    return SimulationResult(
+        t_s=t_s,
+        q_rad=q,
+        v_rad_per_s=v,
+        q_ref_rad=reference[:, :3],
+        v_ref_rad_per_s=reference[:, 3:6],
+        a_ref_rad_per_s2=reference[:, 6:],
+        motor_torque_N_m=u,
+        joint_torque_N_m=u_joint,
+        tool_position_m=kinematics.tool_position(design, q),
+        tool_reference_m=kinematics.tool_position(design, reference[:, :3]),
+        reaction_force_N=forces,
+        reaction_moment_N_m=moments,
+        payload_kg=payload,
+        model_payload_kg=model_payload,
+        controller=controller,
+        failed=bool(reason),
+        reason=reason,
+        fidelity="closed_loop",
+        extras=extras,
+    )
