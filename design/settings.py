@@ -13,6 +13,12 @@ from typing import Literal
 Fidelity = Literal["closed_loop", "perfect_tracking"]
 #: Fidelity names of earlier versions, and what they are called now.
 RENAMED_FIDELITIES = {"simulation": "closed_loop", "model": "perfect_tracking"}
+#: What runs a closed loop: the batched numpy engine (models/batch/) or the Drake diagram
+#: (models/simulation.py), the reference physics.
+Engine = Literal["batch", "drake"]
+#: The engine a study file gets when its ``evaluation`` names none (design/study.py); code
+#: that builds ``EvaluationSettings`` itself (the analyses, ``armopt evaluate``) keeps Drake.
+STUDY_DEFAULT_ENGINE = "batch"
 #: Drake's integration schemes, the names ``ResetIntegratorFromFlags`` accepts (pydrake's
 #: ``GetIntegrationSchemes()``; a test holds the two together, as design/ never imports pydrake).
 Integrator = Literal[
@@ -92,6 +98,9 @@ class EvaluationSettings:
     # closed_loop: the simulated servo; perfect_tracking: inverse dynamics of the reference
     # plus the servo's static settled error (fast, for searches)
     fidelity: Fidelity = "closed_loop"
+    # batch: many runs in lockstep (models/batch/); drake: the Drake diagram.  Only a
+    # closed_loop evaluation reads it.
+    engine: Engine = "drake"
     payloads_kg: tuple[float, ...] = (0.0, 5.0, 10.0)
     controller_settings: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
@@ -168,6 +177,12 @@ def check_evaluation(
         "simulation.integrator",
         f"{s.integrator} has no error estimate: Drake runs it only with fixed_step: true "
         "(or choose an error-controlled scheme such as runge_kutta3)",
+    )
+    need(
+        settings.fidelity != "closed_loop" or settings.engine != "batch" or c.rate_Hz is not None,
+        "engine",
+        "the batch engine runs sampled controllers only (controller_settings.rate_Hz is "
+        "null): write engine: drake for a continuous-time controller",
     )
     need(settings.workspace_grid >= 2, "workspace_grid", "must be at least 2")
     need(

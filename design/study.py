@@ -19,7 +19,12 @@ from typing import Any, Literal
 from design.arm import ArmDesign
 from design.loader import ROOT, design_from_mapping, resolve_shipped
 from design.schema import ConfigError, Problem, load_mapping, read_yaml, shown
-from design.settings import RENAMED_FIDELITIES, EvaluationSettings, check_evaluation
+from design.settings import (
+    RENAMED_FIDELITIES,
+    STUDY_DEFAULT_ENGINE,
+    EvaluationSettings,
+    check_evaluation,
+)
 from design.space import (
     DesignSpace,
     Variable,
@@ -98,6 +103,17 @@ class Baseline:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Verification:
+    """After a search at ``closed_loop`` on the batch engine, which designs to run again
+    on the Drake engine (the reference physics): the Pareto ``front``, only its ``knee``,
+    or ``none``; and the relative difference of an objective above which the report says
+    the engines disagree."""
+
+    designs: Literal["front", "knee", "none"] = "front"
+    tolerance: float = 0.01
+
+
+@dataclass(frozen=True, kw_only=True)
 class Outputs:
     """Where results go (relative to the working directory) and what to draw."""
 
@@ -123,6 +139,7 @@ class StudyFile:
     sampler: Sampler | None = None
     optimiser: Optimiser | None = None
     baseline: Baseline = field(default_factory=Baseline)
+    verification: Verification = field(default_factory=Verification)
     outputs: Outputs = field(default_factory=Outputs)
 
 
@@ -418,6 +435,9 @@ def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesi
     problems += _check_sampler(spec, source)
     problems += _check_optimiser(spec, source)
     problems += check_evaluation(spec.evaluation, source=source)
+    if not spec.verification.tolerance > 0:
+        reason = f"must be positive (got {spec.verification.tolerance!r})"
+        problems.append(Problem(source, "verification.tolerance", reason))
     return design, problems
 
 
@@ -432,6 +452,18 @@ def renamed_fidelity(data: Any, *, source: str) -> list[Problem]:
     return []
 
 
+def with_default_engine(data: Any) -> Any:
+    """The study mapping with ``evaluation.engine`` set to the studies' default (batch)
+    when it names none (``EvaluationSettings``' own default, drake, is for code that builds
+    settings itself).  Anything not a mapping is left for the typed load to report."""
+    if not isinstance(data, dict):
+        return data
+    evaluation = data.get("evaluation", {})
+    if not isinstance(evaluation, dict) or "engine" in evaluation:
+        return data
+    return {**data, "evaluation": {**evaluation, "engine": STUDY_DEFAULT_ENGINE}}
+
+
 def study_from_mapping(
     data: Any, *, source: str, path: Path, overrides: dict | None = None
 ) -> Study:
@@ -442,6 +474,7 @@ def study_from_mapping(
     renamed = renamed_fidelity(data, source=source)
     if renamed:
         raise ConfigError(renamed)
+    data = with_default_engine(data)
     spec = load_mapping(StudyFile, data, source=source)
     base = _base_design(spec, source, path)
     task = _task(spec, source, path)

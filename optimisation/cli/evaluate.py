@@ -102,6 +102,12 @@ def register(sub) -> None:
     )
     cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
     cmd.add_argument("--profile", choices=PROFILES, default="trapezoid")
+    cmd.add_argument(
+        "--engine",
+        choices=("batch", "drake"),
+        default="drake",
+        help="closed-loop engine: the batched numpy engine or the Drake diagram (default drake)",
+    )
     add_servo_arguments(cmd)
     cmd.add_argument(
         "-o",
@@ -121,6 +127,7 @@ def settings_from(args: argparse.Namespace):
         controller=args.controller,
         schedule=args.schedule,
         profile=args.profile,
+        engine=args.engine,
         payloads_kg=tuple(args.payload) if args.payload else (0.0, 5.0, 10.0),
         controller_settings=ControllerSettings(
             model_payload=args.model_payload,

@@ -41,6 +41,13 @@ def register(sub) -> None:
             help="worker processes (default 1)",
         )
         cmd.add_argument(
+            "--batch-size",
+            type=worker_count,
+            default=None,
+            metavar="N",
+            help="cases a worker evaluates together (default 32 on the batch engine, else 1)",
+        )
+        cmd.add_argument(
             "--resume", action="store_true", help="continue an interrupted run in --out"
         )
         cmd.add_argument(
@@ -88,6 +95,8 @@ def print_summary(summary) -> None:
         f"{summary.cases} cases, {summary.failed} failed, {summary.feasible} feasible, "
         f"Pareto front of {summary.pareto}; {summary.seconds:.1f} s"
     )
+    if summary.verification is not None:
+        print(summary.verification.line())
     for line in summary.hypervolume_lines():
         print(line)
     print(f"results in {summary.out_dir}/ (cases.csv, pareto.csv, report.html)")
@@ -236,6 +245,7 @@ def run_study_command(args: argparse.Namespace) -> int:
             study,
             mode=args.command,
             workers=args.workers,
+            batch_size=args.batch_size,
             resume=args.resume,
             dask=args.dask,
             out_dir=out,

@@ -67,6 +67,8 @@ pre { background: #f7f7f7; border: 1px solid #e3e3e3; padding: 0.8em; font-size:
 details { margin: 0.6em 0; }
 summary { cursor: pointer; font-weight: 600; }
 .note { color: #666; font-style: italic; }
+.verification { padding: 0.4em 0.6em; border-left: 4px solid #27ae60; background: #eef8f1; }
+.verification.exceeded { border-color: #c0392b; background: #fdecec; }
 .tag { display: inline-block; background: #c0392b; color: white; border-radius: 3px;
        padding: 0 0.35em; font-size: 0.8em; margin-left: 0.3em; }
 iframe { width: 100%; height: 620px; border: 1px solid #ddd; }
@@ -247,6 +249,21 @@ def _head(study) -> list[str]:
     ]
 
 
+def _verification_note(study, out: Path) -> list[str]:
+    """The front's verification on drake (verification.csv), flagged when a difference
+    exceeds the tolerance; nothing for a study that was not verified."""
+    from optimisation.search.verification import VERIFICATION_NAME, read_verification
+
+    summary = read_verification(study, out)
+    if summary is None:
+        return []
+    kind = "verification ok" if summary.within else "verification exceeded"
+    return [
+        f'<p class="{kind}" id="verification"><strong>{_e(summary.line())}</strong> '
+        f"(each design in <code>{VERIFICATION_NAME}</code>)</p>"
+    ]
+
+
 def _findings_section(res: StudyResults) -> list[str]:
     """What the front says, one sentence per objective."""
     s = ["<h2>What the front says</h2>", '<ul class="findings">']
@@ -328,7 +345,8 @@ def _resolved_section(out: Path) -> list[str]:
 
 def render_html(study, out: Path, res: StudyResults, history: list[dict], plots, animation) -> str:
     """report.html: every section in order, one self-contained page."""
-    s = [*_head(study), "<h2>Summary</h2>", _summary(res, history)]
+    s = [*_head(study), *_verification_note(study, out), "<h2>Summary</h2>"]
+    s.append(_summary(res, history))
     s += _findings_section(res)
     s += _front_section(res)
     s += _plots_section(res, plots)

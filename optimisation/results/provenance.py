@@ -78,10 +78,16 @@ def resolved_document(study: Study) -> dict:
 
 
 def rows_deciding(spec: dict | None) -> dict | None:
-    """The parts of a resolved study that decide its rows (not where or what it draws)."""
+    """The parts of a resolved study that decide its rows (not where or what it draws, nor
+    how its front is verified)."""
     if spec is None:
         return None
-    return {k: v for k, v in spec.items() if k != "outputs"}
+    out = {k: v for k, v in spec.items() if k not in ("outputs", "verification")}
+    evaluation = out.get("evaluation")
+    if isinstance(evaluation, dict) and evaluation.get("fidelity") == "perfect_tracking":
+        # The engine runs only closed loops: a folder written before it existed resumes.
+        out["evaluation"] = {k: v for k, v in evaluation.items() if k != "engine"}
+    return out
 
 
 def _unreadable(path: Path, reason: str) -> ConfigError:

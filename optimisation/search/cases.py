@@ -4,7 +4,8 @@ A case is a point of the design space (``Case``): the sampler's sweep points
 (``sweep_cases``), the optimiser's children (search/nsga2.py) or the baseline.
 ``columns`` is the cases.csv header; ``evaluate_case`` gives one row and never raises:
 an invalid design, an unreachable task or a diverged simulation is a failed row with
-its reason.
+its reason.  ``evaluate_cases`` gives the rows of a batch of cases, on the batch engine
+from one ``simulate_batch`` call, each row as ``evaluate_case`` would give it.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import math
 import time
 import traceback
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -151,38 +152,121 @@ def evaluate_case(study: Study, case: Case) -> dict:
 
     t0 = time.perf_counter()
     dyn0 = timing.seconds()
-    row: dict = {"case_id": case.case_id, "stage": case.stage, "generation": case.generation}
-    for var, value in zip(study.space.variables, case.x):
-        row[var.name] = var.snap(float(value))  # kept if the design cannot even be built
+    row = _row_start(study, case)
     try:
-        design = case.design if case.design is not None else study.space.design(case.x)
-        for var, value in zip(study.space.variables, study.space.vector(design)):
-            row[var.name] = float(value)
-        problems = check_design(design, source=case.case_id)
-        if problems:
-            raise ValueError("; ".join(f"{p.path}: {p.reason}" for p in problems))
-        ev = evaluate(design, study.task, study.spec.evaluation)
-        metrics = compute_metrics(ev)
-        row.update(metrics)
-        margins = constraint_margins(study, metrics)
-        row.update(margins)
-        objectives_ok = all(metrics.get(o.metric) is not None for o in study.spec.objectives)
-        row["failed"] = ev.failed or not objectives_ok
-        reason = ev.reason or ("" if objectives_ok else "an objective could not be computed")
-        row["reason"] = reason
-        row["feasible"] = not row["failed"] and all(
-            m is not None and m >= 0 for m in margins.values()
-        )
+        design = _case_design(study, case, row)
+        _fill_row(study, row, evaluate(design, study.task, study.spec.evaluation))
     except Exception as exc:  # a failed case is a row, never a crashed study
-        row["failed"] = True
-        row["feasible"] = False
-        row["reason"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:500]
-        if not isinstance(exc, ValueError | RuntimeError):
-            where = traceback.extract_tb(exc.__traceback__)[-1]  # the line that raised
-            row["reason"] += f" | {Path(where.filename).name}:{where.lineno} in {where.name}"
+        _fail_row(row, exc)
     row["seconds"] = time.perf_counter() - t0
     row["dynamics_seconds"] = timing.seconds() - dyn0
     return row
+
+
+def on_engine(study: Study, engine: str | None) -> Study:
+    """``study`` with its closed loops run on ``engine`` (None: as the study says)."""
+    if engine is None or engine == study.spec.evaluation.engine:
+        return study
+    evaluation = replace(study.spec.evaluation, engine=engine)
+    return replace(study, spec=replace(study.spec, evaluation=evaluation))
+
+
+def evaluate_cases(study: Study, cases: list[Case], engine: str | None = None) -> list[dict]:
+    """The rows of ``cases``, in order (never raises), on ``engine`` if given (the front's
+    verification runs a batch study's designs on Drake).  At ``closed_loop`` on the batch
+    engine every case's design is built and all their runs (cases x payloads) go to one
+    ``simulate_batch`` call; each row is then made as ``evaluate_case`` makes it, and a
+    case whose design is invalid or whose task is unreachable is a failed row while the
+    others go on.  Otherwise each case is ``evaluate_case``.  A batch's time is shared
+    evenly among its rows' ``seconds`` and ``dynamics_seconds``."""
+    from models import timing
+    from optimisation.evaluation import uses_batch_engine
+
+    study = on_engine(study, engine)
+    if not uses_batch_engine(study.spec.evaluation):
+        return [evaluate_case(study, case) for case in cases]
+    t0 = time.perf_counter()
+    dyn0 = timing.seconds()
+    rows = [_row_start(study, case) for case in cases]
+    designs = {}
+    for i, (case, row) in enumerate(zip(cases, rows)):
+        try:
+            designs[i] = _case_design(study, case, row)
+        except Exception as exc:
+            _fail_row(row, exc)
+    for i, ev in zip(designs, _evaluations(study, list(designs.values()))):
+        try:
+            if isinstance(ev, Exception):
+                raise ev
+            _fill_row(study, rows[i], ev)
+        except Exception as exc:
+            _fail_row(rows[i], exc)
+    seconds = (time.perf_counter() - t0) / max(len(rows), 1)
+    dynamics = (timing.seconds() - dyn0) / max(len(rows), 1)
+    for row in rows:
+        row["seconds"], row["dynamics_seconds"] = seconds, dynamics
+    return rows
+
+
+def _evaluations(study: Study, designs: list) -> list:
+    """Every design's evaluation from one batch; should the batch raise, each design alone,
+    so that an error fails only the case that raises it (the error in its place)."""
+    from optimisation.evaluation import evaluate_designs
+
+    settings = study.spec.evaluation
+    try:
+        return evaluate_designs(designs, study.task, settings)
+    except Exception:
+        out: list = []
+        for design in designs:
+            try:
+                out += evaluate_designs([design], study.task, settings)
+            except Exception as exc:
+                out.append(exc)
+        return out
+
+
+def _row_start(study: Study, case: Case) -> dict:
+    """A row's ids and the case's variables as sampled (kept if the design cannot be built)."""
+    row: dict = {"case_id": case.case_id, "stage": case.stage, "generation": case.generation}
+    for var, value in zip(study.space.variables, case.x):
+        row[var.name] = var.snap(float(value))
+    return row
+
+
+def _case_design(study: Study, case: Case, row: dict):
+    """The case's design, its variables written into ``row``; ValueError if it is invalid."""
+    design = case.design if case.design is not None else study.space.design(case.x)
+    for var, value in zip(study.space.variables, study.space.vector(design)):
+        row[var.name] = float(value)
+    problems = check_design(design, source=case.case_id)
+    if problems:
+        raise ValueError("; ".join(f"{p.path}: {p.reason}" for p in problems))
+    return design
+
+
+def _fill_row(study: Study, row: dict, ev) -> None:
+    """The metrics, constraint margins and status of an evaluation, into ``row``."""
+    metrics = compute_metrics(ev)
+    row.update(metrics)
+    margins = constraint_margins(study, metrics)
+    row.update(margins)
+    objectives_ok = all(metrics.get(o.metric) is not None for o in study.spec.objectives)
+    row["failed"] = ev.failed or not objectives_ok
+    reason = ev.reason or ("" if objectives_ok else "an objective could not be computed")
+    row["reason"] = reason
+    row["feasible"] = not row["failed"] and all(m is not None and m >= 0 for m in margins.values())
+
+
+def _fail_row(row: dict, exc: Exception) -> None:
+    """``row`` as a failed case, with the error as its reason (and, for an error that is
+    not a bad design's or a bad run's, the line that raised it)."""
+    row["failed"] = True
+    row["feasible"] = False
+    row["reason"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:500]
+    if not isinstance(exc, ValueError | RuntimeError):
+        where = traceback.extract_tb(exc.__traceback__)[-1]  # the line that raised
+        row["reason"] += f" | {Path(where.filename).name}:{where.lineno} in {where.name}"
 
 
 # --- case generation ------------------------------------------------------------------------

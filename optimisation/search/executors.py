@@ -1,7 +1,9 @@
 """Executors: cases to rows, serially, on N local processes or on a Dask cluster.
 
-Each worker loads the study once and keeps its plants; rows come back as they finish
-and the main process appends them to the recorder, so memory stays flat.  Pool workers
+Each worker loads the study once and keeps its plants; it is handed a batch of cases at
+a time (``evaluate_cases``: on the batch engine one ``simulate_batch`` call), and the rows
+come back as their batches finish and the main process appends them to the recorder one
+by one, so memory stays flat.  Pool workers
 leave Ctrl-C to the main process (which reports it once) and end with it: ``close(abort=
 True)`` ends them at once, and a worker whose parent died without doing so ends itself.
 """
@@ -18,13 +20,17 @@ from collections.abc import Iterator
 
 from design.study import Study
 from optimisation.results.recorder import CaseRecorder
-from optimisation.search.cases import Case, evaluate_case
+from optimisation.search.cases import Case, evaluate_cases, on_engine
 
 #: How long to wait for a Dask scheduler to answer: an address that does not answer
 #: fails the run in seconds, not after Dask's default of 30.
 DASK_CONNECT_SECONDS = 5
 #: How often a pool worker checks that its parent is alive.
 PARENT_POLL_SECONDS = 1.0
+#: Cases a worker evaluates together on the batch engine (one ``simulate_batch`` call of
+#: cases x payload runs: large enough to amortise numpy's per-step overhead, small enough
+#: that a batch's rows arrive often); every other evaluation takes one case at a time.
+BATCH_CASES = 32
 
 _WORKER_STUDY: Study | None = None
 
@@ -51,18 +57,42 @@ def _watch_parent(parent: int) -> None:
     os._exit(1)
 
 
-def _worker_evaluate(case: Case) -> dict:
+def _worker_evaluate(batch: list[Case], engine: str | None) -> list[dict]:
     assert _WORKER_STUDY is not None
-    return evaluate_case(_WORKER_STUDY, case)
+    return evaluate_cases(_WORKER_STUDY, batch, engine)
+
+
+def default_batch_size(study: Study) -> int:
+    """Cases per batch: ``BATCH_CASES`` on the batch engine, else 1."""
+    from optimisation.evaluation import uses_batch_engine
+
+    return BATCH_CASES if uses_batch_engine(study.spec.evaluation) else 1
+
+
+def batches(cases: list[Case], size: int, workers: int) -> Iterator[list[Case]]:
+    """``cases`` in order, in batches of at most ``size``, smaller when there are too few
+    cases to give every worker one (an optimiser's generation on two workers)."""
+    per_worker = -(-len(cases) // max(1, workers))
+    size = max(1, min(size, per_worker))
+    for start in range(0, len(cases), size):
+        yield cases[start : start + size]
 
 
 class Executor:
     """Maps cases to rows: serially, on N local processes, or on a Dask cluster."""
 
-    def __init__(self, study: Study, *, workers: int = 1, dask: str | None = None):
+    def __init__(
+        self,
+        study: Study,
+        *,
+        workers: int = 1,
+        dask: str | None = None,
+        batch_size: int | None = None,
+    ):
         self.study = study
         self.workers = workers
         self.dask = dask
+        self.batch_size = batch_size or default_batch_size(study)
         self._pool = None
         self._client = None
         self._cluster = None
@@ -105,51 +135,62 @@ class Executor:
             initargs=(self.study,),
         )
 
-    def map(self, cases: list[Case]) -> Iterator[dict]:
-        """Rows as they finish (not in order).  At most a few cases per worker are in flight,
-        so neither the futures nor their results pile up as the number of cases grows."""
+    def map(self, cases: list[Case], engine: str | None = None) -> Iterator[dict]:
+        """Rows as their batches finish (not in order), on ``engine`` if given (None: the
+        study's).  At most a few batches per worker are in flight, so neither the futures
+        nor their results pile up as the number of cases grows."""
+        size = self.batch_size
+        if engine is not None:
+            size = default_batch_size(on_engine(self.study, engine))
+        pending = batches(cases, size, self.workers)
         if self._client is None and self._pool is None:
-            for case in cases:
-                yield evaluate_case(self.study, case)
+            for batch in pending:
+                yield from evaluate_cases(self.study, batch, engine)
             return
-        window = 4 * max(1, self.workers)
-        pending = iter(cases)
+        window = (4 if size == 1 else 2) * max(1, self.workers)
         if self._client is not None:
-            yield from self._dask_map(pending, window)
+            yield from self._dask_map(pending, window, engine)
         else:
-            yield from self._pool_map(pending, window)
+            yield from self._pool_map(pending, window, engine)
 
-    def _dask_map(self, pending: Iterator[Case], window: int) -> Iterator[dict]:
+    def _dask_map(
+        self, pending: Iterator[list[Case]], window: int, engine: str | None
+    ) -> Iterator[dict]:
         """``map`` on the Dask cluster."""
         from dask.distributed import as_completed
 
-        def submit(case):
-            return self._client.submit(evaluate_case, self._study_future, case, pure=False)
+        def submit(batch):
+            return self._client.submit(
+                evaluate_cases, self._study_future, batch, engine, pure=False
+            )
 
-        running = as_completed([submit(c) for c in itertools.islice(pending, window)])
+        running = as_completed([submit(b) for b in itertools.islice(pending, window)])
         for future in running:
-            row = _result(future)
+            rows = _result(future)
             future.release()
             nxt = next(pending, None)
             if nxt is not None:
                 running.add(submit(nxt))
-            yield row
+            yield from rows
 
-    def _pool_map(self, pending: Iterator[Case], window: int) -> Iterator[dict]:
+    def _pool_map(
+        self, pending: Iterator[list[Case]], window: int, engine: str | None
+    ) -> Iterator[dict]:
         """``map`` on the process pool."""
         from concurrent.futures import FIRST_COMPLETED, wait
 
+        def submit(batch):
+            return self._pool.submit(_worker_evaluate, batch, engine)
+
         with _sigint_ignored():  # the first submits spawn the workers
-            running = {
-                self._pool.submit(_worker_evaluate, c) for c in itertools.islice(pending, window)
-            }
+            running = {submit(b) for b in itertools.islice(pending, window)}
         while running:
             done, running = wait(running, return_when=FIRST_COMPLETED)
             for future in done:
                 nxt = next(pending, None)
                 if nxt is not None:
-                    running.add(self._pool.submit(_worker_evaluate, nxt))
-                yield _result(future)
+                    running.add(submit(nxt))
+                yield from _result(future)
 
     def close(self, *, abort: bool = False) -> None:
         """Shut the workers down: after their cases (the run is done), or at once
@@ -184,8 +225,8 @@ def _sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
-def _result(future) -> dict:
-    """A future's row; ExecutorError if the executor lost it (evaluate_case never raises,
+def _result(future) -> list[dict]:
+    """A future's rows; ExecutorError if the executor lost them (evaluate_cases never raises,
     so any error here is the executor's: a worker killed, a scheduler gone)."""
     try:
         return future.result()

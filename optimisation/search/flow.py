@@ -6,11 +6,13 @@ results/<study>/
   hypervolume.csv      the optimiser's hypervolume per generation (and the sweep's)
   study.resolved.yaml  the study with defaults filled in, inline design and task,
                        package versions, git commit and seeds
+  verification.csv     the front's designs on drake (a closed-loop search on the batch engine)
   *.png, report.html   plots and the report (`armopt report` rebuilds them)
 
 The flow: the baseline case, the sampler's cases, then the NSGA-II generations, each
-row recorded as it finishes; then the front, the hypervolume history and the report,
-all from cases.csv alone.
+row recorded as it finishes; on the batch engine the front's designs run again on
+drake (search/verification.py); then the front, the hypervolume history and the report,
+all from cases.csv (and verification.csv).
 """
 
 from __future__ import annotations
@@ -37,6 +39,12 @@ from optimisation.search.cases import Case, check_study, columns, objective_matr
 from optimisation.search.executors import Executor, run_cases
 from optimisation.search.nsga2 import optimise
 from optimisation.search.pareto import hypervolume, non_dominated
+from optimisation.search.verification import (
+    VerificationSummary,
+    needs_verification,
+    read_verification,
+    verify_front,
+)
 
 HYPERVOLUME_COLUMNS = ["stage", "generation", "evaluations", "hypervolume"]
 
@@ -57,6 +65,8 @@ def pareto_rows(study: Study, rows: list[CaseRow]) -> list[CaseRow]:
     """Feasible, non-dominated rows among the sweep and optimiser cases, one per distinct
     objective vector."""
     candidates = searched(rows)
+    if not candidates:
+        return []
     f, feasible = objective_matrix(study, candidates)
     ok = feasible & np.isfinite(f).all(axis=1)
     idx = np.flatnonzero(ok)
@@ -149,11 +159,13 @@ def run_study(
     out_dir: Path | None = None,
     progress: bool = True,
     report: bool = True,
+    batch_size: int | None = None,
 ) -> StudySummary:
     """Sweep and/or optimise as ``mode`` says (run: both the file asks for), holding the
     results folder's lock throughout.  Everything that can refuse the run (the folder, its
     cases, the executor) does so before the first write; an interrupted or failed run ends
-    its workers at once and keeps every row written."""
+    its workers at once and keeps every row written.  ``batch_size``: cases a worker
+    evaluates together (default: executors.BATCH_CASES on the batch engine, else 1)."""
     check_study(study)
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
@@ -166,18 +178,26 @@ def run_study(
         # Reads only: refuses a folder that already holds cases (without --resume) or
         # holds lines armopt did not write, before anything is written.
         recorder = CaseRecorder(out / "cases.csv", columns(study), resume=resume)
-        executor = Executor(study, workers=workers, dask=dask)  # fails before any write
+        # Fails before any write.
+        executor = Executor(study, workers=workers, dask=dask, batch_size=batch_size)
         try:
             with recorder:
                 if not (resume and (out / RESOLVED_NAME).exists()):
                     text = yaml.safe_dump(document, sort_keys=False)
                     write_text_atomically(out / RESOLVED_NAME, text)
                 _run_stages(study, mode, recorder, executor, progress=progress)
+            _verify(study, out, executor, progress=progress)
         except BaseException:
             executor.close(abort=True)
             raise
         executor.close()
         return finish(study, out, seconds=time.perf_counter() - t0, report=report)
+
+
+def _verify(study: Study, out: Path, executor: Executor, *, progress: bool) -> None:
+    """The front's designs on drake, into verification.csv (search/verification.py)."""
+    front = pareto_rows(study, read_cases(out)) if needs_verification(study) else []
+    verify_front(study, front, executor, out, progress=progress)
 
 
 def _run_stages(
@@ -219,6 +239,7 @@ def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True
         write_plots(study, out, rows=rows, front=front, history=history)
     cases = searched(rows)
     return StudySummary(
+        verification=read_verification(study, out),
         cases=len(cases),
         failed=sum(r.failed for r in cases),
         feasible=sum(r.feasible for r in cases),
@@ -238,6 +259,7 @@ class StudySummary:
     out_dir: Path
     seconds: float
     hypervolume_history: list[dict]
+    verification: VerificationSummary | None = None  # the front on drake (batch studies)
 
     def hypervolume_lines(self) -> list[str]:
         """The sweep's front hypervolume and the optimiser's after its last generation,

@@ -394,7 +394,7 @@ def test_a_design_that_cannot_be_built_is_a_failed_row():
 
 
 def test_rows_are_yielded_and_recorded_one_by_one(tmp_path, monkeypatch):
-    import optimisation.search.executors as runner
+    import optimisation.search.cases as runner
     from optimisation.search.cases import columns
 
     study = load_study(SMOKE, overrides=QUIET)

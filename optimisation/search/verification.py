@@ -1,0 +1,153 @@
+"""The front's verification: a batch-engine search's Pareto designs run again on Drake.
+
+A study that searched at ``closed_loop`` on the batch engine (models/batch/) re-runs the
+designs its ``verification.designs`` names (the front, or only its knee) on the Drake
+engine, the reference physics, and writes ``verification.csv``: per design its case id,
+each objective from both engines and their relative difference, |batch - drake| / |drake|
+(0 when both are equal, inf when either is missing, as for a failed run).  The largest
+difference goes into the summary and at the top of report.html, which say when it
+exceeds ``verification.tolerance``.  A perfect-tracking front is already the reference
+physics and is not verified.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from design.study import Study
+from optimisation.results.files import write_csv
+from optimisation.results.rows import CaseRow, format_cell
+from optimisation.search.cases import Case, objective_matrix
+from optimisation.search.executors import Executor, Progress
+from optimisation.search.pareto import knee_index
+
+VERIFICATION_NAME = "verification.csv"
+#: The engine the front is verified on.
+REFERENCE_ENGINE = "drake"
+
+
+def needs_verification(study: Study) -> bool:
+    """Whether the study's front is verified: a closed-loop search on the batch engine
+    whose ``verification.designs`` is not ``none``."""
+    from optimisation.evaluation import uses_batch_engine
+
+    return uses_batch_engine(study.spec.evaluation) and study.spec.verification.designs != "none"
+
+
+def verified_rows(study: Study, front: list[CaseRow]) -> list[CaseRow]:
+    """The front's rows to verify: all of them, or only the knee."""
+    if not front or study.spec.verification.designs == "front":
+        return list(front)
+    f, _ = objective_matrix(study, front)
+    return [front[knee_index(f)]]
+
+
+def row_case(study: Study, row: CaseRow) -> Case:
+    """The case a recorded row is of (its design from the recorded variables)."""
+    x = tuple(row.number(v.name) for v in study.space.variables)
+    return Case(row.case_id, row.stage, row.generation, x)
+
+
+def relative_difference(value: float | None, reference: float | None) -> float:
+    """|value - reference| / |reference|; 0 when equal, inf when either is missing."""
+    if value is None or reference is None or not math.isfinite(value):
+        return math.inf
+    if value == reference:
+        return 0.0
+    return abs(value - reference) / abs(reference) if reference != 0 else math.inf
+
+
+def verification_columns(study: Study) -> list[str]:
+    """verification.csv's header."""
+    names = ["case_id"]
+    for o in study.spec.objectives:
+        names += [f"{o.metric}_batch", f"{o.metric}_drake", f"{o.metric}_relative_difference"]
+    return [*names, "drake_failed", "drake_reason"]
+
+
+def verify_front(
+    study: Study, front: list[CaseRow], executor: Executor, out: Path, *, progress: bool = False
+) -> None:
+    """Run the designs to verify on Drake and write verification.csv (or remove a stale one
+    when this study is not verified)."""
+    path = Path(out) / VERIFICATION_NAME
+    if not needs_verification(study):
+        path.unlink(missing_ok=True)
+        return
+    rows = verified_rows(study, front)
+    drake = {}
+    bar = Progress(len(rows), "verify on drake", progress)
+    try:
+        for row in executor.map([row_case(study, r) for r in rows], REFERENCE_ENGINE):
+            drake[row["case_id"]] = row
+            bar.update()
+    finally:
+        bar.close()
+    records = [_record(study, row, drake[row.case_id]) for row in rows]
+    cells = [{k: format_cell(v) for k, v in r.items()} for r in records]
+    write_csv(path, cells, verification_columns(study))
+
+
+def _record(study: Study, row: CaseRow, drake: dict) -> dict:
+    """One line of verification.csv: the objectives of both engines and their difference."""
+    out: dict = {"case_id": row.case_id}
+    for o in study.spec.objectives:
+        batch, reference = row.values.get(o.metric), drake.get(o.metric)
+        out[f"{o.metric}_batch"] = batch
+        out[f"{o.metric}_drake"] = reference
+        out[f"{o.metric}_relative_difference"] = relative_difference(batch, reference)
+    out["drake_failed"] = bool(drake.get("failed"))
+    out["drake_reason"] = drake.get("reason", "")
+    return out
+
+
+@dataclass(frozen=True)
+class VerificationSummary:
+    """The largest relative difference of verification.csv, where it is, and the tolerance."""
+
+    designs: int
+    largest: float
+    case_id: str
+    metric: str
+    tolerance: float
+
+    @property
+    def within(self) -> bool:
+        return self.largest <= self.tolerance
+
+    def line(self) -> str:
+        """One sentence for the summary and the report."""
+        if not self.designs:
+            return "verification on drake: no front design to verify (the front is empty)"
+        verdict = "within" if self.within else "EXCEEDS"
+        where = f" ({self.metric} of {self.case_id})" if self.case_id else ""
+        return (
+            f"verification on drake of {self.designs} front design"
+            f"{'s' if self.designs > 1 else ''}: largest relative "
+            f"difference {self.largest:.2g}{where}, {verdict} the tolerance {self.tolerance:g}"
+        )
+
+
+def read_verification(study: Study, out: Path) -> VerificationSummary | None:
+    """verification.csv's summary, or None when the folder holds none (or it is unreadable)."""
+    path = Path(out) / VERIFICATION_NAME
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            lines = list(csv.DictReader(fh))
+    except (OSError, UnicodeDecodeError, csv.Error):
+        return None
+    largest, case_id, metric = 0.0, "", ""
+    for line in lines:
+        for o in study.spec.objectives:
+            try:
+                value = float(line.get(f"{o.metric}_relative_difference") or "inf")
+            except ValueError:
+                value = math.inf
+            value = math.inf if math.isnan(value) else value
+            if value > largest or not case_id:
+                largest, case_id, metric = value, line.get("case_id", ""), o.metric
+    tolerance = study.spec.verification.tolerance
+    return VerificationSummary(len(lines), largest, case_id, metric, tolerance)
