@@ -222,6 +222,45 @@ def bench_search() -> list[dict]:
     return summary.hypervolume_history
 
 
+def bench_closed_loop_engines(batch_sizes=(1, 8, 32, 96)) -> dict:
+    """Closed loop at the default study's settings (trallfa, machining cell, payloads
+    0/5/10 kg, 500 Hz pd_gravity_table): designs per second on the Drake diagram and on the
+    batched engine at several batch sizes (designs per simulate_batch call), one process,
+    measured in the same run; and the ratio."""
+    from design.study import load_study
+    from models.batch.engine import Run, simulate_batch
+    from models.simulation import simulate
+    from models.trajectory import plan
+
+    study = load_study(ROOT / "studies/trallfa_counterweight.yaml")
+    ev = study.spec.evaluation
+    rng = np.random.default_rng(3)
+    designs = _designs(study.space.base, max(batch_sizes), rng)
+    plans = [plan(d, study.task, schedule=ev.schedule, profile=ev.profile) for d in designs]
+    t0 = time.perf_counter()
+    for payload in ev.payloads_kg:
+        simulate(
+            design=designs[0],
+            trajectory=plans[0],
+            controller=ev.controller,
+            payload_kg=payload,
+            controller_settings=ev.controller_settings,
+        )
+    drake = 1.0 / (time.perf_counter() - t0)
+    rates = {}
+    for n in batch_sizes:
+        runs = [Run(d, t, p) for d, t in zip(designs[:n], plans[:n]) for p in ev.payloads_kg]
+        t0 = time.perf_counter()
+        simulate_batch(runs, controller=ev.controller, controller_settings=ev.controller_settings)
+        rates[n] = n / (time.perf_counter() - t0)
+    print("\nclosed loop, default study settings (3 payloads, 10.8 s cycle, 500 Hz), one process:")
+    print("| engine | designs per call | designs/s | vs drake |\n|---|---|---|---|")
+    print(f"| drake | 1 | {drake:.2f} | 1.0 |")
+    for n, r in rates.items():
+        print(f"| batch | {n} | {r:.2f} | {r / drake:.1f} |")
+    return {"drake": drake, "batch": rates}
+
+
 def bench_cheap_search(grid: int = 15, population: int = 8, generations: int = 20) -> dict:
     """The smoke study's two variables and two objectives: a 15 x 15 grid against NSGA-II
     (population 8, 20 generations), as the share of the grid front's hypervolume that the
@@ -307,6 +346,7 @@ def main() -> None:
         f"(our overhead {1 - one['dynamics_s'] / one['wall_s']:.0%})"
     )
     bench_search()
+    bench_closed_loop_engines()
     bench_cheap_search()
     drake_id = calls[4][1]
     vec_id = calls[-1][1]
