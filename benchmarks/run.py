@@ -161,7 +161,8 @@ def bench_study(n_cases: int = 120) -> dict:
 
     from design.study import load_study
     from optimisation.results.recorder import CaseRecorder
-    from optimisation.search.cases import Executor, columns, sweep_cases
+    from optimisation.search.cases import columns, sweep_cases
+    from optimisation.search.executors import Executor
 
     study = load_study(ROOT / "studies/trallfa_counterweight.yaml")
     cases = sweep_cases(study)[:n_cases]
