@@ -123,3 +123,31 @@ def test_the_architecture_map_names_every_module():
             if not named:
                 missing.append(str(path.relative_to(ROOT)))
     assert not missing, missing
+
+
+@pytest.mark.parametrize("script", ["benchmarks/run.py", "scripts/build_findings.py"])
+def test_every_name_the_benchmarks_and_scripts_import_exists(script):
+    """`make bench` imports inside its functions, so a moved name would only fail there:
+    check every ``from armopt_module import name`` resolves, without running anything."""
+    import importlib
+
+    tree = ast.parse((ROOT / script).read_text(encoding="utf-8"))
+    missing = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and _level(node.module or ""):
+            module = importlib.import_module(node.module)
+            missing += [f"{node.module}.{a.name}" for a in node.names if not _has(module, a.name)]
+    assert not missing, missing
+
+
+def _has(module, name: str) -> bool:
+    """``from module import name`` works: an attribute, or a submodule."""
+    import importlib
+
+    if hasattr(module, name):
+        return True
+    try:
+        importlib.import_module(f"{module.__name__}.{name}")
+    except ImportError:
+        return False
+    return True
