@@ -147,20 +147,7 @@ class Case:
 
 def evaluate_case(study: Study, case: Case) -> dict:
     """One row of cases.csv for ``case`` (never raises)."""
-    from models import timing
-    from optimisation.evaluation import evaluate
-
-    t0 = time.perf_counter()
-    dyn0 = timing.seconds()
-    row = _row_start(study, case)
-    try:
-        design = _case_design(study, case, row)
-        _fill_row(study, row, evaluate(design, study.task, study.spec.evaluation))
-    except Exception as exc:  # a failed case is a row, never a crashed study
-        _fail_row(row, exc)
-    row["seconds"] = time.perf_counter() - t0
-    row["dynamics_seconds"] = timing.seconds() - dyn0
-    return row
+    return _evaluate_together(study, [case])[0]
 
 
 def on_engine(study: Study, engine: str | None) -> Study:
@@ -179,12 +166,18 @@ def evaluate_cases(study: Study, cases: list[Case], engine: str | None = None) -
     case whose design is invalid or whose task is unreachable is a failed row while the
     others go on.  Otherwise each case is ``evaluate_case``.  A batch's time is shared
     evenly among its rows' ``seconds`` and ``dynamics_seconds``."""
-    from models import timing
     from optimisation.evaluation import uses_batch_engine
 
     study = on_engine(study, engine)
     if not uses_batch_engine(study.spec.evaluation):
         return [evaluate_case(study, case) for case in cases]
+    return _evaluate_together(study, cases)
+
+
+def _evaluate_together(study: Study, cases: list[Case]) -> list[dict]:
+    """The rows of ``cases`` from one ``evaluate_designs`` call, their time shared evenly."""
+    from models import timing
+
     t0 = time.perf_counter()
     dyn0 = timing.seconds()
     rows = [_row_start(study, case) for case in cases]
@@ -192,7 +185,7 @@ def evaluate_cases(study: Study, cases: list[Case], engine: str | None = None) -
     for i, (case, row) in enumerate(zip(cases, rows)):
         try:
             designs[i] = _case_design(study, case, row)
-        except Exception as exc:
+        except Exception as exc:  # a failed case is a row, never a crashed study
             _fail_row(row, exc)
     for i, ev in zip(designs, _evaluations(study, list(designs.values()))):
         try:
@@ -216,7 +209,9 @@ def _evaluations(study: Study, designs: list) -> list:
     settings = study.spec.evaluation
     try:
         return evaluate_designs(designs, study.task, settings)
-    except Exception:
+    except Exception as exc:
+        if len(designs) == 1:  # nothing to separate: the error is the one design's
+            return [exc]
         out: list = []
         for design in designs:
             try:
