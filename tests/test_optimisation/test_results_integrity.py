@@ -356,6 +356,22 @@ def _children_once_running(proc: subprocess.Popen, cases: Path) -> list:
     return children
 
 
+def _interrupted(out: Path, tmp_path: Path, interrupt, **popen):
+    """Start the long run, ``interrupt(proc, children)`` once its workers are up, and wait
+    for it to end (killed if it does not): (process, its children, what it printed)."""
+    log_path = tmp_path / "log"
+    with open(log_path, "wb") as log:
+        proc = _start(out, log, **popen)
+        try:
+            children = _children_once_running(proc, out / "cases.csv")
+            interrupt(proc, children)
+            proc.wait(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    return proc, children, log_path.read_text()
+
+
 def _assert_all_gone(children: list) -> None:
     """Every child has ended (waiting generously for the last to notice); kill leftovers."""
     psutil = pytest.importorskip("psutil")
@@ -368,18 +384,10 @@ def _assert_all_gone(children: list) -> None:
 @pytest.mark.slow  # a two-worker run in a subprocess
 def test_sigterm_ends_the_workers_with_one_line(tmp_path):
     out = tmp_path / "out"
-    log_path = tmp_path / "log"
-    with open(log_path, "wb") as log:
-        proc = _start(out, log)
-        try:
-            children = _children_once_running(proc, out / "cases.csv")
-            proc.send_signal(signal.SIGTERM)
-            proc.wait(timeout=60)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
+    proc, children, err = _interrupted(
+        out, tmp_path, lambda proc, _: proc.send_signal(signal.SIGTERM)
+    )
     _assert_all_gone(children)
-    err = log_path.read_text()
     assert proc.returncode in (143, 1), (proc.returncode, err)
     assert "--resume" in _one_line(err)
 
@@ -389,18 +397,13 @@ def test_ctrl_c_says_how_to_resume_and_resume_completes(tmp_path):
     reference = tmp_path / "reference"
     assert _smoke(reference, "--workers", "2", *LONG_ARGS).code == 0
     out = tmp_path / "out"
-    log_path = tmp_path / "log"
-    with open(log_path, "wb") as log:
-        proc = _start(out, log, start_new_session=True)  # its own group, like a terminal's
-        try:
-            children = _children_once_running(proc, out / "cases.csv")
-            os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole group gets SIGINT
-            proc.wait(timeout=60)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
+    proc, children, err = _interrupted(
+        out,
+        tmp_path,
+        lambda proc, _: os.killpg(proc.pid, signal.SIGINT),  # Ctrl-C: the whole group gets it
+        start_new_session=True,  # its own group, like a terminal's
+    )
     _assert_all_gone(children)
-    err = log_path.read_text()
     assert proc.returncode not in (0, -signal.SIGINT), (proc.returncode, err)
     line = _one_line(err)
     kept = len(read_cases(out))
@@ -411,20 +414,12 @@ def test_ctrl_c_says_how_to_resume_and_resume_completes(tmp_path):
 
 @pytest.mark.slow  # a two-worker run in a subprocess
 def test_a_worker_killed_midway_ends_the_run_in_one_line(tmp_path):
+    def kill_a_worker(_, children):
+        next(p for p in children if "spawn_main" in " ".join(p.cmdline())).kill()
+
     out = tmp_path / "out"
-    log_path = tmp_path / "log"
-    with open(log_path, "wb") as log:
-        proc = _start(out, log)
-        try:
-            children = _children_once_running(proc, out / "cases.csv")
-            worker = next(p for p in children if "spawn_main" in " ".join(p.cmdline()))
-            worker.kill()
-            proc.wait(timeout=60)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
+    proc, children, err = _interrupted(out, tmp_path, kill_a_worker)
     _assert_all_gone(children)
-    err = log_path.read_text()
     assert proc.returncode == 1, (proc.returncode, err)
     assert "--resume" in _one_line(err)
     assert _data_lines(out / "cases.csv") == len(read_cases(out))  # whole rows only
