@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast study lint format bench clean
+.PHONY: venv test test-fast study lint format bench bench-memory clean
 
 venv: $(STAMP)
 
@@ -35,6 +35,10 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.run
+
+# Peak memory of a closed-loop sweep at 1,000 and 10,000 designs (several minutes).
+bench-memory: $(STAMP)
+	$(BIN)/python -m benchmarks.memory
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -99,7 +99,10 @@ def print_summary(summary) -> None:
         print(summary.verification.line())
     for line in summary.hypervolume_lines():
         print(line)
-    print(f"results in {summary.out_dir}/ (cases.csv, pareto.csv, report.html)")
+    written = [
+        n for n in ("cases.csv", "pareto.csv", "report.html") if (summary.out_dir / n).exists()
+    ]
+    print(f"results in {summary.out_dir}/ ({', '.join(written)})")
 
 
 def run_analysis_study(args: argparse.Namespace) -> int:
