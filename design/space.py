@@ -5,6 +5,12 @@ A variable names any numeric field of ``ArmDesign`` by its dotted path
 Setting a link's ``mass_kg`` follows the physical scaling rule of
 ``design.with_link_mass`` (uniform density change), so it works for tube links
 too and keeps every inertia valid.
+
+A level variable names an evaluation setting chosen by name (``evaluation.controller``,
+``evaluation.schedule``, ``evaluation.profile``) with its ``choices``.  In the case vector
+and in cases.csv it is the index of the choice (0, 1, ...), so samplers, the optimiser and
+the tables treat it as one more discrete variable; ``DesignSpace.settings`` turns it into
+the case's ``EvaluationSettings``.
 """
 
 from __future__ import annotations
@@ -20,6 +26,10 @@ import numpy as np
 from design.arm import ArmDesign
 from design.mass_properties import with_link_mass
 from design.schema import Problem
+from design.settings import EvaluationSettings
+
+#: Evaluation settings a level variable may choose (``evaluation.<name>``).
+LEVEL_SETTINGS = ("controller", "schedule", "profile")
 
 
 def _field_type(cls: Any, name: str) -> Any:
@@ -88,29 +98,59 @@ def set_field(design: ArmDesign, path: str, value: float) -> ArmDesign:
 
 @dataclass(frozen=True, kw_only=True)
 class Variable:
-    """One design variable: a dotted path, bounds, and optional discrete levels."""
+    """One study variable: a dotted design path with bounds and optional discrete levels,
+    or an evaluation setting (``evaluation.controller``) with its named ``choices``."""
 
     path: str
-    bounds: tuple[float, float]
+    bounds: tuple[float, float] | None = None  # required for a design field
     levels: tuple[float, ...] | None = None  # explicit values (grid sampler and discrete search)
     grid_points: int = 5  # levels of the full-factorial grid when ``levels`` is not given
+    choices: tuple[str, ...] | None = None  # a level variable's names, in index order
 
     @property
     def name(self) -> str:
-        """The CSV column name: the dotted path with dots as underscores (it ends in its unit)."""
+        """The CSV column name: the dotted path with dots as underscores (it ends in its unit;
+        a level variable's column holds the index of its choice)."""
         return self.path.replace(".", "_")
 
+    @property
+    def setting(self) -> str | None:
+        """The evaluation setting a level variable chooses (``controller``), else None."""
+        return self.path.removeprefix("evaluation.") if self.choices is not None else None
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """The range of the variable's vector entry: its bounds, or 0 to the last choice."""
+        if self.choices is not None:
+            return (0.0, float(len(self.choices) - 1))
+        assert self.bounds is not None  # check_variable refuses a design field without them
+        return self.bounds
+
     def grid(self) -> np.ndarray:
+        if self.choices is not None:
+            return np.arange(len(self.choices), dtype=float)
         if self.levels is not None:
             return np.array(self.levels, dtype=float)
-        return np.linspace(self.bounds[0], self.bounds[1], self.grid_points)
+        return np.linspace(*self.span, self.grid_points)
 
     def snap(self, x: float) -> float:
-        """The nearest allowed value: a level when levels are given, else x clipped."""
+        """The nearest allowed value: a choice's index, a level when levels are given, else x
+        clipped to the bounds."""
+        if self.choices is not None:
+            return float(np.clip(np.rint(x), *self.span))
         if self.levels is not None:
             levels = np.array(self.levels)
             return float(levels[np.argmin(np.abs(levels - x))])
-        return float(np.clip(x, *self.bounds))
+        return float(np.clip(x, *self.span))
+
+    def choice(self, x: float) -> str:
+        """A level variable's choice at vector entry ``x``."""
+        assert self.choices is not None
+        return self.choices[int(self.snap(x))]
+
+    def label(self, x: float) -> str:
+        """The value as people read it: the choice's name, or the number."""
+        return self.choice(x) if self.choices is not None else f"{x:g}"
 
 
 def check_variable(
@@ -119,10 +159,14 @@ def check_variable(
     """A variable's path names a numeric field of ``base``, its bounds are ordered, its levels
     (when given) are at least one and lie within them, and its grid has 2 to ``max_levels``
     points (a grid beyond that is a typo no run could finish)."""
+    if var.choices is not None or var.path.startswith("evaluation."):
+        return _check_level_variable(var, source=source, where=where)
     out: list[Problem] = []
     reason = resolve_path(base, var.path)
     if reason:
         out.append(Problem(source, f"{where}.path", reason))
+    if var.bounds is None:
+        return [*out, Problem(source, f"{where}.bounds", "a design variable needs [lower, upper]")]
     lo, hi = var.bounds
     if not lo < hi:
         out.append(Problem(source, f"{where}.bounds", f"lower bound {lo} must be below upper {hi}"))
@@ -140,6 +184,33 @@ def check_variable(
     return out
 
 
+def _check_level_variable(var: Variable, *, source: str, where: str) -> list[Problem]:
+    """A level variable names a choosable evaluation setting and at least one distinct
+    choice, and nothing a design field has (the choices' names are checked where they are
+    known: the controllers in optimisation/search/cases.py, the others here)."""
+    setting = var.path.removeprefix("evaluation.")
+    if setting not in LEVEL_SETTINGS:
+        known = ", ".join(f"evaluation.{n}" for n in LEVEL_SETTINGS)
+        return [Problem(source, f"{where}.path", f"a level variable is one of {known}")]
+    if var.choices is None:
+        return [Problem(source, f"{where}.choices", f"evaluation.{setting} needs its choices")]
+    out = []
+    for key, given in (("bounds", var.bounds), ("levels", var.levels)):
+        if given is not None:
+            out.append(Problem(source, f"{where}.{key}", "a level variable has choices instead"))
+    if not var.choices:
+        out.append(Problem(source, f"{where}.choices", "needs at least one choice"))
+    elif len(set(var.choices)) != len(var.choices):
+        out.append(Problem(source, f"{where}.choices", "lists a choice twice"))
+    hint = typing.get_type_hints(EvaluationSettings)[setting]
+    allowed = typing.get_args(hint)
+    for i, name in enumerate(var.choices):
+        if allowed and name not in allowed:
+            reason = f"unknown {setting} {name!r}; known: {', '.join(allowed)}"
+            out.append(Problem(source, f"{where}.choices[{i}]", reason))
+    return out
+
+
 @dataclass(frozen=True)
 class DesignSpace:
     """The variables of a study over a base design."""
@@ -149,19 +220,44 @@ class DesignSpace:
 
     @property
     def lower(self) -> np.ndarray:
-        return np.array([v.bounds[0] for v in self.variables])
+        return np.array([v.span[0] for v in self.variables])
 
     @property
     def upper(self) -> np.ndarray:
-        return np.array([v.bounds[1] for v in self.variables])
+        return np.array([v.span[1] for v in self.variables])
 
     def design(self, x) -> ArmDesign:
-        """The design at variable vector ``x`` (values snapped to levels / bounds)."""
+        """The design at variable vector ``x`` (values snapped to levels / bounds; level
+        variables choose settings, not design fields)."""
         design = self.base
         for var, value in zip(self.variables, x, strict=True):
-            design = set_field(design, var.path, var.snap(float(value)))
+            if var.choices is None:
+                design = set_field(design, var.path, var.snap(float(value)))
         return design
 
-    def vector(self, design: ArmDesign) -> np.ndarray:
-        """The variable vector of ``design``."""
-        return np.array([get_field(design, v.path) for v in self.variables])
+    def settings(self, x, base: EvaluationSettings) -> EvaluationSettings:
+        """``base`` with each level variable's choice at ``x`` (``base`` itself when none)."""
+        chosen = {
+            v.setting: v.choice(float(value))
+            for v, value in zip(self.variables, x, strict=True)
+            if v.choices is not None
+        }
+        return dataclasses.replace(base, **chosen) if chosen else base
+
+    def vector(self, design: ArmDesign, settings: EvaluationSettings | None = None) -> np.ndarray:
+        """The variable vector of ``design`` run with ``settings``: a level variable's entry
+        is the index of the setting's value among its choices (NaN without settings or when
+        the value is not a choice)."""
+        out = []
+        for v in self.variables:
+            if v.choices is None:
+                out.append(get_field(design, v.path))
+                continue
+            value = getattr(settings, v.setting) if settings is not None else None
+            out.append(float(v.choices.index(value)) if value in v.choices else np.nan)
+        return np.array(out)
+
+    @property
+    def has_levels(self) -> bool:
+        """Whether any variable chooses an evaluation setting."""
+        return any(v.choices is not None for v in self.variables)

@@ -26,6 +26,7 @@ from design.settings import (
     check_evaluation,
 )
 from design.space import (
+    LEVEL_SETTINGS,
     DesignSpace,
     Variable,
     check_variable,
@@ -329,6 +330,14 @@ def _check_variables(spec: StudyFile, base: ArmDesign, source: str) -> list[Prob
         if var.path in seen:
             problems.append(Problem(source, f"{where}.path", f"{var.path} is listed twice"))
         seen.add(var.path)
+        chosen = getattr(spec.evaluation, var.setting or "", None)
+        if var.choices and var.setting in LEVEL_SETTINGS and chosen not in var.choices:
+            # The baseline case runs the study's own setting: it must be one of the levels.
+            reason = (
+                f"{chosen!r} must be one of {where}.choices (the baseline case runs it): "
+                f"{', '.join(var.choices)}"
+            )
+            problems.append(Problem(source, f"evaluation.{var.setting}", reason))
     if not spec.variables:
         problems.append(Problem(source, "variables", "needs at least one design variable"))
     return problems
@@ -387,7 +396,14 @@ def _check_sampler(spec: StudyFile, source: str) -> list[Problem]:
         if sampler.samples > MAX_CASES:
             problems.append(Problem(source, "sampler.samples", _at_most(sampler.samples)))
         return problems
-    counts = [len(v.levels) if v.levels is not None else v.grid_points for v in spec.variables]
+    counts = [
+        len(v.choices)
+        if v.choices is not None
+        else len(v.levels)
+        if v.levels is not None
+        else v.grid_points
+        for v in spec.variables
+    ]
     cases = math.prod(counts)
     # A single variable's grid_points past the limit is reported at that variable.
     if cases > MAX_CASES and max(counts, default=0) <= MAX_CASES:

@@ -125,7 +125,9 @@ def test_the_architecture_map_names_every_module():
     assert not missing, missing
 
 
-@pytest.mark.parametrize("script", ["benchmarks/run.py", "benchmarks/memory.py", "scripts/build_findings.py"])
+@pytest.mark.parametrize(
+    "script", ["benchmarks/run.py", "benchmarks/memory.py", "scripts/build_findings.py"]
+)
 def test_every_name_the_benchmarks_and_scripts_import_exists(script):
     """`make bench` imports inside its functions, so a moved name would only fail there:
     check every ``from armopt_module import name`` resolves, without running anything."""

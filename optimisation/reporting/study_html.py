@@ -30,7 +30,7 @@ def knee_animation(study, knee: CaseRow) -> str:
 
     x = [knee.number(v.name) for v in study.space.variables]
     design = study.space.design(x)
-    settings = study.spec.evaluation
+    settings = study.space.settings(x, study.spec.evaluation)
     trajectory = plan(design, study.task, schedule=settings.schedule, profile=settings.profile)
     t = np.linspace(0.0, trajectory.duration_s, max(2, int(trajectory.duration_s * 60) + 1))
     q, _, _ = trajectory.sample(t)
@@ -200,6 +200,8 @@ def _problem_text(study) -> str:
         parts.append(f"<li>Constraints: {'; '.join(cons)}.</li>")
     variables = ", ".join(
         f"<code>{_e(v.path)}</code> in [{fmt(v.bounds[0], 4)}, {fmt(v.bounds[1], 4)}]"
+        if v.choices is None
+        else f"<code>{_e(v.path)}</code> one of {_e(', '.join(v.choices))} (by index)"
         for v in study.space.variables
     )
     parts.append(f"<li>Variables: {variables}.</li>")
@@ -270,6 +272,30 @@ def _findings_section(res: StudyResults) -> list[str]:
     for metric, sentence in findings(res):
         s.append(f'<li class="finding" data-objective="{_e(metric)}">{_e(sentence)}</li>')
     s.append("</ul>")
+    return s
+
+
+def _levels_section(study, res: StudyResults) -> list[str]:
+    """Per level variable (a controller chosen by the study): the best design under each
+    choice and whether the best choice changes with the design."""
+    from optimisation.reporting.study_levels import level_sentences, level_summaries
+
+    s = []
+    for summary in level_summaries(study, [*res.cases]):
+        s.append(f"<h2>Per choice of <code>{_e(summary.path)}</code></h2>")
+        metrics = [m for m, _ in res.objectives]
+        header = ["<choice", "cases", "feasible", "own front", *[f"best {m}" for m in metrics]]
+        rows = []
+        for c in summary.choices:
+            cells = [_e(c.choice), str(c.cases), str(c.feasible), str(c.front)]
+            for m in metrics:
+                best = c.best[m]
+                cells.append("—" if best is None else f"{fmt(best[0])} ({_e(best[1])})")
+            rows.append(cells)
+        s.append(_table(header, rows, id_=f"levels-{summary.path.replace('.', '-')}"))
+        s.append('<ul class="findings">')
+        s += [f'<li class="level-finding">{_e(t)}</li>' for t in level_sentences(summary)]
+        s.append("</ul>")
     return s
 
 
@@ -348,6 +374,7 @@ def render_html(study, out: Path, res: StudyResults, history: list[dict], plots,
     s = [*_head(study), *_verification_note(study, out), "<h2>Summary</h2>"]
     s.append(_summary(res, history))
     s += _findings_section(res)
+    s += _levels_section(study, res)
     s += _front_section(res)
     s += _plots_section(res, plots)
     s += _animation_section(study, res, animation)

@@ -71,10 +71,23 @@ def undefined_metrics(settings: EvaluationSettings) -> dict[str, str]:
     return out
 
 
+def case_settings(study: Study) -> list[EvaluationSettings]:
+    """Every evaluation the study's cases run: its own, and one per choice of each level
+    variable (``evaluation.controller: [...]``)."""
+    out = [study.spec.evaluation]
+    for var in study.space.variables:
+        if var.choices is not None:
+            out += [replace(s, **{var.setting: c}) for s in list(out) for c in var.choices]
+    return list(dict.fromkeys(out))
+
+
 def _metric_problems(study: Study) -> list[Problem]:
-    """Each objective's and constraint's metric exists and is defined for this evaluation."""
+    """Each objective's and constraint's metric exists and is defined for every evaluation
+    the study runs (each choice of a level variable too)."""
     src, spec = study.source, study.spec
-    undefined = undefined_metrics(spec.evaluation)
+    undefined: dict[str, str] = {}
+    for settings in reversed(case_settings(study)):
+        undefined.update(undefined_metrics(settings))
     problems = []
     for kind, items in (("objectives", spec.objectives), ("constraints", spec.constraints)):
         for i, item in enumerate(items):
@@ -94,14 +107,15 @@ def check_study(study: Study) -> None:
 
     problems = _metric_problems(study)
     controller = study.spec.evaluation.controller
+    known = ", ".join(CONTROLLERS)
     if controller not in CONTROLLERS:
-        problems.append(
-            Problem(
-                study.source,
-                "evaluation.controller",
-                f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}",
-            )
-        )
+        reason = f"unknown controller {controller!r}; known: {known}"
+        problems.append(Problem(study.source, "evaluation.controller", reason))
+    for i, var in enumerate(study.space.variables):
+        for j, name in enumerate(var.choices or () if var.setting == "controller" else ()):
+            if name not in CONTROLLERS:
+                reason = f"unknown controller {name!r}; known: {known}"
+                problems.append(Problem(study.source, f"variables[{i}].choices[{j}]", reason))
     if problems:
         raise ConfigError(problems)
 
@@ -143,6 +157,10 @@ class Case:
     generation: int | None  # the optimiser's generation; None for sweep and baseline cases
     x: tuple[float, ...]
     design: object | None = None
+
+    def settings(self, study: Study) -> EvaluationSettings:
+        """What this case runs: the study's evaluation with its level variables' choices."""
+        return study.space.settings(self.x, study.spec.evaluation)
 
 
 def evaluate_case(study: Study, case: Case) -> dict:
@@ -187,13 +205,20 @@ def _evaluate_together(study: Study, cases: list[Case]) -> list[dict]:
             designs[i] = _case_design(study, case, row)
         except Exception as exc:  # a failed case is a row, never a crashed study
             _fail_row(row, exc)
-    for i, ev in zip(designs, _evaluations(study, list(designs.values()))):
-        try:
-            if isinstance(ev, Exception):
-                raise ev
-            _fill_row(study, rows[i], ev)
-        except Exception as exc:
-            _fail_row(rows[i], exc)
+    # One batch per evaluation setting (a level variable's choice: the batch engine runs
+    # one controller per simulate_batch call).
+    groups: dict[EvaluationSettings, list[int]] = {}
+    for i in designs:
+        groups.setdefault(cases[i].settings(study), []).append(i)
+    for settings, members in groups.items():
+        evaluations = _evaluations(study, [designs[i] for i in members], settings)
+        for i, ev in zip(members, evaluations):
+            try:
+                if isinstance(ev, Exception):
+                    raise ev
+                _fill_row(study, rows[i], ev)
+            except Exception as exc:
+                _fail_row(rows[i], exc)
     seconds = (time.perf_counter() - t0) / max(len(rows), 1)
     dynamics = (timing.seconds() - dyn0) / max(len(rows), 1)
     for row in rows:
@@ -201,12 +226,11 @@ def _evaluate_together(study: Study, cases: list[Case]) -> list[dict]:
     return rows
 
 
-def _evaluations(study: Study, designs: list) -> list:
+def _evaluations(study: Study, designs: list, settings: EvaluationSettings) -> list:
     """Every design's evaluation from one batch; should the batch raise, each design alone,
     so that an error fails only the case that raises it (the error in its place)."""
     from optimisation.evaluation import evaluate_designs
 
-    settings = study.spec.evaluation
     try:
         return evaluate_designs(designs, study.task, settings)
     except Exception as exc:
@@ -233,7 +257,8 @@ def _case_design(study: Study, case: Case, row: dict):
     """The case's design, its variables written into ``row``; ValueError if it is invalid."""
     design = case.design if case.design is not None else study.space.design(case.x)
     for var, value in zip(study.space.variables, study.space.vector(design)):
-        row[var.name] = float(value)
+        if var.choices is None:  # a level variable's index stays as _row_start wrote it
+            row[var.name] = float(value)
     problems = check_design(design, source=case.case_id)
     if problems:
         raise ValueError("; ".join(f"{p.path}: {p.reason}" for p in problems))
@@ -287,6 +312,9 @@ def sweep_cases(study: Study) -> list[Case]:
         )
         unit = engine.random(sampler.samples)
         points = qmc.scale(unit, study.space.lower, study.space.upper)
+        for i, var in enumerate(variables):
+            if var.choices is not None:  # equal shares of [0, 1) for each choice
+                points[:, i] = np.minimum(np.floor(unit[:, i] * len(var.choices)), var.span[1])
     width = max(4, len(str(len(points))))
     return [
         Case(f"s{i:0{width}d}", "sweep", None, tuple(float(v) for v in p))

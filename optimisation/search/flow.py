@@ -53,7 +53,8 @@ def baseline_case(study: Study) -> Case:
     """The study's baseline design (``baseline``: the base design unless it says otherwise),
     marked on every plot."""
     design = study.baseline
-    return Case("baseline", "baseline", None, tuple(study.space.vector(design)), design=design)
+    x = tuple(study.space.vector(design, study.spec.evaluation))
+    return Case("baseline", "baseline", None, x, design=design)
 
 
 def searched(rows: list[CaseRow]) -> list[CaseRow]:
