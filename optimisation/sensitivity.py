@@ -1,0 +1,367 @@
+"""Exact design sensitivities: d objective / d study variable for one case, in their units.
+
+Every derivative is automatic differentiation (models/sensitivity.py), never a finite
+difference: the case's design is rebuilt with its study variables as AutoDiffXd scalars
+seeded with unit derivatives, which design/mass_properties.py (pure arithmetic) carries into
+the bodies' mass properties and the closed form.  The metrics, keyed by name in
+``SENSITIVITIES``:
+
+* ``settled_error_static_mm``: the servo's rest pose by the implicit function theorem
+  (``models.sensitivity.settled_pose_derivative``), chained through the tool position;
+* peaks (``reference_peak_total_power_W``, ``peak_*`` ...): the envelope theorem,
+  d max_k f_k / dx = df_k*/dx at the sample k* where the peak occurs;
+* ``coupling_index_max``: likewise at the workspace pose (and joint pair) where it peaks.
+
+Each design metric is the worst over the payload cases, so the envelope runs over payloads
+too.  A metric at a point where it is not differentiable says so instead of a number: the
+arg max would switch to a sample with a different derivative within the step
+``STEP * scale`` of a variable (the step a central difference would take), a drive's power
+or a joint's torque is zero at the peak, or the rest pose sits on a grid line of the
+gravity table (whose bilinear interpolation has a kink there).  A metric with no exact
+derivative here (closed-loop simulation metrics...) is "not supported", and so is a
+variable that moves the planned trajectory (link lengths, drives).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from design.arm import JOINT_NAMES, ArmDesign
+from design.mass_properties import with_link_mass
+from design.space import Variable, get_field
+from models import sensitivity as sens
+from models.kinematics import tool_position
+from models.perfect_tracking import static_settled_pose
+from models.plant import actuation_matrix
+from optimisation.evaluation import Evaluation
+from optimisation.metrics.actuator import reference_motor_torques
+from optimisation.metrics.coupling import actuated_inertias, coupling_indices, workspace_poses
+
+#: The relative step (of a variable's scale) at which smoothness is judged: a metric whose
+#: arg max switches within it is "not differentiable".
+STEP = 1e-6
+#: Margin on the switching test (a switch within SAFETY steps counts).
+SAFETY = 10.0
+#: Candidates for the arg max: samples within this fraction of the peak, at most MAX_CANDIDATES.
+WINDOW = 1e-3
+MAX_CANDIDATES = 64
+
+#: Variables that move the set-points' joint angles or the planned profiles: the planned
+#: trajectory then depends on the design, which these derivatives do not follow.
+KINEMATIC_PATHS = (
+    "link2.length_m",
+    "gripper.tool_distance_m",
+    "waist.shoulder_offset_m",
+    "waist.shoulder_height_m",
+)
+
+
+def unsupported_variable(path: str) -> str | None:
+    """Why the derivative with respect to ``path`` is not computed, or None."""
+    if path in KINEMATIC_PATHS:
+        return "not supported: it moves the set-points' joint angles and the planned trajectory"
+    if path.startswith("drives."):
+        return "not supported: a drive setting changes the planned profiles, limits and gains"
+    if path == "gravity_m_per_s2":
+        return "not supported: gravity is a plant constant (a rebuild, not a Context update)"
+    return None
+
+
+@dataclass(frozen=True)
+class Derivative:
+    """A metric's value and its gradient (one entry per variable, in metric units per
+    variable unit), or the reason there is none (``status``)."""
+
+    value: float | None
+    gradient: np.ndarray | None = None
+    status: str = ""
+
+
+@dataclass
+class Setting:
+    """What a metric's sensitivity needs: the case's evaluation, its design with the study
+    variables seeded (``design_ad``), their number and their judging steps."""
+
+    ev: Evaluation
+    design_ad: ArmDesign
+    steps: np.ndarray  # STEP * scale per variable, in its unit
+    cache: dict[Any, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.steps)
+
+    def dynamics(self, payload_kg: float):
+        """The seeded closed form carrying ``payload_kg`` (cached)."""
+        key = ("dynamics", float(payload_kg))
+        if key not in self.cache:
+            self.cache[key] = sens.dynamics(self.design_ad, payload_kg=payload_kg)
+        return self.cache[key]
+
+
+def _set(node: Any, parts: list[str], value) -> Any:
+    """``node`` with the field at ``parts`` set to ``value`` (no float(): keeps AutoDiffXd)."""
+    if len(parts) == 1:
+        if parts[0] == "mass_kg" and hasattr(node, "inertia_model"):
+            return with_link_mass(node, value)  # the study's scaling rule (design/space.py)
+        return dataclasses.replace(node, **{parts[0]: value})
+    return dataclasses.replace(node, **{parts[0]: _set(getattr(node, parts[0]), parts[1:], value)})
+
+
+def seeded_design(design: ArmDesign, variables: tuple[Variable, ...]) -> ArmDesign:
+    """``design`` with each supported variable's field an AutoDiffXd of the same value whose
+    derivative is its unit vector (unsupported ones stay floats: zero derivative)."""
+    values = [get_field(design, v.path) for v in variables]
+    seeds = sens.seeded(values)
+    for var, seed in zip(variables, seeds, strict=True):
+        if unsupported_variable(var.path) is None:
+            design = _set(design, var.path.split("."), seed)
+    return design
+
+
+def variable_steps(design: ArmDesign, variables: tuple[Variable, ...]) -> np.ndarray:
+    """STEP times each variable's scale, max(|value|, width of its bounds)."""
+    return np.array(
+        [STEP * max(abs(get_field(design, v.path)), v.bounds[1] - v.bounds[0]) for v in variables]
+    )
+
+
+# --- the envelope theorem -------------------------------------------------------------------
+
+
+def _same(a: np.ndarray, b: np.ndarray, steps: np.ndarray) -> bool:
+    """Whether two gradients agree to 1e-6 of their size (each scaled by its step)."""
+    sa, sb = a * steps, b * steps
+    return bool(
+        np.max(np.abs(sa - sb)) <= 1e-6 * max(np.max(np.abs(sa)), np.max(np.abs(sb)), 1e-300)
+    )
+
+
+def envelope(
+    values: np.ndarray, grad: Callable[[int], np.ndarray | str], steps: np.ndarray, what: str
+) -> Derivative:
+    """d max_k values_k / dx: ``grad(k)`` at the arg max, unless another candidate with a
+    different gradient would take over within SAFETY judging steps ("not differentiable").
+    ``grad`` may return a reason string for a sample where the metric has a kink."""
+    values = np.asarray(values, float)
+    best = int(np.argmax(values))
+    top = values[best]
+    g_best = grad(best)
+    if isinstance(g_best, str):
+        return Derivative(float(top), None, f"not differentiable: {g_best} at the {what}")
+    gap = top - values
+    near = np.flatnonzero(gap <= WINDOW * abs(top) + 1e-300)
+    near = near[np.argsort(gap[near])][:MAX_CANDIDATES]
+    for k in near:
+        if k == best:
+            continue
+        g_k = grad(int(k))
+        if isinstance(g_k, str):
+            if gap[k] <= SAFETY * np.max(np.abs(g_best) * steps):
+                return Derivative(float(top), None, f"not differentiable: {g_k} near the {what}")
+            continue
+        if not _same(g_best, g_k, steps) and gap[k] <= SAFETY * np.abs(g_best - g_k) @ steps:
+            reason = f"the {what} switches between two samples within the step"
+            return Derivative(float(top), None, f"not differentiable: {reason}")
+    return Derivative(float(top), g_best)
+
+
+# --- the metrics ------------------------------------------------------------------------------
+
+SENSITIVITIES: dict[str, Callable[[Setting], Derivative]] = {}
+
+
+def sensitivity(name: str):
+    """Register ``fn(setting) -> Derivative`` as the sensitivity of metric ``name``."""
+
+    def wrap(fn):
+        SENSITIVITIES[name] = fn
+        return fn
+
+    return wrap
+
+
+def _runs(s: Setting):
+    return s.ev.finished_runs
+
+
+def _motor_torque_gradient(s: Setting, run, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Motor torques u (3,) of inverse dynamics along the reference at sample k and du/dx
+    (3, n); N m per variable unit."""
+    tau = sens.inverse_dynamics(
+        s.dynamics(run.payload_kg),
+        run.q_ref_rad[k],
+        run.v_ref_rad_per_s[k],
+        run.a_ref_rad_per_s2[k],
+    )
+    b_inv = np.linalg.inv(actuation_matrix(s.ev.design.elbow_actuation))
+    u = b_inv @ tau
+    return np.array([sens.value_of(x) for x in u]), sens.gradients(u, s.n)
+
+
+def _samples(s: Setting, per_run: Callable) -> tuple[np.ndarray, list[tuple[Any, int]]]:
+    """Values of every sample of every finished run, and (run, sample) for each."""
+    values, where = [], []
+    for run in _runs(s):
+        v = per_run(run)
+        values.append(v)
+        where += [(run, k) for k in range(len(v))]
+    return np.concatenate(values), where
+
+
+def _actuated_speeds(s: Setting, run) -> np.ndarray:
+    return run.v_ref_rad_per_s @ actuation_matrix(s.ev.design.elbow_actuation)
+
+
+def _total_power(s: Setting) -> Derivative:
+    """max over the payloads and samples of sum_i max(u_i y_i', 0), inverse dynamics along
+    the reference."""
+
+    def per_run(run):
+        p = reference_motor_torques(s.ev, run) * _actuated_speeds(s, run)
+        return np.maximum(p, 0.0).sum(1)
+
+    values, where = _samples(s, per_run)
+
+    def grad(k):
+        run, i = where[k]
+        y = _actuated_speeds(s, run)[i]
+        u, du = _motor_torque_gradient(s, run, i)
+        p, dp = u * y, du * y[:, None]
+        kink = (np.abs(p) <= SAFETY * np.abs(dp) @ s.steps) & (y != 0.0)
+        if kink.any():
+            return "a drive's power crosses zero"
+        return dp[p > 0.0].sum(0)
+
+    return envelope(values, grad, s.steps, "peak power")
+
+
+def _peak_joint(s: Setting, j: int, *, power: bool) -> Derivative:
+    """max over the payloads and samples of |u_j| (or |u_j y_j'|), inverse dynamics along
+    the reference."""
+
+    def per_run(run):
+        u = reference_motor_torques(s.ev, run)[:, j]
+        return np.abs(u * _actuated_speeds(s, run)[:, j] if power else u)
+
+    values, where = _samples(s, per_run)
+
+    def grad(k):
+        run, i = where[k]
+        u, du = _motor_torque_gradient(s, run, i)
+        y = _actuated_speeds(s, run)[i, j] if power else 1.0
+        f, df = u[j] * y, du[j] * y
+        if abs(f) <= SAFETY * np.abs(df) @ s.steps:
+            return "the value crosses zero"
+        return np.sign(f) * df
+
+    return envelope(values, grad, s.steps, "peak")
+
+
+sensitivity("reference_peak_total_power_W")(_total_power)
+
+
+@sensitivity("peak_total_power_W")
+def _peak_total_power(s: Setting) -> Derivative:
+    if s.ev.settings.fidelity != "perfect_tracking":
+        return Derivative(None, None, "not supported: a closed-loop simulation metric")
+    return _total_power(s)
+
+
+def _register_joint_peaks() -> None:
+    for j, joint in enumerate(JOINT_NAMES):
+        for name, power in ((f"torque_{joint}_N_m", False), (f"power_{joint}_W", True)):
+
+            def ref(s, j=j, power=power):
+                return _peak_joint(s, j, power=power)
+
+            def run(s, j=j, power=power):
+                if s.ev.settings.fidelity != "perfect_tracking":
+                    return Derivative(None, None, "not supported: a closed-loop simulation metric")
+                return _peak_joint(s, j, power=power)
+
+            if not power:
+                SENSITIVITIES[f"reference_peak_{name}"] = ref
+            SENSITIVITIES[f"peak_{name}"] = run
+
+
+_register_joint_peaks()
+
+
+@sensitivity("coupling_index_max")
+def _coupling_index_max(s: Setting) -> Derivative:
+    """max over the payloads, workspace poses and joint pairs of |M_y,ij| / sqrt(M_y,ii
+    M_y,jj) (dimensionless per variable unit)."""
+    poses = workspace_poses(s.ev)
+    pairs = ((0, 1), (0, 2), (1, 2))
+    values, where = _samples(
+        s, lambda run: coupling_indices(actuated_inertias(s.ev, run.payload_kg)).ravel()
+    )
+    b_inv = np.linalg.inv(actuation_matrix(s.ev.design.elbow_actuation))
+
+    def grad(k):
+        run, i = where[k]
+        pose, (a, b) = poses[i // 3], pairs[i % 3]
+        m = b_inv @ sens.mass_matrix(s.dynamics(run.payload_kg), pose) @ b_inv.T
+        c = m[a, b] / np.sqrt(m[a, a] * m[b, b])
+        value, dc = sens.value_of(c), sens.gradient_of(c, s.n)
+        if abs(value) <= SAFETY * np.abs(dc) @ s.steps:
+            return "the coupling crosses zero"
+        return np.sign(value) * dc
+
+    return envelope(values, grad, s.steps, "peak coupling")
+
+
+@sensitivity("settled_error_static_mm")
+def _settled_error(s: Setting) -> Derivative:
+    """max over the payloads and set-points of |p_tool(q*) - p_tool(q_ref)| at the rest pose
+    q* (mm per variable unit), by the implicit function theorem."""
+    ev = s.ev
+    controller, cs = ev.settings.controller, ev.settings.controller_settings
+    if ev.trajectory is None or controller not in ("pd_gravity_table", "computed_torque"):
+        return Derivative(None, None, "not supported: defined for PD-type servos only")
+    model, stops = ev.controller_model, ev.trajectory.stops
+    values, where = [], []
+    for run in _runs(s):
+        for stop in stops:
+            q = static_settled_pose(model, cs, controller, q_ref=stop.q, payload_kg=run.payload_kg)
+            p, p_ref = tool_position(ev.design, q), tool_position(ev.design, stop.q)
+            values.append(1e3 * np.linalg.norm(p - p_ref))
+            where.append((run, stop, q))
+
+    def grad(k):
+        run, stop, q = where[k]
+        d = sens.settled_pose_derivative(
+            s.design_ad,
+            model,
+            cs,
+            controller,
+            q=q,
+            q_ref=stop.q,
+            q_nominal=ev.trajectory.q_start,
+            payload_kg=run.payload_kg,
+            n=s.n,
+        )
+        if d.table_margin_rad <= SAFETY * np.abs(d.dq_dx).max(0) @ s.steps:
+            return "the rest pose is on a grid line of the gravity table"
+        arm = sens.float_plant(ev.design, payload_kg=run.payload_kg)
+        p, jac = sens.tool_position_jacobian(*arm, d.q)
+        e = p - tool_position(ev.design, stop.q)
+        if np.linalg.norm(e) == 0.0:
+            return "the error is zero"
+        return 1e3 * (e / np.linalg.norm(e)) @ jac @ d.dq_dx
+
+    return envelope(np.array(values), grad, s.steps, "largest settled error")
+
+
+def metric_sensitivity(s: Setting, metric: str) -> Derivative:
+    """The sensitivity of ``metric`` for the case, or "not supported"."""
+    fn = SENSITIVITIES.get(metric)
+    if fn is None:
+        return Derivative(None, None, "not supported: no exact derivative for this metric")
+    return fn(s)
