@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,13 +35,21 @@ import numpy as np
 from design.arm import JOINT_NAMES, ArmDesign
 from design.mass_properties import with_link_mass
 from design.space import Variable, get_field
+from design.study import Study
+from design.validation import check_design
 from models import sensitivity as sens
 from models.kinematics import tool_position
 from models.perfect_tracking import static_settled_pose
 from models.plant import actuation_matrix
-from optimisation.evaluation import Evaluation
+from optimisation.evaluation import Evaluation, evaluate
+from optimisation.metrics import METRICS
 from optimisation.metrics.actuator import reference_motor_torques
 from optimisation.metrics.coupling import actuated_inertias, coupling_indices, workspace_poses
+from optimisation.reporting.units import unit_of
+from optimisation.results.files import write_csv
+from optimisation.results.rows import CaseRow
+from optimisation.search.cases import objective_matrix
+from optimisation.search.pareto import knee_index
 
 #: The relative step (of a variable's scale) at which smoothness is judged: a metric whose
 #: arg max switches within it is "not differentiable".
@@ -85,11 +94,14 @@ class Derivative:
 @dataclass
 class Setting:
     """What a metric's sensitivity needs: the case's evaluation, its design with the study
-    variables seeded (``design_ad``), their number and their judging steps."""
+    variables seeded (``design_ad``), their number and their judging steps, and the study's
+    fidelity (the evaluation itself is perfect tracking: the reference is what the supported
+    metrics need)."""
 
     ev: Evaluation
     design_ad: ArmDesign
     steps: np.ndarray  # STEP * scale per variable, in its unit
+    fidelity: str = "perfect_tracking"
     cache: dict[Any, Any] = field(default_factory=dict)
 
     @property
@@ -268,7 +280,7 @@ sensitivity("reference_peak_total_power_W")(_total_power)
 
 @sensitivity("peak_total_power_W")
 def _peak_total_power(s: Setting) -> Derivative:
-    if s.ev.settings.fidelity != "perfect_tracking":
+    if s.fidelity != "perfect_tracking":
         return Derivative(None, None, "not supported: a closed-loop simulation metric")
     return _total_power(s)
 
@@ -281,7 +293,7 @@ def _register_joint_peaks() -> None:
                 return _peak_joint(s, j, power=power)
 
             def run(s, j=j, power=power):
-                if s.ev.settings.fidelity != "perfect_tracking":
+                if s.fidelity != "perfect_tracking":
                     return Derivative(None, None, "not supported: a closed-loop simulation metric")
                 return _peak_joint(s, j, power=power)
 
@@ -365,3 +377,107 @@ def metric_sensitivity(s: Setting, metric: str) -> Derivative:
     if fn is None:
         return Derivative(None, None, "not supported: no exact derivative for this metric")
     return fn(s)
+
+
+# --- a study's cases ------------------------------------------------------------------------
+
+#: The columns of sensitivity.csv: one row per case, objective and variable.
+COLUMNS = [
+    "case_id",
+    "role",
+    "metric",
+    "metric_unit",
+    "value",
+    "variable",
+    "variable_unit",
+    "derivative",
+    "derivative_unit",
+    "status",
+]
+FILE_NAME = "sensitivity.csv"
+
+
+class SensitivityError(ValueError):
+    """A case whose sensitivities cannot be computed (it failed, or its design is invalid)."""
+
+
+def case_design(study: Study, row: CaseRow) -> ArmDesign:
+    """The design a recorded row stands for (the baseline's, or the space's at its x)."""
+    if row.stage == "baseline":
+        return study.baseline
+    missing = [v.name for v in study.space.variables if v.name not in row.values]
+    if missing:
+        raise SensitivityError(f"case {row.case_id} has no value for {', '.join(missing)}")
+    return study.space.design([row.values[v.name] for v in study.space.variables])
+
+
+def default_cases(study: Study, front: list[CaseRow]) -> list[tuple[CaseRow, str]]:
+    """The front's knee and the best case of each objective, each once with its roles."""
+    if not front:
+        return []
+    f, _ = objective_matrix(study, front)
+    roles: dict[int, list[str]] = {knee_index(f): ["knee"]}
+    for j, o in enumerate(study.spec.objectives):
+        roles.setdefault(int(np.argmin(f[:, j])), []).append(f"best {o.metric}")
+    return [(front[i], "; ".join(r)) for i, r in roles.items()]
+
+
+def evaluate_sensitivities(study: Study, design: ArmDesign) -> dict[str, Derivative]:
+    """Each objective's sensitivity for ``design`` (SensitivityError if its evaluation
+    fails).  The evaluation is perfect tracking whatever the study's fidelity."""
+    problems = check_design(design, source="case")
+    if problems:
+        raise SensitivityError("; ".join(f"{p.path}: {p.reason}" for p in problems))
+    settings = dataclasses.replace(study.spec.evaluation, fidelity="perfect_tracking")
+    ev = evaluate(design, study.task, settings)
+    if ev.failed:
+        raise SensitivityError(f"the case failed: {ev.reason}")
+    variables = study.space.variables
+    setting = Setting(
+        ev,
+        seeded_design(design, variables),
+        variable_steps(design, variables),
+        fidelity=study.spec.evaluation.fidelity,
+    )
+    return {o.metric: metric_sensitivity(setting, o.metric) for o in study.spec.objectives}
+
+
+def sensitivity_rows(study: Study, row: CaseRow, role: str) -> list[dict]:
+    """The sensitivity.csv rows of one case: objective x variable."""
+    if row.failed:
+        raise SensitivityError(f"case {row.case_id} failed: {row.reason or 'no reason recorded'}")
+    result = evaluate_sensitivities(study, case_design(study, row))
+    out = []
+    for metric, d in result.items():
+        m_unit = METRICS[metric].unit if metric in METRICS else ""
+        for j, var in enumerate(study.space.variables):
+            v_unit = unit_of(var.name)
+            status = unsupported_variable(var.path) or d.status
+            number = None if status or d.gradient is None else float(d.gradient[j])
+            out.append(
+                {
+                    "case_id": row.case_id,
+                    "role": role,
+                    "metric": metric,
+                    "metric_unit": m_unit,
+                    "value": d.value,
+                    "variable": var.path,
+                    "variable_unit": v_unit,
+                    "derivative": number,
+                    "derivative_unit": f"{m_unit or '1'}/{v_unit or '1'}",
+                    "status": status or "exact",
+                }
+            )
+    return out
+
+
+def write_sensitivities(study: Study, out: Path, cases: list[tuple[CaseRow, str]]) -> Path:
+    """sensitivity.csv in ``out`` for ``cases`` (atomically); a case whose evaluation fails
+    here gives rows that say why."""
+    rows: list[dict] = []
+    for row, role in cases:
+        try:
+            rows += sensitivity_rows(study, row, role)
+        except SensitivityError as exc:
+            rows.append({"case_id": row.case_id, "role": role, "status": f"failed: {exc}"})
+    return write_csv(Path(out) / FILE_NAME, rows, COLUMNS)

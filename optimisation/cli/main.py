@@ -14,7 +14,16 @@ import sys
 from collections.abc import Sequence
 
 from design import ConfigError
-from optimisation.cli import dynamics, evaluate, export, metrics, report, study, validate
+from optimisation.cli import (
+    dynamics,
+    evaluate,
+    export,
+    metrics,
+    report,
+    sensitivity,
+    study,
+    validate,
+)
 from optimisation.cli.common import EXIT_BAD_INPUT, Parser, join_negative_vectors
 
 DESCRIPTION = """\
@@ -28,7 +37,7 @@ theta2 elevation of link 2 above the horizontal, theta3 elbow relative to link 2
 EXIT_BROKEN_PIPE = 141
 
 #: The commands in the order `armopt --help` lists them.
-COMMANDS = (dynamics, export, evaluate, study, report, metrics, validate)
+COMMANDS = (dynamics, export, evaluate, study, report, sensitivity, metrics, validate)
 
 
 def build_parser() -> argparse.ArgumentParser:
