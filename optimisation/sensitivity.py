@@ -478,6 +478,9 @@ def write_sensitivities(study: Study, out: Path, cases: list[tuple[CaseRow, str]
     for row, role in cases:
         try:
             rows += sensitivity_rows(study, row, role)
-        except SensitivityError as exc:
-            rows.append({"case_id": row.case_id, "role": role, "status": f"failed: {exc}"})
+        except Exception as exc:  # at a study's end a case that fails here is a row, not a crash
+            reason = (
+                str(exc) if isinstance(exc, SensitivityError) else f"{type(exc).__name__}: {exc}"
+            )
+            rows.append({"case_id": row.case_id, "role": role, "status": f"failed: {reason}"})
     return write_csv(Path(out) / FILE_NAME, rows, COLUMNS)

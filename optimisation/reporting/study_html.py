@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from optimisation.reporting.sensitivity_plots import sensitivity_section
 from optimisation.reporting.study_findings import findings
 from optimisation.reporting.study_plots import write_plots_of
 from optimisation.reporting.study_results import StudyResults, number_of, sort_results
@@ -350,6 +351,7 @@ def render_html(study, out: Path, res: StudyResults, history: list[dict], plots,
     s += _findings_section(res)
     s += _front_section(res)
     s += _plots_section(res, plots)
+    s += sensitivity_section(study, out, _figure)  # optimisation/reporting/sensitivity_plots.py
     s += _animation_section(study, res, animation)
     s += ["<h2>Failed cases</h2>", _failed_section(res)]
     s += _resolved_section(out)

@@ -1,0 +1,114 @@
+"""Tornado charts of a study's exact design sensitivities (sensitivity.csv).
+
+One figure per case of sensitivity.csv (the knee and each objective's best), one panel per
+objective: each bar is the derivative times the variable's range (its bounds' width), the
+objective's linearised change across that range in the objective's own unit, longest bar
+on top.  A derivative that sensitivity.csv does not give (not differentiable, not
+supported) is named beside an empty row instead of a bar.
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+from collections.abc import Callable
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from optimisation.reporting.figures import save_figure
+
+FILE_NAME = "sensitivity.csv"  # optimisation/sensitivity.py writes it
+
+
+def read_sensitivities(out: Path) -> list[dict] | None:
+    """The rows of ``out``/sensitivity.csv as text, or None when there is none."""
+    path = Path(out) / FILE_NAME
+    if not path.is_file():
+        return None
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _spans(study) -> dict[str, float]:
+    return {v.path: v.bounds[1] - v.bounds[0] for v in study.space.variables}
+
+
+def tornado_figure(study, rows: list[dict], path: Path) -> Path:
+    """One case's tornado chart (``rows``: its sensitivity.csv rows) as a PNG at ``path``."""
+    spans = _spans(study)
+    metrics = list(dict.fromkeys(r["metric"] for r in rows))
+    fig = Figure(figsize=(7.5, 1.0 + 1.3 * len(metrics) * max(1, len(spans)) / 3 + 0.6))
+    for n, metric in enumerate(metrics):
+        ax = fig.add_subplot(len(metrics), 1, n + 1)
+        mine = [r for r in rows if r["metric"] == metric]
+        bars = [
+            (
+                r["variable"],
+                float(r["derivative"]) * spans.get(r["variable"], 0.0) if r["derivative"] else None,
+                r,
+            )
+            for r in mine
+        ]
+        bars.sort(key=lambda b: -1.0 if b[1] is None else abs(b[1]))
+        labels = [b[0] for b in bars]
+        widths = [0.0 if b[1] is None else b[1] for b in bars]
+        colours = ["tab:red" if w > 0 else "tab:blue" for w in widths]
+        ax.barh(range(len(bars)), widths, color=colours)
+        ax.set_yticks(range(len(bars)), labels, fontsize=8)
+        ax.axvline(0.0, color="black", lw=0.8)
+        for i, (_, width, r) in enumerate(bars):
+            if width is None:
+                ax.text(0.0, i, "  " + r["status"], va="center", fontsize=7, color="dimgray")
+        unit = mine[0]["metric_unit"]
+        ax.set_xlabel(
+            f"change of {metric} across the variable's range ({unit or 'dimensionless'})",
+            fontsize=8,
+        )
+        ax.tick_params(axis="x", labelsize=8)
+    case, role = rows[0]["case_id"], rows[0]["role"]
+    fig.suptitle(f"Exact sensitivities of case {case} ({role})", fontsize=10)
+    return save_figure(fig, path, tight_layout=True)
+
+
+def write_tornado_plots(study, out: Path) -> list[tuple[str, Path]]:
+    """A tornado chart per case of sensitivity.csv: (title, path) each; none without it."""
+    rows = read_sensitivities(out)
+    if not rows:
+        return []
+    figures = []
+    for case in dict.fromkeys(r["case_id"] for r in rows):
+        mine = [r for r in rows if r["case_id"] == case and r["metric"]]
+        if not mine:
+            continue
+        path = tornado_figure(study, mine, Path(out) / f"sensitivity_{case}.png")
+        figures.append((f"Sensitivities of case {case} ({mine[0]['role']})", path))
+    return figures
+
+
+def _failures(rows: list[dict]) -> list[str]:
+    return [
+        f"<li>case {html.escape(r['case_id'])}: {html.escape(r['status'])}</li>"
+        for r in rows
+        if not r["metric"]
+    ]
+
+
+def sensitivity_section(study, out: Path, figure: Callable[[str, Path], str]) -> list[str]:
+    """The report's section: the tornado charts (``figure`` renders one), or nothing when the
+    folder has no sensitivity.csv."""
+    rows = read_sensitivities(out)
+    if rows is None:
+        return []
+    s = [
+        "<h2>Design sensitivities</h2>",
+        '<p class="note">Exact derivatives of each objective with respect to each study '
+        "variable (automatic differentiation; the settled pose by the implicit function "
+        "theorem, peaks by the envelope theorem), each bar the derivative times the "
+        "variable's range; the numbers, in their units, are in sensitivity.csv "
+        "(<code>armopt sensitivity</code>).</p>",
+    ]
+    failures = _failures(rows)
+    if failures:
+        s.append("<ul>" + "".join(failures) + "</ul>")
+    return s + [figure(title, path) for title, path in write_tornado_plots(study, out)]
