@@ -20,6 +20,7 @@ LEVELS = {
     "optimisation.results": 3,
     "optimisation.search": 4,
     "optimisation.reporting": 4,
+    "optimisation.sensitivity": 4,
     "optimisation.analyses": 5,
     "optimisation.cli": 6,
 }

@@ -7,6 +7,7 @@ results/<study>/
   study.resolved.yaml  the study with defaults filled in, inline design and task,
                        package versions, git commit and seeds
   verification.csv     the front's designs on drake (a closed-loop search on the batch engine)
+  sensitivity.csv      exact d objective / d variable of the knee and each objective's best
   *.png, report.html   plots and the report (`armopt report` rebuilds them)
 
 The flow: the baseline case, the sampler's cases, then the NSGA-II generations, each
