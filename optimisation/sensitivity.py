@@ -245,7 +245,8 @@ def _total_power(s: Setting) -> Derivative:
         y = _actuated_speeds(s, run)[i]
         u, du = _motor_torque_gradient(s, run, i)
         p, dp = u * y, du * y[:, None]
-        kink = (np.abs(p) <= SAFETY * np.abs(dp) @ s.steps) & (y != 0.0)
+        moves = np.abs(dp) @ s.steps
+        kink = (np.abs(p) <= SAFETY * moves) & (moves > 0.0)  # 0 with 0 derivative: flat
         if kink.any():
             return "a drive's power crosses zero"
         return dp[p > 0.0].sum(0)
@@ -268,7 +269,7 @@ def _peak_joint(s: Setting, j: int, *, power: bool) -> Derivative:
         u, du = _motor_torque_gradient(s, run, i)
         y = _actuated_speeds(s, run)[i, j] if power else 1.0
         f, df = u[j] * y, du[j] * y
-        if abs(f) <= SAFETY * np.abs(df) @ s.steps:
+        if 0.0 < SAFETY * np.abs(df) @ s.steps >= abs(f):
             return "the value crosses zero"
         return np.sign(f) * df
 
@@ -322,7 +323,7 @@ def _coupling_index_max(s: Setting) -> Derivative:
         m = b_inv @ sens.mass_matrix(s.dynamics(run.payload_kg), pose) @ b_inv.T
         c = m[a, b] / np.sqrt(m[a, a] * m[b, b])
         value, dc = sens.value_of(c), sens.gradient_of(c, s.n)
-        if abs(value) <= SAFETY * np.abs(dc) @ s.steps:
+        if 0.0 < SAFETY * np.abs(dc) @ s.steps >= abs(value):
             return "the coupling crosses zero"
         return np.sign(value) * dc
 
