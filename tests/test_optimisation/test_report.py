@@ -51,7 +51,8 @@ def test_report_is_self_contained_and_complete(smoke):
     assert "<link" not in text.lower()
     assert "<script" not in text.lower()  # the smoke study has no animation
     images = re.findall(r'<img [^>]*src="([^"]+)"', text)
-    assert len(images) == len(_expected_pngs(study))
+    tornados = list(out.glob("sensitivity_*.png"))  # one per case of sensitivity.csv
+    assert tornados and len(images) == len(_expected_pngs(study)) + len(tornados)
     assert all(src.startswith("data:image/png;base64,") for src in images)
 
     assert study.name in text and study.spec.description in text
