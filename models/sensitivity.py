@@ -20,6 +20,7 @@ dq/dx = -(dr/dq)^-1 dr/dx.  Nothing here knows of studies.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -143,22 +144,27 @@ def table_jacobian(db: GravityDatabase, q) -> np.ndarray:
 
 # --- derivatives with respect to the joint angles (Drake's AutoDiffXd plant) ---------------
 
-_AUTODIFF: dict[int, tuple[object, object, object, object]] = {}
+#: Per thread (a Dask worker runs cases in threads), as models/plant.PLANTS: the AutoDiffXd
+#: copies of the float plants, by plant.
+_LOCAL = threading.local()
 
 
 def _autodiff(arm: ArmPlant, context, q):
     """The AutoDiffXd copy of ``arm`` (made once per plant) with the float Context's time,
     state and parameters, at pose q seeded with the identity and zero velocity."""
+    if not hasattr(_LOCAL, "plants"):
+        _LOCAL.plants = {}
+    plants = _LOCAL.plants
     key = id(arm.plant)
-    if key not in _AUTODIFF:
+    if key not in plants:
         plant = arm.plant.ToAutoDiffXd()
-        _AUTODIFF[key] = (
+        plants[key] = (
             arm.plant,
             plant,
             plant.CreateDefaultContext(),
             plant.GetFrameByName("tool"),
         )
-    _, plant, ctx, tool = _AUTODIFF[key]
+    _, plant, ctx, tool = plants[key]
     # ToAutoDiffXd copies no Context parameters: the design's inertias come from here.
     ctx.SetTimeStateAndParametersFrom(context)
     plant.SetPositions(ctx, InitializeAutoDiff(np.asarray(q, float)).ravel())
