@@ -25,6 +25,7 @@ variable that moves the planned trajectory (link lengths, drives).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,7 +43,7 @@ from models.kinematics import tool_position
 from models.perfect_tracking import static_settled_pose
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation, evaluate
-from optimisation.metrics import METRICS
+from optimisation.metrics import METRICS, compute_metrics
 from optimisation.metrics.actuator import reference_motor_torques
 from optimisation.metrics.coupling import actuated_inertias, coupling_indices, workspace_poses
 from optimisation.reporting.units import unit_of
@@ -167,7 +168,9 @@ def envelope(
     if isinstance(g_best, str):
         return Derivative(float(top), None, f"not differentiable: {g_best} at the {what}")
     gap = top - values
-    near = np.flatnonzero(gap <= WINDOW * abs(top) + 1e-300)
+    # Wide enough for any sample a step could bring level with the peak (|g_k| ~ |g_best|).
+    window = max(WINDOW * abs(top), 4.0 * SAFETY * np.abs(g_best) @ steps, 1e-300)
+    near = np.flatnonzero(gap <= window)
     near = near[np.argsort(gap[near])][:MAX_CANDIDATES]
     for k in near:
         if k == best:
@@ -373,11 +376,19 @@ def _settled_error(s: Setting) -> Derivative:
 
 
 def metric_sensitivity(s: Setting, metric: str) -> Derivative:
-    """The sensitivity of ``metric`` for the case, or "not supported"."""
+    """The sensitivity of ``metric`` for the case, or "not supported".  The value it
+    differentiates must be the registered metric's (to 1e-9): a metric whose definition
+    changed without its sensitivity is refused, not differentiated wrongly."""
     fn = SENSITIVITIES.get(metric)
     if fn is None:
         return Derivative(None, None, "not supported: no exact derivative for this metric")
-    return fn(s)
+    d = fn(s)
+    if d.value is not None and metric in METRICS:
+        value = compute_metrics(s.ev, [metric]).get(metric)
+        if value is None or not math.isclose(d.value, value, rel_tol=1e-9, abs_tol=1e-12):
+            reason = f"the metric is {value}, its sensitivity's value {d.value}"
+            return Derivative(value, None, f"not supported: {reason} (definitions differ)")
+    return d
 
 
 # --- a study's cases ------------------------------------------------------------------------

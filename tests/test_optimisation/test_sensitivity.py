@@ -172,3 +172,19 @@ def test_a_failed_case_raises_with_its_reason():
     design = set_field(study.space.design(POINTS["trallfa"]), "link2.length_m", 0.3)
     with pytest.raises(S.SensitivityError, match="failed"):
         S.evaluate_sensitivities(study, design)
+
+
+def test_a_metric_redefined_without_its_sensitivity_is_refused(monkeypatch):
+    """The value a sensitivity differentiates must be the registered metric's: a changed
+    definition (here the peak power doubled) is 'not supported', never a wrong number."""
+    from optimisation.metrics import METRICS
+
+    name = "reference_peak_total_power_W"
+    metric = METRICS[name]
+    doubled = dataclasses.replace(metric, fn=lambda ev: 2.0 * metric.fn(ev))
+    study = _study("trallfa")
+    design = study.space.design(POINTS["trallfa"])
+    assert S.evaluate_sensitivities(study, design)[name].status == ""
+    monkeypatch.setitem(METRICS, name, doubled)
+    d = S.evaluate_sensitivities(study, design)[name]
+    assert d.gradient is None and "definitions differ" in d.status
