@@ -304,9 +304,27 @@ def _register_joint_peaks() -> None:
             if not power:
                 SENSITIVITIES[f"reference_peak_{name}"] = ref
             SENSITIVITIES[f"peak_{name}"] = run
+        SENSITIVITIES[f"torque_margin_{joint}"] = lambda s, j=j: _torque_margin(s, j)
+
+
+def _torque_margin(s: Setting, j: int) -> Derivative:
+    """1 - max|u_j| / limit, the worst (least) over the payloads: minus the peak's
+    derivative over the limit (dimensionless per variable unit)."""
+    if s.fidelity != "perfect_tracking":
+        return Derivative(None, None, "not supported: a closed-loop simulation metric")
+    peak = _peak_joint(s, j, power=False)
+    limit = s.ev.design.drives.as_tuple()[j].torque_limit_N_m
+    value = None if peak.value is None else 1.0 - peak.value / limit
+    gradient = None if peak.gradient is None else -peak.gradient / limit
+    return Derivative(value, gradient, peak.status)
 
 
 _register_joint_peaks()
+
+
+@sensitivity("within_drive_limits")
+def _within_drive_limits(s: Setting) -> Derivative:
+    return Derivative(None, None, "not differentiable: a 0/1 indicator of the drive limits")
 
 
 @sensitivity("coupling_index_max")

@@ -30,7 +30,13 @@ POINTS = {
     "puma560": (5.0, 0.15, 6.05, 0.5, 0.4318),
 }
 #: Peak torques and power beside the objectives (the envelope theorem on other metrics).
-MORE = ("reference_peak_torque_shoulder_N_m", "peak_power_elbow_W", "peak_total_power_W")
+MORE = (
+    "reference_peak_torque_shoulder_N_m",
+    "peak_torque_elbow_N_m",
+    "peak_power_elbow_W",
+    "peak_total_power_W",
+    "torque_margin_shoulder",
+)
 
 
 def _study(preset: str):
