@@ -7,6 +7,7 @@ results/<study>/
   study.resolved.yaml  the study with defaults filled in, inline design and task,
                        package versions, git commit and seeds
   verification.csv     the front's designs on drake (a closed-loop search on the batch engine)
+  sensitivity.csv      exact d objective / d variable of the knee and each objective's best
   *.png, report.html   plots and the report (`armopt report` rebuilds them)
 
 The flow: the baseline case, the sampler's cases, then the NSGA-II generations, each
@@ -230,6 +231,10 @@ def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True
     write_csv(out / "pareto.csv", [r.cells(header) for r in front], header)
     history = hypervolume_history(study, rows)
     write_csv(out / "hypervolume.csv", history, HYPERVOLUME_COLUMNS)
+    # Exact sensitivities of the knee and each objective's best: about 0.1-0.3 s a case.
+    from optimisation.sensitivity import default_cases, write_sensitivities
+
+    write_sensitivities(study, out, default_cases(study, front))
     if report and study.spec.outputs.report:
         from optimisation.reporting.study_html import build_report
 
