@@ -73,6 +73,8 @@ KINEMATIC_PATHS = (
 
 def unsupported_variable(path: str) -> str | None:
     """Why the derivative with respect to ``path`` is not computed, or None."""
+    if path.startswith("evaluation."):
+        return "not differentiable: a level variable (a choice by name, not a number)"
     if path in KINEMATIC_PATHS:
         return "not supported: it moves the set-points' joint angles and the planned trajectory"
     if path.startswith("drives."):
@@ -129,7 +131,7 @@ def _set(node: Any, parts: list[str], value) -> Any:
 def seeded_design(design: ArmDesign, variables: tuple[Variable, ...]) -> ArmDesign:
     """``design`` with each supported variable's field an AutoDiffXd of the same value whose
     derivative is its unit vector (unsupported ones stay floats: zero derivative)."""
-    values = [get_field(design, v.path) for v in variables]
+    values = [0.0 if v.choices else get_field(design, v.path) for v in variables]
     seeds = sens.seeded(values)
     for var, seed in zip(variables, seeds, strict=True):
         if unsupported_variable(var.path) is None:
@@ -140,7 +142,10 @@ def seeded_design(design: ArmDesign, variables: tuple[Variable, ...]) -> ArmDesi
 def variable_steps(design: ArmDesign, variables: tuple[Variable, ...]) -> np.ndarray:
     """STEP times each variable's scale, max(|value|, width of its bounds)."""
     return np.array(
-        [STEP * max(abs(get_field(design, v.path)), v.bounds[1] - v.bounds[0]) for v in variables]
+        [
+            STEP if v.choices else STEP * max(abs(get_field(design, v.path)), np.ptp(v.span))
+            for v in variables
+        ]
     )
 
 
@@ -452,13 +457,20 @@ def default_cases(study: Study, front: list[CaseRow]) -> list[tuple[CaseRow, str
     return [(front[i], "; ".join(r)) for i, r in roles.items()]
 
 
-def evaluate_sensitivities(study: Study, design: ArmDesign) -> dict[str, Derivative]:
-    """Each objective's sensitivity for ``design`` (SensitivityError if its evaluation
-    fails).  The evaluation is perfect tracking whatever the study's fidelity."""
+def evaluate_sensitivities(
+    study: Study, design: ArmDesign, x: list[float] | None = None
+) -> dict[str, Derivative]:
+    """Each objective's sensitivity for ``design`` run with the settings of the case at
+    ``x`` (its level variables' choices; the study's own without ``x``); SensitivityError
+    if its evaluation fails.  The evaluation is perfect tracking whatever the study's
+    fidelity."""
     problems = check_design(design, source="case")
     if problems:
         raise SensitivityError("; ".join(f"{p.path}: {p.reason}" for p in problems))
-    settings = dataclasses.replace(study.spec.evaluation, fidelity="perfect_tracking")
+    settings = (
+        study.spec.evaluation if x is None else study.space.settings(x, study.spec.evaluation)
+    )
+    settings = dataclasses.replace(settings, fidelity="perfect_tracking")
     ev = evaluate(design, study.task, settings)
     if ev.failed:
         raise SensitivityError(f"the case failed: {ev.reason}")
@@ -476,7 +488,9 @@ def sensitivity_rows(study: Study, row: CaseRow, role: str) -> list[dict]:
     """The sensitivity.csv rows of one case: objective x variable."""
     if row.failed:
         raise SensitivityError(f"case {row.case_id} failed: {row.reason or 'no reason recorded'}")
-    result = evaluate_sensitivities(study, case_design(study, row))
+    x = [row.values.get(v.name, math.nan) for v in study.space.variables]
+    x = None if row.stage == "baseline" else x
+    result = evaluate_sensitivities(study, case_design(study, row), x)
     out = []
     for metric, d in result.items():
         m_unit = METRICS[metric].unit if metric in METRICS else ""

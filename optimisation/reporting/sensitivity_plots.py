@@ -31,7 +31,7 @@ def read_sensitivities(out: Path) -> list[dict] | None:
 
 
 def _spans(study) -> dict[str, float]:
-    return {v.path: v.bounds[1] - v.bounds[0] for v in study.space.variables}
+    return {v.path: v.span[1] - v.span[0] for v in study.space.variables}
 
 
 def tornado_figure(study, rows: list[dict], path: Path) -> Path:

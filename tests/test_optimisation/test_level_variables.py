@@ -178,3 +178,27 @@ def test_the_per_choice_summary_by_hand():
     text = level_sentences(summary)
     assert "depends on the design" in text[0] and "pd_gravity_table" in text[0]
     assert "is the same everywhere" in text[1] and "mrac 2" in text[1]
+
+
+def test_sensitivities_skip_a_level_variable_and_use_the_cases_choice():
+    """d/d choice is not a number; the other variables' derivatives are those of the case
+    run under its own choice (computed torque's settled pose differs from PD's)."""
+    from optimisation.sensitivity import sensitivity_rows
+
+    study = level_study(
+        **{"evaluation.fidelity": "perfect_tracking"},
+        variables=[
+            {"path": "counterweight.mass_kg", "bounds": [0.0, 40.0], "grid_points": 2},
+            {"path": "evaluation.controller", "choices": ["pd_gravity_table", "computed_torque"]},
+        ],
+        objectives=[{"metric": "settled_error_static_mm"}],
+    )
+    found = {}
+    for k in (0, 1):
+        row = _row(f"c{k}", 20.0, k, 0.0, 0.0)
+        by_variable = {r["variable"]: r for r in sensitivity_rows(study, row, "asked")}
+        level = by_variable["evaluation.controller"]
+        assert level["derivative"] is None and level["status"].startswith("not differentiable")
+        assert by_variable["counterweight.mass_kg"]["status"] == "exact"
+        found[k] = by_variable["counterweight.mass_kg"]["value"]
+    assert found[0] != found[1]
