@@ -70,9 +70,12 @@ class Constraint:
 @dataclass(frozen=True, kw_only=True)
 class Sampler:
     """Cases of a sweep: a full-factorial ``grid`` of the variables' levels, or ``samples``
-    points of a scrambled ``sobol`` sequence or a ``lhs`` Latin hypercube, seeded."""
+    points of a scrambled ``sobol`` sequence or a ``lhs`` Latin hypercube, seeded; or
+    ``sobol_indices``: Saltelli's scheme on ``samples`` (a power of two) base points,
+    ``samples * (2 d + 2)`` cases for d variables, from which the first-order and total
+    Sobol' indices of each objective are estimated (optimisation/search/sobol_indices.py)."""
 
-    kind: Literal["grid", "sobol", "lhs"] = "grid"
+    kind: Literal["grid", "sobol", "lhs", "sobol_indices"] = "grid"
     samples: int = 64
     seed: int = 0
 
@@ -383,6 +386,8 @@ def _check_sampler(spec: StudyFile, source: str) -> list[Problem]:
         problems.append(
             Problem(source, "sampler.seed", f"must not be negative (got {sampler.seed})")
         )
+    if sampler.kind == "sobol_indices":
+        return problems + _check_saltelli(spec, source)
     if sampler.kind != "grid":
         if sampler.samples > MAX_CASES:
             problems.append(Problem(source, "sampler.samples", _at_most(sampler.samples)))
@@ -395,6 +400,40 @@ def _check_sampler(spec: StudyFile, source: str) -> list[Problem]:
         problems.append(
             Problem(source, "sampler", _too_many(cases, f"the grid of {levels} levels"))
         )
+    return problems
+
+
+def saltelli_cases(samples: int, variables: int) -> int:
+    """The cases of Saltelli's scheme with second-order terms: N (2 d + 2) for N base
+    points and d variables (SALib.sample.sobol)."""
+    return samples * (2 * variables + 2)
+
+
+def _check_saltelli(spec: StudyFile, source: str) -> list[Problem]:
+    """``sobol_indices``: a power-of-two base sample (the balance of the Sobol' sequence
+    Saltelli's estimator relies on holds only for powers of two; SALib warns otherwise)
+    of continuous variables (the indices apportion the variance of a uniform box: a
+    variable restricted to levels has no such box), and at most MAX_CASES cases."""
+    problems = []
+    n = spec.sampler.samples
+    if n >= 1 and n & (n - 1):
+        lower, upper = 1 << (n.bit_length() - 1), 1 << n.bit_length()
+        reason = (
+            f"must be a power of two for sobol_indices (got {n}; e.g. {lower} or {upper}): "
+            "Saltelli's estimator relies on the balance of a power-of-two Sobol' sample"
+        )
+        problems.append(Problem(source, "sampler.samples", reason))
+    for i, var in enumerate(spec.variables):
+        if var.levels is not None:
+            reason = (
+                "sobol_indices needs continuous variables (sampled uniformly within their "
+                "bounds): leave levels out, or use sampler kind grid"
+            )
+            problems.append(Problem(source, f"variables[{i}].levels", reason))
+    cases = saltelli_cases(n, len(spec.variables))
+    if n >= 1 and cases > MAX_CASES:
+        what = f"sobol_indices with {n:,} samples x (2 x {len(spec.variables)} + 2)"
+        problems.append(Problem(source, "sampler.samples", _too_many(cases, what)))
     return problems
 
 

@@ -97,6 +97,8 @@ def print_summary(summary) -> None:
     )
     if summary.verification is not None:
         print(summary.verification.line())
+    for line in summary.notes:  # the bounds limiting the front, the Sobol' indices
+        print(line)
     for line in summary.hypervolume_lines():
         print(line)
     print(f"results in {summary.out_dir}/ (cases.csv, pareto.csv, report.html)")

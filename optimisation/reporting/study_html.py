@@ -72,6 +72,8 @@ summary { cursor: pointer; font-weight: 600; }
 .tag { display: inline-block; background: #c0392b; color: white; border-radius: 3px;
        padding: 0 0.35em; font-size: 0.8em; margin-left: 0.3em; }
 iframe { width: 100%; height: 620px; border: 1px solid #ddd; }
+p.limits { padding: 0.4em 0.6em; border-left: 4px solid #e67e22; background: #fdf3e7; }
+.case-row table td:first-child { text-align: left; }
 """
 
 
@@ -206,6 +208,8 @@ def _problem_text(study) -> str:
     if spec.sampler is not None:
         s = spec.sampler
         what = "full-factorial grid" if s.kind == "grid" else f"{s.samples} {s.kind} samples"
+        if s.kind == "sobol_indices":
+            what = f"Saltelli's sample of {s.samples} base points for Sobol' indices"
         parts.append(f"<li>Sweep: {_e(what)} (seed {s.seed}).</li>")
     if spec.optimiser is not None:
         o = spec.optimiser
@@ -328,7 +332,8 @@ def _animation_section(study, res: StudyResults, animation: str | None) -> list[
         f" (planned reference motion, {_e(ev.schedule)} schedule, "
         f"{_e(ev.profile)} profile, no payload). Drag to orbit.</p>"
     )
-    return [*s, f'<iframe title="knee animation" srcdoc="{_e(animation)}"></iframe>']
+    frame = f'<iframe id="knee-animation" title="knee animation" srcdoc="{_e(animation)}">'
+    return [*s, frame + "</iframe>"]
 
 
 def _resolved_section(out: Path) -> list[str]:
@@ -343,12 +348,50 @@ def _resolved_section(out: Path) -> list[str]:
     ]
 
 
-def render_html(study, out: Path, res: StudyResults, history: list[dict], plots, animation) -> str:
+def _limits_note(limits: list) -> list[str]:
+    """At the top of the page: the bounds and constraints the front presses on
+    (reporting/front_limits.py), and the table of every side in a fold."""
+    from optimisation.reporting.front_limits import LIMITS_NAME, limits_table_cells, warnings_of
+
+    if not limits:
+        return []
+    s = [
+        f'<p class="limits" data-kind="{_e(w.split()[0])}">{_e(w)}</p>' for w in warnings_of(limits)
+    ]
+    header = ["<kind", "<name", "bound", "front designs at it", "share"]
+    header += ["margin min", "margin median", "~note"]
+    rows = [[_e(c) for c in limits_table_cells(lim)] for lim in limits]
+    s.append(
+        "<details><summary>Where the front sits in the box (each bound and constraint; "
+        f"<code>{LIMITS_NAME}</code>)</summary>"
+        + _table(header, rows, id_="front-limits")
+        + "</details>"
+    )
+    return s
+
+
+def render_html(
+    study,
+    out: Path,
+    res: StudyResults,
+    history: list[dict],
+    plots,
+    animation,
+    *,
+    limits: list | None = None,
+    sobol=None,
+) -> str:
     """report.html: every section in order, one self-contained page."""
-    s = [*_head(study), *_verification_note(study, out), "<h2>Summary</h2>"]
-    s.append(_summary(res, history))
+    from optimisation.reporting.interactive import interactive_section
+    from optimisation.reporting.sobol_plots import sobol_section
+
+    s = [*_head(study), *_verification_note(study, out), *_limits_note(limits or [])]
+    s += ["<h2>Summary</h2>", _summary(res, history)]
     s += _findings_section(res)
     s += _front_section(res)
+    animated = animation is not None and not animation.startswith("error:")
+    s += interactive_section(res, knee_animated=animated)
+    s += sobol_section(sobol, _img, out)
     s += _plots_section(res, plots)
     s += _animation_section(study, res, animation)
     s += ["<h2>Failed cases</h2>", _failed_section(res)]
@@ -358,9 +401,20 @@ def render_html(study, out: Path, res: StudyResults, history: list[dict], plots,
 
 
 def build_report(
-    study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]
+    study,
+    out: Path,
+    *,
+    rows: list[CaseRow],
+    front: list[CaseRow],
+    history: list[dict],
+    limits: list | None = None,
+    sobol=None,
 ) -> Path:
-    """Write the plots and report.html into ``out``; return the paper's path."""
+    """Write the plots and report.html into ``out``; return the paper's path.  ``limits``
+    (reporting/front_limits.py; None: computed here) and ``sobol`` (the Sobol' indices of
+    a sobol_indices study, search/sobol_indices.py) are what `finish` found."""
+    from optimisation.reporting.front_limits import front_limits
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     res = sort_results(study, rows, front)
@@ -372,6 +426,9 @@ def build_report(
             animation = knee_animation(study, res.knee_row)
         except Exception as exc:  # the report is still worth writing without the animation
             animation = f"error:{type(exc).__name__}: {exc}"
+    if limits is None:
+        limits = front_limits(study, res.front, res.cases)
+    page = render_html(study, out, res, history, plots, animation, limits=limits, sobol=sobol)
     path = out / "report.html"
-    write_text_atomically(path, render_html(study, out, res, history, plots, animation))
+    write_text_atomically(path, page)
     return path

@@ -267,8 +267,31 @@ def _fail_row(row: dict, exc: Exception) -> None:
 # --- case generation ------------------------------------------------------------------------
 
 
+def salib_problem(study: Study) -> dict:
+    """The study's box as SALib's problem: the variables' column names and bounds."""
+    variables = study.space.variables
+    return {
+        "num_vars": len(variables),
+        "names": [v.name for v in variables],
+        "bounds": [[float(v.bounds[0]), float(v.bounds[1])] for v in variables],
+    }
+
+
+def saltelli_points(study: Study) -> np.ndarray:
+    """Saltelli's sample of the box (SALib.sample.sobol, scrambled, seeded, with the
+    second-order blocks): ``samples * (2 d + 2)`` points in the order SALib's estimator
+    reads them back (optimisation/search/sobol_indices.py)."""
+    from SALib.sample import sobol as saltelli
+
+    sampler = study.spec.sampler
+    return saltelli.sample(
+        salib_problem(study), sampler.samples, calc_second_order=True, seed=sampler.seed
+    )
+
+
 def sweep_cases(study: Study) -> list[Case]:
-    """The sampler's cases: the full-factorial grid, or Sobol / Latin-hypercube points."""
+    """The sampler's cases: the full-factorial grid, Sobol / Latin-hypercube points, or
+    Saltelli's sample for Sobol' indices (case ``s<i>`` is the sample's row i)."""
     sampler = study.spec.sampler
     if sampler is None:
         return []
@@ -276,6 +299,8 @@ def sweep_cases(study: Study) -> list[Case]:
     if sampler.kind == "grid":
         grids = np.meshgrid(*[v.grid() for v in variables], indexing="ij")
         points = np.stack([g.ravel() for g in grids], -1)
+    elif sampler.kind == "sobol_indices":
+        points = saltelli_points(study)
     else:
         from scipy.stats import qmc
 

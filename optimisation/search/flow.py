@@ -7,6 +7,8 @@ results/<study>/
   study.resolved.yaml  the study with defaults filled in, inline design and task,
                        package versions, git commit and seeds
   verification.csv     the front's designs on drake (a closed-loop search on the batch engine)
+  front_limits.csv     the variable bounds and constraints the front presses on
+  sobol_indices.csv    first-order and total Sobol' indices (sampler kind sobol_indices)
   *.png, report.html   plots and the report (`armopt report` rebuilds them)
 
 The flow: the baseline case, the sampler's cases, then the NSGA-II generations, each
@@ -39,6 +41,7 @@ from optimisation.search.cases import Case, check_study, columns, objective_matr
 from optimisation.search.executors import Executor, run_cases
 from optimisation.search.nsga2 import optimise
 from optimisation.search.pareto import hypervolume, non_dominated
+from optimisation.search.sobol_indices import sobol_indices, write_sobol_indices
 from optimisation.search.verification import (
     VerificationSummary,
     needs_verification,
@@ -229,10 +232,13 @@ def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True
     write_csv(out / "pareto.csv", [r.cells(header) for r in front], header)
     history = hypervolume_history(study, rows)
     write_csv(out / "hypervolume.csv", history, HYPERVOLUME_COLUMNS)
+    limits, sobol, notes = _front_limits_and_indices(study, out, rows, front)
     if report and study.spec.outputs.report:
         from optimisation.reporting.study_html import build_report
 
-        build_report(study, out, rows=rows, front=front, history=history)
+        build_report(
+            study, out, rows=rows, front=front, history=history, limits=limits, sobol=sobol
+        )
     elif report and study.spec.outputs.plots:
         from optimisation.reporting.study_plots import write_plots
 
@@ -247,7 +253,22 @@ def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True
         out_dir=out,
         seconds=seconds,
         hypervolume_history=history,
+        notes=notes,
     )
+
+
+def _front_limits_and_indices(study: Study, out: Path, rows: list[CaseRow], front: list[CaseRow]):
+    """front_limits.csv (the bounds and constraints the front presses on) and, for a
+    sobol_indices sweep, sobol_indices.csv; both returned for the report, with the
+    summary's lines about them."""
+    from optimisation.reporting.front_limits import front_limits, warnings_of, write_front_limits
+
+    limits = front_limits(study, front, searched(rows))
+    write_front_limits(out, limits)
+    sobol = sobol_indices(study, rows)
+    write_sobol_indices(out, sobol)
+    notes = tuple(warnings_of(limits)) + ((sobol.line(),) if sobol else ())
+    return limits, sobol, notes
 
 
 @dataclass(frozen=True)
@@ -260,6 +281,9 @@ class StudySummary:
     seconds: float
     hypervolume_history: list[dict]
     verification: VerificationSummary | None = None  # the front on drake (batch studies)
+    #: Lines after the counts: the bounds and constraints limiting the front
+    #: (reporting/front_limits.py) and the Sobol' indices' line (search/sobol_indices.py).
+    notes: tuple[str, ...] = ()
 
     def hypervolume_lines(self) -> list[str]:
         """The sweep's front hypervolume and the optimiser's after its last generation,

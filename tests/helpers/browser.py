@@ -1,6 +1,7 @@
-"""Screenshots of HTML pages (the study report) with headless Chromium.
+"""Screenshots and DOM dumps of HTML pages (the study report) with headless Chromium.
 
-``render_to_png`` runs the browser once per page, with a fresh temporary
+``render_to_png`` runs the browser once per page (``dump_dom`` likewise, printing the
+DOM after the page's scripts ran), with a fresh temporary
 profile and every background service off (no sync, updates, QUIC or first-run
 pages), so it needs no network and leaves nothing behind.  The browser is
 ``$ARMOPT_BROWSER`` when set, else the first of chromium, chromium-browser,
@@ -115,6 +116,54 @@ def render_to_png(
         tail = "\n".join((proc.stderr or "").strip().splitlines()[-8:])
         raise RenderError(f"{browser} wrote no screenshot (exit {proc.returncode}):\n{tail}")
     return png_path
+
+
+def dump_dom(
+    html_path: str | Path,
+    *,
+    fragment: str = "",
+    width: int = 1400,
+    height: int = 3000,
+    virtual_time_ms: int = 20000,
+    timeout_s: float = 120,
+) -> str:
+    """The page's DOM after its scripts ran (Chromium's ``--dump-dom``), the page opened
+    at ``html_path#fragment``.  ``virtual_time_ms``: how long the page's clock may run
+    (timers and promises settle in virtual time, so this is not a wall-clock wait).
+    BrowserNotFound without a browser, RenderError if it prints no document."""
+    html_path = Path(html_path).resolve()
+    if not html_path.is_file():
+        raise FileNotFoundError(f"no such page: {html_path}")
+    browser = find_browser()
+    if browser is None:
+        raise BrowserNotFound("no Chromium found (looked for $ARMOPT_BROWSER, chromium, ...)")
+    url = html_path.as_uri() + (f"#{fragment}" if fragment else "")
+    with tempfile.TemporaryDirectory(prefix="armopt-chromium-") as profile:
+        cmd = browser_command(
+            browser,
+            url,
+            Path(profile) / "unused.png",
+            width=width,
+            height=height,
+            profile_dir=profile,
+        )
+        cmd = [c for c in cmd if not c.startswith("--screenshot")]
+        cmd[-1:-1] = ["--dump-dom", f"--virtual-time-budget={virtual_time_ms}"]
+        try:
+            proc = subprocess.run(
+                cmd,
+                capture_output=True,
+                text=True,
+                timeout=timeout_s,
+                check=False,
+                stdin=subprocess.DEVNULL,
+            )
+        except subprocess.TimeoutExpired:
+            raise RenderError(f"{browser} took longer than {timeout_s:g} s") from None
+    if "<html" not in proc.stdout.lower():
+        tail = "\n".join((proc.stderr or "").strip().splitlines()[-8:])
+        raise RenderError(f"{browser} dumped no document (exit {proc.returncode}):\n{tail}")
+    return proc.stdout
 
 
 def main(argv: list[str] | None = None) -> int:
