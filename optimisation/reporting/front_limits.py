@@ -89,8 +89,9 @@ class Limit:
             f"margin min {with_unit(self.margin_min, self.unit_name)}, "
             f"median {with_unit(self.margin_median, self.unit_name)}"
         )
-        verb = "limits the front" if self.limits_front else "is active on part of the front"
-        return f"constraint {bound} {verb}: active on {counts} ({margins})"
+        if self.limits_front:
+            return f"the front is limited by constraint {bound}: active on {counts} ({margins})"
+        return f"constraint {bound} is active on {counts} ({margins})"
 
     def csv_row(self) -> dict:
         row = asdict(self)
