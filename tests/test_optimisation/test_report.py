@@ -46,10 +46,14 @@ def test_every_plot_is_a_valid_png(smoke):
 def test_report_is_self_contained_and_complete(smoke):
     study, out, summary = smoke
     text = (out / "report.html").read_text(encoding="utf-8")
-    remote = re.findall(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//""", text, re.IGNORECASE)
+    # The page's markup (the inline scripts set aside: plotly.js holds link strings for
+    # chart types the report does not use) links to nothing outside the file.
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", text, flags=re.DOTALL | re.IGNORECASE)
+    remote = re.findall(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//""", markup, re.IGNORECASE)
     assert not remote, remote[:3]
     assert "<link" not in text.lower()
-    assert "<script" not in text.lower()  # the smoke study has no animation
+    # Scripts only inline: plotly.js and the report's own (interactive.py); nothing fetched.
+    assert not re.findall(r"<script[^>]*\bsrc\s*=", text, re.IGNORECASE)
     images = re.findall(r'<img [^>]*src="([^"]+)"', text)
     assert len(images) == len(_expected_pngs(study))
     assert all(src.startswith("data:image/png;base64,") for src in images)
