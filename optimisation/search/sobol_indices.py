@@ -77,7 +77,8 @@ def _sample_rows(study: Study, rows: list[CaseRow]) -> tuple[list[CaseRow], str 
     if missing or len(sweep) != expected:
         return [], (
             f"the sweep holds {len(sweep)} of the sample's {expected} cases "
-            f"(first missing: s{missing[0] if missing else '?'}); run it to the end (--resume)"
+            f"(first missing: s{missing[0] if missing else '?'}); run the sweep to its end "
+            "(armopt run or sweep, --resume to continue)"
         )
     ordered = [sweep[i] for i in range(expected)]
     failed = [r for r in ordered if r.failed]

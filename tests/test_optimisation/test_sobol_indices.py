@@ -13,9 +13,15 @@ from conftest import SMOKE, run_cli
 from design import ConfigError
 from design.schema import read_yaml
 from design.study import load_study, study_from_mapping
+from optimisation.reporting.sobol_plots import sobol_section
 from optimisation.results.rows import CaseRow
 from optimisation.search.cases import sweep_cases
-from optimisation.search.sobol_indices import SOBOL_COLUMNS, SOBOL_NAME, sobol_indices
+from optimisation.search.sobol_indices import (
+    SOBOL_COLUMNS,
+    SOBOL_NAME,
+    sobol_indices,
+    write_sobol_indices,
+)
 
 #: Ishigami's function (a = 7, b = 0.1) on [-pi, pi]^3: its indices in closed form
 #: (Ishigami and Homma 1990; Saltelli et al. 2008, sec. 4.9).  V = a^2/8 + b pi^4/5
@@ -110,6 +116,11 @@ def test_a_failed_case_refuses_the_indices_with_its_reason(tmp_path):
     assert "1 of the 512 cases failed" in result.refused
     assert cases[5].case_id in result.refused and "diverged" in result.refused
     assert result.line().startswith("Sobol' indices not computed")
+    section = "".join(sobol_section(result, lambda path: "", tmp_path))  # the report says why
+    assert 'id="sobol-refused"' in section and cases[5].case_id in section
+    assert '<table id="sobol">' not in section
+    write_sobol_indices(tmp_path, result)
+    assert not (tmp_path / SOBOL_NAME).exists()  # no numbers on disk either
     missing = sobol_indices(study, rows[:-1])  # an interrupted sweep: not the whole sample
     assert "511 of the sample's 512 cases" in missing.refused
 
