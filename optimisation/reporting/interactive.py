@@ -44,12 +44,16 @@ def _hover_columns(res: StudyResults) -> list[str]:
     return [*res.variables, *(m for m, _ in res.objectives), *res.margins]
 
 
+def _has_both(row: CaseRow, a: str, b: str) -> bool:
+    return math.isfinite(number_of(row, a)) and math.isfinite(number_of(row, b))
+
+
 def _trace(rows: list[CaseRow], a: str, b: str, res: StudyResults, *, name: str, meta: str, marker):
     """One scatter trace of ``rows`` on objectives a (x) and b (y), hover with each row's
     variables, objectives and margins (rows without both objectives are left out)."""
     import plotly.graph_objects as go
 
-    rows = [r for r in rows if math.isfinite(number_of(r, a)) and math.isfinite(number_of(r, b))]
+    rows = [r for r in rows if _has_both(r, a, b)]
     cols = _hover_columns(res)
     lines = [f"{c} = %{{customdata[{k}]:.5g}}" for k, c in enumerate(cols)]
     return go.Scatter(
@@ -84,10 +88,14 @@ def pair_figure(res: StudyResults, i: int, j: int):
     ]
     fig = go.Figure(layout=dict(template="none"))
     for rows, name, meta, marker in groups:
-        fig.add_trace(_trace(rows, a, b, res, name=name, meta=meta, marker=marker))
+        trace = _trace(rows, a, b, res, name=name, meta=meta, marker=marker)
+        if len(trace.x) or meta == "front":  # the self-test hovers the front trace
+            fig.add_trace(trace)
+    undrawn = sum(not _has_both(r, a, b) for r in res.failed)
+    title = f"{b} vs {a}" + (f" ({undrawn} failed cases without values)" if undrawn else "")
     better = {"minimize": "lower is better", "maximize": "higher is better"}
     fig.update_layout(
-        title=dict(text=f"{b} vs {a}", font=dict(size=14)),
+        title=dict(text=title, font=dict(size=14)),
         xaxis_title=f"{a} ({better[da]})",
         yaxis_title=f"{b} ({better[db]})",
         hovermode="closest",
@@ -183,6 +191,8 @@ _SCRIPT = """
   }
   function selfTest() {
     var out = {}, gd = document.querySelector('.armopt-pair .plotly-graph-div');
+    var report = document.getElementById('armopt-test');
+    if (!gd) { report.textContent = JSON.stringify({error: 'no objective pair'}); return; }
     var ti = gd.data.findIndex(function (t) { return t.meta === 'front'; });
     Plotly.Fx.hover(gd, [{curveNumber: ti, pointNumber: 0}]);
     var label = gd.querySelector('.hoverlayer .hovertext');
@@ -205,7 +215,7 @@ _SCRIPT = """
       }
       out.brush = {label: dims[0].label, range: dims[0].constraintrange, kept: kept,
                    lines: values.length};
-      document.getElementById('armopt-test').textContent = JSON.stringify(out);
+      report.textContent = JSON.stringify(out);
     });
   }
   window.addEventListener('load', function () {
