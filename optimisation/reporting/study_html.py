@@ -355,9 +355,7 @@ def _limits_note(limits: list) -> list[str]:
 
     if not limits:
         return []
-    s = [
-        f'<p class="limits" data-kind="{_e(w.split()[0])}">{_e(w)}</p>' for w in warnings_of(limits)
-    ]
+    s = [f'<p class="limits">{_e(w)}</p>' for w in warnings_of(limits)]
     header = ["<kind", "<name", "bound", "front designs at it", "share"]
     header += ["margin min", "margin median", "~note"]
     rows = [[_e(c) for c in limits_table_cells(lim)] for lim in limits]
