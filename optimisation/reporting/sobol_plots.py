@@ -1,5 +1,5 @@
-"""The Sobol' indices of a ``sobol_indices`` study as bar charts (sobol_indices.png) and
-the report's section about them (indices, or why there are none)."""
+"""The Sobol' indices of a ``sobol_indices`` study as bar charts (sobol_indices.png, and
+the same in Plotly) and the report's section about them (indices, or why there are none)."""
 
 from __future__ import annotations
 
@@ -52,6 +52,34 @@ def plot_sobol_indices(result: SobolIndices, path: Path) -> Path:
     return save_figure(fig, path, tight_layout=True)
 
 
+def sobol_figure(result: SobolIndices):
+    """The same bars in Plotly (hover for the value and its interval), one row of panels
+    per objective; drawn by the plotly.js the report's interactive section inlines."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    objectives = _objectives(result)
+    fig = make_subplots(rows=len(objectives), cols=1, subplot_titles=objectives)
+    for k, objective in enumerate(objectives, start=1):
+        mine = [r for r in result.rows if r["objective"] == objective]
+        for key, colour in (("S1", "#1f77b4"), ("ST", "#ff7f0e")):
+            fig.add_trace(
+                go.Bar(
+                    x=[r["variable"] for r in mine],
+                    y=[r[key] for r in mine],
+                    error_y=dict(type="data", array=[r[f"{key}_conf"] for r in mine]),
+                    name=key,
+                    marker_color=colour,
+                    legendgroup=key,
+                    showlegend=k == 1,
+                ),
+                row=k,
+                col=1,
+            )
+    fig.update_layout(template="none", barmode="group", height=260 * len(objectives) + 60)
+    return fig
+
+
 def sobol_section(result: SobolIndices | None, img_src, out: Path) -> list[str]:
     """The report's section: the chart and table, or why there are no indices.
     ``img_src(path)`` turns a PNG into the page's data: URI."""
@@ -75,6 +103,11 @@ def sobol_section(result: SobolIndices | None, img_src, out: Path) -> list[str]:
             f'<figure><img alt="Sobol indices" src="{img_src(path)}"><figcaption>'
             f"Sobol' indices per objective ({SOBOL_PNG})</figcaption></figure>"
         )
+        config = {"displaylogo": False}
+        fig = sobol_figure(result).to_html(
+            full_html=False, include_plotlyjs=False, div_id="ix-sobol", config=config
+        )
+        s.append(f'<div class="armopt-sobol">{fig}</div>')
         head = "".join(f"<th>{h}</th>" for h in ("objective", "variable", "S1", "±", "ST", "±"))
         body = "".join(
             f"<tr><td>{html.escape(r['objective'])}</td><td>{html.escape(r['variable'])}</td>"
