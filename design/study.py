@@ -440,12 +440,13 @@ def _check_saltelli(spec: StudyFile, source: str) -> list[Problem]:
         )
         problems.append(Problem(source, "sampler.samples", reason))
     for i, var in enumerate(spec.variables):
-        if var.levels is not None:
-            reason = (
-                "sobol_indices needs continuous variables (sampled uniformly within their "
-                "bounds): leave levels out, or use sampler kind grid"
-            )
-            problems.append(Problem(source, f"variables[{i}].levels", reason))
+        for key in ("levels", "choices"):
+            if getattr(var, key) is not None:
+                reason = (
+                    "sobol_indices needs continuous variables (sampled uniformly within "
+                    f"their bounds): leave {key} out, or use sampler kind grid"
+                )
+                problems.append(Problem(source, f"variables[{i}].{key}", reason))
     cases = saltelli_cases(n, len(spec.variables))
     if n >= 1 and cases > MAX_CASES:
         what = f"sobol_indices with {n:,} samples x (2 x {len(spec.variables)} + 2)"

@@ -113,6 +113,8 @@ def variable_limits(study, front: list[CaseRow]) -> list[Limit]:
     """Each variable's lower and upper bound against the front's designs."""
     out = []
     for var in study.space.variables:
+        if var.choices is not None:  # a choice by name has no bounds to press on
+            continue
         lo, hi = var.bounds
         x = np.array([r.number(var.name) for r in front], float)
         tol = TOLERANCE * (hi - lo)

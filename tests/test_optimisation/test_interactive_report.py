@@ -31,7 +31,9 @@ def test_plotly_is_inlined_once_and_nothing_is_fetched(smoke):
     assert not re.findall(r"<script[^>]*\bsrc=", text, re.IGNORECASE)
     assert text.count('class="plotly-graph-div"') == 3 + 1  # three pairs and the parcoords
     assert "<noscript>" in text
-    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', text)) == 6  # the PNGs stay
+    tornados = len(list(out.glob("sensitivity_*.png")))  # one per case of sensitivity.csv
+    pngs = re.findall(r'<img [^>]*src="data:image/png;base64,', text)
+    assert len(pngs) == 6 + tornados  # the PNGs stay
 
 
 def test_hover_click_and_brush_in_chromium(smoke):

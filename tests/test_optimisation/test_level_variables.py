@@ -202,3 +202,17 @@ def test_sensitivities_skip_a_level_variable_and_use_the_cases_choice():
         assert by_variable["counterweight.mass_kg"]["status"] == "exact"
         found[k] = by_variable["counterweight.mass_kg"]["value"]
     assert found[0] != found[1]
+
+
+def test_sobol_indices_refuse_a_level_variable():
+    found = _problems(sampler={"kind": "sobol_indices", "samples": 8, "seed": 0})
+    assert any(path == "variables[1].choices" for path, _ in found)
+
+
+def test_front_limits_leave_a_level_variable_out():
+    from optimisation.reporting.front_limits import variable_limits
+
+    study = level_study()
+    rows = [_row("a0", 0.0, 0, 1.0, 50.0), _row("a1", 40.0, 3, 2.0, 40.0)]
+    names = {limit.name for limit in variable_limits(study, rows)}
+    assert names == {"counterweight.mass_kg"}
