@@ -3,10 +3,13 @@ the reference, for comparison).
 
 Motor torques u (N m, joint side of the gearbox) act on the actuated coordinates
 y = B^T q; the motor power is P_i = u_i y_i' (W), and sum_i P_i = tau . q'.
-Positive work W+ = integral of max(P_i, 0) dt per cycle (J): a drive that brakes
-is not assumed to give the energy back.  The total peak power is
-max_t sum_i max(P_i, 0): the supply a central hydraulic pump (or a DC bus without
-regeneration) must deliver.  Margins: 1 - peak / limit (negative: infeasible).
+Power counts motoring only, max(P_i, 0): a drive that brakes is not assumed to give the
+energy back (no regeneration).  Positive work W+ = integral of max(P_i, 0) dt per cycle
+(J); the per-drive peak power is max_t max(P_i, 0) and the total peak power is
+max_t sum_i max(P_i, 0), so each per-drive peak is <= the total peak.  That total is
+what a DC bus without regeneration (or a variable-pressure pump) delivers; a
+constant-pressure hydraulic supply delivers more, peak_supply_power_W.
+Margins: 1 - peak / limit (negative: infeasible).
 """
 
 from __future__ import annotations
@@ -66,8 +69,9 @@ _per_joint(
 _per_joint(
     "peak_power",
     "W",
-    lambda ev, r: np.abs(motor_power_W(ev, r)).max(0),
-    "max |u y'| of the {0} drive (W).",
+    lambda ev, r: np.maximum(motor_power_W(ev, r), 0.0).max(0),
+    "max over time of max(u y', 0) of the {0} drive: motoring power only, braking not "
+    "regenerated, as peak_total_power_W (W; <= peak_total_power_W).",
 )
 _per_joint(
     "positive_work",
@@ -99,6 +103,28 @@ _per_joint(
 def peak_total_power_W(ev: Evaluation, run) -> float:
     """max over time of sum_i max(u_i y_i', 0): the peak power drawn by all drives (W)."""
     return float(np.maximum(motor_power_W(ev, run), 0.0).sum(1).max())
+
+
+def supply_power_W(ev: Evaluation, speeds_rad_per_s: np.ndarray) -> np.ndarray:
+    """sum_i L_i |y_i'| at each sample (n,), W, with y' = B^T v the drives' speeds and L_i
+    their torque limits: the power a constant-pressure hydraulic supply delivers.
+
+    At constant supply pressure p each actuator draws the flow Q_i = D_i |y_i'| (D_i its
+    displacement, whatever its torque; the valve throttles the difference), and p D_i is
+    the torque it gives at full pressure, its torque limit L_i.  So the supply power is
+    p sum_i Q_i = sum_i L_i |y_i'|, independent of the load; leakage and the pump's own
+    efficiency are left out."""
+    b = actuation_matrix(ev.design.elbow_actuation)
+    return (np.abs(speeds_rad_per_s @ b) * _limits(ev, "torque_limit_N_m")).sum(1)
+
+
+@run_metric("peak_supply_power_W", unit="W")
+def peak_supply_power_W(ev: Evaluation, run) -> float:
+    """max over the cycle of sum_i L_i |y_i'|: the peak power of a constant-pressure
+    hydraulic supply (flow proportional to actuator speed; supply power = pressure x flow
+    = torque limit x |speed|), along the run's motion (W; >= peak_total_power_W when the
+    torques stay within their limits)."""
+    return float(supply_power_W(ev, run.v_rad_per_s).max())
 
 
 @run_metric("energy_per_cycle_J", unit="J")
@@ -142,6 +168,13 @@ def reference_peak_total_power_W(ev: Evaluation, run) -> float:
     b = actuation_matrix(ev.design.elbow_actuation)
     p = reference_motor_torques(ev, run) * (run.v_ref_rad_per_s @ b)
     return float(np.maximum(p, 0.0).sum(1).max())
+
+
+@run_metric("reference_peak_supply_power_W", unit="W")
+def reference_peak_supply_power_W(ev: Evaluation, run) -> float:
+    """peak_supply_power_W along the reference motion instead of the run's (W): max over
+    the cycle of sum_i L_i |y_ref,i'|, constant supply pressure."""
+    return float(supply_power_W(ev, run.v_ref_rad_per_s).max())
 
 
 @run_metric("reference_energy_per_cycle_J", unit="J")

@@ -106,3 +106,58 @@ def velocity_coupling_ratio(ev: Evaluation, run) -> float | None:
     rms_cv = np.sqrt(np.mean(np.sum(np.square(cv), 1)))
     rms_ma = np.sqrt(np.mean(np.sum(np.square(ma), 1)))
     return float(rms_cv / max(rms_ma, 1e-300))
+
+
+def arm_accelerations(run) -> np.ndarray:
+    """vdot along the run (n, 3), rad/s^2: the reference's own for a perfect-tracking run
+    (its state is the reference), the time derivative of the logged v for a closed loop."""
+    if run.fidelity == "perfect_tracking":
+        return run.a_ref_rad_per_s2
+    return np.gradient(run.v_rad_per_s, run.t_s, axis=0)
+
+
+def waist_velocity_torques_N_m(ev: Evaluation, run) -> tuple[np.ndarray, np.ndarray]:
+    """(delta, inertial), each (n, 3) in the drives' coordinates u = B^-1 tau; N m.
+
+    delta = B^-1 (C(q, v) v - C(q, v') v'), v' = v with theta1' = 0: the torques the
+    waist's rate puts on the arm's drives.  In the closed form (eqs. 2-3 as corrected in
+    models/paper.py, Appendix B) they are the centrifugal terms -1/2 dM11/dtheta2 theta1'^2
+    and -1/2 dM11/dtheta3 theta1'^2, which stay at c3 = 0 (-theta1'^2 I3 sin phi cos phi
+    and more).  inertial = B^-1 M(q) vdot, drives' reflected inertia included."""
+    q, v = run.q_rad, run.v_rad_per_s
+    still = v.copy()
+    still[:, 0] = 0.0
+    payload = run.payload_kg
+    delta = closed_form.bias(ev.design, q, v, payload_kg=payload) - closed_form.bias(
+        ev.design, q, still, payload_kg=payload
+    )
+    m = closed_form.mass_matrix(ev.design, q, payload_kg=payload)
+    inertial = np.einsum("nij,nj->ni", m, arm_accelerations(run))
+    b_inv_t = np.linalg.inv(actuation_matrix(ev.design.elbow_actuation)).T
+    return delta @ b_inv_t, inertial @ b_inv_t
+
+
+@run_metric("waist_velocity_torque_max_N_m", unit="N m")
+def waist_velocity_torque_max_N_m(ev: Evaluation, run) -> float:
+    """max over the task and the shoulder and elbow drives of |delta|, the torque the
+    waist's rate theta1' puts on them: delta = B^-1 (C(q, v) v - C(q, v') v'), v' = v with
+    theta1' = 0 (N m; the -1/2 dM11/dtheta theta1'^2 terms of eqs. 2-3; 0 when the waist is
+    still).  Inertial coupling (coupling_index_*) is blind to it: it stays at c3 = 0."""
+    delta, _ = waist_velocity_torques_N_m(ev, run)
+    return float(np.abs(delta[:, 1:]).max())
+
+
+@run_metric("waist_velocity_coupling_max", unit="")
+def waist_velocity_coupling_max(ev: Evaluation, run) -> float:
+    """max over the task and the shoulder and elbow drives of |delta| over the max over
+    the task and those drives of |(B^-1 M vdot)|: the waist-rate torques against the arm's
+    own inertial torques (dimensionless; pooled over the two drives so that a drive that
+    barely accelerates does not blow it up).  delta as waist_velocity_torque_max_N_m; vdot
+    is the reference's for a perfect-tracking run, d/dt of the logged v in closed loop.
+    Exactly 0 when the waist is still; inf when only the waist moves (no arm inertial
+    torque to compare with)."""
+    delta, inertial = waist_velocity_torques_N_m(ev, run)
+    num, den = float(np.abs(delta[:, 1:]).max()), float(np.abs(inertial[:, 1:]).max())
+    if num == 0.0:
+        return 0.0
+    return num / den if den > 0.0 else float("inf")

@@ -1,10 +1,21 @@
-"""Metrics of the design itself, with no run: masses and the third link's balance."""
+"""Metrics of the design itself, with no run: masses, the third link's balance and the
+static payload capacity."""
 
 from __future__ import annotations
 
-from design.mass_properties import composite_third_link, total_moving_mass_kg
+import numpy as np
+from scipy.optimize import minimize
+
+from design.arm import ArmDesign
+from design.mass_properties import composite_third_link, paper_parameters, total_moving_mass_kg
+from models import paper
+from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import design_metric
+
+#: Poses per axis of the (theta2, theta3) grid that payload_capacity_kg scans before it
+#: refines each drive's worst pose (121 x 121: 2.25 deg steps on the Trallfa's elbow range).
+CAPACITY_GRID = 121
 
 
 @design_metric("total_moving_mass_kg", unit="kg")
@@ -17,3 +28,103 @@ def moving_mass(ev: Evaluation) -> float:
 def link3_centroid_offset(ev: Evaluation) -> float:
     """The composite third link's c3 without payload (m; 0: balanced, eqs. 13-15)."""
     return composite_third_link(ev.design, payload_kg=0.0).centroid_m
+
+
+def static_motor_torques_N_m(design: ArmDesign, q) -> tuple[np.ndarray, np.ndarray]:
+    """(u0, up), each (..., 3): the drives' static torques are u = u0 + m up for a payload
+    of m kg at the tool point (N m and N m/kg).
+
+    u = B^-1 G(q) (tau = B u; the parallelogram's shoulder motor holds T2s - T3s).
+    G is the paper's gravity database (T1s, T2s, T3s), Fig. 5 / section 4(a), with the
+    gripper on and no payload for u0.  A payload m at the tool distance l3 adds m to m3 and
+    m l3 to m3 c3, so T2s and T3s are affine in m with slope
+    Gp = g (0, l2 cos theta2 + l3 sin phi, l3 sin phi).
+    """
+    q = np.asarray(q, float)
+    p = paper_parameters(design, payload_kg=0.0)
+    l3 = design.gripper.tool_distance_m
+    g0 = paper.static_torque(p, q)
+    t2, phi = q[..., 1], q[..., 1] + q[..., 2]
+    gp = p.g * np.stack(
+        [np.zeros_like(t2), p.l2 * np.cos(t2) + l3 * np.sin(phi), l3 * np.sin(phi)], -1
+    )
+    b_inv_t = np.linalg.inv(actuation_matrix(design.elbow_actuation)).T
+    return g0 @ b_inv_t, gp @ b_inv_t
+
+
+def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Per pose and drive, the payload (kg) at which |u0 + m up| reaches the limit L.
+
+    Held at m = 0 (|u0| <= L): m = (L - sign(up) u0) / |up| >= 0, every payload in [0, m]
+    is held (|u0 + m up| is monotone on the way to the limit on up's side); +inf where
+    the payload does not load that drive (up = 0).  Not held (|u0| > L, the gripper alone
+    overloads the drive): m = (L - |u0|) / |up| < 0, whose size is the payload change that
+    brings the drive back to its limit (removed from the tool where the payload loads
+    the drive further, added where it unloads it); -inf where no payload can (up = 0).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        held = np.abs(u0) <= limit
+        mag = np.abs(up)
+        up_to = np.where(mag > 0, (limit - np.sign(up) * u0) / mag, np.inf)
+        over = np.where(mag > 0, (limit - np.abs(u0)) / mag, -np.inf)
+    return np.where(held, up_to, over)
+
+
+def _capacity_at(x: np.ndarray, design: ArmDesign, drive: int, limits: np.ndarray) -> float:
+    """payload_limit_kg of one drive at the pose (theta2, theta3) = x."""
+    u0, up = static_motor_torques_N_m(design, np.array([0.0, x[0], x[1]]))
+    return float(payload_limit_kg(u0, up, limits)[drive])
+
+
+def payload_capacity(design: ArmDesign, *, grid: int = CAPACITY_GRID) -> tuple[float, np.ndarray]:
+    """(capacity in kg, the worst pose (theta1, theta2, theta3) in rad); see
+    payload_capacity_kg.  theta1 changes no static torque, so it is 0."""
+    d = design.drives
+    lo = np.array([d.shoulder.position_min_rad, d.elbow.position_min_rad])
+    hi = np.array([d.shoulder.position_max_rad, d.elbow.position_max_rad])
+    a, b = np.meshgrid(*(np.linspace(lo[i], hi[i], grid) for i in range(2)), indexing="ij")
+    poses = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+    limits = np.array([dr.torque_limit_N_m for dr in d.as_tuple()])
+    m = payload_limit_kg(*static_motor_torques_N_m(design, poses), limits)
+    best, worst = np.inf, poses[0]
+    for j in range(3):
+        k = int(np.argmin(m[:, j]))
+        cand = [(float(m[k, j]), poses[k])]
+        if np.isfinite(m[k, j]):
+            # Each drive's payload limit is smooth in the pose where that drive is loaded,
+            # so a bounded quasi-Newton search from its worst grid pose finds the interior
+            # stationary point, edge or corner that the grid straddles.
+            res = minimize(
+                _capacity_at,
+                poses[k, 1:],
+                args=(design, j, limits),
+                method="L-BFGS-B",
+                bounds=list(zip(lo, hi, strict=True)),
+                options={"ftol": 1e-15, "gtol": 1e-12},
+            )
+            cand.append((float(res.fun), np.array([0.0, *np.clip(res.x, lo, hi)])))
+        value, pose = min(cand, key=lambda c: c[0])
+        if value < best:
+            best, worst = value, pose
+    return best, worst
+
+
+@design_metric("payload_capacity_kg", unit="kg")
+def payload_capacity_kg(ev: Evaluation) -> float | None:
+    """The largest payload at the tool point that every drive holds statically at every
+    pose of the joints' ranges, with the gripper on (kg): the datasheet figure, as the
+    Robotics Toolbox's ``payload_capacity``.
+
+    Static drive torques are affine in the payload m: u(q, m) = B^-1 (G0(q) + m Gp(q)),
+    G the gravity database T2s, T3s (Fig. 5, section 4(a)); per pose and drive the
+    largest m with |u| <= torque limit is (L - sign(up) u0) / |up| (payload_limit_kg),
+    and the capacity is the minimum over drives and poses.  The poses are the box of the
+    shoulder and elbow drives' position ranges (theta2, theta3).  The minimum is found on
+    a 121 x 121 grid, then refined per drive by bounded L-BFGS-B from that drive's worst
+    grid pose (the reported pose is a real pose, so the value is never below the true
+    minimum; it is the true minimum when the grid samples the worst pose's basin).
+    0 kg: a drive is exactly at its limit with the gripper alone.  Negative: the gripper
+    alone overloads a drive somewhere, by that many kg of payload at the tool (see
+    payload_limit_kg).  None when no payload loads any drive (not a real arm)."""
+    value, _ = payload_capacity(ev.design)
+    return value if np.isfinite(value) else None

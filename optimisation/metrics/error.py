@@ -24,8 +24,41 @@ def settled_indices(run: SimulationResult, trajectory) -> list[int]:
 
 
 def settled_errors_m(ev: Evaluation, run: SimulationResult) -> np.ndarray:
-    """The tool error at the end of each set-point's dwell, one per stop, m."""
+    """The tool error at the end of each set-point's dwell, one per stop, m (one sample;
+    the analyses use it; settled_error_max_mm averages over the settling window)."""
     return run.tool_error_m[settled_indices(run, ev.trajectory)]
+
+
+#: The settling window: the last SETTLE_FRACTION of each dwell, at most SETTLE_WINDOW_MAX_S.
+SETTLE_FRACTION = 0.25
+SETTLE_WINDOW_MAX_S = 0.5
+#: The arm has settled at a stop when the spread (max - min) of the tool error over the
+#: window is at most SETTLE_SPREAD_ABS_M or SETTLE_SPREAD_REL of the window's mean error.
+SETTLE_SPREAD_ABS_M = 5e-5  # 0.05 mm, half a 0.1 mm repeatability class
+SETTLE_SPREAD_REL = 0.02
+
+
+def settling_windows(run: SimulationResult, trajectory) -> list[np.ndarray]:
+    """Per set-point, the log samples of the last SETTLE_FRACTION of its dwell (at most
+    SETTLE_WINDOW_MAX_S), ending at the last sample before the arm leaves.  A dwell
+    shorter than one log period (or none: a pass-through set-point) has a one-sample
+    window, that last sample."""
+    out = []
+    for s in trajectory.stops:
+        width = min(SETTLE_FRACTION * (s.t_leave_s - s.t_arrive_s), SETTLE_WINDOW_MAX_S)
+        end = max(1, int(np.searchsorted(run.t_s, s.t_leave_s + 1e-9, side="right")))
+        start = int(np.searchsorted(run.t_s, s.t_leave_s - width - 1e-9, side="left"))
+        out.append(np.arange(min(start, end - 1), end))
+    return out
+
+
+def settling_stats_m(ev: Evaluation, run: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """(mean, spread) of the tool error over each set-point's settling window, m."""
+    e = run.tool_error_m
+    windows = settling_windows(run, ev.trajectory)
+    mean = np.array([e[w].mean() for w in windows])
+    spread = np.array([np.ptp(e[w]) for w in windows])
+    return mean, spread
 
 
 def closed_loop(run: SimulationResult) -> bool:
@@ -47,8 +80,32 @@ def tool_error_rms_mm(ev: Evaluation, run) -> float | None:
 
 @run_metric("settled_error_max_mm", unit="mm")
 def settled_error_max_mm(ev: Evaluation, run) -> float | None:
-    """max over the set-points of the tool error at the end of the dwell (mm; closed-loop)."""
-    return float(settled_errors_m(ev, run).max() * 1e3) if closed_loop(run) else None
+    """max over the set-points of the mean tool error |p_tool - p_tool,ref| over the
+    settling window, the last 25% of the dwell and at most its last 0.5 s (mm;
+    closed-loop runs).  Whether the error had settled there is ``settled``."""
+    return float(settling_stats_m(ev, run)[0].max() * 1e3) if closed_loop(run) else None
+
+
+@run_metric("settling_spread_mm", unit="mm")
+def settling_spread_mm(ev: Evaluation, run) -> float | None:
+    """max over the set-points of the spread (max - min) of the tool error over the
+    settling window, the last 25% of the dwell and at most 0.5 s (mm; closed-loop runs;
+    0: constant, large: still approaching, or a limit cycle)."""
+    return float(settling_stats_m(ev, run)[1].max() * 1e3) if closed_loop(run) else None
+
+
+@run_metric("settled", unit="", worst="min")
+def settled(ev: Evaluation, run) -> float | None:
+    """1 when the tool error has settled at every set-point, else 0 (closed-loop runs):
+    over each settling window (the last 25% of the dwell, at most 0.5 s) the spread
+    max - min of the tool error is at most 0.05 mm or at most 2% of its mean there.  0
+    flags an approach still under way at the dwell's end, or a sustained oscillation,
+    where settled_error_max_mm is not a settled error."""
+    if not closed_loop(run):
+        return None
+    mean, spread = settling_stats_m(ev, run)
+    ok = spread <= np.maximum(SETTLE_SPREAD_ABS_M, SETTLE_SPREAD_REL * mean)
+    return float(np.all(ok))
 
 
 @run_metric("settled_error_static_mm", unit="mm")
