@@ -40,3 +40,47 @@ def synthetic_run(design, *, duration_s: float = 1.4, period_s: float = 0.01, pa
         model_payload_kg=0.0,
         controller="pd_gravity_table",
     )
+
+
+def synthetic_log(
+    design,
+    t,
+    q,
+    v,
+    *,
+    torque=None,
+    tool_error_m=None,
+    v_ref=None,
+    a_ref=None,
+    payload_kg: float = 0.0,
+    fidelity: str = "closed_loop",
+):
+    """A SimulationResult with the given samples (SI units): t (n,), q and v (n, 3), the
+    motor torques (n, 3; zero if None), and a tool error |p - p_ref| (n,) laid along world
+    x from the reference's tool point (zero if None).  The reference is q itself, with
+    v_ref = v and a_ref = 0 unless given; reactions are zero."""
+    t = np.asarray(t, float)
+    n = len(t)
+    q = np.broadcast_to(np.asarray(q, float), (n, 3)).copy()
+    v = np.broadcast_to(np.asarray(v, float), (n, 3)).copy()
+    torque = np.zeros((n, 3)) if torque is None else np.asarray(torque, float)
+    error = np.zeros(n) if tool_error_m is None else np.asarray(tool_error_m, float)
+    reference = tool_position(design, q)
+    return SimulationResult(
+        t_s=t,
+        q_rad=q,
+        v_rad_per_s=v,
+        q_ref_rad=q.copy(),
+        v_ref_rad_per_s=v.copy() if v_ref is None else np.asarray(v_ref, float),
+        a_ref_rad_per_s2=np.zeros((n, 3)) if a_ref is None else np.asarray(a_ref, float),
+        motor_torque_N_m=torque,
+        joint_torque_N_m=torque,
+        tool_position_m=reference + error[:, None] * np.array([1.0, 0.0, 0.0]),
+        tool_reference_m=reference,
+        reaction_force_N=np.zeros((n, 3, 3)),
+        reaction_moment_N_m=np.zeros((n, 3, 3)),
+        payload_kg=payload_kg,
+        model_payload_kg=0.0,
+        controller="pd_gravity_table",
+        fidelity=fidelity,
+    )
