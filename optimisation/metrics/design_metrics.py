@@ -4,7 +4,6 @@ static payload capacity."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from design.arm import ArmDesign
 from design.mass_properties import composite_third_link, paper_parameters, total_moving_mass_kg
@@ -14,8 +13,10 @@ from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import design_metric
 
 #: Poses per axis of the (theta2, theta3) grid that payload_capacity_kg scans before it
-#: refines each drive's worst pose (121 x 121: 2.25 deg steps on the Trallfa's elbow range).
-CAPACITY_GRID = 121
+#: refines each drive's worst pose (61 x 61: 4.5 deg steps on the Trallfa's elbow range).
+CAPACITY_GRID = 61
+#: Levels of the zoom that refines each drive's worst grid pose (payload_capacity).
+ZOOM_LEVELS = 20
 
 
 @design_metric("total_moving_mass_kg", unit="kg")
@@ -40,16 +41,25 @@ def static_motor_torques_N_m(design: ArmDesign, q) -> tuple[np.ndarray, np.ndarr
     m l3 to m3 c3, so T2s and T3s are affine in m with slope
     Gp = g (0, l2 cos theta2 + l3 sin phi, l3 sin phi).
     """
-    q = np.asarray(q, float)
-    p = paper_parameters(design, payload_kg=0.0)
-    l3 = design.gripper.tool_distance_m
-    g0 = paper.static_torque(p, q)
-    t2, phi = q[..., 1], q[..., 1] + q[..., 2]
-    gp = p.g * np.stack(
-        [np.zeros_like(t2), p.l2 * np.cos(t2) + l3 * np.sin(phi), l3 * np.sin(phi)], -1
-    )
-    b_inv_t = np.linalg.inv(actuation_matrix(design.elbow_actuation)).T
-    return g0 @ b_inv_t, gp @ b_inv_t
+    return _StaticModel(design)(q)
+
+
+class _StaticModel:
+    """static_motor_torques_N_m with the design's paper parameters computed once."""
+
+    def __init__(self, design: ArmDesign):
+        self.p = paper_parameters(design, payload_kg=0.0)
+        self.l3 = design.gripper.tool_distance_m
+        self.b_inv_t = np.linalg.inv(actuation_matrix(design.elbow_actuation)).T
+
+    def __call__(self, q) -> tuple[np.ndarray, np.ndarray]:
+        p, q = self.p, np.asarray(q, float)
+        t2, phi = q[..., 1], q[..., 1] + q[..., 2]
+        gp = p.g * np.stack(
+            [np.zeros_like(t2), p.l2 * np.cos(t2) + self.l3 * np.sin(phi), self.l3 * np.sin(phi)],
+            -1,
+        )
+        return paper.static_torque(p, q) @ self.b_inv_t, gp @ self.b_inv_t
 
 
 def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.ndarray:
@@ -70,40 +80,45 @@ def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.nd
     return np.where(held, up_to, over)
 
 
-def _capacity_at(x: np.ndarray, design: ArmDesign, drive: int, limits: np.ndarray) -> float:
-    """payload_limit_kg of one drive at the pose (theta2, theta3) = x."""
-    u0, up = static_motor_torques_N_m(design, np.array([0.0, x[0], x[1]]))
-    return float(payload_limit_kg(u0, up, limits)[drive])
+def _box_grid(lo: np.ndarray, hi: np.ndarray, n: int) -> np.ndarray:
+    """n x n poses (theta1 = 0, theta2, theta3) spanning the box [lo, hi]; rad."""
+    a, b = np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n), indexing="ij")
+    return np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
 
 
-def payload_capacity(design: ArmDesign, *, grid: int = CAPACITY_GRID) -> tuple[float, np.ndarray]:
+def payload_capacity(
+    design: ArmDesign, *, grid: int = CAPACITY_GRID, levels: int = ZOOM_LEVELS
+) -> tuple[float, np.ndarray]:
     """(capacity in kg, the worst pose (theta1, theta2, theta3) in rad); see
-    payload_capacity_kg.  theta1 changes no static torque, so it is 0."""
+    payload_capacity_kg.  theta1 changes no static torque, so it is 0.
+
+    Each drive's payload limit is smooth in the pose wherever that drive is loaded, so
+    its minimum over the box is an interior stationary point, a point of an edge or a
+    corner, within a grid step of the drive's worst grid pose.  The refinement zooms on
+    it: an 11 x 11 grid over +-2 steps about the best pose so far, clipped to the box
+    (so edges and corners are sampled exactly), the step shrinking 0.4x per level;
+    after 20 levels it is 1e-8 of the first grid's, and the value, quadratic near the
+    minimum, is within rounding of it."""
     d = design.drives
     lo = np.array([d.shoulder.position_min_rad, d.elbow.position_min_rad])
     hi = np.array([d.shoulder.position_max_rad, d.elbow.position_max_rad])
-    a, b = np.meshgrid(*(np.linspace(lo[i], hi[i], grid) for i in range(2)), indexing="ij")
-    poses = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
     limits = np.array([dr.torque_limit_N_m for dr in d.as_tuple()])
-    m = payload_limit_kg(*static_motor_torques_N_m(design, poses), limits)
+    model = _StaticModel(design)
+    poses = _box_grid(lo, hi, grid)
+    m = payload_limit_kg(*model(poses), limits)
     best, worst = np.inf, poses[0]
     for j in range(3):
         k = int(np.argmin(m[:, j]))
-        cand = [(float(m[k, j]), poses[k])]
-        if np.isfinite(m[k, j]):
-            # Each drive's payload limit is smooth in the pose where that drive is loaded,
-            # so a bounded quasi-Newton search from its worst grid pose finds the interior
-            # stationary point, edge or corner that the grid straddles.
-            res = minimize(
-                _capacity_at,
-                poses[k, 1:],
-                args=(design, j, limits),
-                method="L-BFGS-B",
-                bounds=list(zip(lo, hi, strict=True)),
-                options={"ftol": 1e-15, "gtol": 1e-12},
+        value, pose, step = float(m[k, j]), poses[k], (hi - lo) / (grid - 1)
+        for _ in range(levels if np.isfinite(value) else 0):
+            near = _box_grid(
+                np.maximum(lo, pose[1:] - 2 * step), np.minimum(hi, pose[1:] + 2 * step), 11
             )
-            cand.append((float(res.fun), np.array([0.0, *np.clip(res.x, lo, hi)])))
-        value, pose = min(cand, key=lambda c: c[0])
+            mj = payload_limit_kg(*model(near), limits)[:, j]
+            k = int(np.argmin(mj))
+            if mj[k] < value:
+                value, pose = float(mj[k]), near[k]
+            step = 0.4 * step
         if value < best:
             best, worst = value, pose
     return best, worst
@@ -120,9 +135,10 @@ def payload_capacity_kg(ev: Evaluation) -> float | None:
     largest m with |u| <= torque limit is (L - sign(up) u0) / |up| (payload_limit_kg),
     and the capacity is the minimum over drives and poses.  The poses are the box of the
     shoulder and elbow drives' position ranges (theta2, theta3).  The minimum is found on
-    a 121 x 121 grid, then refined per drive by bounded L-BFGS-B from that drive's worst
-    grid pose (the reported pose is a real pose, so the value is never below the true
-    minimum; it is the true minimum when the grid samples the worst pose's basin).
+    a 61 x 61 grid, then refined per drive by zooming on that drive's worst grid pose
+    (a local pattern search bounded by the box, see payload_capacity).  The reported pose
+    is a real pose, so the value is never below the true minimum; it is the true minimum
+    when the grid samples the worst pose's basin.
     0 kg: a drive is exactly at its limit with the gripper alone.  Negative: the gripper
     alone overloads a drive somewhere, by that many kg of payload at the tool (see
     payload_limit_kg).  None when no payload loads any drive (not a real arm)."""

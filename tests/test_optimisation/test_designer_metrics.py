@@ -138,6 +138,30 @@ def test_trallfa_payload_capacity_by_hand(actuation):
     assert value == pytest.approx(expected, abs=1e-4)
 
 
+def test_payload_capacity_worst_pose_on_an_edge():
+    """Shoulder range [0.3, 1.2] rad: the worst pose is on the edge theta2 = 0.3 with
+    phi = 90 deg (theta3 = 1.27 rad, off the grid's nodes), where the shoulder's
+    m_max = (700 - g ((m2 c2 + m3 l2) cos 0.3 + m3 c3)) / (g (l2 cos 0.3 + l3))."""
+    base = preset("trallfa")
+    d = base.drives
+    design = replace(
+        base,
+        drives=replace(d, shoulder=replace(d.shoulder, position_min_rad=0.3, position_max_rad=1.2)),
+    )
+    g = design.gravity_m_per_s2
+    link2 = link_mass_properties(design.link2)
+    third = composite_third_link(design, payload_kg=0.0)
+    l2, l3 = design.link2.length_m, design.gripper.tool_distance_m
+    m3c3 = third.mass_kg * third.centroid_m
+    c = np.cos(0.3)
+    shoulder = (
+        700.0 - g * ((link2.mass_kg * link2.centroid_m + third.mass_kg * l2) * c + m3c3)
+    ) / (g * (l2 * c + l3))
+    value, pose = payload_capacity(design)
+    assert value == pytest.approx(min(shoulder, (350.0 - g * m3c3) / (g * l3)), rel=1e-9)
+    np.testing.assert_allclose(pose[1:], [0.3, np.pi / 2 - 0.3], atol=1e-5)
+
+
 def test_payload_capacity_limits():
     """Limits exactly equal to the gripper's worst static torques: 0 kg.  An elbow limit
     half the gripper's torque: -0.5 m3 c3 / l3 kg (that much would have to come off)."""
