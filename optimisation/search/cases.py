@@ -38,6 +38,8 @@ CLOSED_LOOP_ONLY = (
     "tool_error_max_mm",
     "tool_error_rms_mm",
     "settled_error_max_mm",
+    "settling_spread_mm",
+    "settled",
     "total_error_max_mm",
 )
 #: Metrics only some controllers define (None for the others, at either fidelity): the
