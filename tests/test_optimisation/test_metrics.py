@@ -199,3 +199,12 @@ def test_every_metric_carries_its_unit_and_family_and_its_name_ends_in_it():
     assert METRICS["gravity_table_error_max_N_m"].family == "controller"
     assert METRICS["peak_torque_shoulder_N_m"].unit == "N m"
     assert METRICS["coupling_index_max"].unit == ""
+
+
+def test_the_metrics_table_of_docs_studies_md_is_the_registry():
+    """docs/studies.md lists every metric with the registry's description (regenerate it
+    with `armopt metrics --markdown`)."""
+    from design.loader import ROOT
+    from optimisation.cli.metrics import markdown_table
+
+    assert markdown_table() in (ROOT / "docs/studies.md").read_text()
