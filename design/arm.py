@@ -117,6 +117,29 @@ class Drive:
     diagonal of the coordinate the motor drives.  Torque and speed limits are
     on the joint (output) side; the acceleration limit bounds the planned
     motion profiles (default 3 rad/s^2, a figure to set per arm).
+
+    Friction acts on the joint (as Drake's joint damping does), joint side:
+    viscous D v plus Coulomb tau_c tanh(v / v_s), with tau_c =
+    ``coulomb_friction_N_m`` and v_s = ``coulomb_smoothing_speed_rad_per_s``,
+    the regularisation that keeps the friction smooth (default 0.05 rad/s: the
+    friction reaches 76% of tau_c at v_s and 99.9% at 4 v_s = 0.2 rad/s, a tenth
+    of the presets' speed limits; its slope at rest, tau_c / v_s, keeps the
+    batch engine's fixed-step rk3 at 2 ms well inside its stability bound on
+    both presets: h (tau_c / v_s + D) times the largest eigenvalue of M^-1, over the
+    joint ranges at 0 kg, is at most 0.45 (the PUMA 560 waist) against rk3's 2.5).
+
+    Torque-speed envelope (``no_load_speed_rad_per_s``, None: none): the motor
+    torque u a drive delivers at its own speed w (the actuated coordinate's,
+    y' = B^T v) is the full ``torque_limit_N_m`` when it brakes (u w <= 0) and,
+    when it drives (u w > 0), the full limit up to the corner speed
+    ``speed_limit_rad_per_s``, then falling linearly to zero at the no-load
+    speed w0: T(|w|) = T_max (w0 - |w|) / (w0 - speed limit), 0 beyond w0, as
+    a DC motor's torque falls with its back-EMF.  The controller's saturation
+    applies it at the sampled speed (models/controllers.py ``sample_law``).
+
+    ``planning_speed_fraction`` (0, 1]: the share of the speed limit the planner
+    cruises at (models/trajectory.py), a margin for the servo's overshoot of its
+    reference, so that the tracked speed stays within the limit.
     """
 
     torque_limit_N_m: float
@@ -125,6 +148,10 @@ class Drive:
     gear_ratio: float = 1.0
     rotor_inertia_kg_m2: float = 0.0
     viscous_friction_N_m_s_per_rad: float = 0.0
+    coulomb_friction_N_m: float = 0.0
+    coulomb_smoothing_speed_rad_per_s: float = 0.05
+    no_load_speed_rad_per_s: float | None = None
+    planning_speed_fraction: float = 1.0
     position_min_rad: float = -3.141592653589793
     position_max_rad: float = 3.141592653589793
 
@@ -132,6 +159,11 @@ class Drive:
     def reflected_inertia_kg_m2(self) -> float:
         """gear_ratio^2 * rotor inertia, kg m^2 on the joint side."""
         return self.gear_ratio**2 * self.rotor_inertia_kg_m2
+
+    @property
+    def planning_speed_rad_per_s(self) -> float:
+        """The speed the planner cruises at: planning_speed_fraction * speed limit (rad/s)."""
+        return self.planning_speed_fraction * self.speed_limit_rad_per_s
 
 
 @dataclass(frozen=True, kw_only=True)

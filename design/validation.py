@@ -49,6 +49,7 @@ LIMITS: dict[str, tuple[float, str]] = {
     "_N_m": (1e12, "N m"),
     "_N_m_s_per_rad": (1e12, "N m s/rad"),
     "gear_ratio": (1e6, ""),  # multi-stage gearboxes reach 1e4
+    "_fraction": (1.0, ""),  # a share of a limit (planning_speed_fraction)
 }
 
 
@@ -165,7 +166,9 @@ def check_link(link: Link, *, source: str, path: str) -> list[Problem]:
 
 
 def check_drive(drive: Drive, *, source: str, path: str) -> list[Problem]:
-    """Limits positive, gearing and friction sensible, joint range ordered."""
+    """Limits positive, gearing and friction sensible (Coulomb friction non-negative, its
+    smoothing speed positive), the no-load speed above the speed limit, the planning speed
+    fraction in (0, 1], joint range ordered."""
     out: list[Problem] = []
     _positive(out, source, f"{path}.torque_limit_N_m", drive.torque_limit_N_m)
     _positive(out, source, f"{path}.speed_limit_rad_per_s", drive.speed_limit_rad_per_s)
@@ -177,6 +180,31 @@ def check_drive(drive: Drive, *, source: str, path: str) -> list[Problem]:
     _non_negative(
         out, source, f"{path}.viscous_friction_N_m_s_per_rad", drive.viscous_friction_N_m_s_per_rad
     )
+    _non_negative(out, source, f"{path}.coulomb_friction_N_m", drive.coulomb_friction_N_m)
+    _positive(
+        out,
+        source,
+        f"{path}.coulomb_smoothing_speed_rad_per_s",
+        drive.coulomb_smoothing_speed_rad_per_s,
+    )
+    w0 = drive.no_load_speed_rad_per_s
+    if w0 is not None and not w0 > drive.speed_limit_rad_per_s:
+        out.append(
+            Problem(
+                source,
+                f"{path}.no_load_speed_rad_per_s",
+                f"must exceed speed_limit_rad_per_s ({drive.speed_limit_rad_per_s}), the "
+                f"envelope's corner speed (got {w0!r})",
+            )
+        )
+    if not 0.0 < drive.planning_speed_fraction <= 1.0:
+        out.append(
+            Problem(
+                source,
+                f"{path}.planning_speed_fraction",
+                f"must be in (0, 1] (got {drive.planning_speed_fraction!r})",
+            )
+        )
     if not drive.position_min_rad < drive.position_max_rad:
         out.append(
             Problem(

@@ -1,6 +1,7 @@
 """The whole arm in closed form, vectorised over states: the paper's corrected
 equations (models/paper.py) plus what the drives add, reflected rotor inertia on
-the diagonal (G^2 J_rotor) and viscous joint friction (D v).
+the diagonal (G^2 J_rotor) and joint friction, viscous and Coulomb
+(D v + tau_c tanh(v / v_s), models/drives.py).
 
 Equal to the Drake plant to machine precision (tests/test_models/test_closed_form.py);
 metrics that sweep a whole workspace grid or trajectory use it to evaluate every
@@ -14,6 +15,7 @@ import numpy as np
 from design.arm import ArmDesign
 from design.mass_properties import paper_parameters
 from models import paper
+from models.drives import friction_torque_N_m, viscous_friction_N_m_s_per_rad
 from models.timing import dynamics_call
 
 
@@ -23,7 +25,8 @@ def reflected_inertia_kg_m2(design: ArmDesign) -> np.ndarray:
 
 
 def damping_N_m_s_per_rad(design: ArmDesign) -> np.ndarray:
-    return np.array([d.viscous_friction_N_m_s_per_rad for d in design.drives.as_tuple()])
+    """D per joint, the viscous friction (N m s/rad)."""
+    return viscous_friction_N_m_s_per_rad(design)
 
 
 @dynamics_call
@@ -41,11 +44,11 @@ def bias(design: ArmDesign, q, v, *, payload_kg: float) -> np.ndarray:
 
 @dynamics_call
 def inverse_dynamics(design: ArmDesign, q, v, vdot, *, payload_kg: float) -> np.ndarray:
-    """Joint torques M vdot + C v + G + D v, (..., 3); N m."""
+    """Joint torques M vdot + C v + G + D v + tau_c tanh(v / v_s), (..., 3); N m."""
     p = paper_parameters(design, payload_kg=payload_kg)
     vdot = np.asarray(vdot, float)
     return (
         paper.inverse_dynamics(p, q, v, vdot)
         + reflected_inertia_kg_m2(design) * vdot
-        + damping_N_m_s_per_rad(design) * np.asarray(v, float)
+        + friction_torque_N_m(design, v)
     )

@@ -37,6 +37,7 @@ from design.settings import ControllerSettings
 from models import dynamics as dy
 from models import plant as plants
 from models.batch.arm import ArmDynamics
+from models.drives import TorqueEnvelope
 from models.gravity_database import GravityDatabase, gravity_database_from_design
 from models.plant import ArmPlant
 
@@ -280,31 +281,38 @@ CONTROLLERS: dict[str, Callable[[ControllerModel, ControllerSettings], LawSpec]]
 
 def sample_law(
     spec: LawSpec,
-    torque_limit_N_m: np.ndarray,
+    envelope: TorqueEnvelope,
     period_s: float,
     t_s: float,
     state_and_reference: tuple[np.ndarray, ...],
     memory: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One sample of a law: the motor torque to hold (N m, saturated at the drive limits)
-    and the memory after a forward-Euler step over the period (clipped to its bounds).
+    """One sample of a law: the motor torque to hold (N m, saturated at the drives'
+    torque-speed envelope at the sampled speed) and the memory after a forward-Euler step
+    over the period (clipped to its bounds).
 
     ``state_and_reference`` is (q, v, q_ref, v_ref, a_ref), each (..., 3).  The one update
-    rule of SampledController and of the batched engine (models/batch/engine.py).
+    rule of SampledController and of the batched engine (models/batch/engine.py), so both
+    saturate identically.  The envelope is applied here, at the sampled speed and held
+    over the period, rather than continuously in the plant: a held torque keeps the
+    plant's right-hand side smooth within the period (the batch engine's fixed-step
+    scheme and Drake's error control both rely on that), and a digital drive's current
+    limit is itself set per sample.  Without no-load speeds it is the flat clip at the
+    torque limits.
     """
     u, rate = spec.law(t_s, *state_and_reference, memory)
     if memory.shape[-1]:
         memory = memory + period_s * rate
         if spec.bounds is not None:
             memory = np.clip(memory, *spec.bounds)
-    return np.clip(u, -torque_limit_N_m, torque_limit_N_m), memory
+    return envelope.saturate(u, state_and_reference[1]), memory
 
 
 class SampledController(LeafSystem):
     """A law run every 1/rate_Hz seconds with a zero-order hold on its motor torques.
 
     Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).
-    Output: ``motor_torque``, saturated at the drive limits.  Discrete state:
+    Output: ``motor_torque``, saturated at the drives' envelope.  Discrete state:
     (u, memory of the law).
     """
 
@@ -312,6 +320,7 @@ class SampledController(LeafSystem):
         super().__init__()
         self._model = model
         self._spec = spec
+        self._envelope = TorqueEnvelope.of(model.design)
         self._period = 1.0 / rate_Hz
         self._state_in = self.DeclareVectorInputPort("state", 6)
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
@@ -330,7 +339,7 @@ class SampledController(LeafSystem):
         memory = context.get_discrete_state(self._xd).get_value()[3:]
         u, memory = sample_law(
             self._spec,
-            self._model.torque_limit_N_m,
+            self._envelope,
             self._period,
             context.get_time(),
             (x[:3], x[3:], ref[:3], ref[3:6], ref[6:]),
@@ -353,6 +362,7 @@ class ContinuousController(LeafSystem):
         super().__init__()
         self._model = model
         self._spec = spec
+        self._envelope = TorqueEnvelope.of(model.design)
         self._state_in = self.DeclareVectorInputPort("state", 6)
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
         if spec.memory0.size:
@@ -373,8 +383,8 @@ class ContinuousController(LeafSystem):
 
     def _output(self, context, output):
         u, _ = self._evaluate(context)
-        limit = self._model.torque_limit_N_m
-        output.SetFromVector(np.clip(u, -limit, limit))
+        v = self._state_in.Eval(context)[3:]
+        output.SetFromVector(self._envelope.saturate(u, v))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         _, rate = self._evaluate(context)

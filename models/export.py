@@ -77,11 +77,11 @@ def xml_comment_text(text: str) -> str:
 _DRIVES_KEPT = {
     "urdf": (
         "drake:rotor_inertia and drake:gear_ratio tags on the transmissions",
-        "<dynamics damping> on each joint",
+        "<dynamics damping friction> on each joint",
     ),
     "sdf": (
         "drake:rotor_inertia and drake:gear_ratio elements on the joints",
-        "<axis><dynamics><damping> on each joint",
+        "<axis><dynamics><damping> and <friction> on each joint",
     ),
 }
 
@@ -95,9 +95,17 @@ def _header(design: ArmDesign, payload_kg: float, fmt: str) -> str:
         " (set it on the loading plant; neither format carries it)."
         f" Not carried for tools other than Drake: the drives' rotor inertia and gear ratio are"
         f" kept only as {drive_tags}, so other tools' mass matrices lack each joint's reflected"
-        " inertia gear_ratio^2 * rotor_inertia on the diagonal. Joint friction is viscous only"
-        f" and is kept as {damping} (N m s/rad); no Coulomb friction is written (the design has"
-        " none). Acceleration limits (a planning figure) are not written."
+        " inertia gear_ratio^2 * rotor_inertia on the diagonal. Joint friction, viscous"
+        f" (N m s/rad) and Coulomb (N m, joint side), is kept as {damping}; armopt smooths the"
+        " Coulomb friction as tau_c tanh(v / v_s) (v_s per drive: "
+        + ", ".join(f"{d.coulomb_smoothing_speed_rad_per_s!r}" for d in design.drives.as_tuple())
+        + " rad/s), which neither format carries. Drake's MultibodyPlant has no joint Coulomb"
+        " friction: its URDF parser refuses a non-zero friction under strict parsing and"
+        " warns otherwise, its SDFormat parser ignores it. Not written: the acceleration"
+        " limits (a planning figure), the planning speed fractions and the torque-speed"
+        " envelopes (no-load speeds: "
+        + ", ".join(f"{d.no_load_speed_rad_per_s!r}" for d in design.drives.as_tuple())
+        + " rad/s)."
     )
     if design.elbow_actuation == "parallelogram":
         note += (
@@ -167,7 +175,12 @@ def to_urdf(arm: ArmPlant, design: ArmDesign, *, payload_kg: float) -> str:
             effort=repr(arm.actuators[arm.joints.index(joint)].effort_limit()),
             velocity=repr(drive.speed_limit_rad_per_s),
         )
-        ET.SubElement(j, "dynamics", damping=repr(drive.viscous_friction_N_m_s_per_rad))
+        ET.SubElement(
+            j,
+            "dynamics",
+            damping=repr(drive.viscous_friction_N_m_s_per_rad),
+            friction=repr(drive.coulomb_friction_N_m),
+        )
     for name in ("counterweight", "gripper", "payload"):
         j = ET.SubElement(robot, "joint", name=f"{name}_weld", type="fixed")
         ET.SubElement(j, "parent", link="link3")
@@ -263,6 +276,7 @@ def to_sdf(arm: ArmPlant, design: ArmDesign, *, payload_kg: float) -> str:
         ET.SubElement(lim, "velocity").text = repr(drive.speed_limit_rad_per_s)
         dyn = ET.SubElement(ax, "dynamics")
         ET.SubElement(dyn, "damping").text = repr(drive.viscous_friction_N_m_s_per_rad)
+        ET.SubElement(dyn, "friction").text = repr(drive.coulomb_friction_N_m)
         ET.SubElement(j, f"{{{_DRAKE_NS}}}rotor_inertia").text = repr(drive.rotor_inertia_kg_m2)
         ET.SubElement(j, f"{{{_DRAKE_NS}}}gear_ratio").text = repr(drive.gear_ratio)
     for name in ("counterweight", "gripper", "payload"):

@@ -2,9 +2,11 @@
 
 Diagram: reference source -> sampled controller (its own model) -> B (motor to
 joint torques) -> the simulated arm's continuous plant (carrying the true
-payload) -> state back to the controller.  The log holds joint states,
-reference, torques, tool position and the joints' reaction forces (Drake's
-reaction-force output, evaluated at each logged sample).  A run that diverges
+payload) -> state back to the controller.  A design with Coulomb friction adds
+``CoulombFriction`` from the plant's state to its applied generalized force
+input (Drake's continuous plant has joint damping but no Coulomb friction).
+The log holds joint states, reference, torques, tool position and the joints'
+reaction forces (Drake's reaction-force output, evaluated at each logged sample).  A run that diverges
 is stopped and returned as failed, with its reason.
 
 What stops a run: the end of the planned cycle; the ``Watchdog`` (a non-finite state, a
@@ -29,7 +31,7 @@ from pydrake.systems.primitives import MatrixGain, VectorLogSink
 
 from design.arm import ArmDesign
 from design.settings import Fidelity, SimulationSettings
-from models import kinematics
+from models import drives, kinematics
 from models.controllers import (
     CONTROLLERS,
     ContinuousController,
@@ -131,13 +133,41 @@ class SimulationResult:
         return np.linalg.norm(self.tool_position_m - self.tool_reference_m, axis=1)
 
 
-class EnergyMeter(LeafSystem):
-    """Integrates the actuators' work, sum(tau * omega), and the viscous friction loss,
-    sum(D omega^2), as continuous state (J), at the integrator's accuracy."""
+class CoulombFriction(LeafSystem):
+    """The drives' Coulomb joint friction as a generalized force on the plant,
+    -tau_c tanh(v / v_s) (N m; models/drives.py), a direct function of the plant's state.
 
-    def __init__(self, damping_N_m_s_per_rad: np.ndarray):
+    Its input is the plant's state output, which does not depend on the applied force, so
+    there is no algebraic loop; the integrator sees a smooth right-hand side.
+    """
+
+    def __init__(self, coulomb_N_m: np.ndarray, smoothing_rad_per_s: np.ndarray):
+        super().__init__()
+        self._coulomb = np.asarray(coulomb_N_m, dtype=float)
+        self._scale = 1.0 / np.asarray(smoothing_rad_per_s, dtype=float)
+        self._x = self.DeclareVectorInputPort("state", 6)
+        self.DeclareVectorOutputPort("generalized_force", 3, self._out)
+
+    def _out(self, context, output):
+        w = self._x.Eval(context)[3:]
+        output.SetFromVector(-self._coulomb * np.tanh(w * self._scale))
+
+
+class EnergyMeter(LeafSystem):
+    """Integrates the actuators' work, sum(tau * omega), and the friction loss,
+    sum(D omega^2 + tau_c omega tanh(omega / v_s)), as continuous state (J), at the
+    integrator's accuracy."""
+
+    def __init__(
+        self,
+        damping_N_m_s_per_rad: np.ndarray,
+        coulomb_N_m: np.ndarray | None = None,
+        smoothing_rad_per_s: np.ndarray | None = None,
+    ):
         super().__init__()
         self._damping = np.asarray(damping_N_m_s_per_rad, dtype=float)
+        self._coulomb = np.zeros(3) if coulomb_N_m is None else np.asarray(coulomb_N_m, float)
+        self._scale = 1.0 / (np.ones(3) if smoothing_rad_per_s is None else smoothing_rad_per_s)
         self._tau = self.DeclareVectorInputPort("joint_torque", 3)
         self._x = self.DeclareVectorInputPort("state", 6)
         self.DeclareContinuousState(2)
@@ -146,9 +176,8 @@ class EnergyMeter(LeafSystem):
     def DoCalcTimeDerivatives(self, context, derivatives):
         w = self._x.Eval(context)[3:]
         tau = self._tau.Eval(context)
-        derivatives.get_mutable_vector().SetFromVector(
-            [float(tau @ w), float(self._damping @ (w * w))]
-        )
+        friction = self._damping * w + self._coulomb * np.tanh(w * self._scale)
+        derivatives.get_mutable_vector().SetFromVector([float(tau @ w), float(friction @ w)])
 
     def _out(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
@@ -240,8 +269,10 @@ def _tool_distance_m(design: ArmDesign, q, q_ref) -> float:
 
 
 @dynamics_call
-def reaction_forces(arm, context, q, v, u_joint):
-    """Drake's reaction forces at the three joints for each logged sample."""
+def reaction_forces(arm, context, q, v, u_joint, applied=None):
+    """Drake's reaction forces at the three joints for each logged sample, under the joint
+    torques ``u_joint`` and the applied generalized forces ``applied`` (the Coulomb
+    friction, (n, 3) N m; None: none)."""
     plant = arm.plant
     port = plant.get_reaction_forces_output_port()
     act = plant.get_actuation_input_port()
@@ -252,11 +283,16 @@ def reaction_forces(arm, context, q, v, u_joint):
         return forces, moments
     # Fix the input once and overwrite its value: FixValue per sample allocates anew.
     fixed = act.FixValue(context, u_joint[0])
+    extra = None
+    if applied is not None:
+        extra = plant.get_applied_generalized_force_input_port().FixValue(context, applied[0])
     x = np.hstack([q, v])
     for k in range(len(q)):
         plant.SetPositionsAndVelocities(context, x[k])
         # GetMutableData() each time: that call is what invalidates the cached results.
         fixed.GetMutableData().get_mutable_value().SetFromVector(u_joint[k])
+        if extra is not None:
+            extra.GetMutableData().get_mutable_value().SetFromVector(applied[k])
         spatial = port.Eval(context)
         for i, index in enumerate(indices):
             forces[k, i] = spatial[index].translational()
@@ -303,10 +339,18 @@ def simulate(
     builder.Connect(source.get_output_port(0), ctrl.get_input_port(1))
     builder.Connect(ctrl.get_output_port(0), gain.get_input_port())
     builder.Connect(gain.get_output_port(), plant.get_actuation_input_port())
+    coulomb = drives.coulomb_friction_N_m(design)
+    smoothing = drives.coulomb_smoothing_speed_rad_per_s(design)
+    if drives.has_coulomb_friction(design):  # only then: the system costs a Python call
+        friction = builder.AddSystem(CoulombFriction(coulomb, smoothing))
+        builder.Connect(plant.get_state_output_port(), friction.get_input_port())
+        builder.Connect(
+            friction.get_output_port(), plant.get_applied_generalized_force_input_port()
+        )
     meter = None
     if settings.meter_energy:
-        damping = np.array([d.viscous_friction_N_m_s_per_rad for d in design.drives.as_tuple()])
-        meter = builder.AddSystem(EnergyMeter(damping))
+        damping = drives.viscous_friction_N_m_s_per_rad(design)
+        meter = builder.AddSystem(EnergyMeter(damping, coulomb, smoothing))
         builder.Connect(gain.get_output_port(), meter.get_input_port(0))
         builder.Connect(plant.get_state_output_port(), meter.get_input_port(1))
     period = settings.log_period_s
@@ -368,7 +412,10 @@ def simulate(
     r = rs.data()[:, :n].T
     u_joint = u @ arm.actuation_matrix.T
     scratch = arm.plant.CreateDefaultContext()
-    forces, moments = reaction_forces(arm, scratch, x[:, :3], x[:, 3:], u_joint)
+    applied = None
+    if drives.has_coulomb_friction(design):
+        applied = -drives.coulomb_torque_N_m(coulomb, smoothing, x[:, 3:])
+    forces, moments = reaction_forces(arm, scratch, x[:, :3], x[:, 3:], u_joint, applied)
     return SimulationResult(
         t_s=t,
         q_rad=x[:, :3],

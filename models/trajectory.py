@@ -10,6 +10,10 @@ Profiles (one joint, distance D, limits v_max, a_max):
   acceleration at both ends; peak speed 15 D / (8 T) and peak acceleration
   10 D / (sqrt(3) T^2) set the fastest T.
 
+Each drive's profile cruises at most at its planning speed,
+``planning_speed_fraction`` times its speed limit (design/arm.py ``Drive``), so that the
+servo's overshoot of the reference stays within the limit.
+
 Schedules (how the three joints share a move):
 
 * ``simultaneous``: all joints start together and arrive together (each
@@ -162,7 +166,7 @@ def _move(
     fastest = [
         fastest_time_s(
             dist[j],
-            v_max=drives[j].speed_limit_rad_per_s,
+            v_max=drives[j].planning_speed_rad_per_s,  # the speed limit less its margin
             a_max=drives[j].acceleration_limit_rad_per_s2,
             profile=profile,
         )

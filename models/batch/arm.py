@@ -2,8 +2,8 @@
 
 The same physics as models/closed_form.py (the paper's corrected M(q), C(q, v) v and
 G(q) of models/paper.py, plus the drives' reflected inertia G^2 J on the diagonal and
-viscous friction D v), which equals the Drake plant to 1e-9: ``mass_matrix``, ``bias``
-and ``static_torque`` below are models/paper.py's expressions regrouped by the powers of
+joint friction D v + tau_c tanh(v / v_s) of models/drives.py), which equals the Drake
+plant to 1e-9: ``mass_matrix``, ``bias`` and ``static_torque`` below are models/paper.py's expressions regrouped by the powers of
 the same sines and cosines (tests/test_models/test_batch_engine.py checks them against
 models/closed_form.py and Drake).  Why not call models/paper.py: the engine evaluates the
 dynamics four times per integration step for every run, and paper.py recomputes the
@@ -26,11 +26,13 @@ import numpy as np
 from design.arm import ArmDesign
 from design.mass_properties import paper_parameters
 from models.closed_form import damping_N_m_s_per_rad, reflected_inertia_kg_m2
+from models.drives import coulomb_friction_N_m, coulomb_smoothing_speed_rad_per_s
 
 
 @dataclass(frozen=True, eq=False)
 class ArmDynamics:
-    """Coefficients of M(q), C(q, v) v, G(q), D v and the potential energy (SI).
+    """Coefficients of M(q), C(q, v) v, G(q), the friction D v + tau_c tanh(v / v_s) and
+    the potential energy (SI).
 
     With s2 = sin theta2, c2 = cos theta2, s3, c3 likewise and sp, cp of phi = theta2 +
     theta3 (the paper's symbols p = models/paper.py's ``PaperParameters``, r_i the
@@ -54,6 +56,8 @@ class ArmDynamics:
     g_sp: np.ndarray | float  # g m3 c3
     v0: np.ndarray | float  # g h (m1 + m2 + m3): the bodies at the shoulder height
     damping_N_m_s_per_rad: np.ndarray  # (..., 3)
+    coulomb_N_m: np.ndarray  # (..., 3): tau_c
+    coulomb_smoothing_speed_rad_per_s: np.ndarray  # (..., 3): v_s
 
     @classmethod
     def of(cls, design: ArmDesign, *, payload_kg: float) -> ArmDynamics:
@@ -77,6 +81,8 @@ class ArmDynamics:
             g_sp=p.g * p.m3 * p.c3,
             v0=p.g * design.waist.shoulder_height_m * mass,
             damping_N_m_s_per_rad=damping_N_m_s_per_rad(design),
+            coulomb_N_m=coulomb_friction_N_m(design),
+            coulomb_smoothing_speed_rad_per_s=coulomb_smoothing_speed_rad_per_s(design),
         )
 
     @classmethod
@@ -96,8 +102,8 @@ class ArmDynamics:
         )
 
     def _terms(self, q, v):
-        """(M11, M22, M23, M33) in kg m^2 and the components of C v + G + D v in N m at
-        states (..., 3): arrays, or floats for one state (see ``_split``)."""
+        """(M11, M22, M23, M33) in kg m^2 and the components of C v + G + friction in N m
+        at states (..., 3): arrays, or floats for one state (see ``_split``)."""
         (t2, t3), (w1, w2, w3) = _split(q, 1, 2), _split(v, 0, 1, 2)
         if isinstance(t2, float):
             s2, c2, s3, c3 = math.sin(t2), math.cos(t2), math.sin(t3), math.cos(t3)
@@ -121,15 +127,28 @@ class ArmDynamics:
         )
         kc3 = self.k3 * c3
         g_sp = self.g_sp * sp
-        d1, d2_, d3_ = _split(self.damping_N_m_s_per_rad, 0, 1, 2)
+        f1, f2, f3 = self.friction(w1, w2, w3)
         half_w1_sq = 0.5 * w1 * w1
-        h1 = w1 * (d2 * w2 + d3 * w3) + d1 * w1
-        h2 = kc3 * (2.0 * w2 + w3) * w3 - d2 * half_w1_sq + self.g_c2 * c2 + g_sp + d2_ * w2
-        h3 = -kc3 * w2 * w2 - d3 * half_w1_sq + g_sp + d3_ * w3
+        h1 = w1 * (d2 * w2 + d3 * w3) + f1
+        h2 = kc3 * (2.0 * w2 + w3) * w3 - d2 * half_w1_sq + self.g_c2 * c2 + g_sp + f2
+        h3 = -kc3 * w2 * w2 - d3 * half_w1_sq + g_sp + f3
         return (m11, self.m22 + 2.0 * ks3, self.m23 + ks3, self.m33), (h1, h2, h3)
 
+    def friction(self, w1, w2, w3) -> tuple:
+        """The joint friction D w + tau_c tanh(w / v_s) of each joint at rates w1, w2, w3
+        (rad/s; arrays, or floats for one state), N m."""
+        d = _split(self.damping_N_m_s_per_rad, 0, 1, 2)
+        c = _split(self.coulomb_N_m, 0, 1, 2)
+        s = _split(self.coulomb_smoothing_speed_rad_per_s, 0, 1, 2)
+        return tuple(di * w + ci * _tanh(w / si) for di, ci, si, w in zip(d, c, s, (w1, w2, w3)))
+
+    def friction_power_W(self, v) -> np.ndarray:
+        """v . (D v + tau_c tanh(v / v_s)) >= 0, the power friction dissipates, (...,); W."""
+        v = np.asarray(v, float)
+        return np.sum(v * np.stack(self.friction(v[..., 0], v[..., 1], v[..., 2]), -1), -1)
+
     def forward_dynamics(self, q, v, joint_torque) -> np.ndarray:
-        """vdot = M(q)^-1 (tau - C v - G - D v), (..., 3); rad/s^2 from N m.
+        """vdot = M(q)^-1 (tau - C v - G - friction), (..., 3); rad/s^2 from N m.
 
         M is block diagonal (waist | shoulder, elbow), so the solve is explicit."""
         (m11, m22, m23, m33), (h1, h2, h3) = self._terms(q, v)
@@ -139,7 +158,7 @@ class ArmDynamics:
         return _pack((t1 - h1) / m11, (m33 * r2 - m23 * r3) / det, (m22 * r3 - m23 * r2) / det)
 
     def inverse_dynamics(self, q, v, vdot) -> np.ndarray:
-        """Joint torques M vdot + C v + G + D v, (..., 3); N m."""
+        """Joint torques M vdot + C v + G + friction, (..., 3); N m."""
         (m11, m22, m23, m33), (h1, h2, h3) = self._terms(q, v)
         a1, a2, a3 = _split(vdot, 0, 1, 2)
         return _pack(m11 * a1 + h1, m22 * a2 + m23 * a3 + h2, m23 * a2 + m33 * a3 + h3)
@@ -173,6 +192,11 @@ def _split(x, *columns: int) -> tuple:
         if all(math.isfinite(c) for c in out):  # math.sin(inf) raises; numpy's gives NaN
             return out
     return tuple(x[..., i] for i in columns)
+
+
+def _tanh(x):
+    """tanh of a float (math's, for one state) or of an array."""
+    return math.tanh(x) if isinstance(x, float) else np.tanh(x)
 
 
 def _pack(a, b, c) -> np.ndarray:

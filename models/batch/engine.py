@@ -3,12 +3,14 @@
 The loop of models/simulation.py's Drake diagram, as arrays over runs:
 
 * plant: the closed form with the drives (models/batch/arm.py, equal to Drake to 1e-9),
-  vdot = M^-1 (tau - C v - G - D v) with tau = B u clamped at the joints' effort limits
-  as Drake clamps its actuation input (a parallelogram shoulder joint at u2 + u3 limits;
-  the controller has already saturated u at the drive limits, so this never binds);
+  vdot = M^-1 (tau - C v - G - D v - tau_c tanh(v / v_s)) with tau = B u clamped at the
+  joints' effort limits as Drake clamps its actuation input (a parallelogram shoulder
+  joint at u2 + u3 limits; the controller has already saturated u at the drive limits,
+  so this never binds);
 * controller: the law of models/controllers.py, the very function the Drake diagram runs,
   called on a ``BatchedControllerModel``, sampled every 1/rate_Hz through ``sample_law``
-  (saturation, forward-Euler memory) and held;
+  (saturation at the drives' torque-speed envelope at the sampled speed, forward-Euler
+  memory) and held;
 * integration: a fixed-step scheme (models/batch/integrate.py, default rk3) over each
   grid step, where the held torque is constant;
 * events in Drake's order: at t = 0 the initialization update, the publishes (log sample
@@ -49,6 +51,7 @@ from models.controllers import (
     build_controller_model,
     sample_law,
 )
+from models.drives import TorqueEnvelope
 
 # The plant's own effort limits (one truth with the Drake plant's actuators).
 from models.plant import _joint_effort_limits, actuation_matrix
@@ -166,6 +169,7 @@ class _Active:
     last_step: np.ndarray  # each run's last grid step at or before its end
     duration_s: np.ndarray
     plant: ArmDynamics
+    envelope: TorqueEnvelope  # the drives' torque-speed envelopes, the saturation
     model: BatchedControllerModel
     spec: LawSpec  # the law over these runs
 
@@ -175,6 +179,7 @@ class _Active:
         return _Active(
             **{name: getattr(self, name)[keep] for name in _PER_RUN},
             plant=self.plant.take(keep),
+            envelope=self.envelope.take(keep),
             model=model,
             spec=chunk.factory(model, chunk.controller_settings),
         )
@@ -272,6 +277,7 @@ def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _Active:
         last_step=np.array([chunk.grid.last_step(r.trajectory.duration_s) for r in runs]),
         duration_s=np.array([r.trajectory.duration_s for r in runs]),
         plant=ArmDynamics.stack([ArmDynamics.of(r.design, payload_kg=r.payload_kg) for r in runs]),
+        envelope=TorqueEnvelope.stack([TorqueEnvelope.of(d) for d in designs]),
         model=model,
         spec=spec,
     )
@@ -282,7 +288,7 @@ def _update(active: _Active, table: np.ndarray, k: int, grid: Grid) -> None:
     ref = table[k][active.reference]
     active.u, active.memory = sample_law(
         active.spec,
-        active.model.torque_limit_N_m,
+        active.envelope,
         grid.control_period_s,
         k * grid.step_s,
         (active.q, active.v, ref[:, :3], ref[:, 3:6], ref[:, 6:]),

@@ -46,14 +46,14 @@ def _combine(x: np.ndarray, dt: np.ndarray, weights, rates: list[np.ndarray]) ->
 def integrate(plant: ArmDynamics, q, v, tau, h, *, scheme: str, substeps: int, work=None):
     """``substeps`` steps of ``scheme`` (TABLEAUS) of the plant under the held joint torque
     ``tau`` (N m, (n, 3)) over each run's span ``h`` (s, (n,)).  With ``work`` (n, 2) the
-    actuator work int tau . v dt and the friction loss int D v^2 dt are integrated
-    alongside (J), as models/simulation.py's EnergyMeter does.  Returns (q, v, work)."""
+    actuator work int tau . v dt and the friction loss int v . (D v + tau_c tanh(v / v_s)) dt
+    are integrated alongside (J), as models/simulation.py's EnergyMeter does.  Returns
+    (q, v, work)."""
     tableau = TABLEAUS[scheme]
     dt = (h / substeps)[:, None]
-    damping = plant.damping_N_m_s_per_rad
 
     def power(w):
-        return np.stack([np.sum(tau * w, -1), np.sum(damping * w * w, -1)], -1)
+        return np.stack([np.sum(tau * w, -1), plant.friction_power_W(w)], -1)
 
     for _ in range(substeps):
         rates_q, rates_v = [], []

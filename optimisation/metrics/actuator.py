@@ -15,6 +15,7 @@ import numpy as np
 
 from design.arm import JOINT_NAMES
 from models import closed_form
+from models.drives import TorqueEnvelope
 from models.plant import actuation_matrix
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
@@ -75,11 +76,30 @@ _per_joint(
     lambda ev, r: _integral(np.maximum(motor_power_W(ev, r), 0.0), r.t_s),
     "integral of max(u y', 0) dt over the cycle, {0} drive (J).",
 )
+
+
+def _available_torque_N_m(ev: Evaluation, run) -> np.ndarray:
+    """The torque each drive can deliver, in the direction of its logged torque, at the
+    logged speed (n, 3): the torque limit, less above the corner speed when driving
+    (the torque-speed envelope, models/drives.py); N m."""
+    return TorqueEnvelope.of(ev.design).available_N_m(run.motor_torque_N_m, run.v_rad_per_s)
+
+
+def torque_margin(ev: Evaluation, run) -> np.ndarray:
+    """min over the run of (available - |u|) / torque limit per drive (3,): 1 - max|u| /
+    limit for a drive without an envelope (or below its corner speed); < 0 infeasible."""
+    u = np.abs(run.motor_torque_N_m)
+    spare = (_available_torque_N_m(ev, run) - u) / _limits(ev, "torque_limit_N_m")
+    return spare.min(0) if len(u) else np.ones(3)
+
+
 _per_joint(
     "torque_margin",
     "",
-    lambda ev, r: 1.0 - np.abs(r.motor_torque_N_m).max(0) / _limits(ev, "torque_limit_N_m"),
-    "1 - max|u| / torque limit of the {0} drive (dimensionless; < 0 infeasible).",
+    torque_margin,
+    "min over the run of (available torque - |u|) / torque limit of the {0} drive, the "
+    "available torque being the envelope's at the run's speed (1 - max|u| / limit below "
+    "the corner speed; dimensionless; < 0 infeasible).",
     worst="min",
 )
 _per_joint(
@@ -109,10 +129,11 @@ def energy_per_cycle_J(ev: Evaluation, run) -> float:
 
 @run_metric("within_drive_limits", unit="", worst="min")
 def within_drive_limits(ev: Evaluation, run) -> float:
-    """1 when every drive stays within its torque and speed limits on this run (to 1e-9
-    relative, so a profile planned exactly at the speed limit passes), else 0."""
+    """1 when every drive stays within its torque-speed envelope (the torque it can deliver
+    at the run's speed at every sample) and its speed limit on this run (to 1e-9 relative,
+    so a profile planned exactly at the speed limit passes), else 0."""
     tol = 1.0 + 1e-9
-    u = np.abs(run.motor_torque_N_m).max(0) <= _limits(ev, "torque_limit_N_m") * tol
+    u = np.abs(run.motor_torque_N_m) <= _available_torque_N_m(ev, run) * tol
     b = actuation_matrix(ev.design.elbow_actuation)
     w = np.abs(run.v_rad_per_s @ b).max(0) <= _limits(ev, "speed_limit_rad_per_s") * tol
     return float(np.all(u) and np.all(w))

@@ -131,6 +131,22 @@
 # DRIVES: joint-side torque limits; motor-side rotor inertia (armopt adds
 # G^2 Jm); viscous friction given JOINT-SIDE, G^2 * B, with B the toolbox's
 # motor-side value (see each drive).
+#   Coulomb friction JOINT-SIDE, |G| * Tc: a friction torque Tc at the motor
+#   is G times larger at the joint.  Tc is [C94]'s motor-side pair for the two
+#   directions of motion (mdl_puma560.m 'Tc', "actuator Coulomb friction
+#   coefficient ... (measured at the motor)"): joint 1 [0.395 -0.435], joint 2
+#   [0.126 -0.071], joint 3 [0.132 -0.105] N m.  armopt's friction is
+#   symmetric, so each drive takes the mean of the two magnitudes, which fits
+#   a symmetric model best; the direction values at the joint are
+#   24.73 / 27.24, 13.58 / 7.655 and 7.089 / 5.639 N m.  Smoothed as
+#   tau_c tanh(v / 0.05 rad/s) (design/arm.py Drive).
+#   Torque-speed envelope: ASSUMED.  The sources give no motor curves; the
+#   DC servo motors' torque is taken to fall linearly from the torque limit at
+#   the speed limit (the corner) to zero at a no-load speed 1.25 times the
+#   speed limit (amplifier voltage headroom of 25% above the rated speed).
+#   planning_speed_fraction 0.9: the planner cruises at 90% of the speed
+#   limit, a margin for the PD servo's overshoot of its reference (measured 5-9%
+#   on the waist at 0-10 kg, machining_cell_puma560, with the margin off).
 # =============================================================================
 
 name: puma560
@@ -218,6 +234,9 @@ drives:
                                   # ([AKB] Jm1 = 291e-6, effective 1.14 kg m^2 at the joint)
     viscous_friction_N_m_s_per_rad: 5.8018218   # joint side G^2 B = 62.6111^2 * 1.48e-3;
                                   # B1 = 1.48e-3 N m s/rad at the motor [C94]
+    coulomb_friction_N_m: 25.98533    # joint side |G| Tc = 62.6111 * (0.395 + 0.435) / 2 [C94]
+    no_load_speed_rad_per_s: 2.9452431  # ASSUMED 1.25 x the speed limit (see DRIVES)
+    planning_speed_fraction: 0.9  # cruise at 90% of the speed limit (see DRIVES)
     position_min_rad: -2.7925268  # -160 deg [WC], theta1 = q1
     position_max_rad: 2.7925268   # +160 deg [WC]
   shoulder:
@@ -232,6 +251,9 @@ drives:
                                   # ([AKB] Jm2 = 409e-6, effective 4.71 kg m^2)
     viscous_friction_N_m_s_per_rad: 9.4968686   # joint side G^2 B = 107.815^2 * 0.817e-3;
                                   # B2 = 0.817e-3 at the motor [C94]
+    coulomb_friction_N_m: 10.6197775  # joint side |G| Tc = 107.815 * (0.126 + 0.071) / 2 [C94]
+    no_load_speed_rad_per_s: 2.9452431  # ASSUMED 1.25 x the speed limit (see DRIVES)
+    planning_speed_fraction: 0.9  # cruise at 90% of the speed limit (see DRIVES)
     position_min_rad: -0.78539816 # q2 from -45 deg [WC] (mdl_puma560.m); theta2 = q2
     position_max_rad: 3.9269908   # to +225 deg [WC].  (The current robotics-toolbox-python
                                   # Puma560.py has +/-110 deg instead, from ARTE.)
@@ -244,6 +266,9 @@ drives:
                                   # ([AKB] Jm3 = 299e-6, effective 0.83 kg m^2)
     viscous_friction_N_m_s_per_rad: 3.980426    # joint side G^2 B = 53.7063^2 * 1.38e-3;
                                   # B3 = 1.38e-3 at the motor [C94]
+    coulomb_friction_N_m: 6.36420   # joint side |G| Tc = 53.7063 * (0.132 + 0.105) / 2 [C94]
+    no_load_speed_rad_per_s: 2.9452431  # ASSUMED 1.25 x the speed limit (see DRIVES)
+    planning_speed_fraction: 0.9  # cruise at 90% of the speed limit (see DRIVES)
     position_min_rad: -0.78539816 # theta3 = q3 + 180 deg; q3 from -225 deg [WC] -> -45 deg
     position_max_rad: 3.9269908   # q3 to +45 deg [WC] -> +225 deg.  (Current Python Puma560.py:
                                   # q3 +/-135 deg, i.e. theta3 45 to 315 deg.)

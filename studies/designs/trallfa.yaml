@@ -47,12 +47,23 @@ gripper:
 payload_kg: 0.0                    # the workpiece is a study's payload case, not the design
 
 drives:                            # hydraulic rotary actuators on the joints: no gearbox, no
-                                   # rotor (gear_ratio 1, rotor inertia 0); viscous losses assumed
+                                   # rotor (gear_ratio 1, rotor inertia 0); viscous losses assumed.
+  # No Coulomb friction (coulomb_friction_N_m 0, the default): no figure for the actuators'
+  # seal friction is known, and a guess would only move the closed loop's error.
+  # Torque-speed envelope: ASSUMED.  A valve-controlled hydraulic actuator's torque falls as
+  # its flow (speed) rises, the valve's pressure drop taking more of the supply; taken as the
+  # full torque limit up to the speed limit and falling linearly to zero at 1.25 times it
+  # (no_load_speed_rad_per_s), the valve's flow at zero load.
+  # planning_speed_fraction 0.9: the planner cruises at 90% of the speed limit, a margin for
+  # the PD servo's overshoot of its reference (measured 4-6% on the waist at 0-10 kg on the
+  # machining cell with the margin off, so within_drive_limits was 0 even at 0 kg).
   waist:
     torque_limit_N_m: 400.0
     speed_limit_rad_per_s: 1.5
     acceleration_limit_rad_per_s2: 2.5   # ASSUMED: about half the torque headroom (limit - worst static torque with 10 kg) over the largest mass-matrix diagonal
     viscous_friction_N_m_s_per_rad: 8.0
+    no_load_speed_rad_per_s: 1.875       # ASSUMED 1.25 x the speed limit (see drives)
+    planning_speed_fraction: 0.9
     position_min_rad: -2.6
     position_max_rad: 2.6
   shoulder:                        # static torque with a 10 kg payload at full reach ~ 290 N m
@@ -60,6 +71,8 @@ drives:                            # hydraulic rotary actuators on the joints: n
     speed_limit_rad_per_s: 1.2
     acceleration_limit_rad_per_s2: 2.0   # ASSUMED, as above
     viscous_friction_N_m_s_per_rad: 8.0
+    no_load_speed_rad_per_s: 1.5         # ASSUMED 1.25 x the speed limit
+    planning_speed_fraction: 0.9
     position_min_rad: -0.8
     position_max_rad: 1.4
   elbow:                           # static torque with a 10 kg payload, phi = 90 deg ~ 160 N m
@@ -67,5 +80,7 @@ drives:                            # hydraulic rotary actuators on the joints: n
     speed_limit_rad_per_s: 2.0
     acceleration_limit_rad_per_s2: 6.0   # ASSUMED, as above
     viscous_friction_N_m_s_per_rad: 4.0
+    no_load_speed_rad_per_s: 2.5         # ASSUMED 1.25 x the speed limit
+    planning_speed_fraction: 0.9
     position_min_rad: -2.4
     position_max_rad: 2.4

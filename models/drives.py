@@ -1,0 +1,142 @@
+"""What the drives add to the arm's mechanics: joint friction and the torque-speed envelope.
+
+Friction (joint side, on the joint coordinates, where Drake puts its joint damping):
+tau_f = D v + tau_c tanh(v / v_s), viscous plus Coulomb friction with the regularisation
+speed v_s of ``Drive.coulomb_smoothing_speed_rad_per_s``.  tanh keeps the right-hand side
+smooth for the integrators (a sign function would make it discontinuous at rest); its
+slope at rest tau_c / v_s sets the stiffness the fixed-step batch engine must resolve
+(design/arm.py ``Drive`` gives the stability figures).  Its power v . tau_f >= 0 is the
+friction loss the energy meters integrate.
+
+Envelope (``TorqueEnvelope``): the motor torque a drive can deliver at its speed w (its
+actuated coordinate's, y' = B^T v): the full torque limit when braking (u w <= 0) and when
+driving up to the corner speed (the speed limit); above it, driving, the limit falls
+linearly to zero at the no-load speed (``Drive`` documents the shape).  A drive without a
+no-load speed has the flat limit of before: ``saturate`` is then np.clip.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.arm import ArmDesign
+from models.plant import actuation_matrix
+
+
+def viscous_friction_N_m_s_per_rad(design: ArmDesign) -> np.ndarray:
+    """D per joint (N m s/rad)."""
+    return np.array([d.viscous_friction_N_m_s_per_rad for d in design.drives.as_tuple()])
+
+
+def coulomb_friction_N_m(design: ArmDesign) -> np.ndarray:
+    """tau_c per joint (N m)."""
+    return np.array([d.coulomb_friction_N_m for d in design.drives.as_tuple()])
+
+
+def coulomb_smoothing_speed_rad_per_s(design: ArmDesign) -> np.ndarray:
+    """v_s per joint (rad/s)."""
+    return np.array([d.coulomb_smoothing_speed_rad_per_s for d in design.drives.as_tuple()])
+
+
+def coulomb_torque_N_m(coulomb_N_m, smoothing_rad_per_s, v) -> np.ndarray:
+    """tau_c tanh(v / v_s), (..., 3); N m, opposing the motion when subtracted."""
+    return np.asarray(coulomb_N_m, float) * np.tanh(np.asarray(v, float) / smoothing_rad_per_s)
+
+
+def friction_torque_N_m(design: ArmDesign, v) -> np.ndarray:
+    """D v + tau_c tanh(v / v_s) at joint rates v (rad/s), (..., 3); N m."""
+    v = np.asarray(v, float)
+    return viscous_friction_N_m_s_per_rad(design) * v + coulomb_torque_N_m(
+        coulomb_friction_N_m(design), coulomb_smoothing_speed_rad_per_s(design), v
+    )
+
+
+def has_coulomb_friction(design: ArmDesign) -> bool:
+    """Whether any drive has Coulomb friction."""
+    return any(d.coulomb_friction_N_m > 0.0 for d in design.drives.as_tuple())
+
+
+@dataclass(frozen=True, eq=False)
+class TorqueEnvelope:
+    """The drives' torque-speed envelopes, one design (arrays (3,), B (3, 3)) or stacked
+    over runs ((n, 3), (n, 3, 3)).  ``slope_per_rad_per_s`` = 1 / (w0 - corner), 0 for a
+    drive without an envelope (w0 = inf)."""
+
+    torque_limit_N_m: np.ndarray
+    corner_speed_rad_per_s: np.ndarray
+    slope_per_rad_per_s: np.ndarray
+    B: np.ndarray
+    active: bool  # any drive with a no-load speed
+
+    @classmethod
+    def of(cls, design: ArmDesign) -> TorqueEnvelope:
+        drives = design.drives.as_tuple()
+        w0 = np.array(
+            [
+                math.inf if d.no_load_speed_rad_per_s is None else d.no_load_speed_rad_per_s
+                for d in drives
+            ]
+        )
+        corner = np.array([d.speed_limit_rad_per_s for d in drives])
+        return cls(
+            torque_limit_N_m=np.array([d.torque_limit_N_m for d in drives]),
+            corner_speed_rad_per_s=corner,
+            slope_per_rad_per_s=1.0 / (w0 - corner),
+            B=actuation_matrix(design.elbow_actuation),
+            active=bool(np.isfinite(w0).any()),
+        )
+
+    @classmethod
+    def stack(cls, items: Sequence[TorqueEnvelope]) -> TorqueEnvelope:
+        """One envelope per run, stacked: arrays with a leading run axis."""
+        return cls(
+            torque_limit_N_m=np.stack([i.torque_limit_N_m for i in items]),
+            corner_speed_rad_per_s=np.stack([i.corner_speed_rad_per_s for i in items]),
+            slope_per_rad_per_s=np.stack([i.slope_per_rad_per_s for i in items]),
+            B=np.stack([i.B for i in items]),
+            active=any(i.active for i in items),
+        )
+
+    def take(self, index: np.ndarray) -> TorqueEnvelope:
+        """The runs ``index`` of a stacked envelope."""
+        return TorqueEnvelope(
+            torque_limit_N_m=self.torque_limit_N_m[index],
+            corner_speed_rad_per_s=self.corner_speed_rad_per_s[index],
+            slope_per_rad_per_s=self.slope_per_rad_per_s[index],
+            B=self.B[index],
+            active=self.active,
+        )
+
+    def driving_fraction(self, w) -> np.ndarray:
+        """The share of the torque limit a drive delivers driving at speed w (its actuated
+        coordinate's, rad/s): 1 up to the corner, linear to 0 at the no-load speed."""
+        excess = np.abs(w) - self.corner_speed_rad_per_s
+        return np.clip(1.0 - np.maximum(excess, 0.0) * self.slope_per_rad_per_s, 0.0, 1.0)
+
+    def bounds(self, v) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) motor torque (N m) at joint rates v (rad/s), (..., 3) each."""
+        limit = self.torque_limit_N_m
+        if not self.active:
+            return -limit, limit
+        w = np.einsum("...ji,...j->...i", self.B, np.asarray(v, float))  # y' = B^T v
+        f = self.driving_fraction(w)
+        return -limit * np.where(w < 0.0, f, 1.0), limit * np.where(w > 0.0, f, 1.0)
+
+    def saturate(self, u, v) -> np.ndarray:
+        """The motor torques u (N m) clipped to the envelope at joint rates v (rad/s)."""
+        if not self.active:
+            return np.clip(u, -self.torque_limit_N_m, self.torque_limit_N_m)
+        return np.clip(u, *self.bounds(v))
+
+    def available_N_m(self, u, v) -> np.ndarray:
+        """The torque limit in the direction of u at joint rates v (N m): the full limit
+        when u brakes or the drive is below its corner speed, less above it."""
+        limit = np.broadcast_to(self.torque_limit_N_m, np.shape(u))
+        if not self.active:
+            return limit
+        lo, hi = self.bounds(v)
+        return np.where(np.asarray(u) >= 0.0, hi, -lo)
