@@ -6,8 +6,8 @@ payload) -> state back to the controller.  A design with Coulomb friction adds
 ``CoulombFriction`` from the plant's state to its applied generalized force
 input (Drake's continuous plant has joint damping but no Coulomb friction).
 The log holds joint states, reference, torques, tool position and the joints'
-reaction forces (Drake's reaction-force output, evaluated at each logged sample).  A run that diverges
-is stopped and returned as failed, with its reason.
+reaction forces (Drake's reaction-force output, evaluated at each logged sample).  A
+run that diverges is stopped and returned as failed, with its reason.
 
 What stops a run: the end of the planned cycle; the ``Watchdog`` (a non-finite state, a
 joint faster than ``max_speed_factor`` times its limit, the tool ``max_tool_error_m`` off
