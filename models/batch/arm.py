@@ -4,8 +4,9 @@ The same physics as models/closed_form.py (the paper's corrected M(q), C(q, v) v
 G(q) of models/paper.py, plus the drives' reflected inertia G^2 J on the diagonal and
 joint friction D v + tau_c tanh(v / v_s) of models/drives.py), which equals the Drake
 plant to 1e-9: ``mass_matrix``, ``bias`` and ``static_torque`` below are models/paper.py's
-expressions regrouped by the powers of the same sines and cosines (tests/test_models/test_batch_engine.py checks them against
-models/closed_form.py and Drake).  Why not call models/paper.py: the engine evaluates the
+expressions regrouped by the powers of the same sines and cosines
+(tests/test_models/test_batch_engine.py checks them against models/closed_form.py and
+Drake).  Why not call models/paper.py: the engine evaluates the
 dynamics four times per integration step for every run, and paper.py recomputes the
 trigonometry and the design's products in each of its functions; here they are computed
 once per state (trigonometry) or once per run (coefficients), which halves the cost.
