@@ -11,10 +11,11 @@ from models.export import export_model
 from models.plant import build_arm_plant
 
 
-def _reparse(text: str, fmt: str, gravity: float) -> MultibodyPlant:
+def _reparse(text: str, fmt: str, gravity: float, *, strict: bool = True) -> MultibodyPlant:
     plant = MultibodyPlant(0.0)
     parser = Parser(plant)
-    parser.SetStrictParsing()
+    if strict:
+        parser.SetStrictParsing()
     parser.AddModelsFromString(text, fmt)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -gravity])
     plant.Finalize()
@@ -32,9 +33,14 @@ def test_export_round_trip(fmt, which):
     payload = 3.0
     arm = build_arm_plant(design=design, payload_kg=payload)
     context = arm.plant.CreateDefaultContext()
-    other = _reparse(
-        export_model(design, fmt=fmt, payload_kg=payload), fmt, design.gravity_m_per_s2
-    )
+    text = export_model(design, fmt=fmt, payload_kg=payload)
+    # Drake has no joint Coulomb friction: its strict URDF parser refuses a non-zero
+    # <dynamics friction> (the PUMA 560's), which other tools read; it loads without strict.
+    coulomb = any(d.coulomb_friction_N_m for d in design.drives.as_tuple())
+    if fmt == "urdf" and coulomb:
+        with pytest.raises(RuntimeError, match="non-zero joint friction"):
+            _reparse(text, fmt, design.gravity_m_per_s2)
+    other = _reparse(text, fmt, design.gravity_m_per_s2, strict=not (fmt == "urdf" and coulomb))
     other_context = other.CreateDefaultContext()
     assert other.num_positions() == 3 and other.num_actuators() == 3
     tool = other.GetFrameByName("tool")
@@ -74,3 +80,19 @@ def test_export_round_trip(fmt, which):
         assert actuator.default_rotor_inertia() == drive.rotor_inertia_kg_m2
     for body in ("counterweight", "gripper", "payload"):
         assert other.HasBodyNamed(body)
+
+
+@pytest.mark.parametrize("fmt", ["urdf", "sdf"])
+def test_export_writes_each_drives_coulomb_friction(fmt):
+    """The PUMA 560's joint-side Coulomb friction is each joint's <dynamics> friction."""
+    import xml.etree.ElementTree as ET
+
+    design = preset("puma560")
+    root = ET.fromstring(export_model(design, fmt=fmt))
+    for name, drive in zip(("waist", "shoulder", "elbow"), design.drives.as_tuple()):
+        joint = next(j for j in root.iter("joint") if j.get("name") == name)
+        if fmt == "urdf":
+            value = joint.find("dynamics").get("friction")
+        else:
+            value = joint.find("axis/dynamics/friction").text
+        assert float(value) == drive.coulomb_friction_N_m > 0.0

@@ -75,3 +75,11 @@ def test_pinocchio_reads_the_joint_limits_and_damping():
     np.testing.assert_array_equal(model.lowerPositionLimit, [d.position_min_rad for d in drives])
     np.testing.assert_array_equal(model.velocityLimit, [d.speed_limit_rad_per_s for d in drives])
     np.testing.assert_array_equal(model.damping, [d.viscous_friction_N_m_s_per_rad for d in drives])
+
+
+def test_pinocchio_reads_the_coulomb_friction():
+    design = preset("puma560")
+    model = pin.buildModelFromXML(export_model(design, fmt="urdf"))
+    coulomb = [d.coulomb_friction_N_m for d in design.drives.as_tuple()]
+    assert min(coulomb) > 0.0
+    np.testing.assert_array_equal(model.friction, coulomb)

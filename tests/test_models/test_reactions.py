@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from helpers.factories import preset, random_design
 
-from models import closed_form
+from models import closed_form, drives
 from models.plant import build_arm_plant
 from models.reactions import joint_reactions
 from models.simulation import reaction_forces
@@ -31,7 +31,13 @@ def test_reactions_equal_drakes_at_random_states(label, design):
     a = rng.uniform(-5.0, 5.0, (n, 3))
     tau = closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload)
     arm = build_arm_plant(design=design, payload_kg=payload, clamp_effort=False)
-    forces, moments = reaction_forces(arm, arm.plant.CreateDefaultContext(), q, v, tau)
+    # Drake's plant has no Coulomb friction: it gets it as the applied generalized force,
+    # as the closed-loop diagram's CoulombFriction gives it (the PUMA 560 has it).
+    coulomb = drives.coulomb_torque_N_m(
+        drives.coulomb_friction_N_m(design), drives.coulomb_smoothing_speed_rad_per_s(design), v
+    )
+    context = arm.plant.CreateDefaultContext()
+    forces, moments = reaction_forces(arm, context, q, v, tau, -coulomb)
     f, m = joint_reactions(design, q, v, a, payload_kg=payload)
     for ours, drakes in ((f, forces), (m, moments)):
         scale = np.abs(drakes).max()
