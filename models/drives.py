@@ -130,7 +130,30 @@ class TorqueEnvelope:
         """The motor torques u (N m) clipped to the envelope at joint rates v (rad/s)."""
         if not self.active:
             return np.clip(u, -self.torque_limit_N_m, self.torque_limit_N_m)
+        if np.ndim(u) == 1 and self.B.ndim == 2:
+            return self._saturate_one(u, v)
         return np.clip(u, *self.bounds(v))
+
+    def _saturate_one(self, u, v) -> np.ndarray:
+        """``saturate`` for one state in Python floats (SampledController calls it at
+        every sample, where numpy's per-call overhead is eight times the arithmetic);
+        the same operations as ``bounds``, so the same numbers."""
+        b, vs = self.B.tolist(), np.asarray(v, float).tolist()
+        out = []
+        for i, (ui, limit, corner, slope) in enumerate(
+            zip(
+                np.asarray(u, float).tolist(),
+                self.torque_limit_N_m.tolist(),
+                self.corner_speed_rad_per_s.tolist(),
+                self.slope_per_rad_per_s.tolist(),
+            )
+        ):
+            w = b[0][i] * vs[0] + b[1][i] * vs[1] + b[2][i] * vs[2]
+            f = min(max(1.0 - max(abs(w) - corner, 0.0) * slope, 0.0), 1.0)
+            hi = limit * f if w > 0.0 else limit
+            lo = -limit * f if w < 0.0 else -limit
+            out.append(min(max(ui, lo), hi))
+        return np.array(out)
 
     def available_N_m(self, u, v) -> np.ndarray:
         """The torque limit in the direction of u at joint rates v (N m): the full limit

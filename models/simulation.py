@@ -3,7 +3,7 @@
 Diagram: reference source -> sampled controller (its own model) -> B (motor to
 joint torques) -> the simulated arm's continuous plant (carrying the true
 payload) -> state back to the controller.  A design with Coulomb friction adds
-``CoulombFriction`` from the plant's state to its applied generalized force
+``coulomb_friction_system`` from the plant's state to its applied generalized force
 input (Drake's continuous plant has joint damping but no Coulomb friction).
 The log holds joint states, reference, torques, tool position and the joints'
 reaction forces (Drake's reaction-force output, evaluated at each logged sample).  A
@@ -25,9 +25,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.symbolic import Variable, tanh
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
-from pydrake.systems.primitives import MatrixGain, VectorLogSink
+from pydrake.systems.primitives import MatrixGain, SymbolicVectorSystem, VectorLogSink
 
 from design.arm import ArmDesign
 from design.settings import Fidelity, SimulationSettings
@@ -133,24 +134,27 @@ class SimulationResult:
         return np.linalg.norm(self.tool_position_m - self.tool_reference_m, axis=1)
 
 
-class CoulombFriction(LeafSystem):
+def coulomb_friction_system(
+    coulomb_N_m: np.ndarray, smoothing_rad_per_s: np.ndarray
+) -> SymbolicVectorSystem:
     """The drives' Coulomb joint friction as a generalized force on the plant,
-    -tau_c tanh(v / v_s) (N m; models/drives.py), a direct function of the plant's state.
+    -tau_c tanh(v / v_s) (N m; models/drives.py), a direct function of the plant's state
+    (input: the plant's state (q, v); output: the force for its applied generalized force
+    input).
 
-    Its input is the plant's state output, which does not depend on the applied force, so
-    there is no algebraic loop; the integrator sees a smooth right-hand side.
+    The plant's state output does not depend on the applied force, so there is no
+    algebraic loop, and the integrator sees a smooth right-hand side.  A symbolic system,
+    evaluated in C++: half the cost of a Python LeafSystem per derivative evaluation
+    (measured).  Its one state is a dummy held at 0 (Drake's SymbolicVectorSystem
+    integrates its dynamics and needs at least one).
     """
-
-    def __init__(self, coulomb_N_m: np.ndarray, smoothing_rad_per_s: np.ndarray):
-        super().__init__()
-        self._coulomb = np.asarray(coulomb_N_m, dtype=float)
-        self._scale = 1.0 / np.asarray(smoothing_rad_per_s, dtype=float)
-        self._x = self.DeclareVectorInputPort("state", 6)
-        self.DeclareVectorOutputPort("generalized_force", 3, self._out)
-
-    def _out(self, context, output):
-        w = self._x.Eval(context)[3:]
-        output.SetFromVector(-self._coulomb * np.tanh(w * self._scale))
+    x = [Variable(f"x{i}") for i in range(6)]
+    dummy = Variable("unused")
+    output = [
+        -float(c) * tanh(x[3 + i] / float(s))
+        for i, (c, s) in enumerate(zip(coulomb_N_m, smoothing_rad_per_s))
+    ]
+    return SymbolicVectorSystem(state=[dummy], dynamics=[0.0 * dummy], input=x, output=output)
 
 
 class EnergyMeter(LeafSystem):
@@ -342,7 +346,7 @@ def simulate(
     coulomb = drives.coulomb_friction_N_m(design)
     smoothing = drives.coulomb_smoothing_speed_rad_per_s(design)
     if drives.has_coulomb_friction(design):  # only then: the system costs a Python call
-        friction = builder.AddSystem(CoulombFriction(coulomb, smoothing))
+        friction = builder.AddSystem(coulomb_friction_system(coulomb, smoothing))
         builder.Connect(plant.get_state_output_port(), friction.get_input_port())
         builder.Connect(
             friction.get_output_port(), plant.get_applied_generalized_force_input_port()

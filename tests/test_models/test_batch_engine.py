@@ -13,6 +13,7 @@ import pytest
 from helpers.factories import preset, random_design
 
 from design.task import Task, task_from_mapping
+from models import drives
 from models import dynamics as dy
 from models.batch.arm import ArmDynamics
 from models.batch.control import BatchedControllerModel
@@ -59,6 +60,13 @@ def _case(name: str):
     return design, task, plan(design, task, schedule="decoupled_waist")
 
 
+def _coulomb(design, v):
+    """The drives' Coulomb friction tau_c tanh(v / v_s) (N m), which Drake's plant lacks."""
+    return drives.coulomb_torque_N_m(
+        drives.coulomb_friction_N_m(design), drives.coulomb_smoothing_speed_rad_per_s(design), v
+    )
+
+
 # --- the parts ---------------------------------------------------------------------------
 
 
@@ -81,7 +89,8 @@ def test_closed_form_plant_equals_drake():
         arm = build_arm_plant(design=design, payload_kg=payload)
         context = arm.plant.CreateDefaultContext()
         dy.set_state(arm, context, q[i], v[i])
-        expected = dy.forward_dynamics(arm, context, tau[i])
+        # Drake's plant has no Coulomb friction (the PUMA 560's): its known term is applied.
+        expected = dy.forward_dynamics(arm, context, tau[i] - _coulomb(design, v[i]))
         np.testing.assert_allclose(vdot[i], expected, rtol=0, atol=1e-9 * np.abs(expected).max())
         m = dy.mass_matrix(arm, context)
         np.testing.assert_allclose(mass[i], m, rtol=0, atol=1e-9 * np.abs(m).max())
@@ -156,7 +165,7 @@ def test_computed_torque_model_is_the_believed_plant():
         model = _model(cell)
         q, v, a = rng.uniform(-2.0, 2.0, (3, 3))
         dy.set_state(model.arm, model.context, q, v)
-        expected = dy.inverse_dynamics(model.arm, model.context, a)
+        expected = dy.inverse_dynamics(model.arm, model.context, a) + _coulomb(model.design, v)
         ours = model.dynamics.inverse_dynamics(q, v, a)
         np.testing.assert_allclose(ours, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 

@@ -2,7 +2,7 @@
 
 Coulomb friction is not in Drake's plant: the closed form's torques are compared with
 Drake's inverse dynamics plus the known term tau_c tanh(v / v_s), and its forward dynamics
-with the derivatives of the Drake diagram that carries ``CoulombFriction``.
+with the derivatives of the Drake diagram that carries ``coulomb_friction_system``.
 """
 
 from dataclasses import replace
@@ -17,7 +17,7 @@ from models import drives
 from models import dynamics as dy
 from models.batch.arm import ArmDynamics
 from models.plant import build_arm_plant
-from models.simulation import CoulombFriction
+from models.simulation import coulomb_friction_system
 
 
 def _with_coulomb(design, rng):
@@ -82,7 +82,7 @@ def test_coulomb_friction_is_smooth_odd_and_bounded():
 def test_forward_dynamics_with_coulomb_matches_the_drake_diagram():
     """The batch engine's plant vdot (closed form with friction) against the time
     derivatives of a Drake diagram: the plant, its actuation from a constant source and
-    ``CoulombFriction`` on its applied generalized force, at random states: 1e-9."""
+    ``coulomb_friction_system`` on its applied generalized force, at random states: 1e-9."""
     rng = np.random.default_rng(21)
     designs = [preset("puma560")] + [
         _with_coulomb(random_design(rng, slender=False, rotor=True, friction=True), rng)
@@ -96,7 +96,7 @@ def test_forward_dynamics_with_coulomb_matches_the_drake_diagram():
         tau = rng.uniform(-50.0, 50.0, 3)
         source = builder.AddSystem(ConstantVectorSource(tau))
         friction = builder.AddSystem(
-            CoulombFriction(
+            coulomb_friction_system(
                 drives.coulomb_friction_N_m(design),
                 drives.coulomb_smoothing_speed_rad_per_s(design),
             )
@@ -114,7 +114,9 @@ def test_forward_dynamics_with_coulomb_matches_the_drake_diagram():
             q = rng.uniform(-2.0, 2.0, 3)
             v = rng.uniform(-2.0, 2.0, 3) * rng.choice([1.0, 0.02])
             plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), np.r_[q, v])
-            vdot = diagram.EvalTimeDerivatives(context).CopyToVector()[3:]
+            # The plant's state comes first (it was added first); the friction system's one
+            # dummy state follows.
+            vdot = diagram.EvalTimeDerivatives(context).CopyToVector()[3:6]
             mine = ours.forward_dynamics(q, v, tau)
             np.testing.assert_allclose(mine, vdot, rtol=0, atol=1e-9 * np.abs(vdot).max())
             back = cf.inverse_dynamics(design, q, v, vdot, payload_kg=payload)

@@ -75,7 +75,7 @@ def _with_coulomb(design, torques_N_m):
 def test_work_is_energy_gain_plus_viscous_and_coulomb_loss(name):
     """E(T) - E(0) = actuator work - friction loss along a sampled PD run with Coulomb
     friction on (the PUMA 560's published values; trallfa given 20/30/15 N m), on the Drake
-    diagram (CoulombFriction + EnergyMeter) and the batch engine.  The residual is held to
+    diagram (coulomb_friction_system + EnergyMeter) and the batch engine.  The residual is held to
     1e-6 of the energy throughput int |tau . omega| dt; the Coulomb loss alone (from the log)
     is over 5% of it, so a meter that left it out would fail by far more."""
     design = preset(name)

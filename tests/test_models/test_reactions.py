@@ -32,7 +32,7 @@ def test_reactions_equal_drakes_at_random_states(label, design):
     tau = closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload)
     arm = build_arm_plant(design=design, payload_kg=payload, clamp_effort=False)
     # Drake's plant has no Coulomb friction: it gets it as the applied generalized force,
-    # as the closed-loop diagram's CoulombFriction gives it (the PUMA 560 has it).
+    # as the closed-loop diagram's coulomb_friction_system gives it (the PUMA 560 has it).
     coulomb = drives.coulomb_torque_N_m(
         drives.coulomb_friction_N_m(design), drives.coulomb_smoothing_speed_rad_per_s(design), v
     )
