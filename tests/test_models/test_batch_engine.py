@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from helpers.factories import preset, random_design
 
+from design.arm import JOINT_NAMES
 from design.task import Task, task_from_mapping
 from models import drives
 from models import dynamics as dy
@@ -202,6 +203,19 @@ def paired(request):
     return controller, pairs
 
 
+def _pointwise(design) -> float:
+    """How closely the engine's samples follow Drake's, as a share of the peak: 1e-5, and
+    2.5e-4 with Coulomb friction (its steep tanh near rest; see the agreement test)."""
+    return 2.5e-4 if drives.has_coulomb_friction(design) else 1e-5
+
+
+def _without_envelopes(design):
+    """The design with every drive's no-load speed removed (a flat torque limit)."""
+    d = design.drives
+    flat = {n: replace(getattr(d, n), no_load_speed_rad_per_s=None) for n in JOINT_NAMES}
+    return replace(design, drives=replace(d, **flat))
+
+
 def _near(ours: float, theirs: float, *, rel: float, atol: float) -> bool:
     return abs(ours - theirs) <= max(rel * abs(theirs), atol)
 
@@ -230,10 +244,22 @@ def test_the_engine_agrees_with_simulate(paired, case):
     cases and payloads: pd_gravity_table, computed_torque and mrac within 4e-10 m and 1e-6
     relative on the tool errors, 2e-8 on the peaks.  Sliding mode amplifies the 1e-9 rad
     the integrators differ by (its settled state drifts along the switching line): up to
-    0.3 mm (0.7%) at a dwell's end, where Drake's own accuracy 1e-6 against 1e-10 moves it
-    0.05 mm; peaks within 3e-4.  Reactions (closed-form Newton-Euler here, Drake's output
-    there): peaks within 1%, and every sample within 1e-5 of the peak but for sliding
-    mode, whose switched torque jumps at single samples."""
+    0.43 mm (1.2%) at a dwell's end (trallfa at 10 kg), where Drake's own accuracy 1e-6
+    against 1e-10 moves it 0.2 mm (0.56%) and the engine is 0.22 mm (0.6%) from Drake at
+    1e-10, so its dwell ends are held to 2%; peaks within 3e-4.  Reactions (closed-form
+    Newton-Euler here, Drake's output there): peaks within 1%, and every sample within
+    1e-5 of the peak but for sliding mode, whose switched torque jumps at single samples:
+    its peak waist reaction force (trallfa, 10 kg) is 371.1 N here, 372.0 N on Drake at
+    accuracy 1e-10 and 351.2 N on Drake at its default 1e-6, so sliding mode's reaction
+    peaks are held to 6%, the reference's own error.
+
+    Coulomb friction and the torque-speed envelope are on in the presets (the PUMA 560's
+    friction, both presets' envelopes).  The friction's steep tanh near rest (slope
+    tau_c / v_s = 520 N m s/rad on the PUMA waist) costs the fixed-step rk3 accuracy: on the
+    PUMA 560 the engine is 9e-8 rad from Drake at accuracy 1e-10 where Drake's default is
+    9e-9, so its samples agree to 1.6e-5 to 6.5e-5 of the peak torque and reaction
+    (measured), held to ``_pointwise(design)`` = 2.5e-4; the tool errors still agree to
+    1e-7 relative."""
     controller, pairs = paired
     design = _case(case)[0]
     for payload in PAYLOADS:
@@ -245,9 +271,11 @@ def test_the_engine_agrees_with_simulate(paired, case):
         for mine, theirs in [
             (e_o.max(), e_d.max()),
             (np.sqrt(np.mean(e_o**2)), np.sqrt(np.mean(e_d**2))),
-            *zip(e_o[ends], e_d[ends]),
         ]:
             assert _near(mine, theirs, rel=0.01, atol=5e-5), (controller, payload, mine, theirs)
+        rel_ends = 0.02 if controller == "sliding_mode" else 0.01
+        for mine, theirs in zip(e_o[ends], e_d[ends]):
+            assert _near(mine, theirs, rel=rel_ends, atol=5e-5), (controller, payload, mine)
         peak_d = np.abs(drake.motor_torque_N_m).max(0)
         np.testing.assert_allclose(np.abs(ours.motor_torque_N_m).max(0), peak_d, rtol=0.01)
         power_d = _peak_total_power_W(drake, design)
@@ -255,9 +283,10 @@ def test_the_engine_agrees_with_simulate(paired, case):
         for field in ("reaction_force_N", "reaction_moment_N_m"):
             theirs, mine = getattr(drake, field), getattr(ours, field)
             peak = np.abs(theirs).max(0)
-            np.testing.assert_allclose(np.abs(mine).max(0), peak, rtol=0.01, atol=1e-4 * peak.max())
+            rtol = 0.06 if controller == "sliding_mode" else 0.01  # (see the docstring)
+            np.testing.assert_allclose(np.abs(mine).max(0), peak, rtol=rtol, atol=1e-4 * peak.max())
             if controller != "sliding_mode":  # (its switched torque, and so vdot, jumps)
-                assert np.abs(mine - theirs).max() < 1e-5 * peak.max(), field
+                assert np.abs(mine - theirs).max() < _pointwise(design) * peak.max(), field
         np.testing.assert_allclose(ours.q_ref_rad, drake.q_ref_rad, rtol=0, atol=1e-12)
         assert ours.model_payload_kg == drake.model_payload_kg
         assert ours.controller == drake.controller and ours.fidelity == "closed_loop"
@@ -265,14 +294,15 @@ def test_the_engine_agrees_with_simulate(paired, case):
 
 def test_logged_torque_is_the_one_held_over_the_last_period(paired):
     """The one-sample convention: u logged at t_k is the sample taken at t_k - period.
-    Outside sliding mode the logs agree to 1e-5 of the peak, while a one-sample shift of
-    either log would differ by about 1% of it."""
+    Outside sliding mode the logs agree to 1e-5 of the peak (2.5e-4 with Coulomb friction,
+    see above), while a one-sample shift of either log would differ by about 1% of it."""
     controller, pairs = paired
     if controller == "sliding_mode":
         pytest.skip("its switching amplifies 1e-9 rad into single-sample torque jumps")
-    for drake, ours, _ in pairs.values():
+    for (name, _), (drake, ours, _) in pairs.items():
         peak = np.abs(drake.motor_torque_N_m).max()
-        assert np.abs(ours.motor_torque_N_m - drake.motor_torque_N_m).max() < 1e-5 * peak
+        tol = _pointwise(_case(name)[0])
+        assert np.abs(ours.motor_torque_N_m - drake.motor_torque_N_m).max() < tol * peak
         shifted = np.abs(ours.motor_torque_N_m[1:] - drake.motor_torque_N_m[:-1]).max()
         assert shifted > 1e-3 * peak
 
@@ -315,7 +345,9 @@ def test_a_diverging_run_fails_alone_with_its_reason():
     ],
 )
 def test_the_watchdog_stops_a_run_where_simulate_does(gains, guards, reason):
-    design = preset("trallfa")
+    """Without torque-speed envelopes: with them the drives cannot drive the arm past
+    1.25 times their speed limits, so the speed guard (5 times) would never trip."""
+    design = _without_envelopes(preset("trallfa"))
     trajectory = plan(design, _two_stop_task("trallfa", dwell_s=1.0))
     kp, kd, rate = gains
     controller_settings = ControllerSettings(kp_N_m_per_rad=kp, kd_N_m_s_per_rad=kd, rate_Hz=rate)

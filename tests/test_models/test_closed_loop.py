@@ -12,7 +12,9 @@ import pytest
 from helpers.factories import ROOT, preset
 
 from design import paper_parameters
+from design.arm import JOINT_NAMES as JOINTS
 from design.task import SetPoint, Task, load_task
+from models import drives as drive_models
 from models import dynamics as dy
 from models import paper
 from models.controllers import ControllerSettings, build_controller_model
@@ -183,7 +185,13 @@ def test_closed_loop_power_equals_inverse_dynamics_power(exact_run):
     reference_power = []
     for q, v, a in zip(result.q_ref_rad, result.v_ref_rad_per_s, result.a_ref_rad_per_s2):
         dy.set_state(arm, context, q, v)
-        reference_power.append(dy.inverse_dynamics(arm, context, a) @ v)
+        # Drake's plant lacks the Coulomb friction (the PUMA 560's): its known term is added.
+        coulomb = drive_models.coulomb_torque_N_m(
+            drive_models.coulomb_friction_N_m(design),
+            drive_models.coulomb_smoothing_speed_rad_per_s(design),
+            v,
+        )
+        reference_power.append((dy.inverse_dynamics(arm, context, a) + coulomb) @ v)
     reference_power = np.array(reference_power)
     loop_power = np.einsum("ij,ij->i", result.joint_torque_N_m, result.v_rad_per_s)
     peak = np.abs(reference_power).max()
@@ -281,7 +289,9 @@ def test_simultaneous_joints_start_and_arrive_together(profile):
 def test_profiles_respect_the_drive_limits(schedule, profile):
     design, trajectory, t, _, v, a = _cell_plan(schedule, profile)
     drives = design.drives.as_tuple()
-    v_max = np.array([d.speed_limit_rad_per_s for d in drives])
+    # The planner cruises at the planning speed (the presets keep a 10% margin below the limit).
+    v_max = np.array([d.planning_speed_rad_per_s for d in drives])
+    assert np.all(v_max <= np.array([d.speed_limit_rad_per_s for d in drives]))
     a_max = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
     assert np.all(np.abs(v).max(axis=0) <= v_max * (1 + 1e-12))
     assert np.all(np.abs(a).max(axis=0) <= a_max * (1 + 1e-12))
@@ -373,7 +383,11 @@ def test_sliding_mode_error_decays_at_the_sliding_slope(joint, offset_rad):
     ],
 )
 def test_a_diverging_run_is_reported_as_failed(gains, guards, reason):
-    design = preset("trallfa")
+    # Without torque-speed envelopes: with them the drives cannot drive the arm past 1.25
+    # times their speed limits, and the speed guard (5 times) would never trip.
+    base = preset("trallfa")
+    flat = {n: replace(getattr(base.drives, n), no_load_speed_rad_per_s=None) for n in JOINTS}
+    design = replace(base, drives=replace(base.drives, **flat))
     trajectory = plan(design, _task(Q_A, Q_B, 1.0))
     kp, kd, rate = gains
     result = simulate(
