@@ -122,11 +122,13 @@ class Drive:
     viscous D v plus Coulomb tau_c tanh(v / v_s), with tau_c =
     ``coulomb_friction_N_m`` and v_s = ``coulomb_smoothing_speed_rad_per_s``,
     the regularisation that keeps the friction smooth (default 0.05 rad/s: the
-    friction reaches 76% of tau_c at v_s and 99.9% at 4 v_s = 0.2 rad/s, a tenth
-    of the presets' speed limits; its slope at rest, tau_c / v_s, keeps the
-    batch engine's fixed-step rk3 at 2 ms well inside its stability bound on
-    both presets: h (tau_c / v_s + D) times the largest eigenvalue of M^-1, over the
-    joint ranges at 0 kg, is at most 0.45 (the PUMA 560 waist) against rk3's 2.5).
+    friction reaches 76% of tau_c at v_s and 99.9% at 4 v_s = 0.2 rad/s, a sixth to a
+    twelfth of the presets' speed limits).  Its slope at rest, tau_c / v_s, is the
+    stiffness the batch engine's fixed-step rk3 at the 2 ms controller period must
+    resolve: the largest eigenvalue of h M^-1 diag(tau_c / v_s + D) over the joint
+    ranges at 0 kg is 0.45 on the PUMA 560 (its waist: 26 N m / 0.05 rad/s over
+    M11 >= 2.35 kg m^2; shoulder 0.11, elbow 0.30) and 0.01 on trallfa (no Coulomb
+    friction, viscous only), against rk3's real-axis stability bound of 2.5.
 
     Torque-speed envelope (``no_load_speed_rad_per_s``, None: none): the motor
     torque u a drive delivers at its own speed w (the actuated coordinate's,
