@@ -95,3 +95,28 @@ def test_sample_law_saturates_at_the_envelope_at_the_sampled_speed():
     zeros = np.zeros(3)
     u, _ = sample_law(spec, env, 0.002, 0.0, (zeros, v, zeros, zeros, zeros), np.zeros(0))
     np.testing.assert_allclose(u, [200.0, 700.0, -175.0], rtol=1e-12)
+
+
+def test_the_actuator_metrics_judge_torque_against_the_envelope():
+    """torque_margin reads the envelope at the logged speed: 300 N m driving the waist is
+    within its flat 400 N m limit but not at 1.6875 rad/s, where 200 N m are available
+    (margin (200 - 300) / 400 = -0.25); braking there has the full limit (margin 0.25).
+    Since the corner is the speed limit, within_drive_limits fails such a run for its
+    speed as well, and passes a run below the corner."""
+    from types import SimpleNamespace
+
+    from optimisation.metrics.actuator import torque_margin, within_drive_limits
+
+    ev = SimpleNamespace(design=_design())
+    t = np.array([0.0, 0.1])
+    v = np.array([[0.5, 0.0, 0.0], [1.6875, 0.0, 0.0]])
+    u = np.array([[300.0, 0.0, 0.0], [300.0, 0.0, 0.0]])
+
+    def run(torque, speed):
+        return SimpleNamespace(t_s=t, motor_torque_N_m=torque, v_rad_per_s=speed)
+
+    np.testing.assert_allclose(torque_margin(ev, run(u, v)), [-0.25, 1.0, 1.0], rtol=1e-12)
+    np.testing.assert_allclose(torque_margin(ev, run(-u, v)), [0.25, 1.0, 1.0], rtol=1e-12)
+    np.testing.assert_allclose(torque_margin(ev, run(u, 0.8 * v)), [0.25, 1.0, 1.0], rtol=1e-12)
+    assert within_drive_limits(ev, run(u, v)) == 0.0
+    assert within_drive_limits(ev, run(u, 0.8 * v)) == 1.0
