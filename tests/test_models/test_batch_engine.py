@@ -31,11 +31,14 @@ STOPS = {
     "trallfa": ((1.45, -0.35, 0.85), (0.9, 0.9, 0.8)),
     "puma560": ((0.70, -0.17, 0.45), (0.17, 0.60, 0.40)),
 }
-#: name -> (preset, elbow actuation)
+#: name -> (preset, elbow actuation, Coulomb friction per drive in N m or None: the preset's).
+#: The presets carry their envelopes, the PUMA 560 its published Coulomb friction; the last
+#: case adds Coulomb friction to a parallelogram arm.
 CASES = {
-    "trallfa": ("trallfa", "relative"),
-    "puma560": ("puma560", "relative"),
-    "trallfa-parallelogram": ("trallfa", "parallelogram"),
+    "trallfa": ("trallfa", "relative", None),
+    "puma560": ("puma560", "relative", None),
+    "trallfa-parallelogram": ("trallfa", "parallelogram", None),
+    "trallfa-parallelogram-coulomb": ("trallfa", "parallelogram", (20.0, 30.0, 15.0)),
 }
 
 
@@ -55,8 +58,14 @@ def _two_stop_task(preset_name: str, dwell_s: float = 0.2) -> Task:
 
 
 def _case(name: str):
-    preset_name, actuation = CASES[name]
+    preset_name, actuation, coulomb = CASES[name]
     design = replace(preset(preset_name), elbow_actuation=actuation)
+    if coulomb is not None:
+        d = design.drives
+        friction = {
+            n: replace(getattr(d, n), coulomb_friction_N_m=c) for n, c in zip(JOINT_NAMES, coulomb)
+        }
+        design = replace(design, drives=replace(d, **friction))
     task = _two_stop_task(preset_name)
     return design, task, plan(design, task, schedule="decoupled_waist")
 
