@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 from helpers.factories import preset, random_design
 
+from design.arm import JOINT_NAMES
 from design.task import Task, task_from_mapping
+from models import drives
 from models import dynamics as dy
 from models.batch.arm import ArmDynamics
 from models.batch.control import BatchedControllerModel
@@ -29,11 +31,14 @@ STOPS = {
     "trallfa": ((1.45, -0.35, 0.85), (0.9, 0.9, 0.8)),
     "puma560": ((0.70, -0.17, 0.45), (0.17, 0.60, 0.40)),
 }
-#: name -> (preset, elbow actuation)
+#: name -> (preset, elbow actuation, Coulomb friction per drive in N m or None: the preset's).
+#: The presets carry their envelopes, the PUMA 560 its published Coulomb friction; the last
+#: case adds Coulomb friction to a parallelogram arm.
 CASES = {
-    "trallfa": ("trallfa", "relative"),
-    "puma560": ("puma560", "relative"),
-    "trallfa-parallelogram": ("trallfa", "parallelogram"),
+    "trallfa": ("trallfa", "relative", None),
+    "puma560": ("puma560", "relative", None),
+    "trallfa-parallelogram": ("trallfa", "parallelogram", None),
+    "trallfa-parallelogram-coulomb": ("trallfa", "parallelogram", (20.0, 30.0, 15.0)),
 }
 
 
@@ -53,10 +58,23 @@ def _two_stop_task(preset_name: str, dwell_s: float = 0.2) -> Task:
 
 
 def _case(name: str):
-    preset_name, actuation = CASES[name]
+    preset_name, actuation, coulomb = CASES[name]
     design = replace(preset(preset_name), elbow_actuation=actuation)
+    if coulomb is not None:
+        d = design.drives
+        friction = {
+            n: replace(getattr(d, n), coulomb_friction_N_m=c) for n, c in zip(JOINT_NAMES, coulomb)
+        }
+        design = replace(design, drives=replace(d, **friction))
     task = _two_stop_task(preset_name)
     return design, task, plan(design, task, schedule="decoupled_waist")
+
+
+def _coulomb(design, v):
+    """The drives' Coulomb friction tau_c tanh(v / v_s) (N m), which Drake's plant lacks."""
+    return drives.coulomb_torque_N_m(
+        drives.coulomb_friction_N_m(design), drives.coulomb_smoothing_speed_rad_per_s(design), v
+    )
 
 
 # --- the parts ---------------------------------------------------------------------------
@@ -81,7 +99,8 @@ def test_closed_form_plant_equals_drake():
         arm = build_arm_plant(design=design, payload_kg=payload)
         context = arm.plant.CreateDefaultContext()
         dy.set_state(arm, context, q[i], v[i])
-        expected = dy.forward_dynamics(arm, context, tau[i])
+        # Drake's plant has no Coulomb friction (the PUMA 560's): its known term is applied.
+        expected = dy.forward_dynamics(arm, context, tau[i] - _coulomb(design, v[i]))
         np.testing.assert_allclose(vdot[i], expected, rtol=0, atol=1e-9 * np.abs(expected).max())
         m = dy.mass_matrix(arm, context)
         np.testing.assert_allclose(mass[i], m, rtol=0, atol=1e-9 * np.abs(m).max())
@@ -156,7 +175,7 @@ def test_computed_torque_model_is_the_believed_plant():
         model = _model(cell)
         q, v, a = rng.uniform(-2.0, 2.0, (3, 3))
         dy.set_state(model.arm, model.context, q, v)
-        expected = dy.inverse_dynamics(model.arm, model.context, a)
+        expected = dy.inverse_dynamics(model.arm, model.context, a) + _coulomb(model.design, v)
         ours = model.dynamics.inverse_dynamics(q, v, a)
         np.testing.assert_allclose(ours, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
 
@@ -193,6 +212,19 @@ def paired(request):
     return controller, pairs
 
 
+def _pointwise(design) -> float:
+    """How closely the engine's samples follow Drake's, as a share of the peak: 1e-5, and
+    2.5e-4 with Coulomb friction (its steep tanh near rest; see the agreement test)."""
+    return 2.5e-4 if drives.has_coulomb_friction(design) else 1e-5
+
+
+def _without_envelopes(design):
+    """The design with every drive's no-load speed removed (a flat torque limit)."""
+    d = design.drives
+    flat = {n: replace(getattr(d, n), no_load_speed_rad_per_s=None) for n in JOINT_NAMES}
+    return replace(design, drives=replace(d, **flat))
+
+
 def _near(ours: float, theirs: float, *, rel: float, atol: float) -> bool:
     return abs(ours - theirs) <= max(rel * abs(theirs), atol)
 
@@ -221,10 +253,22 @@ def test_the_engine_agrees_with_simulate(paired, case):
     cases and payloads: pd_gravity_table, computed_torque and mrac within 4e-10 m and 1e-6
     relative on the tool errors, 2e-8 on the peaks.  Sliding mode amplifies the 1e-9 rad
     the integrators differ by (its settled state drifts along the switching line): up to
-    0.3 mm (0.7%) at a dwell's end, where Drake's own accuracy 1e-6 against 1e-10 moves it
-    0.05 mm; peaks within 3e-4.  Reactions (closed-form Newton-Euler here, Drake's output
-    there): peaks within 1%, and every sample within 1e-5 of the peak but for sliding
-    mode, whose switched torque jumps at single samples."""
+    0.43 mm (1.2%) at a dwell's end (trallfa at 10 kg), where Drake's own accuracy 1e-6
+    against 1e-10 moves it 0.2 mm (0.56%) and the engine is 0.22 mm (0.6%) from Drake at
+    1e-10, so its dwell ends are held to 2%; peaks within 3e-4.  Reactions (closed-form
+    Newton-Euler here, Drake's output there): peaks within 1%, and every sample within
+    1e-5 of the peak but for sliding mode, whose switched torque jumps at single samples:
+    its peak waist reaction force (trallfa, 10 kg) is 371.1 N here, 372.0 N on Drake at
+    accuracy 1e-10 and 351.2 N on Drake at its default 1e-6, so sliding mode's reaction
+    peaks are held to 6%, the reference's own error.
+
+    Coulomb friction and the torque-speed envelope are on in the presets (the PUMA 560's
+    friction, both presets' envelopes).  The friction's steep tanh near rest (slope
+    tau_c / v_s = 520 N m s/rad on the PUMA waist) costs the fixed-step rk3 accuracy: on the
+    PUMA 560 the engine is 9e-8 rad from Drake at accuracy 1e-10 where Drake's default is
+    9e-9, so its samples agree to 1.6e-5 to 6.5e-5 of the peak torque and reaction
+    (measured), held to ``_pointwise(design)`` = 2.5e-4; the tool errors still agree to
+    1e-7 relative."""
     controller, pairs = paired
     design = _case(case)[0]
     for payload in PAYLOADS:
@@ -236,9 +280,11 @@ def test_the_engine_agrees_with_simulate(paired, case):
         for mine, theirs in [
             (e_o.max(), e_d.max()),
             (np.sqrt(np.mean(e_o**2)), np.sqrt(np.mean(e_d**2))),
-            *zip(e_o[ends], e_d[ends]),
         ]:
             assert _near(mine, theirs, rel=0.01, atol=5e-5), (controller, payload, mine, theirs)
+        rel_ends = 0.02 if controller == "sliding_mode" else 0.01
+        for mine, theirs in zip(e_o[ends], e_d[ends]):
+            assert _near(mine, theirs, rel=rel_ends, atol=5e-5), (controller, payload, mine)
         peak_d = np.abs(drake.motor_torque_N_m).max(0)
         np.testing.assert_allclose(np.abs(ours.motor_torque_N_m).max(0), peak_d, rtol=0.01)
         power_d = _peak_total_power_W(drake, design)
@@ -246,9 +292,10 @@ def test_the_engine_agrees_with_simulate(paired, case):
         for field in ("reaction_force_N", "reaction_moment_N_m"):
             theirs, mine = getattr(drake, field), getattr(ours, field)
             peak = np.abs(theirs).max(0)
-            np.testing.assert_allclose(np.abs(mine).max(0), peak, rtol=0.01, atol=1e-4 * peak.max())
+            rtol = 0.06 if controller == "sliding_mode" else 0.01  # (see the docstring)
+            np.testing.assert_allclose(np.abs(mine).max(0), peak, rtol=rtol, atol=1e-4 * peak.max())
             if controller != "sliding_mode":  # (its switched torque, and so vdot, jumps)
-                assert np.abs(mine - theirs).max() < 1e-5 * peak.max(), field
+                assert np.abs(mine - theirs).max() < _pointwise(design) * peak.max(), field
         np.testing.assert_allclose(ours.q_ref_rad, drake.q_ref_rad, rtol=0, atol=1e-12)
         assert ours.model_payload_kg == drake.model_payload_kg
         assert ours.controller == drake.controller and ours.fidelity == "closed_loop"
@@ -256,14 +303,15 @@ def test_the_engine_agrees_with_simulate(paired, case):
 
 def test_logged_torque_is_the_one_held_over_the_last_period(paired):
     """The one-sample convention: u logged at t_k is the sample taken at t_k - period.
-    Outside sliding mode the logs agree to 1e-5 of the peak, while a one-sample shift of
-    either log would differ by about 1% of it."""
+    Outside sliding mode the logs agree to 1e-5 of the peak (2.5e-4 with Coulomb friction,
+    see above), while a one-sample shift of either log would differ by about 1% of it."""
     controller, pairs = paired
     if controller == "sliding_mode":
         pytest.skip("its switching amplifies 1e-9 rad into single-sample torque jumps")
-    for drake, ours, _ in pairs.values():
+    for (name, _), (drake, ours, _) in pairs.items():
         peak = np.abs(drake.motor_torque_N_m).max()
-        assert np.abs(ours.motor_torque_N_m - drake.motor_torque_N_m).max() < 1e-5 * peak
+        tol = _pointwise(_case(name)[0])
+        assert np.abs(ours.motor_torque_N_m - drake.motor_torque_N_m).max() < tol * peak
         shifted = np.abs(ours.motor_torque_N_m[1:] - drake.motor_torque_N_m[:-1]).max()
         assert shifted > 1e-3 * peak
 
@@ -306,7 +354,9 @@ def test_a_diverging_run_fails_alone_with_its_reason():
     ],
 )
 def test_the_watchdog_stops_a_run_where_simulate_does(gains, guards, reason):
-    design = preset("trallfa")
+    """Without torque-speed envelopes: with them the drives cannot drive the arm past
+    1.25 times their speed limits, so the speed guard (5 times) would never trip."""
+    design = _without_envelopes(preset("trallfa"))
     trajectory = plan(design, _two_stop_task("trallfa", dwell_s=1.0))
     kp, kd, rate = gains
     controller_settings = ControllerSettings(kp_N_m_per_rad=kp, kd_N_m_s_per_rad=kd, rate_Hz=rate)
