@@ -263,12 +263,12 @@ def _total_power(s: Setting) -> Derivative:
 
 
 def _peak_joint(s: Setting, j: int, *, power: bool) -> Derivative:
-    """max over the payloads and samples of |u_j| (or |u_j y_j'|), inverse dynamics along
-    the reference."""
+    """max over the payloads and samples of |u_j| (or of the motoring power max(u_j y_j', 0),
+    as optimisation/metrics/actuator.py defines it), inverse dynamics along the reference."""
 
     def per_run(run):
         u = reference_motor_torques(s.ev, run)[:, j]
-        return np.abs(u * _actuated_speeds(s, run)[:, j] if power else u)
+        return np.maximum(u * _actuated_speeds(s, run)[:, j], 0.0) if power else np.abs(u)
 
     values, where = _samples(s, per_run)
 
@@ -279,6 +279,8 @@ def _peak_joint(s: Setting, j: int, *, power: bool) -> Derivative:
         f, df = u[j] * y, du[j] * y
         if 0.0 < SAFETY * np.abs(df) @ s.steps >= abs(f):
             return "the value crosses zero"
+        if power and f <= 0.0:  # the drive never motors: the peak is 0 whatever the design
+            return np.zeros_like(df)
         return np.sign(f) * df
 
     return envelope(values, grad, s.steps, "peak")
