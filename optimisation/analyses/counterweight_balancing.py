@@ -7,6 +7,16 @@ the inertial coupling index max |M_ij| / sqrt(M_ii M_jj) and the configuration
 variation (max - min) / mean of the arm's diagonal terms over a workspace grid,
 in actuated coordinates, and the elbow's peak static torque max |T3s|.  Then, at
 the balanced mass, the payload is changed: what a real counterweight leaves.
+
+Balancing only touches the inertia.  The waist's rate still loads the shoulder and the
+elbow through the centrifugal terms -1/2 dM11/dtheta theta1'^2 of eqs. 2-3 (at c3 = 0,
+-theta1'^2 I3 sin phi cos phi and more), which no coupling index sees.  So the machining
+cycle is also run with perfect tracking for the design as given and balanced (relative
+and parallelogram elbow), under the ``schedules`` (simultaneous; decoupled_waist: the
+waist still while the arm moves), and the metrics waist_velocity_torque_max_N_m and
+waist_velocity_coupling_max (optimisation/metrics/coupling.py) are reported beside the
+inertial coupling index, with the same waist-rate torque split into the samples where the
+arm's drives move and those where they are held.
 """
 
 from __future__ import annotations
@@ -17,12 +27,23 @@ from pathlib import Path
 import numpy as np
 
 from design import balancing_counterweight_mass_kg, paper_parameters
+from design.settings import EvaluationSettings
 from models import closed_form, paper
 from models.plant import actuation_matrix
 from optimisation.analyses import AnalysisDef, register
+from optimisation.evaluation import evaluate
+from optimisation.metrics import compute_metrics
+from optimisation.metrics.coupling import waist_velocity_torques_N_m
 from optimisation.reporting.figures import footnote, save_figure
 
 ACTUATIONS = ("relative", "parallelogram")
+#: The designs of the waist-velocity check: as given, and balanced with either elbow.
+VARIANTS = ("as_given", "balanced_relative", "balanced_parallelogram")
+WAIST_METRICS = [
+    "coupling_index_max",
+    "waist_velocity_torque_max_N_m",
+    "waist_velocity_coupling_max",
+]
 
 
 def workspace(design, n: int) -> np.ndarray:
@@ -73,13 +94,15 @@ class Parameters:
     """``grid``: workspace nodes per axis (theta2 x theta3); ``masses``: counterweight
     masses in the sweep; ``overshoot``: sweep to this multiple of the balancing mass;
     ``balance_payload_kg``: the payload the counterweight balances; ``mismatch_kg``:
-    payload changes to test at balance (kg)."""
+    payload changes to test at balance (kg); ``schedules``: the motion schedules of the
+    waist-velocity check."""
 
     grid: int = 21
     masses: int = 31
     overshoot: float = 1.5
     balance_payload_kg: float = 0.0
     mismatch_kg: tuple[float, ...] = (-2.0, 2.0, 5.0, 10.0)
+    schedules: tuple[str, ...] = ("simultaneous", "decoupled_waist")
 
 
 @dataclass(frozen=True)
@@ -170,12 +193,67 @@ def sweep_arm(label: str, base, p: Parameters, numbers: dict) -> tuple[ArmSweep,
     return arm, curves
 
 
+def variant(base, name: str, balance_payload_kg: float):
+    """One design of the waist-velocity check: ``as_given``, or ``balanced_<actuation>``
+    (the counterweight that makes c3 = 0 for ``balance_payload_kg``, that elbow actuation)."""
+    if name == "as_given":
+        return base
+    m_bal = balancing_counterweight_mass_kg(base, payload_kg=balance_payload_kg)
+    return replace(
+        as_actuation(base, name.removeprefix("balanced_")),
+        counterweight=replace(base.counterweight, mass_kg=m_bal),
+    )
+
+
+def waist_velocity_split_N_m(ev, run) -> tuple[float, float]:
+    """max |waist-rate torque| on the shoulder and elbow drives (N m; delta of
+    waist_velocity_torques_N_m) over the samples where an arm drive moves, and over those
+    where both are held (0.0 where there are none)."""
+    delta, _ = waist_velocity_torques_N_m(ev, run)
+    b = actuation_matrix(ev.design.elbow_actuation)
+    moving = np.abs((run.v_rad_per_s @ b)[:, 1:]).max(axis=1) > 0.0
+    torque = np.abs(delta[:, 1:]).max(axis=1)
+    return (
+        float(torque[moving].max(initial=0.0)),
+        float(torque[~moving].max(initial=0.0)),
+    )
+
+
+def waist_velocity_check(label: str, base, task, p: Parameters) -> dict:
+    """The waist-velocity numbers of one arm: per design variant and schedule, the metrics
+    of WAIST_METRICS and the split of waist_velocity_split_N_m, with perfect tracking of
+    the planned cycle carrying the balanced payload."""
+    numbers = {}
+    for name in VARIANTS:
+        design = variant(base, name, p.balance_payload_kg)
+        for schedule in p.schedules:
+            ev = evaluate(
+                design,
+                task,
+                EvaluationSettings(
+                    schedule=schedule,
+                    fidelity="perfect_tracking",
+                    payloads_kg=(p.balance_payload_kg,),
+                ),
+            )
+            if ev.failed:
+                raise RuntimeError(f"{label} {name} {schedule}: {ev.reason}")
+            pre = f"{label}_{name}_{schedule}"
+            for key, value in compute_metrics(ev, WAIST_METRICS).items():
+                numbers[f"{pre}_{key}"] = value
+            moving, held = waist_velocity_split_N_m(ev, ev.runs[0])
+            numbers[f"{pre}_waist_velocity_torque_while_arm_moves_max_N_m"] = moving
+            numbers[f"{pre}_waist_velocity_torque_while_arm_held_max_N_m"] = held
+    return numbers
+
+
 def compute(a, p: Parameters) -> Result:
-    """Every arm's sweeps and the headline numbers."""
+    """Every arm's sweeps, its waist-velocity check, and the headline numbers."""
     numbers: dict = {}
     arms, curves = [], []
-    for label, base, _task in a.arms:
+    for label, base, task in a.arms:
         arm, arm_curves = sweep_arm(label, base, p, numbers)
+        numbers.update(waist_velocity_check(label, base, task, p))
         arms.append(arm)
         curves += arm_curves
     return Result(arms=tuple(arms), curves=tuple(curves), numbers=numbers)
@@ -242,8 +320,47 @@ def figures(r: Result, out_dir: Path) -> list[Path]:
     ]
 
 
+def joined(n: dict, labels, fmt: str, key: str) -> str:
+    """``{label}_<key>`` of every arm, formatted, joined with ' / '."""
+    return " / ".join(fmt.format(n[f"{lbl}_{key}"]) for lbl in labels)
+
+
+def waist_clause(n: dict, labels) -> str:
+    """The waist-velocity part of the verdict: what balancing leaves, what the
+    decoupled-waist schedule removes and what it does not."""
+    bal, giv = "balanced_parallelogram", "as_given"
+    sim, dec = f"{bal}_simultaneous", f"{bal}_decoupled_waist"
+    kept = all(n[f"{lbl}_{sim}_waist_velocity_torque_max_N_m"] > 1e-6 for lbl in labels)
+    removed = all(
+        n[f"{lbl}_{dec}_waist_velocity_torque_while_arm_moves_max_N_m"] == 0.0 for lbl in labels
+    )
+    fmt = "{:.1f}"
+    text = (
+        "balancing removes the inertial coupling but "
+        + ("not" if kept else "also")
+        + " the waist's centrifugal coupling: on the machining cycle (simultaneous schedule, "
+        f"perfect tracking) the waist's rate puts up to "
+        f"{joined(n, labels, fmt, f'{sim}_waist_velocity_torque_max_N_m')} N m on the balanced "
+        "parallelogram arm's shoulder and elbow drives ("
+        f"{joined(n, labels, '{:.2f}', f'{sim}_waist_velocity_coupling_max')} of their peak "
+        f"inertial torque; as given "
+        f"{joined(n, labels, fmt, f'{giv}_simultaneous_waist_velocity_torque_max_N_m')} N m, "
+        f"{joined(n, labels, '{:.2f}', f'{giv}_simultaneous_waist_velocity_coupling_max')})"
+    )
+    if removed:
+        text += (
+            "; the decoupled-waist schedule takes it out of the arm's motion (0 N m while the "
+            "arm moves) but not off the drives, which hold up to "
+            f"{joined(n, labels, fmt, f'{dec}_waist_velocity_torque_while_arm_held_max_N_m')}"
+            " N m while the waist turns (waist_velocity_coupling_max "
+            f"{joined(n, labels, '{:.2f}', f'{dec}_waist_velocity_coupling_max')})"
+        )
+    return text
+
+
 def verdict(r: Result) -> str:
-    """Holds where the parallelogram arm's coupling vanishes at balance on every arm."""
+    """Holds where the parallelogram arm's coupling vanishes at balance on every arm; then
+    what the waist's rate leaves."""
     n = r.numbers
     labels = [arm.label for arm in r.arms]
     holds = all(n[f"{lbl}_parallelogram_coupling_at_balance"] < 1e-9 for lbl in labels)
@@ -257,7 +374,10 @@ def verdict(r: Result) -> str:
             if partial
             else ""
         )
-        + "any payload other than the balanced one brings the coupling back"
+        + "any payload other than the balanced one brings the coupling back; "
+        + waist_clause(n, labels)
+        + ". Rules: the closed form's inertia and the planned cycle (trapezoid profiles, "
+        "perfect tracking, empty gripper); drives as in the presets."
     )
 
 

@@ -35,29 +35,35 @@ The parameters are the fields of ``Parameters``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from design.arm import JOINT_NAMES
 from design.settings import ControllerSettings, EvaluationSettings
-from models import closed_form
-from models.plant import actuation_matrix
 from models.trajectory import SCHEDULES, Profile, plan
 from optimisation.analyses import AnalysisDef, register
+from optimisation.analyses._decoupled_waist_figures import figures
+from optimisation.analyses._decoupled_waist_load import (
+    ORDER,
+    OTHERS,
+    motion_and_dwell_s,
+    reference,
+    reference_load,
+    speed_scale_for,
+    time_scaled,
+)
+from optimisation.analyses._decoupled_waist_robustness import robustness_cases, robustness_numbers
+from optimisation.analyses._decoupled_waist_verdict import schedule_verdict
 from optimisation.analyses.common import per_arm
 from optimisation.evaluation import evaluate
 from optimisation.metrics import compute_metrics
 from optimisation.metrics.actuator import motor_power_W
-from optimisation.reporting.figures import footnote, save_figure
 
-ORDER = ("decoupled_waist", "simultaneous", "uncoordinated")  # the claim's schedule first
-OTHERS = ORDER[1:]  # the schedules the decoupled one is compared with
-SHORT = {"decoupled_waist": "decoupled", "simultaneous": "simult.", "uncoordinated": "uncoord."}
-COLOURS = {"decoupled_waist": "tab:blue", "simultaneous": "tab:green", "uncoordinated": "tab:red"}
 CLOSED_LOOP = [
     "peak_total_power_W",
+    "peak_supply_power_W",
+    "reference_peak_supply_power_W",
     "energy_per_cycle_J",
     "cycle_time_s",
     *(f"rms_torque_{j}_N_m" for j in JOINT_NAMES),
@@ -72,7 +78,10 @@ class Parameters:
     ``natural_frequency_rad_per_s``: its tuning (rad/s); ``profile``: the joint profile;
     ``target_cycle_fractions``: equal-time targets, multiples of the simultaneous
     schedule's nominal cycle time; ``sweep_fractions``: (shortest, longest) cycle of the
-    sweep, same multiples; ``sweep_points``: cycle times in the sweep."""
+    sweep, same multiples; ``sweep_points``: cycle times in the sweep;
+    ``generated_tasks``, ``generated_setpoints``, ``seed``: the seeded set-point lists of
+    the robustness check (besides the shipped task), ``acceleration_scales``: the factors
+    on every drive's acceleration limit it tries."""
 
     payload_kg: float | dict[str, float] = 0.0
     controller: str = "pd_gravity_table"
@@ -81,6 +90,10 @@ class Parameters:
     target_cycle_fractions: tuple[float, ...] = (1.0, 0.85)
     sweep_fractions: tuple[float, float] = (0.75, 1.3)
     sweep_points: int = 23
+    generated_tasks: int = 2
+    generated_setpoints: int = 4
+    seed: int = 0
+    acceleration_scales: tuple[float, ...] = (0.5, 1.0, 2.0)
 
 
 @dataclass(frozen=True)
@@ -126,93 +139,16 @@ class Result:
     arms: tuple[ArmResult, ...]
     fractions: tuple[float, ...]
     numbers: dict = field(default_factory=dict)
+    rules: str = ""
 
     @property
     def labels(self) -> list[str]:
         return [arm.label for arm in self.arms]
 
 
-# ---------------------------------------------------------------------------- computation
-
-
-def time_scaled(design, k: float):
-    """The design whose drives are k times as fast (speed x k, acceleration x k^2): every
-    move of a planned cycle then takes 1/k of its time, on the same joint path."""
-    d = design.drives
-
-    def faster(drive):
-        return replace(
-            drive,
-            speed_limit_rad_per_s=drive.speed_limit_rad_per_s * k,
-            acceleration_limit_rad_per_s2=drive.acceleration_limit_rad_per_s2 * k * k,
-        )
-
-    return replace(
-        design,
-        drives=replace(
-            d, waist=faster(d.waist), shoulder=faster(d.shoulder), elbow=faster(d.elbow)
-        ),
-    )
-
-
-def motion_and_dwell_s(design, task, schedule: str, profile: str) -> tuple[float, float]:
-    """(time spent moving, time spent dwelling) of the planned cycle, s."""
-    tr = plan(design, task, schedule=schedule, profile=profile)
-    dwell = sum(s.t_leave_s - s.t_arrive_s for s in tr.stops)
-    return tr.duration_s - dwell, dwell
-
-
-def speed_scale_for(design, task, schedule: str, profile: str, cycle_time_s: float) -> float:
-    """The k that makes the schedule's cycle last ``cycle_time_s`` (s)."""
-    motion, dwell = motion_and_dwell_s(design, task, schedule, profile)
-    if cycle_time_s <= dwell:
-        raise ValueError(f"cycle time {cycle_time_s:g} s is not longer than the dwells {dwell:g} s")
-    return motion / (cycle_time_s - dwell)
-
-
 def total_power_W(ev, run) -> np.ndarray:
     """sum_i max(P_i, 0) at each logged sample of a closed-loop run (W)."""
     return np.maximum(motor_power_W(ev, run), 0.0).sum(1)
-
-
-def reference_load(design, trajectory, payload_kg: float, *, period_s: float = 0.005) -> dict:
-    """Inverse dynamics of the true arm along the reference (perfect tracking).
-
-    Sampled on a ``period_s`` grid plus both one-sided limits at every breakpoint of the
-    profiles: the total power peaks at the end of an acceleration phase, where the
-    acceleration jumps, so its left limit must be sampled (the trajectory evaluates the
-    right one exactly at the breakpoint).  Returns t_s, total_power_W (sum_i max(P_i, 0)),
-    peak_total_power_W, energy_per_cycle_J (positive work) and within_drive_limits (1.0
-    when every |u| and every drive speed stays within the design's limits).
-    """
-    bp = trajectory.breakpoints()
-    eps = 1e-7
-    t = np.arange(0.0, trajectory.duration_s + 0.5 * period_s, period_s)
-    t = np.unique(np.clip(np.concatenate([t, bp, bp - eps, bp + eps]), 0, trajectory.duration_s))
-    q, v, a = trajectory.sample(t)
-    b = actuation_matrix(design.elbow_actuation)
-    u = np.linalg.solve(b, closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload_kg).T).T
-    y_dot = v @ b
-    p = np.maximum(u * y_dot, 0.0)
-    drives = design.drives.as_tuple()
-    tol = 1.0 + 1e-9
-    ok = np.all(
-        np.abs(u).max(0) <= np.array([d.torque_limit_N_m for d in drives]) * tol
-    ) and np.all(np.abs(y_dot).max(0) <= np.array([d.speed_limit_rad_per_s for d in drives]) * tol)
-    total = p.sum(1)
-    return {
-        "t_s": t,
-        "total_power_W": total,
-        "peak_total_power_W": float(total.max()),
-        "energy_per_cycle_J": float(np.trapezoid(p, t, axis=0).sum()),
-        "within_drive_limits": float(ok),
-    }
-
-
-def reference(design, task, schedule: str, profile: str, payload_kg: float, k: float) -> dict:
-    """``reference_load`` of the design with its drives k times as fast, on its own plan."""
-    d = time_scaled(design, k)
-    return reference_load(d, plan(d, task, schedule=schedule, profile=profile), payload_kg)
 
 
 def closed_loop(design, task, schedule: str, p: Parameters, payload_kg: float):
@@ -272,6 +208,7 @@ def equal_time_schedule(
         f"{pre}_speed_scale": k,
         f"{pre}_reference_peak_total_power_W": ref["peak_total_power_W"],
         f"{pre}_reference_energy_per_cycle_J": ref["energy_per_cycle_J"],
+        f"{pre}_reference_peak_supply_power_W": ref["peak_supply_power_W"],
         f"{pre}_within_drive_limits": ref["within_drive_limits"],
     }
     closed = closed_loop(fast, task, schedule, p, payload_kg)
@@ -344,6 +281,29 @@ def equal_time_ratios(label: str, numbers: dict, fractions) -> dict:
         )
         out[f"{label}_at_{f:g}x_decoupled_over_simultaneous"] = dec_f / sim_f
         out[f"{label}_at_{f:g}x_decoupled_over_uncoordinated"] = dec_f / unc_f
+        dec_f, sim_f, unc_f = (
+            numbers[f"{label}_{s}_at_{f:g}x_reference_peak_supply_power_W"] for s in ORDER
+        )
+        out[f"{label}_at_{f:g}x_supply_decoupled_over_simultaneous"] = dec_f / sim_f
+        out[f"{label}_at_{f:g}x_supply_decoupled_over_uncoordinated"] = dec_f / unc_f
+    return out
+
+
+def nominal_ratios(label: str, nominal: dict[str, dict[str, float]]) -> dict:
+    """With the nominal drives, decoupled over each other schedule: the closed-loop peak
+    supply power and peak mechanical power, and the reference (inverse-dynamics) ones."""
+    out = {}
+    for other in OTHERS:
+        for key in (
+            "peak_supply_power_W",
+            "peak_total_power_W",
+            "reference_peak_supply_power_W",
+            "reference_peak_total_power_W",
+        ):
+            name = key.removesuffix("_W")
+            out[f"{label}_nominal_{name}_decoupled_over_{other}"] = (
+                nominal["decoupled_waist"][key] / nominal[other][key]
+            )
     return out
 
 
@@ -383,6 +343,9 @@ def analyse_arm(label: str, design, task, p: Parameters) -> tuple[ArmResult, dic
     numbers.update(sweep_ratios(label, sweep))
     # This arm's findings, for the verdict.
     numbers.update(equal_time_ratios(label, numbers, fractions))
+    numbers.update(nominal_ratios(label, nominal))
+    # 4. The same comparisons on other tasks and acceleration limits.
+    numbers.update(robustness_numbers(label, robustness_cases(label, design, task, p, payload)))
     numbers[f"{label}_nominal_extra_cycle_time_s"] = (
         nominal["decoupled_waist"]["cycle_time_s"] - t_nominal
     )
@@ -408,248 +371,26 @@ def compute(a, p: Parameters) -> Result:
         arm, arm_numbers = analyse_arm(label, design, task, p)
         arms.append(arm)
         numbers.update(arm_numbers)
-    return Result(arms=tuple(arms), fractions=tuple(p.target_cycle_fractions), numbers=numbers)
-
-
-# ---------------------------------------------------------------------------- figures
-
-
-def draw_power_curves(ax, curves, *, scaled: bool) -> None:
-    """Total power against time per schedule (labels with the drives' scale if
-    ``scaled``)."""
-    for c in curves:
-        label = f"{SHORT[c.schedule]}, drives x{c.speed_scale:.2f}" if scaled else c.schedule
-        ax.plot(c.t_s, c.power_W, color=COLOURS[c.schedule], lw=1.1, label=label)
-
-
-def power_figure(r: Result):
-    """Per arm: the closed-loop total power with the nominal drives (left) and the
-    inverse-dynamics one with every schedule in the first equal-time target (right)."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(12, 3.6 * len(r.arms)))
-    axes = fig.subplots(len(r.arms), 2, squeeze=False)
-    for row, arm in enumerate(r.arms):
-        ax = axes[row, 0]
-        draw_power_curves(ax, arm.nominal_power, scaled=False)
-        ax.set(
-            xlabel="time [s]",
-            ylabel="total power sum max(u y', 0) [W]",
-            title=f"{arm.label}, {arm.payload_kg:g} kg: nominal drives, closed loop",
-        )
-        ax.set_ylim(0, 1.3 * max(m["peak_total_power_W"] for m in arm.nominal.values()))
-        ax.legend(fontsize=8, ncol=3, loc="upper center")
-        ax = axes[row, 1]
-        draw_power_curves(ax, arm.equal_time_power, scaled=True)
-        ax.set(
-            xlabel="time [s]",
-            ylabel="total power [W]",
-            title=f"{arm.label}: every schedule in {arm.target_times_s[0]:.2f} s "
-            "(inverse dynamics)",
-        )
-        ax.set_ylim(0, 1.3 * max(float(c.power_W.max()) for c in arm.equal_time_power))
-        ax.legend(fontsize=7, ncol=3, loc="upper center")
-    footnote(
-        fig,
-        "Total power: sum over the drives of max(u y', 0), the supply a central pump delivers.  "
-        "Right: the drives scaled so that every schedule's cycle lasts the same time.",
-        y=0.005,
-        bottom=0.03,
-    )
-    return fig
-
-
-def draw_metric_bars(axes, arm: ArmResult) -> None:
-    """One arm's row: peak power, energy and cycle time per schedule, and RMS torque per
-    drive and schedule."""
-    x = np.arange(len(ORDER))
-    short = [SHORT[s] for s in ORDER]
-    for col, (key, ylabel) in enumerate(
-        (
-            ("peak_total_power_W", "peak total power [W]"),
-            ("energy_per_cycle_J", "energy per cycle [J]"),
-            ("cycle_time_s", "cycle time [s]"),
-        )
-    ):
-        ax = axes[col]
-        ax.bar(x, [arm.nominal[s][key] for s in ORDER], color=[COLOURS[s] for s in ORDER])
-        ax.set_xticks(x, short)
-        ax.set(ylabel=ylabel, title=f"{arm.label}: {ylabel.split(' [')[0]}")
-    ax = axes[3]
-    width = 0.27
-    for i, s in enumerate(ORDER):
-        ax.bar(
-            np.arange(3) + (i - 1) * width,
-            [arm.nominal[s][f"rms_torque_{j}_N_m"] for j in JOINT_NAMES],
-            width,
-            color=COLOURS[s],
-            label=short[i],
-        )
-    ax.set_xticks(np.arange(3), JOINT_NAMES)
-    ax.set(ylabel="RMS torque [N m]", title=f"{arm.label}: RMS torque per drive")
-    ax.legend(fontsize=7)
-
-
-def metrics_figure(r: Result):
-    """The nominal closed-loop metrics per schedule, one row per arm."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13, 3.4 * len(r.arms)))
-    axes = fig.subplots(len(r.arms), 4, squeeze=False)
-    for row, arm in enumerate(r.arms):
-        draw_metric_bars(axes[row], arm)
-    fig.suptitle("Nominal drives, closed loop: the machining-cell cycle per schedule")
-    fig.tight_layout()
-    return fig
-
-
-def draw_sweep(ax, arm: ArmResult) -> None:
-    """One arm: peak power against cycle time per schedule, the nominal points, the
-    budget and the equal-time targets."""
-    for c in arm.sweep:
-        colour = COLOURS[c.schedule]
-        ok = c.within_limits
-        ax.plot(c.cycle_times_s, c.peak_power_W, color=colour, label=c.schedule)
-        ax.plot(c.cycle_times_s[~ok], c.peak_power_W[~ok], "x", color=colour, ms=5)
-        m = arm.nominal[c.schedule]
-        ax.plot(
-            m["cycle_time_s"],
-            m["reference_peak_total_power_W"],
-            "o",
-            color=colour,
-            mfc="none",
-            ms=8,
-        )
-    ax.axhline(arm.budget_W, color="0.5", ls=":", lw=1)
-    for target in arm.target_times_s:
-        ax.axvline(target, color="0.7", ls="--", lw=0.8)
-    ax.set(
-        xlabel="cycle time [s] (drives' speed x k, acceleration x k^2)",
-        ylabel="peak total power, inverse dynamics [W]",
-        title=f"{arm.label}, {arm.payload_kg:g} kg payload",
-        yscale="log",
-    )
-    ax.legend(fontsize=8)
-
-
-def sweep_figure(r: Result):
-    """Peak power against cycle time, one panel per arm."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6 * len(r.arms), 4.6))
-    axes = fig.subplots(1, len(r.arms), squeeze=False)
-    for col, arm in enumerate(r.arms):
-        draw_sweep(axes[0, col], arm)
-    footnote(
-        fig,
-        "Circles: nominal drives; x: a drive over its torque or (scaled) speed limit; "
-        "dotted: the decoupled schedule's nominal peak; dashed: the equal-time targets.",
-        y=0.005,
-        bottom=0.04,
-    )
-    return fig
-
-
-def figures(r: Result, out_dir: Path) -> list[Path]:
-    """total_power_vs_time.png, schedule_metrics.png, peak_power_vs_cycle_time.png."""
-    return [
-        save_figure(power_figure(r), out_dir / "total_power_vs_time.png"),
-        save_figure(metrics_figure(r), out_dir / "schedule_metrics.png"),
-        save_figure(sweep_figure(r), out_dir / "peak_power_vs_cycle_time.png"),
-    ]
-
-
-# ---------------------------------------------------------------------------- verdict
-
-
-def joined(numbers: dict, labels, fmt: str, key: str) -> str:
-    """The number ``{label}_<key>`` of every arm, formatted, joined with ' / '."""
-    return " / ".join(fmt.format(numbers[f"{lbl}_{key}"]) for lbl in labels)
-
-
-def sweep_span(numbers: dict, labels, other: str) -> str:
-    """Every arm's min-max over the sweep of decoupled over ``other`` peak power."""
-    return " / ".join(
-        f"{numbers[f'{lbl}_sweep_min_decoupled_over_{other}']:.2f}-"
-        f"{numbers[f'{lbl}_sweep_max_decoupled_over_{other}']:.2f}x"
-        for lbl in labels
+    return Result(
+        arms=tuple(arms),
+        fractions=tuple(p.target_cycle_fractions),
+        numbers=numbers,
+        rules=rules(p),
     )
 
 
-def side_of(numbers: dict, labels, other: str) -> str:
-    """Where the decoupled nominal closed-loop peak lies against ``other``'s, every arm."""
-    below = [
-        numbers[f"{lbl}_decoupled_waist_peak_total_power_W"]
-        < numbers[f"{lbl}_{other}_peak_total_power_W"]
-        for lbl in labels
-    ]
-    return "below" if all(below) else "above" if not any(below) else "on either side of"
-
-
-def lowest_at_equal_time(numbers: dict, labels, f0: float) -> bool:
-    """Whether decoupling needs less peak power than both others, at the first target and
-    everywhere over the sweep, on every arm: the claim."""
-    return all(
-        numbers[f"{lbl}_sweep_max_decoupled_over_{other}"] < 1.0
-        and numbers[f"{lbl}_at_{f0:g}x_decoupled_over_{other}"] < 1.0
-        for lbl in labels
-        for other in OTHERS
-    )
-
-
-def equal_time_clause(numbers: dict, labels, f0: float) -> str:
-    """The verdict's equal-time part: the ratios at the first target and over the sweep."""
-    ratio = f"at_{f0:g}x_decoupled_over"
-    cycles = " / ".join(
-        f"{numbers[f'{lbl}_sweep_cycle_times_s_lo']:.1f}-"
-        f"{numbers[f'{lbl}_sweep_cycle_times_s_hi']:.1f} s"
-        for lbl in labels
-    )
+def rules(p: Parameters) -> str:
+    """The rules the verdict holds under: servo, tuning, plant errors, drives."""
     return (
-        "finishing the cycle in the same time (the simultaneous schedule's nominal "
-        f"{joined(numbers, labels, '{:.2f} s', f'cycle_time_at_{f0:g}x_s')}), decoupled motion "
-        f"needs {joined(numbers, labels, '{:.2f}x', f'{ratio}_simultaneous')} the peak power "
-        f"of time-coordinated simultaneous motion ({sweep_span(numbers, labels, 'simultaneous')}"
-        f" over cycles of {cycles}) and "
-        f"{joined(numbers, labels, '{:.2f}x', f'{ratio}_uncoordinated')} that of uncoordinated "
-        f"motion ({sweep_span(numbers, labels, 'uncoordinated')})"
-    )
-
-
-def nominal_clause(numbers: dict, labels) -> str:
-    """The verdict's nominal-drives part: the closed-loop peaks and the extra cycle time."""
-    watts = "{:.0f}"
-    return (
-        f"with the nominal drives its closed-loop peak is "
-        f"{side_of(numbers, labels, 'uncoordinated')} the uncoordinated one ("
-        f"{joined(numbers, labels, watts, 'decoupled_waist_peak_total_power_W')} W against "
-        f"{joined(numbers, labels, watts, 'uncoordinated_peak_total_power_W')} W) on a cycle "
-        f"{joined(numbers, labels, '{:.2f} s', 'nominal_extra_cycle_time_s')} longer, and "
-        f"{side_of(numbers, labels, 'simultaneous')} the simultaneous one ("
-        f"{joined(numbers, labels, watts, 'simultaneous_peak_total_power_W')} W)."
-    )
-
-
-def schedule_verdict(numbers: dict, labels: list[str], fractions) -> str:
-    """One sentence from the numbers: the equal-time ratios (at the first target and over
-    the sweep) decide; the nominal saving and the extra cycle time say what it costs."""
-    f0 = fractions[0]
-    head = (
-        "holds"
-        if lowest_at_equal_time(numbers, labels, f0)
-        else "fails as a route to smaller drives"
-    )
-    if len(labels) > 1:
-        head += " on both presets"
-    return (
-        f"{head} ({' / '.join(labels)}): {equal_time_clause(numbers, labels, f0)}; "
-        f"{nominal_clause(numbers, labels)}"
+        f"servo {p.controller}, fixed bandwidth {p.natural_frequency_rad_per_s:g} rad/s "
+        "(damping 1); plant errors none; drives as in the presets; "
+        f"{p.profile} profiles"
     )
 
 
 def verdict(r: Result) -> str:
     """The verdict sentence from the result's numbers."""
-    return schedule_verdict(r.numbers, r.labels, r.fractions)
+    return schedule_verdict(r.numbers, r.labels, r.fractions, r.rules)
 
 
 register(

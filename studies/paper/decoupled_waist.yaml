@@ -3,7 +3,9 @@
 # The machining-cell cycle in closed loop with the three schedules (decoupled_waist,
 # simultaneous, uncoordinated): peak total power, energy, RMS torque, cycle time; then the
 # drives scaled (speed x k, acceleration x k^2) so that every schedule lasts the same time,
-# and the peak power each then needs.  `armopt run studies/paper/decoupled_waist.yaml`
+# and the peak power each then needs.  Primary (the paper's criterion): the nominal drives'
+# peak constant-pressure supply power; equal cycle time beside it; then other tasks and
+# acceleration limits.  `armopt run studies/paper/decoupled_waist.yaml`
 name: decoupled_waist
 description: peak power, energy and cycle time of the decoupled-waist schedule against the others
 analysis: decoupled_waist
@@ -18,4 +20,10 @@ parameters:
   target_cycle_fractions: [1.0, 0.85]        # equal-time targets, x the simultaneous nominal cycle
   sweep_fractions: [0.75, 1.3]               # peak power vs cycle time, over this range
   sweep_points: 45
-quick: {target_cycle_fractions: [1.0], sweep_points: 5}
+  # Robustness: the shipped cycle and seeded generated set-point lists (joint targets in the
+  # middle 70 % of each drive's range), each with every acceleration limit x these factors.
+  generated_tasks: 2
+  generated_setpoints: 4
+  seed: 0
+  acceleration_scales: [0.5, 1.0, 2.0]
+quick: {target_cycle_fractions: [1.0], sweep_points: 5, generated_tasks: 1, acceleration_scales: [1.0, 2.0]}

@@ -1,5 +1,7 @@
 """Claim 1, reduced: at the balancing counterweight the parallelogram arm is decoupled and
-constant; without it, or with another payload, it is not; the relative elbow stays coupled."""
+constant; without it, or with another payload, it is not; the relative elbow stays coupled.
+Balancing leaves the waist's centrifugal coupling, which the decoupled-waist schedule takes
+out of the arm's motion (none while the arm moves) but not off the held drives."""
 
 
 def test_balancing_decouples_the_parallelogram_arm(quick_analysis, tmp_path):
@@ -12,6 +14,20 @@ def test_balancing_decouples_the_parallelogram_arm(quick_analysis, tmp_path):
         assert n[f"{arm}_elbow_static_torque_at_balance_N_m"] < 1e-9
         assert n[f"{arm}_elbow_static_torque_without_counterweight_N_m"] > 1.0
         assert n[f"{arm}_parallelogram_coupling_payload_+5kg"] > 0.05
+        # The waist's rate still loads the balanced, inertially decoupled arm ...
+        bal = f"{arm}_balanced_parallelogram"
+        assert n[f"{bal}_simultaneous_coupling_index_max"] < 1e-9
+        assert n[f"{bal}_simultaneous_waist_velocity_torque_max_N_m"] > 1.0
+        assert n[f"{bal}_simultaneous_waist_velocity_coupling_max"] > 0.1
+        # ... no less than the arm as given (the counterweight adds to dM11/dtheta) ...
+        assert (
+            n[f"{bal}_simultaneous_waist_velocity_torque_max_N_m"]
+            > n[f"{arm}_as_given_simultaneous_waist_velocity_torque_max_N_m"]
+        )
+        # ... and the decoupled-waist schedule removes it while the arm moves, exactly,
+        # but the held drives still carry it while the waist turns.
+        assert n[f"{bal}_decoupled_waist_waist_velocity_torque_while_arm_moves_max_N_m"] == 0.0
+        assert n[f"{bal}_decoupled_waist_waist_velocity_torque_while_arm_held_max_N_m"] > 1.0
     for name in ("coupling_vs_counterweight.png", "payload_mismatch.png"):
         assert (tmp_path / name).stat().st_size > 1000
     assert (tmp_path / "findings.json").exists()

@@ -1,6 +1,7 @@
-"""Claim 3, reduced: decoupling the waist lowers the peak power against uncoordinated motion
-only with the nominal drives, by a longer cycle; finishing in the same time it needs about
-twice the peak power of time-coordinated simultaneous motion, and no less than uncoordinated."""
+"""Claim 3, reduced: with the nominal drives (the paper's criterion) decoupling the waist
+needs the smallest constant-pressure supply of the three schedules, on a longer cycle; its
+mechanical peak lies between the others'.  Finishing in the same time it needs about twice
+the peak mechanical power of time-coordinated simultaneous motion, and a larger supply."""
 
 import pytest
 
@@ -8,10 +9,25 @@ import pytest
 pytestmark = pytest.mark.slow
 
 
-def test_decoupling_needs_more_peak_power_at_equal_cycle_time(quick_analysis, tmp_path):
+def test_decoupling_needs_the_smallest_supply_on_the_nominal_drives(quick_analysis, tmp_path):
     n = quick_analysis("decoupled_waist", tmp_path)
     for arm in ("trallfa", "puma560"):
         dec, sim, unc = (f"{arm}_{s}" for s in ("decoupled_waist", "simultaneous", "uncoordinated"))
+        # The primary finding: nominal drives, the smallest constant-pressure supply.
+        for other in (sim, unc):
+            assert n[f"{dec}_peak_supply_power_W"] < n[f"{other}_peak_supply_power_W"]
+            assert (
+                n[f"{dec}_reference_peak_supply_power_W"]
+                < n[f"{other}_reference_peak_supply_power_W"]
+            )
+        # ... which the sped-up drives of equal cycle time lose against simultaneous motion.
+        assert n[f"{arm}_at_1x_supply_decoupled_over_simultaneous"] > 1.0
+        # Robustness: the nominal supply ranking holds in most varied cases, the equal-time
+        # mechanical one in none.
+        cases = n[f"{arm}_robustness_cases"]
+        assert cases == 4 and len(n[f"{arm}_robustness_rows"]) == cases
+        assert n[f"{arm}_robustness_decoupled_first_nominal_supply"] > cases / 2
+        assert n[f"{arm}_robustness_decoupled_first_equal_time_mechanical"] == 0
         # Nominal drives: the decoupled cycle is longer, and its peak below the uncoordinated one.
         assert n[f"{dec}_cycle_time_s"] > n[f"{sim}_cycle_time_s"] + 0.5
         assert n[f"{sim}_cycle_time_s"] == n[f"{unc}_cycle_time_s"]
