@@ -152,10 +152,61 @@ def sweep_figure(r: Result):
     return fig
 
 
+#: The robustness criteria drawn, with their legend labels.
+CRITERIA_DRAWN = {
+    "nominal_supply": "nominal drives, supply",
+    "nominal_mechanical": "nominal drives, mechanical",
+    "equal_time_supply": "equal cycle time, supply",
+    "equal_time_mechanical": "equal cycle time, mechanical",
+}
+
+
+def draw_robustness(ax, label: str, rows: list[dict]) -> None:
+    """One arm: per case (task, acceleration scale) and criterion, the decoupled peak over
+    the lower of the other two schedules' (below 1: decoupling ranks first)."""
+    x = np.arange(len(rows))
+    width = 0.2
+    for i, (crit, name) in enumerate(CRITERIA_DRAWN.items()):
+        ratio = [row[f"{crit}_peak_W"][0] / min(row[f"{crit}_peak_W"][1:]) for row in rows]
+        ax.bar(x + (i - 1.5) * width, ratio, width, label=name)
+    ax.axhline(1.0, color="0.3", lw=1)
+    names = [
+        row["task"].removeprefix("generated_")
+        if row["task"].startswith("generated_")
+        else "shipped"
+        for row in rows
+    ]
+    scales = [f"{row['acceleration_scale']:g}x" for row in rows]
+    ax.set_xticks(x, [f"{n}\n{s}" for n, s in zip(names, scales, strict=True)], fontsize=7)
+    ax.set(ylabel="decoupled / best other [-]", title=f"{label}: tasks x acceleration limits")
+    ax.legend(fontsize=7)
+
+
+def robustness_figure(r: Result):
+    """The robustness check, one panel per arm."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7 * len(r.arms), 4.4))
+    axes = fig.subplots(1, len(r.arms), squeeze=False)[0]
+    for ax, arm in zip(axes, r.arms, strict=True):
+        draw_robustness(ax, arm.label, r.numbers[f"{arm.label}_robustness_rows"])
+    footnote(
+        fig,
+        "Shipped: the preset's machining cell; seedN: generated set-points.  Perfect tracking; "
+        "acceleration limits x 0.5, 1, 2 (speeds kept); supply: "
+        "constant pressure, max sum L_i |y_i'|; mechanical: max sum max(u_i y_i', 0).",
+        y=0.005,
+        bottom=0.08,
+    )
+    return fig
+
+
 def figures(r: Result, out_dir: Path) -> list[Path]:
-    """total_power_vs_time.png, schedule_metrics.png, peak_power_vs_cycle_time.png."""
+    """total_power_vs_time.png, schedule_metrics.png, peak_power_vs_cycle_time.png,
+    robustness.png."""
     return [
         save_figure(power_figure(r), out_dir / "total_power_vs_time.png"),
         save_figure(metrics_figure(r), out_dir / "schedule_metrics.png"),
         save_figure(sweep_figure(r), out_dir / "peak_power_vs_cycle_time.png"),
+        save_figure(robustness_figure(r), out_dir / "robustness.png"),
     ]

@@ -28,6 +28,12 @@ def test_balancing_decouples_the_parallelogram_arm(quick_analysis, tmp_path):
         # but the held drives still carry it while the waist turns.
         assert n[f"{bal}_decoupled_waist_waist_velocity_torque_while_arm_moves_max_N_m"] == 0.0
         assert n[f"{bal}_decoupled_waist_waist_velocity_torque_while_arm_held_max_N_m"] > 1.0
+        # The split covers every sample: its larger part is the metric, exactly.
+        for variant in ("as_given", "balanced_relative", "balanced_parallelogram"):
+            for schedule in ("simultaneous", "decoupled_waist"):
+                pre = f"{arm}_{variant}_{schedule}_waist_velocity_torque"
+                split = (n[f"{pre}_while_arm_moves_max_N_m"], n[f"{pre}_while_arm_held_max_N_m"])
+                assert max(split) == n[f"{pre}_max_N_m"]
     for name in ("coupling_vs_counterweight.png", "payload_mismatch.png"):
         assert (tmp_path / name).stat().st_size > 1000
     assert (tmp_path / "findings.json").exists()

@@ -5,10 +5,8 @@ the peak mechanical power of time-coordinated simultaneous motion, and a larger 
 
 import pytest
 
-# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
-pytestmark = pytest.mark.slow
 
-
+@pytest.mark.slow  # a real analysis, reduced: `make test-fast` leaves it out
 def test_decoupling_needs_the_smallest_supply_on_the_nominal_drives(quick_analysis, tmp_path):
     n = quick_analysis("decoupled_waist", tmp_path)
     for arm in ("trallfa", "puma560"):
@@ -45,6 +43,69 @@ def test_decoupling_needs_the_smallest_supply_on_the_nominal_drives(quick_analys
         assert n[f"{arm}_sweep_min_decoupled_over_simultaneous"] > 1.5
         # On the decoupled schedule's own power budget, simultaneous motion is faster.
         assert n[f"{sim}_cycle_time_at_power_budget_s"] < n[f"{dec}_cycle_time_s"] - 0.5
-    for name in ("total_power_vs_time.png", "schedule_metrics.png", "peak_power_vs_cycle_time.png"):
+    for name in (
+        "total_power_vs_time.png",
+        "schedule_metrics.png",
+        "peak_power_vs_cycle_time.png",
+        "robustness.png",
+    ):
         assert (tmp_path / name).stat().st_size > 1000
     assert (tmp_path / "findings.json").exists()
+
+
+# The helpers, against independent quantities (fast: perfect tracking, no closed loop).
+
+
+def _arm(label: str):
+    from design.analysis import load_analysis
+    from design.loader import ROOT
+
+    a = load_analysis(ROOT / "studies" / "paper" / "decoupled_waist.yaml")
+    return next((d, t) for lbl, d, t in a.arms if lbl == label)
+
+
+@pytest.mark.parametrize("schedule", ["decoupled_waist", "simultaneous", "uncoordinated"])
+def test_reference_supply_power_agrees_with_the_metric_and_scales_with_k(schedule):
+    """reference_load's peak supply power: at least the metric's on the same reference (it
+    adds the breakpoints to the grid) and within 2 % of it; and exactly k times as large
+    with the drives k times as fast (speeds x k, torque limits kept: sum L_i |k y_i'|), to
+    1e-6: the one-sided samples sit 1e-7 s from each breakpoint whatever k, so they are not
+    time-scaled exactly (an error of a eps / v, about 1e-7 here)."""
+    from design.settings import EvaluationSettings
+    from optimisation.analyses._decoupled_waist_load import reference
+    from optimisation.evaluation import evaluate
+    from optimisation.metrics import compute_metrics
+
+    design, task = _arm("trallfa")
+    ev = evaluate(
+        design,
+        task,
+        EvaluationSettings(schedule=schedule, fidelity="perfect_tracking", payloads_kg=(5.0,)),
+    )
+    metric = compute_metrics(ev, ["reference_peak_supply_power_W"])["reference_peak_supply_power_W"]
+    ours = reference(design, task, schedule, "trapezoid", 5.0, 1.0)["peak_supply_power_W"]
+    assert metric * (1 - 1e-12) <= ours <= 1.02 * metric
+    fast = reference(design, task, schedule, "trapezoid", 5.0, 1.7)["peak_supply_power_W"]
+    assert fast == pytest.approx(1.7 * ours, rel=1e-6)
+
+
+def test_generated_tasks_are_seeded_and_inside_the_drives_ranges():
+    from optimisation.analyses._decoupled_waist_robustness import (
+        RANGE_MARGIN,
+        acceleration_scaled,
+        generated_task,
+    )
+
+    design, _ = _arm("puma560")
+    a = generated_task(design, setpoints=5, seed=3)
+    assert a == generated_task(design, setpoints=5, seed=3)
+    assert a != generated_task(design, setpoints=5, seed=4)
+    for j, drive in enumerate(design.drives.as_tuple()):
+        span = drive.position_max_rad - drive.position_min_rad
+        for sp in a.setpoints:
+            assert drive.position_min_rad + RANGE_MARGIN * span <= sp.joints_rad[j]
+            assert sp.joints_rad[j] <= drive.position_max_rad - RANGE_MARGIN * span
+    doubled = acceleration_scaled(design, 2.0)
+    for old, new in zip(design.drives.as_tuple(), doubled.drives.as_tuple(), strict=True):
+        assert new.acceleration_limit_rad_per_s2 == 2.0 * old.acceleration_limit_rad_per_s2
+        assert new.speed_limit_rad_per_s == old.speed_limit_rad_per_s
