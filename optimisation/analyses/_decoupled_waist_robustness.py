@@ -19,7 +19,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from design.schema import ConfigError, Problem
 from design.task import SetPoint, Task
+from models.trajectory import plan
 from optimisation.analyses._decoupled_waist_load import ORDER, reference, speed_scale_for
 
 #: The four comparisons a case is ranked on: (key, drives, power).
@@ -31,6 +33,22 @@ CRITERIA = (
 )
 #: Fraction of each drive's range left out at either end when drawing joint targets.
 RANGE_MARGIN = 0.15
+
+
+def check_parameters(a, p) -> None:
+    """ConfigError, before any work, naming each robustness parameter of ``p`` (the
+    analysis's Parameters) that no run can use: a scale <= 0 or none, a negative count or
+    seed, fewer than two set-points."""
+    problems = []
+    if not p.acceleration_scales or min(p.acceleration_scales) <= 0:
+        reason = f"must be one or more factors > 0 (got {list(p.acceleration_scales)})"
+        problems.append(Problem(a.source, "parameters.acceleration_scales", reason))
+    for key, least in (("generated_tasks", 0), ("seed", 0), ("generated_setpoints", 2)):
+        if getattr(p, key) < least:
+            reason = f"must be at least {least} (got {getattr(p, key)})"
+            problems.append(Problem(a.source, f"parameters.{key}", reason))
+    if problems:
+        raise ConfigError(problems)
 
 
 def generated_task(design, *, setpoints: int, seed: int, dwell_s: float = 1.0) -> Task:
@@ -87,7 +105,7 @@ class Case:
 def rank_case(label: str, design, task: Task, profile: str, payload_kg: float, scale: float):
     """The ``Case`` of ``design`` with its accelerations x ``scale`` on ``task``."""
     d = acceleration_scaled(design, scale)
-    t_sim = reference(d, task, "simultaneous", profile, payload_kg, 1.0)["t_s"][-1]
+    t_sim = plan(d, task, schedule="simultaneous", profile=profile).duration_s
     peaks: dict[str, list[float]] = {c: [] for c in CRITERIA}
     ok = True
     for s in ORDER:

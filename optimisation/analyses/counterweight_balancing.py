@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -102,7 +103,10 @@ class Parameters:
     overshoot: float = 1.5
     balance_payload_kg: float = 0.0
     mismatch_kg: tuple[float, ...] = (-2.0, 2.0, 5.0, 10.0)
-    schedules: tuple[str, ...] = ("simultaneous", "decoupled_waist")
+    schedules: tuple[Literal["simultaneous", "decoupled_waist", "uncoordinated"], ...] = (
+        "simultaneous",
+        "decoupled_waist",
+    )
 
 
 @dataclass(frozen=True)

@@ -3,15 +3,21 @@ actuator system.  When all the rotary joints are moving simultaneously, a higher
 demand will be required.  Thus the decoupling may produce a smoother load profile such
 that the actuator system can be made smaller and cheaper."
 
+Criterion.  The report's saving is a smaller supply for the same actuators ("particularly
+significant for the hydraulic type actuator systems"), with no equal-cycle-time condition.
+So the nominal drives decide: the peak constant-pressure supply power
+(peak_supply_power_W, max over the cycle of sum_i L_i |y_i'|, L_i the torque limits) of
+each schedule, the decoupled one lowest for the claim to hold on a preset.  The mechanical
+peak and the equal-cycle-time comparison below are reported beside it.
+
 Method.  The machining-cell cycle is run in closed loop (``controller``, default the
 paper's PD servos with the gravity table, at ``natural_frequency_rad_per_s``, carrying
 ``payload_kg``) with the three schedules of models/trajectory.py: ``decoupled_waist``
 (the waist alone, then shoulder and elbow together), ``simultaneous`` (all joints start
 and arrive together, the faster ones slowed to the slowest) and ``uncoordinated`` (all
 joints start together, each at its own fastest profile: "all the rotary joints moving"
-at full speed).  Per schedule: peak total power (sum of the drives' positive powers, the
-supply a central hydraulic pump must deliver), energy per cycle, RMS torque per drive
-and cycle time.
+at full speed).  Per schedule: peak supply power, peak total (mechanical) power (sum of
+the drives' positive powers), energy per cycle, RMS torque per drive and cycle time.
 
 The decoupled schedule is slower, so its lower power may only be the price of time.  To
 compare at equal cycle time, every drive's speed limit is scaled by k and its
@@ -25,12 +31,16 @@ confirmed by a closed-loop run of the scaled design; a sweep of T (``sweep_fract
 ``sweep_points``) gives peak power against cycle time, and bisection on k the shortest
 cycle each schedule achieves within the decoupled schedule's nominal peak power.
 
+Robustness.  The same rankings (nominal and equal-time, supply and mechanical) on other
+tasks and acceleration limits: _decoupled_waist_robustness.py.
+
 Structure.  ``compute`` runs ``analyse_arm`` per arm, which calls, per schedule,
 ``nominal_schedule`` (nominal drives), ``equal_time_schedule`` (per target cycle),
-``sweep_schedule`` and ``cycle_time_at_budget``; the power curves go into an
-``ArmResult``, the headline numbers into ``Result.numbers``.  ``figures`` draws the three
-PNGs from the result (one helper each) and ``verdict`` the sentence (``schedule_verdict``).
-The parameters are the fields of ``Parameters``.
+``sweep_schedule`` and ``cycle_time_at_budget``, then the robustness cases; the power
+curves go into an ``ArmResult``, the headline numbers into ``Result.numbers``.  The load
+model (time scaling, inverse dynamics along the reference) is _decoupled_waist_load.py,
+the PNGs _decoupled_waist_figures.py, the sentence _decoupled_waist_verdict.py.  The
+parameters are the fields of ``Parameters``.
 """
 
 from __future__ import annotations
@@ -53,7 +63,11 @@ from optimisation.analyses._decoupled_waist_load import (
     speed_scale_for,
     time_scaled,
 )
-from optimisation.analyses._decoupled_waist_robustness import robustness_cases, robustness_numbers
+from optimisation.analyses._decoupled_waist_robustness import (
+    check_parameters,
+    robustness_cases,
+    robustness_numbers,
+)
 from optimisation.analyses._decoupled_waist_verdict import schedule_verdict
 from optimisation.analyses.common import per_arm
 from optimisation.evaluation import evaluate
@@ -365,6 +379,7 @@ def analyse_arm(label: str, design, task, p: Parameters) -> tuple[ArmResult, dic
 def compute(a, p: Parameters) -> Result:
     """Every arm's schedules and the headline numbers."""
     assert set(ORDER) == set(SCHEDULES)
+    check_parameters(a, p)
     numbers: dict = {}
     arms = []
     for label, design, task in a.arms:
@@ -383,7 +398,8 @@ def rules(p: Parameters) -> str:
     """The rules the verdict holds under: servo, tuning, plant errors, drives."""
     return (
         f"servo {p.controller}, fixed bandwidth {p.natural_frequency_rad_per_s:g} rad/s "
-        "(damping 1); plant errors none; drives as in the presets; "
+        f"(damping {ControllerSettings().damping_ratio:g}); plant errors none; drives as in "
+        "the presets; "
         f"{p.profile} profiles"
     )
 

@@ -109,3 +109,23 @@ def test_generated_tasks_are_seeded_and_inside_the_drives_ranges():
     for old, new in zip(design.drives.as_tuple(), doubled.drives.as_tuple(), strict=True):
         assert new.acceleration_limit_rad_per_s2 == 2.0 * old.acceleration_limit_rad_per_s2
         assert new.speed_limit_rad_per_s == old.speed_limit_rad_per_s
+
+
+def test_unusable_robustness_parameters_are_refused_before_any_work(tmp_path):
+    import dataclasses
+
+    from design.analysis import load_analysis
+    from design.loader import ROOT
+    from design.schema import ConfigError
+    from optimisation.analyses import run_analysis
+
+    a = load_analysis(ROOT / "studies" / "paper" / "decoupled_waist.yaml")
+    bad = {**a.spec.parameters, "acceleration_scales": [0.0, 1.0], "generated_setpoints": 1}
+    a = dataclasses.replace(
+        a, spec=dataclasses.replace(a.spec, parameters=bad, out_dir=str(tmp_path / "out"))
+    )
+    with pytest.raises(ConfigError) as exc:
+        run_analysis(a)
+    paths = [p.path for p in exc.value.problems]
+    assert paths == ["parameters.acceleration_scales", "parameters.generated_setpoints"]
+    assert not (tmp_path / "out").exists()
