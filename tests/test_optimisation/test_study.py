@@ -48,6 +48,8 @@ DIMENSIONLESS = {
     "coupling_index_max",
     "coupling_index_mean",
     "velocity_coupling_ratio",
+    "waist_velocity_coupling_max",
+    "settled",
 }
 DIMENSIONLESS_PREFIXES = ("torque_margin_", "speed_margin_", "inertia_variation_")
 DIMENSIONLESS_PREFIXES += ("decoupling_residual_",)
