@@ -14,6 +14,13 @@ difference between a run and its exact twin is then the table's resolution.  The
 payload is not in the controller's model (``model_payload: none``) in either, so the
 payload's own error is the same in both and the comparison isolates the table.
 
+The paper's Figure 5 scheme also compensates the gripper load, so the table is also built
+*with* the payload (``compute_included``): the controller's ``model_payload`` is the
+carried payload (``included_payload_kg``, per arm), for the exact twin and every table.
+The exact twin then settles on the set-point (to the servo's own residual), so the
+settled error of a table run is the table's resolution alone; it is reported per
+resolution beside the error an unmodelled payload of the same mass causes.
+
 For each arm (``compute_arm``), table resolution and payload, closed-loop runs of the
 task give (``compare_runs``): the settled error (tool error at the end of each dwell),
 the *settled shift* (max over the set-points of |p_tool,table - p_tool,exact| at the end
@@ -29,8 +36,9 @@ simulated ones.  ``compute`` gathers the arms into a ``Result``; ``figures`` and
 Parameters: resolutions_deg (closed-loop table resolutions), static_resolutions_deg
 (the dense static curve: [min, max, points], log-spaced), exact_resolution_deg,
 payloads_kg (per arm label, or one list for all), model_payload (the controller's
-payload belief: none, balanced or kg), samples (random poses for the interpolation
-error).
+payload belief: none, balanced or kg), included_payload_kg (the payload carried and held
+by the table in the included-payload runs, per arm), samples (random poses for the
+interpolation error).
 """
 
 from __future__ import annotations
@@ -66,13 +74,16 @@ class Parameters:
     the dense static curve, (min deg, max deg, points), log-spaced; ``exact_resolution_deg``:
     the exact twin's table (deg); ``payloads_kg``: per arm, or one list for all (kg);
     ``model_payload``: the controller's payload belief (none, balanced or kg);
-    ``samples``: random poses for the interpolation error."""
+    ``included_payload_kg``: the payload carried *and* held by the table in the
+    included-payload runs, per arm or one for all (kg); ``samples``: random poses for the
+    interpolation error."""
 
     resolutions_deg: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0, 20.0)
     static_resolutions_deg: tuple[float, float, int] = (0.5, 30.0, 15)
     exact_resolution_deg: float = 0.1
     payloads_kg: tuple[float, ...] | dict[str, tuple[float, ...]] = (0.0, 5.0, 10.0)
     model_payload: float | str = "none"
+    included_payload_kg: float | dict[str, float] = 10.0
     samples: int = 20_000
 
 
@@ -89,6 +100,22 @@ class Headline:
     heaviest_payload_kg: float
     payload_error_mm: float
     shift_spread_across_payloads_max_mm: float
+
+
+@dataclass(frozen=True)
+class IncludedPayload:
+    """The table built with the payload (Figure 5): the controller's model carries the
+    carried ``payload_kg``.  The exact twin's settled error (mm); per resolution (deg) the
+    table's interpolation error (N m) and its run against the exact twin
+    (``compare_runs``: settled error and settled shift, mm); the static settled shift (mm)
+    along the dense static resolutions and its log-log slope."""
+
+    payload_kg: float
+    exact_settled_error_max_mm: float
+    table_error: dict[float, dict[str, float]]
+    rows: dict[float, dict[str, float]]
+    static_shift_mm: tuple[float, ...]
+    static_order: float
 
 
 @dataclass(frozen=True)
@@ -109,6 +136,7 @@ class ArmResult:
     static_shift_mm: dict[float, tuple[float, ...]]
     static_order: float
     headline: Headline
+    included: IncludedPayload
 
 
 @dataclass(frozen=True)
@@ -249,6 +277,33 @@ def headline(resolutions, payloads, rows, exact_settled_mm) -> Headline:
     )
 
 
+def compute_included(label: str, design, task, p: Parameters, static_res) -> IncludedPayload:
+    """The included-payload runs of one arm: the exact twin and every table resolution,
+    each with the controller's model carrying the payload it carries."""
+    load = float(per_arm(p.included_payload_kg, label))
+    exact_cs = table_settings(p.exact_resolution_deg, load)
+    what = f"{label}: exact compensation, {load:g} kg in the model"
+    exact_ev = table_evaluation(design, task, (load,), exact_cs, what)
+    exact_static = static_torque_of(design, exact_cs)
+    table_err, rows = {}, {}
+    for res in p.resolutions_deg:
+        cs = table_settings(res, load)
+        ev = table_evaluation(design, task, (load,), cs, f"{label}, {res:g} deg table, {load:g} kg")
+        table_err[res] = interpolation_error_N_m(
+            ev.controller_model.gravity, exact_static, samples=p.samples
+        )
+        rows[res] = compare_runs(ev.runs[0], exact_ev.runs[0], exact_ev.trajectory)
+    static = static_curve(design, exact_ev, exact_cs, (load,), static_res, load)[load]
+    return IncludedPayload(
+        payload_kg=load,
+        exact_settled_error_max_mm=float(settled_errors_m(exact_ev, exact_ev.runs[0]).max() * 1e3),
+        table_error=table_err,
+        rows=rows,
+        static_shift_mm=static,
+        static_order=loglog_slope(static_res, static),
+    )
+
+
 def compute_arm(label: str, design, task, p: Parameters) -> ArmResult:
     """One arm: the exact twin, every table resolution against it, the static curve."""
     payloads = per_arm(p.payloads_kg, label)
@@ -286,6 +341,7 @@ def compute_arm(label: str, design, task, p: Parameters) -> ArmResult:
         static_shift_mm=static,
         static_order=loglog_slope(static_res, static[payloads[0]]),
         headline=headline(p.resolutions_deg, payloads, rows, exact_settled),
+        included=compute_included(label, design, task, p, static_res),
     )
 
 
@@ -312,6 +368,31 @@ def arm_numbers(arm: ArmResult) -> dict:
     out[f"{lbl}_headline_payload_error_mm"] = h.payload_error_mm
     out[f"{lbl}_headline_shift_over_payload_error"] = h.settled_shift_max_mm / h.payload_error_mm
     out[f"{lbl}_shift_spread_across_payloads_max_mm"] = h.shift_spread_across_payloads_max_mm
+    out.update(included_numbers(arm))
+    return out
+
+
+def included_numbers(arm: ArmResult) -> dict:
+    """The included-payload runs' numbers, keys ``{arm}_included_{P}kg_...``: the exact
+    twin's settled error, per resolution the table's error and the run's settled error and
+    shift (mm), the static order, and at the headline resolution the table's settled
+    error against the error the same payload causes unmodelled."""
+    inc, h = arm.included, arm.headline
+    pre = f"{arm.label}_included_{inc.payload_kg:g}kg"
+    out: dict = {f"{pre}_exact_settled_error_max_mm": inc.exact_settled_error_max_mm}
+    for res in arm.resolutions_deg:
+        out[f"{pre}_{res:g}deg_table_max_error_N_m"] = max(
+            inc.table_error[res]["max_T2s_error_N_m"], inc.table_error[res]["max_T3s_error_N_m"]
+        )
+        for key in ("settled_error_max_mm", "settled_shift_max_mm", "tool_error_max_mm"):
+            out[f"{pre}_{res:g}deg_{key}"] = inc.rows[res][key]
+    out[f"{pre}_static_shift_order_in_resolution"] = inc.static_order
+    if inc.payload_kg in arm.payloads_kg:  # the same payload unmodelled, exact twin
+        unmodelled = arm.exact_settled_error_max_mm[arm.payloads_kg.index(inc.payload_kg)]
+        out[f"{pre}_unmodelled_settled_error_max_mm"] = unmodelled
+        out[f"{pre}_headline_settled_error_over_unmodelled"] = (
+            inc.rows[h.resolution_deg]["settled_error_max_mm"] / unmodelled
+        )
     return out
 
 
@@ -349,11 +430,20 @@ def draw_settled_shift(ax, arm: ArmResult) -> None:
             color=colour,
             label=f"payload {pl:g} kg (settled error {exact_mm:.1f} mm exact)",
         )
+    inc = arm.included
+    ax.plot(
+        arm.resolutions_deg,
+        [inc.rows[r]["settled_error_max_mm"] for r in arm.resolutions_deg],
+        "ks-",
+        label=f"{inc.payload_kg:g} kg in the table: settled error (exact twin "
+        f"{inc.exact_settled_error_max_mm:.3f} mm)",
+    )
+    ax.plot(arm.static_resolutions_deg, inc.static_shift_mm, "k--", lw=1, alpha=0.8)
     ax.set(
         xscale="log",
         yscale="log",
         xlabel="table resolution [deg]",
-        ylabel="settled shift |p_table - p_exact| [mm]",
+        ylabel="settled shift |p_table - p_exact|; settled error [mm]",
         title=f"{arm.label}: what the table moves the tool",
     )
     ax.grid(True, which="both", alpha=0.3)
@@ -366,8 +456,8 @@ def settled_shift_figure(r: Result):
     footnote(
         fig,
         f"Markers: closed-loop runs; dashed: static rest pose (no simulation).  Exact = the "
-        f"same PD servo with a {r.exact_resolution_deg:g} deg table.  The payload is unknown "
-        "to both.",
+        f"same PD servo with a {r.exact_resolution_deg:g} deg table.  Coloured: the payload is "
+        "unknown to both; black: the payload is in the table (and the exact twin).",
         bottom=0.05,
     )
     return fig
@@ -473,12 +563,34 @@ def arm_verdict(arm: ArmResult) -> str:
     )
 
 
+def included_verdict(arm: ArmResult) -> str:
+    """With the payload in the table: the settled error per the headline and the coarsest
+    resolution, against the same payload unmodelled."""
+    inc, h = arm.included, arm.headline
+    r5, rc = h.resolution_deg, h.coarsest_resolution_deg
+    unmodelled = arm.exact_settled_error_max_mm[arm.payloads_kg.index(inc.payload_kg)]
+    return (
+        f"{arm.label}: {inc.rows[r5]['settled_error_max_mm']:.2f} mm at {r5:g} deg "
+        f"({inc.rows[rc]['settled_error_max_mm']:.2f} mm at {rc:g} deg, order "
+        f"h^{inc.static_order:.1f}; exact twin {inc.exact_settled_error_max_mm:.3f} mm) against "
+        f"{unmodelled:.1f} mm with the {inc.payload_kg:g} kg unmodelled"
+    )
+
+
 def verdict(r: Result) -> str:
     """Holds where the headline table's shift is under 5 % of the payload's error on every
-    arm; the table's cost is payload-free where its spread is under 20 % of the coarsest."""
+    arm and, with the payload in the table, the headline table's settled error is under
+    5 % of that payload's unmodelled error; the table's cost is payload-free where its
+    spread is under 20 % of the coarsest."""
     n = r.numbers
     labels = [arm.label for arm in r.arms]
     holds = all(n[f"{lbl}_headline_shift_over_payload_error"] < 0.05 for lbl in labels)
+    included = [arm for arm in r.arms if arm.included.payload_kg in arm.payloads_kg]
+    holds = holds and all(
+        n[f"{a.label}_included_{a.included.payload_kg:g}kg_headline_settled_error_over_unmodelled"]
+        < 0.05
+        for a in included
+    )
     payload_free = all(
         n[f"{lbl}_shift_spread_across_payloads_max_mm"]
         < 0.2 * n[f"{lbl}_coarsest_settled_shift_max_mm"]
@@ -493,9 +605,16 @@ def verdict(r: Result) -> str:
         + (" on both presets: " if len(r.arms) > 1 else ": ")
         + "; ".join(arm_verdict(arm) for arm in r.arms)
         + (
-            "; the table's cost is the same for every payload, so what limits accuracy is the "
-            "payload the table does not hold, not the table"
+            "; the table's cost is the same for every payload, so with the payload left out "
+            "what limits accuracy is the payload the table does not hold, not the table"
             if holds and payload_free
+            else ""
+        )
+        + (
+            ". With the payload in the table (the paper's Fig. 5 scheme) the table's "
+            "resolution is the only error left, and it sets the accuracy: "
+            + "; ".join(included_verdict(a) for a in included)
+            if included
             else ""
         )
     )

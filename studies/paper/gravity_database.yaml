@@ -4,7 +4,10 @@
 # 0.1 deg table (its interpolation error is reported, ~1e-4 N m).  Settled error, what the
 # table alone moves the tool, and motor-torque differences, against resolution and payload,
 # on both presets.  The payload is unknown to the controller in both runs (model_payload:
-# none), so the comparison isolates the table.
+# none), so the comparison isolates the table.  The paper's Fig. 5 scheme also compensates
+# the gripper load, so the heaviest payload is also run with the table built WITH it
+# (included_payload_kg: the controller's model_payload = the carried payload): the only
+# error left is then the table's resolution.
 # `armopt run studies/paper/gravity_database.yaml`
 name: gravity_database
 description: gravity table resolution against exact static-torque compensation
@@ -20,6 +23,7 @@ parameters:
     trallfa: [0.0, 5.0, 10.0]
     puma560: [0.0, 2.0, 4.0]
   model_payload: none                     # the controller's model carries no payload
+  included_payload_kg: {trallfa: 10.0, puma560: 4.0}  # carried and held by the table
   samples: 20000                          # random poses for the interpolation error
 quick:
   resolutions_deg: [2, 20]
