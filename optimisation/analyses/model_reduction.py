@@ -3,8 +3,8 @@
 The paper reduces eqs. (1)-(3) in steps: gravity compensated (4)-(6), Td = T - Ts;
 waist decoupled from the arm (7)-(9), exact only when the waist and the arm do not move
 at once; the same in the variables X1 = theta1', X2 = theta2', X3 = phi' (10)-(12); and,
-with c3 = 0, the balanced model (13)-(15).  Two questions: how wrong is each model, and
-how much cheaper is it to evaluate than the Drake plant?
+with c3 = 0, the balanced model (13)-(15).  Two questions: how wrong is each model where
+its assumptions hold, and is it cheaper than the full model (1)-(3)?
 
 Method.  For each preset, for the design as given ("unbalanced") and with the
 counterweight that makes c3 = 0 ("balanced", design.balanced), and for the
@@ -13,15 +13,28 @@ decoupled_waist and the simultaneous schedule, a closed-loop Drake run of the ta
 zero-order-hold torque) supplies the states and the joint torques (``arm_conditions``).
 Each model of models/paper.MODELS is then driven by those same torques:
 
-* instantaneous accelerations at every logged state, against the Drake plant's time
-  derivatives at that state and torque (``acceleration_numbers``);
-* a short-horizon open-loop replay: each stretch of motion (the decoupled schedule's waist
-  move and its arm move, or a simultaneous move) is integrated from the Drake state logged
-  at its start, with the logged torques held as the controller held them (fixed-step RK4,
-  one step per controller period), and compared with the Drake plant replayed by the same
-  integrator (``replay_batch``, ``replay_errors``).  Joint error (rad) and tool-point error
-  (mm) are their largest differences over the stretch, reported per phase (waist alone,
-  arm alone, all joints together).
+* (primary) instantaneous accelerations at every logged state, against the Drake plant's
+  time derivatives at that state and torque (``acceleration_numbers``): relative RMS
+  error, overall, per phase and, for the models that assume theta1' = 0, inside and
+  outside that assumption;
+* a short open-loop replay (``window_rows``, ``window_numbers``): windows of
+  ``replay_horizon_steps`` controller periods (0.1 s) started every
+  ``replay_stride_steps`` through each stretch of motion, each integrated from the Drake
+  state logged at its start with the logged torques held as the controller held them
+  (fixed-step RK4, one step per controller period) and compared with the Drake plant
+  replayed by the same integrator; its largest tool-point error (mm).  Bounded, unlike a
+  replay of a whole stretch (seconds), whose error of metres is the open-loop arm's drift
+  (``window_rows`` says why); the whole-stretch replay (``replay_numbers``) is kept as
+  context and drawn in the replay figures.
+
+Where the assumption holds (``inside_assumption``): the decoupled models (7)-(12) assume
+theta1' = 0 while the arm moves, taken as the samples of the arm-alone phase of the
+decoupled_waist schedule where |theta1'| <= ``waist_rate_threshold`` times the task's
+peak planned waist rate (``waist_rate_threshold_rad_per_s``); a replay window is inside
+when every sample of it is.  The balanced model (13)-(15) also assumes c3 = 0, so it is
+inside only on the balanced design.  Their errors elsewhere (waist turning alone, all
+joints together, |theta1'| above the threshold) are reported apart, as outside the
+assumption, and are not the headline.
 
 The paper's models are the links only; the drives' reflected rotor inertia R and
 viscous friction D are not in them.  So that the study measures the reductions and not
@@ -31,78 +44,50 @@ the model's response to unit torques, exact since every model is affine in the t
 The model of eqs. (1)-(3) as printed, without the drives, is reported alongside as
 ``full_without_drives``.  Torques in: T for (1)-(3), Td = T - Ts(q) for the others (Ts of
 the true design), per each model's definition; ``reduced`` takes and returns the
-X variables, converted from and back to theta rates here.
+X variables, converted from and back to theta rates here (_reduction_models.py).
 
-Cost, measured in the same run (``time_model``): time per derivative evaluation of each
-model (one state per numpy call, and vectorised over a batch of states), of the Drake plant
-(its EvalTimeDerivatives, and models.dynamics.forward_dynamics), and wall time per simulated
-second of the RK4 replay: one trajectory, and a batch of trajectories integrated together
-(closed forms only; the Drake plant evaluates one state at a time).  The cost is that of
-each model as models/paper.py defines it.
+Cost (_reduction_cost.py), like for like: every model in numpy as models/paper.py defines
+it, one state per call and vectorised, and the RK4 replay it drives; the finding is the
+full model's cost over each reduced model's.  The Drake plant's C++ is timed beside them
+as context only (against numpy it measures the implementation, not the model).
 
 Structure: ``compute`` returns a ``Result`` holding the numbers and, per arm, the replay
-error curves, the acceleration errors by phase and the costs; ``figures`` draws the replay
-errors (one figure per arm), the acceleration errors and the costs from it, and ``verdict``
-judges it.  The settings are the fields of ``Parameters``.
+error curves, the acceleration errors by phase and the costs; ``figures``
+(_reduction_figures.py) draws from it, and ``verdict`` judges it.  The settings are the
+fields of ``Parameters``.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from design import PaperParameters, balanced, paper_parameters
 from design.settings import ControllerSettings, SimulationSettings
-from models import dynamics as dy
-from models import kinematics, paper
+from models import kinematics
 from models.closed_form import damping_N_m_s_per_rad, reflected_inertia_kg_m2
-from models.plant import build_arm_plant
 from models.simulation import simulate
 from models.trajectory import plan
 from optimisation.analyses import AnalysisDef, register
-from optimisation.analyses.common import short_task
-from optimisation.reporting.figures import footnote, save_figure
-
-#: The models compared, in order.  All but the first carry the drives' R and D.
-MODEL_NAMES = (
-    "full_without_drives",
-    "full",
-    "gravity_compensated",
-    "decoupled_waist",
-    "reduced",
-    "balanced",
+from optimisation.analyses._reduction_cost import (
+    cost_numbers,
+    forward_dynamics_python_us,
+    time_models,
 )
-PAPER_MODELS = ("full", "gravity_compensated", "decoupled_waist", "reduced", "balanced")
-EQUATIONS = {
-    "full_without_drives": "(1)-(3), no drives",
-    "full": "(1)-(3)",
-    "gravity_compensated": "(4)-(6)",
-    "decoupled_waist": "(7)-(9)",
-    "reduced": "(10)-(12)",
-    "balanced": "(13)-(15)",
-}
+from optimisation.analyses._reduction_figures import figures
+from optimisation.analyses._reduction_models import (
+    MODEL_NAMES,
+    DrakeDerivatives,
+    model_acceleration,
+    rk4_replay,
+    segment_batch,
+    stack_parameters,
+)
+from optimisation.analyses.common import short_task
+
 #: The designs compared: as given, and with the counterweight that makes c3 = 0.
 VARIANTS = ("unbalanced", "balanced")
-#: Line styles: the models that coincide are drawn so that both stay visible.
-STYLES = {
-    "full_without_drives": "C0-",
-    "full": "C1-",
-    "gravity_compensated": "C2--",
-    "decoupled_waist": "C3-",
-    "reduced": "C4--",
-    "balanced": "C5:",
-}
-SHORT = {
-    "full": "full\n(1)-(3)",
-    "gravity_compensated": "gravity comp.\n(4)-(6)",
-    "decoupled_waist": "decoupled\n(7)-(9)",
-    "reduced": "reduced X\n(10)-(12)",
-    "balanced": "balanced\n(13)-(15)",
-    "drake": "Drake plant\n(C++)",
-}
 PHASES = ("waist_alone", "arm_alone", "together")
 PHASE_TEXT = {
     "waist_alone": "waist alone",
@@ -120,7 +105,12 @@ class Parameters:
     task, non-cyclic (0: the whole cycle); ``timing_repeats``: single-state derivative
     evaluations timed per model; ``batch_states``: states per vectorised call;
     ``batch_trajectories``: trajectories in the batched replay; ``timing_span_s``:
-    simulated seconds of the timed replays, from the longest move (s)."""
+    simulated seconds of the timed replays, from the longest move (s);
+    ``waist_rate_threshold``: the largest |theta1'| at which the decoupled models'
+    assumption theta1' = 0 counts as holding, as a fraction of the task's peak planned
+    waist rate (-); ``replay_horizon_steps``:
+    controller periods of the scored short open-loop replay; ``replay_stride_steps``:
+    controller periods between the starts of successive scored replays."""
 
     payload_kg: float = 0.0
     schedules: tuple[str, ...] = ("decoupled_waist", "simultaneous")
@@ -130,103 +120,9 @@ class Parameters:
     batch_states: int = 4096
     batch_trajectories: int = 256
     timing_span_s: float = 1.0
-
-
-# --- The models ------------------------------------------------------------------------
-
-
-def _raw_acceleration(name: str, p, q, v, torque) -> np.ndarray:
-    """The paper model's joint accelerations (theta1'', theta2'', theta3'', rad/s^2) for
-    its own torque input (N m); ``reduced`` is fed X = (theta1', theta2', phi') and its X'
-    converted."""
-    if name != "reduced":
-        return paper.MODELS[name](p, q, v, torque)
-    x = np.array(v, dtype=float, copy=True)
-    x[..., 2] = x[..., 1] + x[..., 2]
-    xd = paper.reduced_dynamics(p, q, x, torque)
-    return np.stack([xd[..., 0], xd[..., 1], xd[..., 2] - xd[..., 1]], -1)
-
-
-def model_torque(name: str, p, q, joint_torque) -> np.ndarray:
-    """The torque a model takes (N m): T for eqs. (1)-(3), Td = T - Ts(q) for the others."""
-    tau = np.asarray(joint_torque, dtype=float)
-    if name in ("full", "full_without_drives"):
-        return tau
-    return tau - paper.static_torque(p, q)
-
-
-def model_acceleration(name: str, p, q, v, joint_torque, *, reflected, damping) -> np.ndarray:
-    """Joint accelerations (rad/s^2) of model ``name`` under the joint torques (N m), states
-    (..., 3).  Every model but ``full_without_drives`` is completed with the drives:
-    (A + R) vdot = u - h - D v, i.e. vdot = (I + A^-1 R)^-1 f(u - D v), where f is the
-    model and A^-1 its response to unit torques."""
-    q = np.asarray(q, dtype=float)
-    v = np.asarray(v, dtype=float)
-    base = "full" if name == "full_without_drives" else name
-    u = model_torque(base, p, q, joint_torque)
-    if name == "full_without_drives":
-        return _raw_acceleration(base, p, q, v, u)
-    u = u - damping * v
-    if not np.any(reflected):
-        return _raw_acceleration(base, p, q, v, u)
-    # One call for u and the three unit torques on top of it (the model is affine in u).
-    units = np.eye(3).reshape(3, *([1] * (u.ndim - 1)), 3)
-    out = _raw_acceleration(base, p, q[None], v[None], np.concatenate([u[None], u + units]))
-    a = out[0]
-    a_inv = np.stack([out[i + 1] - a for i in range(3)], -1)
-    return np.linalg.solve(np.eye(3) + a_inv * reflected, a[..., None])[..., 0]
-
-
-class DrakeDerivatives:
-    """The Drake plant's joint accelerations (rad/s^2) at (q, v) under joint torques (N m),
-    one state per call (its continuous time derivatives, with the actuation input fixed)."""
-
-    def __init__(self, design, payload_kg: float):
-        self.arm = build_arm_plant(design=design, payload_kg=payload_kg)
-        self.context = self.arm.plant.CreateDefaultContext()
-        self._fixed = self.arm.plant.get_actuation_input_port().FixValue(self.context, np.zeros(3))
-
-    def one(self, x: np.ndarray, joint_torque: np.ndarray) -> np.ndarray:
-        """Accelerations at one state x = (q, v) (6,)."""
-        plant = self.arm.plant
-        plant.SetPositionsAndVelocities(self.context, x)
-        self._fixed.GetMutableData().get_mutable_value().SetFromVector(joint_torque)
-        return plant.EvalTimeDerivatives(self.context).CopyToVector()[3:]
-
-    def __call__(self, q, v, joint_torque) -> np.ndarray:
-        """Accelerations at a batch of states (n, 3), one at a time."""
-        x = np.hstack([np.atleast_2d(q), np.atleast_2d(v)])
-        tau = np.atleast_2d(joint_torque)
-        return np.array([self.one(x[i], tau[i]) for i in range(len(x))])
-
-
-def rk4_replay(accel, x0: np.ndarray, torques: np.ndarray, h: float) -> np.ndarray:
-    """Integrate a batch (B, 6) of states with fixed-step RK4, torques (B, n, 3) held
-    constant over each step of h seconds; returns the positions (B, n + 1, 3), rad."""
-    x = np.array(x0, dtype=float)
-    out = np.empty((x.shape[0], torques.shape[1] + 1, 3))
-    out[:, 0] = x[:, :3]
-
-    def f(state, u):
-        return np.hstack([state[:, 3:], accel(state[:, :3], state[:, 3:], u)])
-
-    for k in range(torques.shape[1]):
-        u = torques[:, k]
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        out[:, k + 1] = x[:, :3]
-    return out
-
-
-def stack_parameters(params: list) -> PaperParameters:
-    """One PaperParameters whose fields are arrays (one entry per batch row): the closed
-    forms are elementwise, so they evaluate rows of different designs in one call."""
-    return PaperParameters(
-        **{k: np.array([getattr(p, k) for p in params]) for k in params[0].__dict__}
-    )
+    waist_rate_threshold: float = 0.02
+    replay_horizon_steps: int = 50
+    replay_stride_steps: int = 25
 
 
 # --- The closed-loop runs --------------------------------------------------------------
@@ -256,6 +152,32 @@ def sample_phases(run) -> np.ndarray:
     return np.where(
         waist & arm, "together", np.where(waist, "waist_alone", np.where(arm, "arm_alone", "dwell"))
     )
+
+
+def waist_rate_threshold_rad_per_s(run, par: Parameters) -> float:
+    """The |theta1'| (rad/s) up to which theta1' = 0 counts as holding: the fraction
+    ``par.waist_rate_threshold`` of the run's peak planned waist rate.  Relative to the
+    waist's own speed scale because the terms (7)-(12) drop go as theta1' theta2' and
+    theta1'^2: at 2 % of the peak waist rate they are 2 % and 0.04 % of their size during
+    the waist's move."""
+    return par.waist_rate_threshold * float(np.abs(run.v_ref_rad_per_s[:, 0]).max())
+
+
+def inside_assumption(run, phases: np.ndarray, threshold: float) -> np.ndarray:
+    """The logged samples (all but the last) where the decoupled models' assumption holds:
+    the arm moves alone (the decoupled_waist schedule's arm-alone phase) and the servo's
+    residual waist rate |theta1'| is at most ``threshold`` rad/s."""
+    return (phases == "arm_alone") & (np.abs(run.v_rad_per_s[:-1, 0]) <= threshold)
+
+
+#: The models that assume theta1' = 0 while the arm moves; ``balanced`` also c3 = 0.
+ASSUMING = ("decoupled_waist", "reduced", "balanced")
+
+
+def assumption_mask(name: str, c: Condition, mask: np.ndarray) -> np.ndarray:
+    """``mask`` where model ``name``'s assumption may hold on c's design: everywhere but
+    for the balanced model (13)-(15) on a design with c3 != 0, where it holds nowhere."""
+    return mask & (name != "balanced" or c.variant == "balanced")
 
 
 def closed_loop_run(design, task, schedule, controller, payload, rate_hz):
@@ -289,6 +211,7 @@ class Condition:
     segments: list
     a_drake: np.ndarray  # Drake's accelerations at the logged states and torques, rad/s^2
     phases: np.ndarray  # phase of each logged sample
+    inside: np.ndarray  # samples where theta1' = 0 holds while the arm moves alone
 
 
 def run_condition(label, variant, schedule, design, p, drake, task, par: Parameters, h):
@@ -296,6 +219,7 @@ def run_condition(label, variant, schedule, design, p, drake, task, par: Paramet
     the Drake plant's accelerations along it."""
     trajectory, run = closed_loop_run(design, task, schedule, par.controller, par.payload_kg, 1 / h)
     a_drake = drake(run.q_rad[:-1], run.v_rad_per_s[:-1], run.joint_torque_N_m[1:])
+    phases = sample_phases(run)
     return Condition(
         f"{label}_{variant}_{schedule}",
         variant,
@@ -306,7 +230,8 @@ def run_condition(label, variant, schedule, design, p, drake, task, par: Paramet
         run,
         motion_segments(trajectory, h),
         a_drake,
-        sample_phases(run),
+        phases,
+        inside_assumption(run, phases, waist_rate_threshold_rad_per_s(run, par)),
     )
 
 
@@ -326,6 +251,14 @@ def arm_conditions(label, base, task, par: Parameters, h, numbers: dict) -> list
     return conditions
 
 
+def threshold_numbers(conditions: list[Condition], par: Parameters) -> dict:
+    """The |theta1'| threshold of the assumption (rad/s) per condition."""
+    return {
+        f"{c.key}_waist_rate_threshold_rad_per_s": waist_rate_threshold_rad_per_s(c.run, par)
+        for c in conditions
+    }
+
+
 def servo_rate_numbers(c: Condition) -> dict[str, float]:
     """How far the closed loop departs from the paper's premise of section 4(b): the
     largest waist rate while the arm moves alone, and the arm's and the waist's while the
@@ -335,6 +268,9 @@ def servo_rate_numbers(c: Condition) -> dict[str, float]:
     if (c.phases == "arm_alone").any():
         out[f"{c.key}_arm_alone_waist_rate_max_rad_per_s"] = float(
             np.abs(v[c.phases == "arm_alone", 0]).max()
+        )
+        out[f"{c.key}_arm_alone_inside_assumption_fraction"] = float(
+            c.inside.sum() / (c.phases == "arm_alone").sum()
         )
     if (c.phases == "waist_alone").any():
         out[f"{c.key}_waist_alone_arm_rate_max_rad_per_s"] = float(
@@ -347,22 +283,6 @@ def servo_rate_numbers(c: Condition) -> dict[str, float]:
 
 
 # --- Part (a): accuracy ----------------------------------------------------------------
-
-
-def segment_batch(runs_segments) -> tuple[np.ndarray, np.ndarray, list[int]]:
-    """Initial states (S, 6), held torques (S, n, 3) padded with their last value (N m), and
-    the lengths (steps) of the segments [(run, (k0, k1, phase)), ...].  The log at t_k holds
-    the torque applied over [t_(k-1), t_k), so the step from t_k uses the torque logged at
-    t_(k+1)."""
-    lengths = [k1 - k0 for _, (k0, k1, _) in runs_segments]
-    n = max(lengths)
-    x0 = np.array([np.hstack([r.q_rad[k0], r.v_rad_per_s[k0]]) for r, (k0, _, _) in runs_segments])
-    u = np.empty((len(runs_segments), n, 3))
-    for i, (r, (k0, k1, _)) in enumerate(runs_segments):
-        seg = r.joint_torque_N_m[k0 + 1 : k1 + 1]
-        u[i, : len(seg)] = seg
-        u[i, len(seg) :] = seg[-1]
-    return x0, u, lengths
 
 
 @dataclass(eq=False)
@@ -386,10 +306,9 @@ class ReplayBatch:
         return [j for j, (cj, _) in enumerate(self.rows) if cj is c]
 
 
-def replay_batch(conditions: list[Condition], h: float) -> ReplayBatch:
-    """The stretches of motion of ``conditions`` and the Drake plant replayed over them by
-    the same integrator (step h, s): the reference."""
-    rows = [(c, s) for c in conditions for s in c.segments]
+def replay_batch(rows: list, h: float) -> ReplayBatch:
+    """The stretches [(condition, (k0, k1, phase))] and the Drake plant replayed over them
+    by the same integrator (step h, s): the reference."""
     x0, u, lengths = segment_batch([(c.run, s) for c, s in rows])
     p_rows = stack_parameters([c.p for c, _ in rows])
     ref = np.stack(
@@ -399,6 +318,55 @@ def replay_batch(conditions: list[Condition], h: float) -> ReplayBatch:
         [kinematics.tool_position(c.design, ref[j]) for j, (c, _) in enumerate(rows)]
     )
     return ReplayBatch(rows, x0, u, lengths, p_rows, ref, tool_ref)
+
+
+def window_rows(conditions: list[Condition], horizon: int, stride: int) -> list:
+    """The scored short replays: windows of ``horizon`` steps started every ``stride``
+    steps inside each stretch of motion, [(condition, (k, k + horizon, phase))].
+
+    Why a fixed short horizon: an open-loop replay of a whole stretch (seconds) under
+    held torques drifts without bound, since the unservoed arm falls away from the logged
+    path, so its error of metres measures that drift, not the model.  Over a fixed
+    horizon H from a logged state the error is bounded, about |dvdot| H^2 / 2 for an
+    acceleration error dvdot, so it ranks models by the same quality the instantaneous
+    acceleration error does (the primary measure), on the scale of the tool position."""
+    return [
+        (c, (k, k + horizon, phase))
+        for c in conditions
+        for k0, k1, phase in c.segments
+        for k in range(k0, k1 - horizon + 1, stride)
+    ]
+
+
+def window_inside(b: ReplayBatch) -> np.ndarray:
+    """Per row of a window batch: the decoupled models' assumption holds all through it
+    (every logged sample of the window inside_assumption)."""
+    return np.array([c.inside[k0:k1].all() for c, (k0, k1, _) in b.rows], dtype=bool)
+
+
+def window_numbers(name: str, c: Condition, w: ReplayBatch, tool_err, inside) -> dict:
+    """The short replays' largest tool-point error (mm) of model ``name`` on condition c:
+    overall, per phase and, for the models that assume theta1' = 0, inside and outside
+    that assumption."""
+    key = f"{c.key}_{name}"
+    mine = np.array(w.of(c), dtype=int)
+    if not len(mine):
+        return {}
+    err = tool_err[mine].max(axis=1)
+    phase = np.array([w.rows[j][1][2] for j in mine])
+    out = {f"{key}_window_replay_tool_error_max_mm": float(err.max())}
+    for ph in PHASES:
+        if (phase == ph).any():
+            out[f"{key}_{ph}_window_replay_tool_error_max_mm"] = float(err[phase == ph].max())
+    if name in ASSUMING:
+        ins = assumption_mask(name, c, inside[mine])
+        if ins.any():
+            out[f"{key}_inside_assumption_window_replay_tool_error_max_mm"] = float(err[ins].max())
+        if (~ins).any():
+            out[f"{key}_outside_assumption_window_replay_tool_error_max_mm"] = float(
+                err[~ins].max()
+            )
+    return out
 
 
 def drake_replay_vs_log_rad(b: ReplayBatch, c: Condition) -> float:
@@ -456,6 +424,13 @@ def acceleration_numbers(name: str, c: Condition, *, reflected, damping):
             out[f"{key}_{phase}_acceleration_error_relative"] = rel_phase
             if phase in {s[2] for s in c.segments}:
                 bars.append(rel_phase)
+    if name in ASSUMING:
+        ins = assumption_mask(name, c, c.inside)
+        for where, sel in (("inside", ins), ("outside", ~ins & (c.phases != "dwell"))):
+            if sel.any():
+                out[f"{key}_{where}_assumption_acceleration_error_relative"] = float(
+                    np.sqrt(np.mean(err[sel] ** 2)) / scale
+                )
     return out, bars
 
 
@@ -540,14 +515,18 @@ class ArmAccuracy:
     acceleration_error: dict[str, tuple[float, ...]]
 
 
-def model_accuracy(conditions, b: ReplayBatch, h: float, numbers: dict, *, reflected, damping):
-    """Every model against Drake on every condition of one preset: the numbers added to
-    ``numbers`` (model by model, condition by condition), and per model its bars and its
-    replay curve per condition."""
+def model_accuracy(conditions, b: ReplayBatch, w: ReplayBatch, h: float, numbers: dict, **drives):
+    """Every model against Drake on every condition of one preset (``drives``: reflected,
+    damping): the numbers added to ``numbers`` (model by model, condition by condition),
+    and per model its bars and its whole-stretch replay curve per condition.  ``b`` holds
+    the whole stretches, ``w`` the scored short windows."""
     bars: dict[str, tuple[float, ...]] = {}
     curves: dict[str, list[ReplayCurve]] = {}
+    inside = window_inside(w)
+    reflected, damping = drives["reflected"], drives["damping"]
     for name in MODEL_NAMES:
         joint_err, tool_err = replay_errors(name, b, h, reflected=reflected, damping=damping)
+        w_tool_err = replay_errors(name, w, h, reflected=reflected, damping=damping)[1]
         model_bars: list[float] = []
         for c in conditions:
             acc, c_bars = acceleration_numbers(name, c, reflected=reflected, damping=damping)
@@ -555,6 +534,7 @@ def model_accuracy(conditions, b: ReplayBatch, h: float, numbers: dict, *, refle
             model_bars += c_bars
             mine = b.of(c)
             numbers.update(replay_numbers(f"{c.key}_{name}", b, mine, joint_err, tool_err))
+            numbers.update(window_numbers(name, c, w, w_tool_err, inside))
             curves.setdefault(c.key, []).append(replay_curve(name, c, b, mine, tool_err))
         bars[name] = tuple(model_bars)
     return bars, curves
@@ -564,136 +544,22 @@ def arm_accuracy(label, base, task, par: Parameters, h: float, numbers: dict):
     """Part (a) for one preset: its numbers added to ``numbers``; returns the ArmAccuracy
     and the condition whose run part (b) times (unbalanced design, first schedule)."""
     conditions = arm_conditions(label, base, task, par, h, numbers)
+    numbers.update(threshold_numbers(conditions, par))
     for c in conditions:
         numbers.update(servo_rate_numbers(c))
     reflected = reflected_inertia_kg_m2(base)  # the counterweight leaves the drives alone
     damping = damping_N_m_s_per_rad(base)
-    b = replay_batch(conditions, h)
+    b = replay_batch([(c, s) for c in conditions for s in c.segments], h)
+    w = replay_batch(window_rows(conditions, par.replay_horizon_steps, par.replay_stride_steps), h)
     for c in conditions:
         numbers[f"{c.key}_drake_replay_vs_log_rad"] = drake_replay_vs_log_rad(b, c)
-    bars, curves = model_accuracy(conditions, b, h, numbers, reflected=reflected, damping=damping)
+    numbers[f"{label}_window_replays"] = len(w.rows)
+    numbers[f"{label}_inside_assumption_window_replays"] = int(window_inside(w).sum())
+    bars, curves = model_accuracy(
+        conditions, b, w, h, numbers, reflected=reflected, damping=damping
+    )
     panels = tuple(replay_panel(c, b, curves[c.key]) for c in conditions)
     return ArmAccuracy(panels, bar_groups(conditions), bars), conditions[0]
-
-
-# --- Part (b): cost --------------------------------------------------------------------
-
-
-def _best_of(fn, blocks: int = 5) -> float:
-    """The shortest wall time (s) of ``blocks`` calls of fn(): the least disturbed by other
-    load on the machine."""
-    best = np.inf
-    for _ in range(blocks):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
-def _drake_call_costs(drake: DrakeDerivatives, q, v, tau, repeats: int):
-    """The Drake plant: (s per single-state call, the same again for 'vectorised', since
-    it evaluates one state at a time, and its acceleration function)."""
-    m = min(repeats, len(q))
-    x = np.hstack([q, v])
-
-    def singles():
-        for i in range(repeats):
-            drake.one(x[i % m], tau[i % m])
-
-    single = _best_of(singles) / repeats
-    return single, single, drake
-
-
-def _model_call_costs(name: str, p, q, v, tau, repeats: int):
-    """A closed form of models/paper.py in its own variables and torque: (s per
-    single-state call, s per state vectorised over all of q, and its acceleration
-    function in theta rates and joint torques)."""
-    model = paper.MODELS[name]
-    m = min(repeats, len(q))
-    vv = v if name != "reduced" else np.stack([v[:, 0], v[:, 1], v[:, 1] + v[:, 2]], -1)
-    td = model_torque(name, p, q, tau)
-
-    def singles():
-        for i in range(repeats):
-            model(p, q[i % m], vv[i % m], td[i % m])
-
-    single = _best_of(singles) / repeats
-    batched = _best_of(lambda: model(p, q, vv, td)) / len(q)
-
-    def accel(qq, vv_, uu):
-        return _raw_acceleration(name, p, qq, vv_, model_torque(name, p, qq, uu))
-
-    return single, batched, accel
-
-
-def _replay_costs(accel, run, segments, h: float, *, span_s: float, batch_traj: int | None):
-    """Wall time (s) per simulated second of an RK4 replay (step h, s) of at most span_s
-    seconds of the run's longest stretch: one trajectory, and per trajectory for batch_traj
-    slightly perturbed copies together (None: the one-trajectory cost again)."""
-    k0, k1, phase = max(segments, key=lambda s: s[1] - s[0])
-    k1 = min(k1, k0 + max(1, round(span_s / h)))
-    x0, u, _ = segment_batch([(run, (k0, k1, phase))])
-    span = (k1 - k0) * h
-    per_second = _best_of(lambda: rk4_replay(accel, x0, u, h), 3) / span
-    if batch_traj is None:
-        return per_second, per_second
-    rng = np.random.default_rng(0)
-    xb = x0 + rng.normal(0.0, 1e-3, (batch_traj, 6))
-    ub = np.repeat(u, batch_traj, axis=0)
-    per_traj = _best_of(lambda: rk4_replay(accel, xb, ub, h), 3) / span / batch_traj
-    return per_second, per_traj
-
-
-def time_model(name, c: Condition, h: float, par: Parameters) -> tuple[float, ...]:
-    """Cost of one model as models/paper.py defines it (or of the Drake plant, "drake") on
-    the run of ``c``: (s per single-state call, s per state vectorised, s of wall time per
-    simulated second of an RK4 replay of one trajectory, the same per trajectory for
-    batch_trajectories together).  Each is the best of several timed blocks."""
-    run = c.run
-    n = len(run.t_s) - 1
-    pick = np.linspace(0, n - 1, min(par.batch_states, n)).astype(int)
-    q, v, tau = run.q_rad[pick], run.v_rad_per_s[pick], run.joint_torque_N_m[pick + 1]
-    if name == "drake":
-        single, batched, accel = _drake_call_costs(c.drake, q, v, tau, par.timing_repeats)
-    else:
-        single, batched, accel = _model_call_costs(name, c.p, q, v, tau, par.timing_repeats)
-    batch_traj = None if name == "drake" else par.batch_trajectories
-    per_second, per_traj = _replay_costs(
-        accel, run, c.segments, h, span_s=par.timing_span_s, batch_traj=batch_traj
-    )
-    return single, batched, per_second, per_traj
-
-
-def cost_numbers(label: str, costs: dict[str, tuple[float, ...]]) -> dict[str, float]:
-    """The cost numbers of one preset (us per derivative, s per simulated second) and the
-    speedups over the Drake plant they give."""
-    drake_single, _, drake_second, _ = costs["drake"]
-    out = {
-        f"{label}_drake_derivative_us": drake_single * 1e6,
-        f"{label}_drake_replay_s_per_simulated_s": drake_second,
-    }
-    for name in PAPER_MODELS:
-        single, batched, second, per_traj = costs[name]
-        out[f"{label}_{name}_derivative_single_us"] = single * 1e6
-        out[f"{label}_{name}_derivative_vectorised_us_per_state"] = batched * 1e6
-        out[f"{label}_{name}_speedup_single"] = drake_single / single
-        out[f"{label}_{name}_speedup_vectorised"] = drake_single / batched
-        out[f"{label}_{name}_replay_s_per_simulated_s"] = second
-        out[f"{label}_{name}_replay_batched_s_per_simulated_s_per_trajectory"] = per_traj
-        out[f"{label}_{name}_replay_speedup_single"] = drake_second / second
-        out[f"{label}_{name}_replay_speedup_batched"] = drake_second / per_traj
-    return out
-
-
-def forward_dynamics_python_us(base, payload_kg: float, repeats: int) -> float:
-    """Drake forward dynamics through models.dynamics (Python-side solve), for reference:
-    us per call, mean of ``repeats``."""
-    drake = DrakeDerivatives(base, payload_kg)
-    t0 = time.perf_counter()
-    for _ in range(repeats):
-        dy.set_state(drake.arm, drake.context, np.array([0.3, 0.4, 1.2]), np.full(3, 0.1))
-        dy.forward_dynamics(drake.arm, drake.context, np.zeros(3))
-    return (time.perf_counter() - t0) / repeats * 1e6
 
 
 # --- The study -------------------------------------------------------------------------
@@ -725,11 +591,14 @@ def compute(a, p: Parameters) -> Result:
     """Parts (a) and (b) for every preset; the numbers in findings.json's order (every
     preset's accuracy, then every preset's cost, then the Python-side forward dynamics)."""
     h = 1.0 / ControllerSettings().rate_Hz
-    numbers: dict = {}
+    numbers: dict = {
+        "waist_rate_threshold_of_peak_waist_rate": p.waist_rate_threshold,
+        "replay_window_s": p.replay_horizon_steps * h,
+    }
     arms = []
     for label, base, task in a.arms:
         accuracy, timed = arm_accuracy(label, base, short_task(task, p.setpoints), p, h, numbers)
-        costs = {name: time_model(name, timed, h, p) for name in (*PAPER_MODELS, "drake")}
+        costs = time_models(timed.run, timed.p, timed.drake, timed.segments, h, p)
         arms.append(ArmResult(label, accuracy, costs))
     for arm in arms:
         numbers.update(cost_numbers(arm.label, arm.costs))
@@ -738,152 +607,6 @@ def compute(a, p: Parameters) -> Result:
         base, p.payload_kg, p.timing_repeats
     )
     return Result(tuple(arms), tuple(p.schedules), p.batch_trajectories, numbers)
-
-
-# --- Figures ---------------------------------------------------------------------------
-
-
-def _draw_replay_panel(ax, label: str, panel: ReplayPanel) -> None:
-    """One condition's replay errors, the waist-alone spans shaded grey."""
-    for curve in panel.curves:
-        ax.semilogy(
-            curve.t_s,
-            curve.error_mm,
-            STYLES[curve.model],
-            lw=1.1,
-            label=f"{curve.model} {EQUATIONS[curve.model]}",
-        )
-    for t0, t1 in panel.waist_spans_s:
-        ax.axvspan(t0, t1, color="0.9", zorder=0)
-    ax.set(
-        title=f"{label}, {panel.variant} (c3 = {panel.c3_m:.3f} m), {panel.schedule}",
-        ylabel="tool-point error [mm]",
-        ylim=(1e-12, 1e4),
-    )
-    ax.grid(True, which="major", alpha=0.3)
-
-
-def replay_figure(arm: ArmResult, schedules: tuple[str, ...]):
-    """Tool-point error of the open-loop replays against time: variants by row, schedules
-    by column."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13, 8.5))
-    axes = fig.subplots(2, len(schedules), squeeze=False)
-    for panel in arm.accuracy.panels:
-        ax = axes[0 if panel.variant == "unbalanced" else 1, schedules.index(panel.schedule)]
-        _draw_replay_panel(ax, arm.label, panel)
-    for ax in axes[-1]:
-        ax.set_xlabel(
-            "time in the cycle [s]; each stretch of motion replayed from its logged start"
-        )
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(MODEL_NAMES), fontsize=8)
-    fig.suptitle(
-        f"{arm.label}: open-loop replay under the logged torques, error against the Drake plant "
-        "(grey: waist moving alone; 1e-12 mm = exact to rounding)",
-        fontsize=10,
-    )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    return fig
-
-
-def _draw_acceleration_bars(ax, label: str, accuracy: ArmAccuracy) -> None:
-    """One preset's relative acceleration errors, a bar per model in each group."""
-    width = 0.8 / len(MODEL_NAMES)
-    xs = np.arange(len(accuracy.groups))
-    for i, name in enumerate(MODEL_NAMES):
-        ax.bar(
-            xs + (i - len(MODEL_NAMES) / 2 + 0.5) * width,
-            np.maximum(accuracy.acceleration_error[name], 1e-16),
-            width,
-            label=f"{name} {EQUATIONS[name]}",
-        )
-    ax.set_yscale("log")
-    ax.set_xticks(xs, accuracy.groups, fontsize=8)
-    ax.set(
-        title=f"{label}: acceleration error at the logged closed-loop states, by phase",
-        ylabel="RMS error / RMS |vdot_Drake| [-]",
-        ylim=(1e-16, 10),
-    )
-    ax.grid(True, axis="y", alpha=0.3)
-
-
-def acceleration_figure(r: Result):
-    """Relative acceleration error by condition and phase, one row per preset."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13, 4.2 * len(r.arms) + 0.8))
-    axes = fig.subplots(len(r.arms), 1, squeeze=False)[:, 0]
-    for ax, arm in zip(axes, r.arms, strict=True):
-        _draw_acceleration_bars(ax, arm.label, arm.accuracy)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(MODEL_NAMES), fontsize=8)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
-
-
-def _draw_cost_bars(axes, r: Result, names: tuple[str, ...]) -> None:
-    """Per preset, two bars per model on each axis: per call (us) and per simulated
-    second (s)."""
-    xs = np.arange(len(names))
-    width = 0.8 / (2 * len(r.arms))
-    for j, arm in enumerate(r.arms):
-        label = arm.label
-        vals = np.array([arm.costs[n] for n in names])
-        off = (2 * j - len(r.arms)) * width
-        axes[0].bar(
-            xs + off + 0.5 * width, vals[:, 0] * 1e6, width, label=f"{label}: one state per call"
-        )
-        axes[0].bar(
-            xs + off + 1.5 * width, vals[:, 1] * 1e6, width, label=f"{label}: vectorised, per state"
-        )
-        axes[1].bar(xs + off + 0.5 * width, vals[:, 2], width, label=f"{label}: one trajectory")
-        axes[1].bar(
-            xs + off + 1.5 * width,
-            vals[:, 3],
-            width,
-            label=f"{label}: {r.batch_trajectories} together, per trajectory",
-        )
-
-
-def speed_figure(r: Result):
-    """Cost per derivative evaluation and per simulated second, every model and Drake."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13, 5))
-    axes = fig.subplots(1, 2)
-    names = (*PAPER_MODELS, "drake")
-    _draw_cost_bars(axes, r, names)
-    for ax, ylabel, title in (
-        (axes[0], "time per derivative evaluation [us]", "Cost of one model evaluation"),
-        (axes[1], "wall time per simulated second [s]", "Open-loop RK4 replay at 500 Hz"),
-    ):
-        ax.set_yscale("log")
-        ax.set_xticks(np.arange(len(names)), [SHORT[n] for n in names], fontsize=8)
-        ax.set(ylabel=ylabel, title=title)
-        ax.grid(True, axis="y", alpha=0.3)
-        lo, hi = ax.get_ylim()
-        ax.set_ylim(lo, hi * 30.0)  # room for the legend above the bars
-        ax.legend(fontsize=7, loc="upper center", ncol=2)
-    footnote(
-        fig,
-        "drake: MultibodyPlant time derivatives, one state per call (its 'vectorised' and "
-        "'together' bars repeat the one-state cost).  Closed forms: models/paper.py in numpy.",
-        bottom=0.04,
-    )
-    return fig
-
-
-def figures(r: Result, out_dir: Path) -> list[Path]:
-    """replay_error_{arm}.png per preset, acceleration_error.png, speedup.png."""
-    paths = [
-        save_figure(replay_figure(arm, r.schedules), out_dir / f"replay_error_{arm.label}.png")
-        for arm in r.arms
-    ]
-    paths.append(save_figure(acceleration_figure(r), out_dir / "acceleration_error.png"))
-    paths.append(save_figure(speed_figure(r), out_dir / "speedup.png"))
-    return paths
 
 
 # --- Verdict ---------------------------------------------------------------------------
@@ -902,72 +625,126 @@ def _worst(r: Result, metric: str, model: str, variants=VARIANTS, schedules=None
     return max(r.numbers[k] for k in keys if k in r.numbers)
 
 
-def _decoupled_parts(r: Result) -> list[str]:
-    """The decoupled schedule: (7)-(12) near-exact only while the arm moves alone, and the
-    balanced model (13)-(15) only at c3 = 0."""
-    dec = ("decoupled_waist",)
-    arm = _worst(r, "arm_alone_replay_tool_error_max_mm", "decoupled_waist", schedules=dec)
-    waist = _worst(r, "waist_alone_replay_tool_error_max_mm", "decoupled_waist", schedules=dec)
-    b_arm = _worst(r, "arm_alone_replay_tool_error_max_mm", "balanced", ("balanced",), dec)
-    u_arm = _worst(r, "arm_alone_replay_tool_error_max_mm", "balanced", ("unbalanced",), dec)
-    w1 = max(
-        r.numbers[f"{a.label}_{v}_decoupled_waist_arm_alone_waist_rate_max_rad_per_s"]
+def _fractions(r: Result) -> tuple[float, float]:
+    """The smallest and largest share of the arm-alone samples inside the assumption."""
+    vals = [
+        r.numbers[f"{a.label}_{v}_decoupled_waist_arm_alone_inside_assumption_fraction"]
         for a in r.arms
         for v in VARIANTS
+    ]
+    return min(vals), max(vals)
+
+
+def _decoupled_parts(r: Result) -> list[str]:
+    """(7)-(12) and (13)-(15) inside their assumption (the headline), then outside it."""
+    n = r.numbers
+    dec = ("decoupled_waist",)
+    acc_in = _worst(r, "inside_assumption_acceleration_error_relative", "decoupled_waist")
+    win_in = _worst(r, "inside_assumption_window_replay_tool_error_max_mm", "decoupled_waist")
+    bal_in = _worst(r, "inside_assumption_acceleration_error_relative", "balanced", ("balanced",))
+    bal_win = _worst(
+        r, "inside_assumption_window_replay_tool_error_max_mm", "balanced", ("balanced",)
+    )
+    unb = _worst(r, "arm_alone_acceleration_error_relative", "balanced", ("unbalanced",), dec)
+    acc_out = _worst(r, "outside_assumption_acceleration_error_relative", "decoupled_waist")
+    win_out = _worst(r, "outside_assumption_window_replay_tool_error_max_mm", "decoupled_waist")
+    lo, hi = _fractions(r)
+    window = n["replay_window_s"]
+    none_inside = [a.label for a in r.arms if not n[f"{a.label}_inside_assumption_window_replays"]]
+    no_window = (
+        f" (on {' and '.join(none_inside)} no {window:g} s window of the arm's motion stays inside)"
+        if none_inside
+        else ""
+    )
+    thr = " / ".join(
+        f"{n[f'{a.label}_unbalanced_decoupled_waist_waist_rate_threshold_rad_per_s']:.2g}"
+        for a in r.arms
     )
     return [
-        f"the decoupled models (7)-(12) are near-exact while the arm moves alone (<= {arm:.2g} "
-        f"mm per move, from the servo's residual waist rate of up to {w1:.2g} rad/s) but not "
-        f"while the waist turns alone ({waist:.3g} mm: their arm equations drop the "
-        "centrifugal torque -1/2 dM11/dtheta theta1'^2 that the servo holds the arm against)",
-        f"the balanced model (13)-(15) matches them only at c3 = 0 ({b_arm:.2g} mm arm-alone, "
-        f"against {u_arm:.3g} mm unbalanced)",
+        f"inside their assumption (theta1' = 0, taken as |theta1'| <= "
+        f"{100 * n['waist_rate_threshold_of_peak_waist_rate']:g}% of the peak planned waist "
+        f"rate, {thr} rad/s, while the arm moves alone: {100 * lo:.0f}-{100 * hi:.0f}% of the "
+        f"arm-alone samples) the decoupled models "
+        f"(7)-(12) err by at most {acc_in:.2g} of the RMS acceleration and {win_in:.2g} mm "
+        f"over a {window:g} s open-loop replay{no_window}, and the balanced model (13)-(15) at "
+        f"c3 = 0 by "
+        f"{bal_in:.2g} and {bal_win:.2g} mm (without the counterweight, outside its assumption, "
+        f"{unb:.2g} arm alone)",
+        f"outside the assumption (waist turning, all joints together, or |theta1'| above the "
+        f"threshold; not the headline) (7)-(12) err by up to {acc_out:.2g} of the RMS "
+        f"acceleration and {win_out:.3g} mm over {window:g} s",
     ]
 
 
 def _accuracy_text(r: Result) -> str:
     """The accuracy half of the verdict, its parts joined by '; '."""
     parts = [
-        "gravity compensation (4)-(6) is exact (replay error <= "
-        f"{_worst(r, 'replay_tool_error_max_mm', 'gravity_compensated'):.1g} mm)"
+        "gravity compensation (4)-(6) is exact (acceleration error <= "
+        f"{_worst(r, 'acceleration_error_relative', 'gravity_compensated'):.1g} relative, "
+        f"short-replay error <= "
+        f"{_worst(r, 'window_replay_tool_error_max_mm', 'gravity_compensated'):.1g} mm)"
     ]
     if "decoupled_waist" in r.schedules:
         parts += _decoupled_parts(r)
-    if "simultaneous" in r.schedules:
-        sim = _worst(r, "replay_tool_error_max_mm", "decoupled_waist", schedules=("simultaneous",))
-        parts.append(f"under the simultaneous schedule (7)-(12) err by up to {sim:.3g} mm per move")
-    fwd = _worst(r, "replay_tool_error_max_mm", "full_without_drives")
-    # The wording of the verdict is output, kept as findings.json has it.
-    parts.append(f"leaving out the drives, as the paper does, costs up to {fwd:.3g} mm")
+    fwd = _worst(r, "acceleration_error_relative", "full_without_drives")
+    fwd_w = _worst(r, "window_replay_tool_error_max_mm", "full_without_drives")
+    parts.append(
+        f"leaving out the drives, as the paper does, costs up to {fwd:.2g} of the RMS "
+        f"acceleration ({fwd_w:.3g} mm over {r.numbers['replay_window_s']:g} s)"
+    )
     return "; ".join(parts)
 
 
+REDUCED = ("gravity_compensated", "decoupled_waist", "reduced", "balanced")
+
+
+def _ratios(r: Result, what: str, models=REDUCED) -> list[float]:
+    """full (1)-(3) cost / model cost in numpy, every preset and model."""
+    return [r.numbers[f"{a.label}_{m}_cheaper_than_full_{what}"] for a in r.arms for m in models]
+
+
 def _cost_text(r: Result) -> str:
-    """The cost half of the verdict, from the speedups over the Drake plant."""
-    n = r.numbers
-    labels = [arm.label for arm in r.arms]
-    single = [n[f"{lbl}_{m}_speedup_single"] for lbl in labels for m in PAPER_MODELS]
-    vec = [n[f"{lbl}_{m}_speedup_vectorised"] for lbl in labels for m in PAPER_MODELS]
-    batch = [n[f"{lbl}_{m}_replay_speedup_batched"] for lbl in labels for m in PAPER_MODELS]
-    if max(single) < 1.0:
-        cost = (
-            "On cost the claim holds only vectorised: one state per numpy call the closed forms "
-            f"take {1 / max(single):.2g}-{1 / min(single):.2g} times the Drake plant's time"
-        )
-    else:
-        cost = (
-            f"On cost: one state per call the closed forms run at {min(single):.2g}-"
-            f"{max(single):.2g} times the Drake plant's speed"
-        )
-    return cost + (
-        f"; vectorised they are {min(vec):.0f}-{max(vec):.0f} times faster per state, and a "
-        f"batched replay {min(batch):.0f}-{max(batch):.0f} times faster per trajectory"
+    """The cost half of the verdict: like for like against the full model in numpy (the
+    finding), then the Drake plant as context."""
+    n, labels = r.numbers, " / ".join(a.label for a in r.arms)
+    single, vec = _ratios(r, "single"), _ratios(r, "vectorised")
+    holds = min(single) > 1.0 and min(vec) > 1.0
+    bal_s = " / ".join(f"{x:.2g}" for x in _ratios(r, "single", ("balanced",)))
+    bal_v = " / ".join(f"{x:.2g}" for x in _ratios(r, "vectorised", ("balanced",)))
+    ctx = [n[f"{a.label}_{m}_context_speedup_over_drake_single"] for a in r.arms for m in REDUCED]
+    ctx_v = [
+        n[f"{a.label}_{m}_context_speedup_over_drake_vectorised"] for a in r.arms for m in REDUCED
+    ]
+    return (
+        f"On cost, like for like (every model in numpy from models/paper.py), the claim "
+        f"{'holds' if holds else 'holds only in part'}: the reduced models take 1/"
+        f"{min(single):.2g} to 1/{max(single):.2g} of the full model's (1)-(3) time per state "
+        f"and 1/{min(vec):.2g} to 1/{max(vec):.2g} vectorised (balanced (13)-(15): "
+        f"{bal_s} times cheaper per state, {bal_v} vectorised, {labels}); context only "
+        f"(numpy against Drake's C++, which measures the implementation, not the model): one "
+        f"state per call they take {1 / max(ctx):.2g}-{1 / min(ctx):.2g} times the Drake "
+        f"plant's time, vectorised {min(ctx_v):.0f}-{max(ctx_v):.0f} times less"
     )
 
 
 def verdict(r: Result) -> str:
-    """Accuracy of each reduction, then its cost against the Drake plant."""
-    return "Accuracy: " + _accuracy_text(r) + ". " + _cost_text(r) + "."
+    """The rules the verdict holds under, accuracy (inside the assumptions first), cost
+    like for like, and what changed from the previous verdict."""
+    holds = min(_ratios(r, "single")) > 1.0 and min(_ratios(r, "vectorised")) > 1.0
+    changed = (
+        "What changed it: the cost is now compared like for like (numpy full model against "
+        "numpy reduced models, not numpy against Drake's C++), so the claim holds per state "
+        "as well as vectorised, and the decoupled models are scored inside their assumption "
+        "over a bounded replay, not by metres of open-loop drift."
+        if holds
+        else "What changed it: the decoupled models are scored inside their assumption over a "
+        "bounded replay, not by metres of open-loop drift; cost is compared like for like."
+    )
+    return (
+        "Under these rules (each model scored where its assumption holds, open-loop replay "
+        f"over {r.numbers['replay_window_s']:g} s windows, cost like for like in numpy): "
+        "Accuracy: " + _accuracy_text(r) + ". " + _cost_text(r) + ". " + changed
+    )
 
 
 register(

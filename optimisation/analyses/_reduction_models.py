@@ -1,0 +1,134 @@
+"""The paper's models as claim 5 compares them (optimisation/analyses/model_reduction.py):
+each closed form of models/paper.py completed with the drives, the Drake plant's time
+derivatives, the fixed-step RK4 replay they are integrated by, and the batch of stretches
+it replays.  Pure functions of arrays; no study logic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design import PaperParameters
+from models import paper
+from models.plant import build_arm_plant
+
+#: The models compared, in order.  All but the first carry the drives' R and D.
+MODEL_NAMES = (
+    "full_without_drives",
+    "full",
+    "gravity_compensated",
+    "decoupled_waist",
+    "reduced",
+    "balanced",
+)
+PAPER_MODELS = ("full", "gravity_compensated", "decoupled_waist", "reduced", "balanced")
+
+
+def raw_acceleration(name: str, p, q, v, torque) -> np.ndarray:
+    """The paper model's joint accelerations (theta1'', theta2'', theta3'', rad/s^2) for
+    its own torque input (N m); ``reduced`` is fed X = (theta1', theta2', phi') and its X'
+    converted."""
+    if name != "reduced":
+        return paper.MODELS[name](p, q, v, torque)
+    x = np.array(v, dtype=float, copy=True)
+    x[..., 2] = x[..., 1] + x[..., 2]
+    xd = paper.reduced_dynamics(p, q, x, torque)
+    return np.stack([xd[..., 0], xd[..., 1], xd[..., 2] - xd[..., 1]], -1)
+
+
+def model_torque(name: str, p, q, joint_torque) -> np.ndarray:
+    """The torque a model takes (N m): T for eqs. (1)-(3), Td = T - Ts(q) for the others."""
+    tau = np.asarray(joint_torque, dtype=float)
+    if name in ("full", "full_without_drives"):
+        return tau
+    return tau - paper.static_torque(p, q)
+
+
+def model_acceleration(name: str, p, q, v, joint_torque, *, reflected, damping) -> np.ndarray:
+    """Joint accelerations (rad/s^2) of model ``name`` under the joint torques (N m), states
+    (..., 3).  Every model but ``full_without_drives`` is completed with the drives:
+    (A + R) vdot = u - h - D v, i.e. vdot = (I + A^-1 R)^-1 f(u - D v), where f is the
+    model and A^-1 its response to unit torques."""
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    base = "full" if name == "full_without_drives" else name
+    u = model_torque(base, p, q, joint_torque)
+    if name == "full_without_drives":
+        return raw_acceleration(base, p, q, v, u)
+    u = u - damping * v
+    if not np.any(reflected):
+        return raw_acceleration(base, p, q, v, u)
+    # One call for u and the three unit torques on top of it (the model is affine in u).
+    units = np.eye(3).reshape(3, *([1] * (u.ndim - 1)), 3)
+    out = raw_acceleration(base, p, q[None], v[None], np.concatenate([u[None], u + units]))
+    a = out[0]
+    a_inv = np.stack([out[i + 1] - a for i in range(3)], -1)
+    return np.linalg.solve(np.eye(3) + a_inv * reflected, a[..., None])[..., 0]
+
+
+class DrakeDerivatives:
+    """The Drake plant's joint accelerations (rad/s^2) at (q, v) under joint torques (N m),
+    one state per call (its continuous time derivatives, with the actuation input fixed)."""
+
+    def __init__(self, design, payload_kg: float):
+        self.arm = build_arm_plant(design=design, payload_kg=payload_kg)
+        self.context = self.arm.plant.CreateDefaultContext()
+        self._fixed = self.arm.plant.get_actuation_input_port().FixValue(self.context, np.zeros(3))
+
+    def one(self, x: np.ndarray, joint_torque: np.ndarray) -> np.ndarray:
+        """Accelerations at one state x = (q, v) (6,)."""
+        plant = self.arm.plant
+        plant.SetPositionsAndVelocities(self.context, x)
+        self._fixed.GetMutableData().get_mutable_value().SetFromVector(joint_torque)
+        return plant.EvalTimeDerivatives(self.context).CopyToVector()[3:]
+
+    def __call__(self, q, v, joint_torque) -> np.ndarray:
+        """Accelerations at a batch of states (n, 3), one at a time."""
+        x = np.hstack([np.atleast_2d(q), np.atleast_2d(v)])
+        tau = np.atleast_2d(joint_torque)
+        return np.array([self.one(x[i], tau[i]) for i in range(len(x))])
+
+
+def rk4_replay(accel, x0: np.ndarray, torques: np.ndarray, h: float) -> np.ndarray:
+    """Integrate a batch (B, 6) of states with fixed-step RK4, torques (B, n, 3) held
+    constant over each step of h seconds; returns the positions (B, n + 1, 3), rad."""
+    x = np.array(x0, dtype=float)
+    out = np.empty((x.shape[0], torques.shape[1] + 1, 3))
+    out[:, 0] = x[:, :3]
+
+    def f(state, u):
+        return np.hstack([state[:, 3:], accel(state[:, :3], state[:, 3:], u)])
+
+    for k in range(torques.shape[1]):
+        u = torques[:, k]
+        k1 = f(x, u)
+        k2 = f(x + 0.5 * h * k1, u)
+        k3 = f(x + 0.5 * h * k2, u)
+        k4 = f(x + h * k3, u)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[:, k + 1] = x[:, :3]
+    return out
+
+
+def stack_parameters(params: list) -> PaperParameters:
+    """One PaperParameters whose fields are arrays (one entry per batch row): the closed
+    forms are elementwise, so they evaluate rows of different designs in one call."""
+    return PaperParameters(
+        **{k: np.array([getattr(p, k) for p in params]) for k in params[0].__dict__}
+    )
+
+
+def segment_batch(runs_segments) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Initial states (S, 6), held torques (S, n, 3) padded with their last value (N m), and
+    the lengths (steps) of the segments [(run, (k0, k1, phase)), ...].  The log at t_k holds
+    the torque applied over [t_(k-1), t_k), so the step from t_k uses the torque logged at
+    t_(k+1)."""
+    lengths = [k1 - k0 for _, (k0, k1, _) in runs_segments]
+    n = max(lengths)
+    x0 = np.array([np.hstack([r.q_rad[k0], r.v_rad_per_s[k0]]) for r, (k0, _, _) in runs_segments])
+    u = np.empty((len(runs_segments), n, 3))
+    for i, (r, (k0, k1, _)) in enumerate(runs_segments):
+        seg = r.joint_torque_N_m[k0 + 1 : k1 + 1]
+        u[i, : len(seg)] = seg
+        u[i, len(seg) :] = seg[-1]
+    return x0, u, lengths
