@@ -33,7 +33,10 @@ from optimisation.analyses._reduction_models import (
 )
 
 #: Timed blocks per cost: the shortest is kept.
-BLOCKS = 5
+BLOCKS = 7
+#: Vectorised calls per timed block, so that a block lasts long enough (milliseconds) to be
+#: timed steadily on a loaded machine.
+VECTORISED_CALLS = 20
 
 
 def interleaved_best(fns: dict[str, Callable[[], object]], blocks: int = BLOCKS) -> dict:
@@ -50,8 +53,8 @@ def interleaved_best(fns: dict[str, Callable[[], object]], blocks: int = BLOCKS)
 
 def model_calls(name: str, p, q, v, tau, repeats: int):
     """A closed form of models/paper.py in its own variables and torque: (``repeats``
-    single-state calls, one vectorised call over all of q, its acceleration function in
-    theta rates and joint torques)."""
+    single-state calls, ``VECTORISED_CALLS`` vectorised calls over all of q, its
+    acceleration function in theta rates and joint torques)."""
     model = paper.MODELS[name]
     m = min(repeats, len(q))
     vv = v if name != "reduced" else np.stack([v[:, 0], v[:, 1], v[:, 1] + v[:, 2]], -1)
@@ -64,7 +67,11 @@ def model_calls(name: str, p, q, v, tau, repeats: int):
     def accel(qq, vv_, uu):
         return raw_acceleration(name, p, qq, vv_, model_torque(name, p, qq, uu))
 
-    return singles, (lambda: model(p, q, vv, td)), accel
+    def vectorised():
+        for _ in range(VECTORISED_CALLS):
+            model(p, q, vv, td)
+
+    return singles, vectorised, accel
 
 
 def drake_calls(drake: DrakeDerivatives, q, v, tau, repeats: int):
@@ -121,7 +128,7 @@ def time_models(run, p, drake, segments, h: float, par) -> dict[str, tuple[float
     costs = {
         name: (
             t_single[name] / par.timing_repeats,
-            t_vec[name] / len(q),
+            t_vec[name] / VECTORISED_CALLS / len(q),
             t_one[name] / span,
             t_many[name] / span / par.batch_trajectories,
         )

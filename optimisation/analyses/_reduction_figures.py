@@ -196,10 +196,10 @@ def speed_figure(r: Result):
     footnote(
         fig,
         "Closed forms: models/paper.py in numpy, timed interleaved (best block).  Drake "
-        "plant (context only: C++ against numpy measures the implementation, not the model): "
+        "plant (context only: C++ against numpy measures the implementation, not the model):\n"
         "MultibodyPlant time derivatives, one state per call (its 'vectorised' and 'together' "
         "bars repeat the one-state cost).",
-        bottom=0.04,
+        bottom=0.07,
     )
     return fig
 
@@ -247,14 +247,16 @@ def assumption_figure(r: Result):
             ax.set_xticks(xs, [SHORT[m] for m in ASSUMING], fontsize=8)
             ax.set(ylabel=ylabel, title=f"{arm.label}")
             ax.grid(True, axis="y", alpha=0.3)
-            ax.legend(fontsize=7)
+            lo, hi = ax.get_ylim()
+            ax.set_ylim(lo, hi * 30.0)  # room for the legend above the bars
+            ax.legend(fontsize=7, loc="upper left")
     footnote(
         fig,
         f"Inside: arm moving alone with |theta1'| <= "
         f"{100 * r.numbers['waist_rate_threshold_of_peak_waist_rate']:g}% of the peak planned "
-        "waist rate (the whole replay window), and c3 = 0 for (13)-(15).  Outside: every other "
-        "moving sample or window.",
-        bottom=0.03,
+        "waist rate (the whole replay window),\nand c3 = 0 for (13)-(15).  Outside: every "
+        "other moving sample or window.  No bar: no sample or window inside.",
+        bottom=0.05,
     )
     return fig
 

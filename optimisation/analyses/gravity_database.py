@@ -456,9 +456,9 @@ def settled_shift_figure(r: Result):
     footnote(
         fig,
         f"Markers: closed-loop runs; dashed: static rest pose (no simulation).  Exact = the "
-        f"same PD servo with a {r.exact_resolution_deg:g} deg table.  Coloured: the payload is "
+        f"same PD servo with a {r.exact_resolution_deg:g} deg table.\nColoured: the payload is "
         "unknown to both; black: the payload is in the table (and the exact twin).",
-        bottom=0.05,
+        bottom=0.08,
     )
     return fig
 

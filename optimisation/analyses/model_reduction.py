@@ -703,6 +703,11 @@ def _ratios(r: Result, what: str, models=REDUCED) -> list[float]:
     return [r.numbers[f"{a.label}_{m}_cheaper_than_full_{what}"] for a in r.arms for m in models]
 
 
+def _span(values: list[float]) -> str:
+    """'lo-hi' of the values, two significant digits."""
+    return f"{min(values):.2g}-{max(values):.2g}"
+
+
 def _cost_text(r: Result) -> str:
     """The cost half of the verdict: like for like against the full model in numpy (the
     finding), then the Drake plant as context."""
@@ -717,10 +722,14 @@ def _cost_text(r: Result) -> str:
     ]
     return (
         f"On cost, like for like (every model in numpy from models/paper.py), the claim "
-        f"{'holds' if holds else 'holds only in part'}: the reduced models take 1/"
-        f"{min(single):.2g} to 1/{max(single):.2g} of the full model's (1)-(3) time per state "
-        f"and 1/{min(vec):.2g} to 1/{max(vec):.2g} vectorised (balanced (13)-(15): "
-        f"{bal_s} times cheaper per state, {bal_v} vectorised, {labels}); context only "
+        f"{'holds' if holds else 'holds only in part'}: the full model (1)-(3) costs "
+        f"{min(single):.2g}-{max(single):.2g} times as much as a reduced one per state and "
+        f"{min(vec):.2g}-{max(vec):.2g} times vectorised (balanced (13)-(15): {bal_s} per "
+        f"state, {bal_v} vectorised, {labels}); an RK4 replay driven by the total torque, "
+        f"which has to form Td = T - Ts at every step, gains "
+        f"{_span(_ratios(r, 'replay', ('reduced', 'balanced')))} times with (10)-(15) but "
+        f"{_span(_ratios(r, 'replay', ('gravity_compensated', 'decoupled_waist')))} with "
+        f"(4)-(9); context only "
         f"(numpy against Drake's C++, which measures the implementation, not the model): one "
         f"state per call they take {1 / max(ctx):.2g}-{1 / min(ctx):.2g} times the Drake "
         f"plant's time, vectorised {min(ctx_v):.0f}-{max(ctx_v):.0f} times less"
