@@ -661,17 +661,19 @@ def _decoupled_parts(r: Result) -> list[str]:
         for a in r.arms
     )
     return [
-        f"inside their assumption (theta1' = 0, taken as |theta1'| <= "
+        # No "|" in the verdict: it goes into a Markdown table (scripts/build_findings.py).
+        f"inside their assumption (theta1' = 0, taken as a waist rate within "
         f"{100 * n['waist_rate_threshold_of_peak_waist_rate']:g}% of the peak planned waist "
-        f"rate, {thr} rad/s, while the arm moves alone: {100 * lo:.0f}-{100 * hi:.0f}% of the "
+        f"rate, {thr} rad/s ({' / '.join(a.label for a in r.arms)}), while the arm moves "
+        f"alone: {100 * lo:.0f}-{100 * hi:.0f}% of the "
         f"arm-alone samples) the decoupled models "
         f"(7)-(12) err by at most {acc_in:.2g} of the RMS acceleration and {win_in:.2g} mm "
         f"over a {window:g} s open-loop replay{no_window}, and the balanced model (13)-(15) at "
         f"c3 = 0 by "
         f"{bal_in:.2g} and {bal_win:.2g} mm (without the counterweight, outside its assumption, "
         f"{unb:.2g} arm alone)",
-        f"outside the assumption (waist turning, all joints together, or |theta1'| above the "
-        f"threshold; not the headline) (7)-(12) err by up to {acc_out:.2g} of the RMS "
+        f"outside the assumption (waist turning, all joints together, or a waist rate above "
+        f"the threshold; not the headline) (7)-(12) err by up to {acc_out:.2g} of the RMS "
         f"acceleration and {win_out:.3g} mm over {window:g} s",
     ]
 
