@@ -8,8 +8,14 @@ Run after `armopt run studies/paper/*.yaml`:  .venv/bin/python scripts/build_fin
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
-from design.loader import ROOT
+# This checkout's packages, not whichever checkout the environment installed (a worktree or
+# a second clone would otherwise rebuild the other checkout's docs/findings.md).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from design.loader import ROOT  # noqa: E402
 
 ORDER = [
     ("counterweight_balancing", "1. Counterweight balancing makes the arm linear and decoupled"),
