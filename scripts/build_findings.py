@@ -15,7 +15,7 @@ from pathlib import Path
 # a second clone would otherwise rebuild the other checkout's docs/findings.md).
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from design.loader import ROOT  # noqa: E402
+from design.loader import ROOT
 
 ORDER = [
     ("counterweight_balancing", "1. Counterweight balancing makes the arm linear and decoupled"),
