@@ -45,6 +45,13 @@ MAX_WORKSPACE_BYTES = 256 * 2**20
 MAX_WORKSPACE_GRID = math.isqrt(MAX_WORKSPACE_BYTES // (3 * 3 * 8))  # 1930 nodes per axis
 
 
+#: How the servo gains are chosen (models/controllers.servo_gains, optimisation/tuning.py):
+#: ``fixed_bandwidth`` Kp = M_y,ii w^2, Kd = 2 z w M_y,ii at the given w (a heavier arm gets
+#: a stiffer servo); ``fixed_gains`` the given kp/kd whatever the arm; ``max_bandwidth`` per
+#: design the largest w up to the ceiling that keeps every drive within its limits.
+Tuning = Literal["fixed_bandwidth", "fixed_gains", "max_bandwidth"]
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControllerSettings:
     """Tuning shared by the controllers, plus each law's own parameters.
@@ -53,18 +60,32 @@ class ControllerSettings:
     ``balanced`` (the payload the counterweight balances) or a mass in kg.
     """
 
-    natural_frequency_rad_per_s: float = 15.0
+    natural_frequency_rad_per_s: float = 15.0  # w of fixed_bandwidth
     damping_ratio: float = 1.0
+    tuning: Tuning = "fixed_bandwidth"
+    # max_bandwidth: w in [min, ceiling], the ceiling min(2 pi rate / N, resonance / 2)
+    # (optimisation/tuning.py), bisected on log w this many times.
+    min_natural_frequency_rad_per_s: float = 2.0
+    sampling_ratio: float = 20.0  # N: w <= 2 pi rate_Hz / N
+    structural_resonance_rad_per_s: float | None = None  # w <= resonance / 2
+    bisection_steps: int = 6
     rate_Hz: float | None = 500.0  # None: continuous-time control (for exactness checks)
     kp_N_m_per_rad: tuple[float, float, float] | None = None
     kd_N_m_s_per_rad: tuple[float, float, float] | None = None
     model_payload: str | float = "none"
     gravity_resolution_rad: float = 0.08726646259971647  # 5 deg
-    link3_inertia_error: float = 0.0  # relative error of the model's link-3 inertia (robustness)
+    # Relative error of the model's link-3 inertia: a *belief* error (the controller's model
+    # changes, the simulated arm does not; for plant errors see EvaluationSettings.plant_errors).
+    link3_inertia_error: float = 0.0
     # sliding_mode: S = -C e + w; region 1 (e S > 0): u = U1 sgn(e) - kd w;
     # region 2 (e S < 0): u = U2 sgn(w) + kp e; sgn smoothed over a boundary layer.
     sliding_slope_per_s: float | None = None  # C, default the natural frequency
-    switching_torque_fraction: tuple[float, float] = (0.02, 0.005)  # U1, U2 (1/p1, 1/p2) / limit
+    # U1 = U2 = 3 sqrt(3) x safety x the disturbance bound (models/controllers.switching_torques);
+    # the bound (N m per drive) is filled in per design by optimisation/evaluation.py.
+    switching_safety_factor: float = 1.5
+    disturbance_bound_N_m: tuple[float, float, float] | None = None
+    # An explicit override: U1, U2 (1/p1, 1/p2) as fractions of the torque limit.
+    switching_torque_fraction: tuple[float, float] | None = None
     boundary_layer_rad: float = 2e-3
     # mrac: s = e' + lam e; Kp' = g Kp0 s e / (lam E^2), Kd' = g Kd0 s e' / (lam E)^2, Ka' = ...
     adaptation_rate_per_s: float = 2.0
@@ -105,6 +126,19 @@ class EvaluationSettings:
     controller_settings: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     workspace_grid: int = 25  # nodes per axis of the (theta2, theta3) coupling grid
+    # Errors of the simulated arm (its controller's model stays nominal): extra runs, one per
+    # payload and error case, which the worst case over runs covers (optimisation/evaluation.py).
+    plant_errors: tuple[PlantError, ...] = ()
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlantError:
+    """A named error of the simulated arm: ``scale`` multiplies, ``set`` replaces design
+    fields by dotted path (design/space.py's paths, ``link3.mass_kg``)."""
+
+    name: str
+    scale: dict[str, float] = field(default_factory=dict)
+    set: dict[str, float] = field(default_factory=dict)
 
 
 def _model_payload_ok(value: object) -> bool:
@@ -163,6 +197,8 @@ def check_evaluation(
         "controller_settings.adaptation_error_scale_rad",
         "must be positive",
     )
+    out += _tuning_problems(c, need)
+    out += _plant_error_problems(settings.plant_errors, source=source, path=path)
     need(s.log_period_s > 0, "simulation.log_period_s", "must be positive")
     need(s.accuracy > 0, "simulation.accuracy", "must be positive")
     need(s.max_speed_factor > 0, "simulation.max_speed_factor", "must be positive")
@@ -197,4 +233,107 @@ def check_evaluation(
         "payloads_kg",
         "needs non-negative payload masses",
     )
+    return out
+
+
+def bandwidth_ceiling_rad_per_s(c: ControllerSettings) -> float:
+    """max_bandwidth's ceiling (rad/s): min(2 pi rate_Hz / N, resonance / 2).
+
+    A sampled servo keeps close to its continuous design while its sampling frequency is
+    some 20 to 30 times its closed-loop bandwidth (Franklin, Powell and Workman, *Digital
+    Control of Dynamic Systems*, 3rd ed., section 11.1: "sample rate ... 20 times the
+    bandwidth"), N = ``sampling_ratio``; and a servo is kept below half the first structural
+    resonance so that it does not excite it (``structural_resonance_rad_per_s``)."""
+    ceiling = 2.0 * math.pi * (c.rate_Hz or math.inf) / c.sampling_ratio
+    if c.structural_resonance_rad_per_s is not None:
+        ceiling = min(ceiling, 0.5 * c.structural_resonance_rad_per_s)
+    return ceiling
+
+
+def _tuning_problems(c: ControllerSettings, need) -> list:
+    """The tuning's keys: fixed_gains needs its gains, max_bandwidth a bracket to search."""
+    key = "controller_settings"
+    for name in ("kp_N_m_per_rad", "kd_N_m_s_per_rad"):
+        given = getattr(c, name)
+        need(
+            c.tuning != "fixed_gains" or given is not None,
+            f"{key}.{name}",
+            "tuning fixed_gains needs the gains: give kp_N_m_per_rad and kd_N_m_s_per_rad",
+        )
+        need(
+            given is None or all(g > 0 for g in given),
+            f"{key}.{name}",
+            "gains must be positive",
+        )
+        need(
+            c.tuning != "max_bandwidth" or given is None,
+            f"{key}.{name}",
+            "tuning max_bandwidth chooses the gains: remove the given gains "
+            "(or use tuning: fixed_gains)",
+        )
+    need(c.sampling_ratio > 0, f"{key}.sampling_ratio", "must be positive")
+    need(
+        c.structural_resonance_rad_per_s is None or c.structural_resonance_rad_per_s > 0,
+        f"{key}.structural_resonance_rad_per_s",
+        "must be positive (or null: no resonance limit)",
+    )
+    need(c.bisection_steps >= 1, f"{key}.bisection_steps", "must be at least 1")
+    need(
+        c.min_natural_frequency_rad_per_s > 0,
+        f"{key}.min_natural_frequency_rad_per_s",
+        "must be positive",
+    )
+    if c.tuning == "max_bandwidth" and c.sampling_ratio > 0:
+        need(
+            c.rate_Hz is not None,
+            f"{key}.rate_Hz",
+            "tuning max_bandwidth runs sampled servos on the batch engine (rate_Hz is null)",
+        )
+        ceiling = bandwidth_ceiling_rad_per_s(c)
+        need(
+            c.min_natural_frequency_rad_per_s < ceiling,
+            f"{key}.min_natural_frequency_rad_per_s",
+            f"must be below the bandwidth ceiling {ceiling:.6g} rad/s "
+            "(min(2 pi rate_Hz / sampling_ratio, structural_resonance_rad_per_s / 2))",
+        )
+    need(c.switching_safety_factor > 0, f"{key}.switching_safety_factor", "must be positive")
+    need(
+        c.disturbance_bound_N_m is None or all(d >= 0 for d in c.disturbance_bound_N_m),
+        f"{key}.disturbance_bound_N_m",
+        "must not be negative",
+    )
+    need(
+        c.switching_torque_fraction is None or all(f >= 0 for f in c.switching_torque_fraction),
+        f"{key}.switching_torque_fraction",
+        "must not be negative",
+    )
+    return []
+
+
+def _plant_error_problems(errors, *, source: str, path: str) -> list:
+    """Names unique and plain, scales positive; paths and the resulting designs are
+    design/study.py's to check (they need the base design)."""
+    from design.schema import Problem
+
+    out, seen = [], set()
+    for i, e in enumerate(errors):
+        where = f"{path}.plant_errors[{i}]"
+        if not e.name or not e.name.replace("_", "").isalnum() or e.name in seen:
+            out.append(
+                Problem(
+                    source,
+                    f"{where}.name",
+                    f"needs a unique name of letters, digits and _ (got {e.name!r})",
+                )
+            )
+        seen.add(e.name)
+        if not (e.scale or e.set):
+            out.append(Problem(source, where, "changes nothing: give scale or set"))
+        for key, value in e.scale.items():
+            if not value > 0:
+                out.append(
+                    Problem(source, f"{where}.scale.{key}", f"must be positive (got {value!r})")
+                )
+        for key in set(e.scale) & set(e.set):
+            out.append(Problem(source, f"{where}.set.{key}", "is also scaled: give it once"))
     return out

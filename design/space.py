@@ -113,6 +113,22 @@ class Variable:
         return float(np.clip(x, *self.bounds))
 
 
+def plant_error_values(design: ArmDesign, error) -> dict[str, float]:
+    """The field values a ``design.settings.PlantError`` gives ``design``: each ``scale``
+    path's value times its factor, each ``set`` path's value as given."""
+    out = {path: get_field(design, path) * float(k) for path, k in error.scale.items()}
+    out.update({path: float(v) for path, v in error.set.items()})
+    return out
+
+
+def with_plant_error(design: ArmDesign, error) -> ArmDesign:
+    """``design`` as the simulated arm of ``error`` (a ``PlantError``): its paths set in
+    turn (a link mass by ``set_field``'s density rule, so its inertia scales with it)."""
+    for path, value in plant_error_values(design, error).items():
+        design = set_field(design, path, value)
+    return design
+
+
 def check_variable(
     var: Variable, base: ArmDesign, *, source: str, where: str, max_levels: int
 ) -> list[Problem]:

@@ -435,10 +435,42 @@ def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesi
     problems += _check_sampler(spec, source)
     problems += _check_optimiser(spec, source)
     problems += check_evaluation(spec.evaluation, source=source)
+    problems += _check_plant_errors(spec, design, source)
     if not spec.verification.tolerance > 0:
         reason = f"must be positive (got {spec.verification.tolerance!r})"
         problems.append(Problem(source, "verification.tolerance", reason))
     return design, problems
+
+
+def _check_plant_errors(spec: StudyFile, base: ArmDesign, source: str) -> list[Problem]:
+    """Each plant error's paths name numeric design fields, and the arm it gives the base
+    design (overrides applied) passes the physical checks: refused before any case runs."""
+    from design.space import plant_error_values
+
+    problems = []
+    for i, error in enumerate(spec.evaluation.plant_errors):
+        where = f"evaluation.plant_errors[{i}]"
+        bad = [
+            Problem(source, f"{where}.{kind}.{key}", reason)
+            for kind in ("scale", "set")
+            for key in getattr(error, kind)
+            if (reason := resolve_path(base, key))
+        ]
+        if bad:
+            problems += bad
+            continue
+        try:
+            values = plant_error_values(base, error)
+        except ArithmeticError as exc:
+            problems.append(Problem(source, where, f"cannot be applied: {exc}"))
+            continue
+        kinds = {key: "scale" if key in error.scale else "set" for key in values}
+        _, found = _with_overrides(base, values, source, where)
+        for p in found:  # name the error's own key (scale.x or set.x)
+            key = p.path.removeprefix(f"{where}.")
+            kind = kinds.get(key)
+            problems.append(Problem(source, f"{where}.{kind}.{key}" if kind else p.path, p.reason))
+    return problems
 
 
 def renamed_fidelity(data: Any, *, source: str) -> list[Problem]:

@@ -71,10 +71,18 @@ class ControllerModel:
     kd: np.ndarray  # N m s/rad
     dynamics: ArmDynamics  # the believed design with the model payload, in closed form
     acceleration_limit_rad_per_s2: np.ndarray  # per drive (mrac's acceleration scale)
+    # The tuning's natural frequency w (rad/s), shape (1,): per model, so runs of one batch
+    # may carry different tunings (optimisation/tuning.py's candidates).
+    natural_frequency_rad_per_s: np.ndarray
+    # sliding_mode's switching torques (U1, U2) per drive, (2, 3), N m (``switching_torques``).
+    switching_torque_N_m: np.ndarray
 
 
 def _with_link3_inertia_error(design: ArmDesign, error: float) -> ArmDesign:
-    """The design whose link 3 believes its inertia (about the elbow) is (1 + error) times."""
+    """The design whose link 3 believes its inertia (about the elbow) is (1 + error) times.
+
+    A *belief* error only: the controller's model changes, the simulated arm does not (for
+    an error in the simulated arm with a nominal model, see ``evaluation.plant_errors``)."""
     if error == 0.0:
         return design
     from dataclasses import replace
@@ -112,16 +120,64 @@ def build_controller_model(
     B_inv = np.linalg.inv(B)
     dy.set_state(arm, context, q_nominal)
     m_y = np.diag(B_inv @ dy.mass_matrix(arm, context) @ B_inv.T).copy()
-    w, z = settings.natural_frequency_rad_per_s, settings.damping_ratio
-    kp = np.array(settings.kp_N_m_per_rad) if settings.kp_N_m_per_rad else m_y * w**2
-    kd = np.array(settings.kd_N_m_s_per_rad) if settings.kd_N_m_s_per_rad else 2.0 * z * w * m_y
+    kp, kd = servo_gains(m_y, settings)
     drives = design.drives.as_tuple()
     limits = np.array([d.torque_limit_N_m for d in drives])
     accel = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
     dynamics = ArmDynamics.of(believed, payload_kg=payload)
+    w = np.array([settings.natural_frequency_rad_per_s], float)
+    switching = switching_torques(limits, settings)
     return ControllerModel(
-        arm, context, design, gravity, B, B_inv, limits, m_y, kp, kd, dynamics, accel
+        arm, context, design, gravity, B, B_inv, limits, m_y, kp, kd, dynamics, accel, w, switching
     )
+
+
+def servo_gains(m_y: np.ndarray, settings: ControllerSettings) -> tuple[np.ndarray, np.ndarray]:
+    """(Kp, Kd) in actuated coordinates (N m/rad, N m s/rad) from the tuning rule.
+
+    ``fixed_gains``: the given ``kp_N_m_per_rad``/``kd_N_m_s_per_rad``.  ``fixed_bandwidth``
+    and ``max_bandwidth``: Kp = M_y,ii w^2, Kd = 2 z w M_y,ii on the model's nominal inertia
+    ``m_y`` (kg m^2), with w the settings' natural frequency (for ``max_bandwidth`` the
+    frequency optimisation/tuning.py chose for the design).  Given gains still win under
+    ``fixed_bandwidth`` (the rule before ``tuning`` existed, which the analyses use).
+    """
+    w, z = settings.natural_frequency_rad_per_s, settings.damping_ratio
+    if settings.tuning == "fixed_gains" and not (
+        settings.kp_N_m_per_rad and settings.kd_N_m_s_per_rad
+    ):
+        raise ValueError("tuning fixed_gains needs kp_N_m_per_rad and kd_N_m_s_per_rad")
+    use_given = settings.tuning != "max_bandwidth"
+    kp = np.array(settings.kp_N_m_per_rad) if settings.kp_N_m_per_rad and use_given else m_y * w**2
+    kd = (
+        np.array(settings.kd_N_m_s_per_rad)
+        if settings.kd_N_m_s_per_rad and use_given
+        else 2.0 * z * w * m_y
+    )
+    return np.asarray(kp, float), np.asarray(kd, float)
+
+
+#: sliding_mode: the smoothed law at rest holds at most U1 / (3 sqrt 3) with its switching
+#: term (``sliding_mode``'s docstring), so U1 = U2 = this factor x safety x the bound.
+SWITCHING_PEAK_FACTOR = 3.0 * np.sqrt(3.0)
+
+
+def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> np.ndarray:
+    """sliding_mode's (U1, U2) = (1/p1, 1/p2) per drive, (2, 3), N m.
+
+    From the disturbance bound D (``disturbance_bound_N_m``, per drive: the payload range's
+    and the plant errors' static torque at the worst pose, optimisation/evaluation.py):
+    U1 = U2 = 3 sqrt(3) k D with k = ``switching_safety_factor``, so that at rest the
+    smoothed switching term alone outweighs k D inside the boundary layer.  An explicit
+    ``switching_torque_fraction`` (f1, f2) overrides it: U = f x the torque limit.  With
+    neither, no switching (U = 0: the law is the PD of its two regions).
+    """
+    if settings.switching_torque_fraction is not None:
+        return np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)
+    if settings.disturbance_bound_N_m is None:
+        return np.zeros((2, 3))
+    u = SWITCHING_PEAK_FACTOR * settings.switching_safety_factor
+    bound = u * np.asarray(settings.disturbance_bound_N_m, float)
+    return np.stack([bound, bound])
 
 
 # A law maps (t, q, v, q_ref, v_ref, a_ref, memory) to (motor torque, d memory / dt); the
@@ -190,7 +246,7 @@ def computed_torque(model: ControllerModel, settings: ControllerSettings) -> Law
     closed form of the believed design (``model.dynamics``), equal to its Drake plant to
     1e-9 (tests/test_models/test_batch_engine.py), so the law vectorises over runs.
     """
-    w, z = settings.natural_frequency_rad_per_s, settings.damping_ratio
+    w, z = model.natural_frequency_rad_per_s, settings.damping_ratio
     dynamics = model.dynamics
 
     def law(t, q, v, q_ref, v_ref, a_ref, memory):
@@ -214,8 +270,8 @@ def sliding_mode(model: ControllerModel, settings: ControllerSettings) -> LawSpe
     gravity database.  Sampled at the controller rate; sgn and the region switch are
     smoothed over a boundary layer (``boundary_layer_rad``), which bounds the chattering.
     """
-    c = settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
-    u1, u2 = (f * model.torque_limit_N_m for f in settings.switching_torque_fraction)
+    c = settings.sliding_slope_per_s or model.natural_frequency_rad_per_s
+    u1, u2 = model.switching_torque_N_m[..., 0, :], model.switching_torque_N_m[..., 1, :]
     phi = settings.boundary_layer_rad
     y1, y2 = -model.kd, model.kp
 
@@ -241,7 +297,7 @@ def mrac(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
     with lam = w, E = ``adaptation_error_scale_rad`` and g = ``adaptation_rate_per_s``;
     gains stay within [0.1, 10] times their initial values.  Memory: (Kp, Kd, Ka).
     """
-    lam = settings.natural_frequency_rad_per_s
+    lam = model.natural_frequency_rad_per_s
     g = settings.adaptation_rate_per_s
     scale = settings.adaptation_error_scale_rad
     k0 = np.concatenate([model.kp, model.kd, model.nominal_inertia_kg_m2], axis=-1)

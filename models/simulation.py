@@ -273,8 +273,12 @@ def simulate(
     controller_settings: ControllerSettings | None = None,
     settings: SimulationSettings | None = None,
     q_initial=None,
+    model_design: ArmDesign | None = None,
 ) -> SimulationResult:
     """Run ``trajectory`` on ``design`` carrying ``payload_kg`` under ``controller``.
+
+    The controller's model is of ``model_design`` (default ``design``; a plant error
+    simulates an arm that differs from the one its controller believes in).
 
     The arm starts at rest at ``q_initial`` (default: the trajectory's start).  Unknown
     controller names raise KeyError; a diverging run returns a result with ``failed``
@@ -286,7 +290,8 @@ def simulate(
     factory = CONTROLLERS[controller]
     wall0 = time.perf_counter()
 
-    model = build_controller_model(design, controller_settings, q_nominal=trajectory.q_start)
+    model_design = model_design or design
+    model = build_controller_model(model_design, controller_settings, q_nominal=trajectory.q_start)
     spec = factory(model, controller_settings)
     t_model = time.perf_counter()
     builder = DiagramBuilder()
@@ -383,7 +388,7 @@ def simulate(
         reaction_force_N=forces,
         reaction_moment_N_m=moments,
         payload_kg=payload_kg,
-        model_payload_kg=model_payload_kg(design, controller_settings),
+        model_payload_kg=model_payload_kg(model_design, controller_settings),
         controller=controller,
         failed=bool(failure),
         reason=failure[0] if failure else "",

@@ -32,6 +32,8 @@ class BatchedControllerModel:
     kd: np.ndarray  # N m s/rad
     dynamics: ArmDynamics
     acceleration_limit_rad_per_s2: np.ndarray
+    natural_frequency_rad_per_s: np.ndarray  # (n, 1), rad/s
+    switching_torque_N_m: np.ndarray  # (n, 2, 3): sliding mode's U1, U2 per drive
 
     @classmethod
     def stack(cls, models: Sequence[ControllerModel]) -> BatchedControllerModel:
@@ -50,6 +52,8 @@ class BatchedControllerModel:
             kd=arrays("kd"),
             dynamics=ArmDynamics.stack([m.dynamics for m in models]),
             acceleration_limit_rad_per_s2=arrays("acceleration_limit_rad_per_s2"),
+            natural_frequency_rad_per_s=arrays("natural_frequency_rad_per_s"),
+            switching_torque_N_m=arrays("switching_torque_N_m"),
         )
 
     def take(self, index: np.ndarray) -> BatchedControllerModel:
@@ -64,4 +68,6 @@ class BatchedControllerModel:
             kd=self.kd[index],
             dynamics=self.dynamics.take(index),
             acceleration_limit_rad_per_s2=self.acceleration_limit_rad_per_s2[index],
+            natural_frequency_rad_per_s=self.natural_frequency_rad_per_s[index],
+            switching_torque_N_m=self.switching_torque_N_m[index],
         )

@@ -60,12 +60,25 @@ from models.trajectory import JointTrajectory
 @dataclass(frozen=True, eq=False)
 class Run:
     """One closed-loop run: ``design`` carrying ``payload_kg`` (kg) along ``trajectory``,
-    from rest at ``q_initial`` (rad; default the trajectory's start)."""
+    from rest at ``q_initial`` (rad; default the trajectory's start).  The controller's
+    model is of ``model_design`` (default ``design``: a plant error leaves it nominal),
+    tuned by ``controller_settings`` (default the call's: per-run tunings, for the
+    bandwidth search)."""
 
     design: ArmDesign
     trajectory: JointTrajectory
     payload_kg: float
     q_initial: tuple[float, float, float] | None = None
+    model_design: ArmDesign | None = None
+    controller_settings: ControllerSettings | None = None
+
+    def model_key(self) -> tuple[int, int, int]:
+        """The objects its controller model is built from: runs sharing them share it."""
+        return (
+            id(self.model_design or self.design),
+            id(self.trajectory),
+            id(self.controller_settings),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -99,12 +112,14 @@ def simulate_batch(
     factory = CONTROLLERS[controller]
     grid = Grid.of(controller_settings, settings)
     t0 = time.perf_counter()
-    models: dict[tuple[int, int], ControllerModel] = {}
+    models: dict[tuple[int, int, int], ControllerModel] = {}
     for r in runs:
-        key = (id(r.design), id(r.trajectory))
+        key = r.model_key()
         if key not in models:
             models[key] = build_controller_model(
-                r.design, controller_settings, q_nominal=r.trajectory.q_start
+                r.model_design or r.design,
+                r.controller_settings or controller_settings,
+                q_nominal=r.trajectory.q_start,
             )
     models_s = (time.perf_counter() - t0) / max(len(runs), 1)
     results: list[SimulationResult] = []
@@ -112,7 +127,7 @@ def simulate_batch(
         chunk = list(runs[start : start + engine.chunk_runs])
         context = _Chunk(
             runs=chunk,
-            models=[models[(id(r.design), id(r.trajectory))] for r in chunk],
+            models=[models[r.model_key()] for r in chunk],
             controller=controller,
             factory=factory,
             controller_settings=controller_settings,

@@ -94,7 +94,10 @@ def assemble_results(chunk, table, trajectories, log: ChunkLog, outcome: Outcome
                 reference,
                 t_s=np.arange(n) * grid.log_period_s,
                 controller=chunk.controller,
-                model_payload=model_payload_kg(run.design, chunk.controller_settings),
+                model_payload=model_payload_kg(
+                    run.model_design or run.design,
+                    run.controller_settings or chunk.controller_settings,
+                ),
                 reason=outcome.reasons[r],
                 x_end=outcome.x_end[r],
                 extras=extras,
