@@ -25,7 +25,7 @@ Registry ``CONTROLLERS``: name -> law factory.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -178,6 +178,41 @@ def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> n
     u = SWITCHING_PEAK_FACTOR * settings.switching_safety_factor
     bound = u * np.asarray(settings.disturbance_bound_N_m, float)
     return np.stack([bound, bound])
+
+
+def static_disturbance_bound_N_m(
+    model_design: ArmDesign,
+    settings: ControllerSettings,
+    plants: Sequence[tuple[ArmDesign, float]],
+) -> np.ndarray:
+    """The largest static torque error the controller's model makes, per drive (N m).
+
+    max over the poses of its gravity table's grid (the drives' position ranges at
+    ``gravity_resolution_rad``) and over the simulated arms ``plants`` (design, payload kg)
+    of |B^-1 (G_plant(q) - G_model(q))|, with G the closed-form static torques (the
+    paper's section 4(a)) of the plant with its payload and of the believed design with the
+    model payload: the payload range and the plant errors the switching gain must reject.
+    """
+    from design.mass_properties import paper_parameters
+    from models import paper
+    from models.plant import actuation_matrix
+
+    shoulder, elbow = model_design.drives.shoulder, model_design.drives.elbow
+    step = settings.gravity_resolution_rad
+    t2 = np.arange(shoulder.position_min_rad, shoulder.position_max_rad + step, step)
+    t3 = np.arange(elbow.position_min_rad, elbow.position_max_rad + step, step)
+    a, b = np.meshgrid(t2, t3, indexing="ij")
+    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+    believed = _with_link3_inertia_error(model_design, settings.link3_inertia_error)
+    model = paper.static_torque(
+        paper_parameters(believed, payload_kg=model_payload_kg(model_design, settings)), q
+    )
+    b_inv = np.linalg.inv(actuation_matrix(model_design.elbow_actuation))
+    bound = np.zeros(3)
+    for design, payload in plants:
+        d = paper.static_torque(paper_parameters(design, payload_kg=payload), q) - model
+        bound = np.maximum(bound, np.abs(d @ b_inv.T).max(0))
+    return bound
 
 
 # A law maps (t, q, v, q_ref, v_ref, a_ref, memory) to (motor torque, d memory / dt); the

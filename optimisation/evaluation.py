@@ -8,6 +8,14 @@ structural metrics are those of exact tracking, and reports the positional error
 servo's static settled error (``settled_error_static_mm``), which needs no
 simulation.
 
+Runs: one per payload case and, for each of ``settings.plant_errors``, one per payload
+case of the simulated arm with that error (its controller's model left nominal), in that
+order (``run_cases``); a run's error case is ``run.extras["plant_error"]`` ("" nominal),
+and the metrics' worst case over runs covers them.  The controller settings of each design
+(``Evaluation.settings``) are the study's with, for ``sliding_mode``, the disturbance bound
+its switching gain rejects (payload range and plant errors) and, for ``tuning:
+max_bandwidth``, the natural frequency optimisation/tuning.py chose.
+
 ``evaluate`` composes the models (plan, controller, closed-loop simulation)
 and the metric registry; it never raises for a bad run: a simulation that
 diverges or a set-point out of reach makes the evaluation ``failed`` with its
@@ -18,7 +26,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 from design.arm import ArmDesign
@@ -29,6 +37,7 @@ from models.kinematics import Unreachable
 from models.perfect_tracking import perfect_tracking_run
 from models.simulation import SimulationResult, simulate
 from models.trajectory import JointTrajectory, plan
+from optimisation.tuning import TuningCase, max_bandwidths, with_frequency
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,7 +87,7 @@ def evaluate_designs(
         raise KeyError(
             f"unknown controller {settings.controller!r}; known: {', '.join(CONTROLLERS)}"
         )
-    planned = [_planned(design, task, settings) for design in designs]
+    planned = _tuned([_planned(design, task, settings) for design in designs], settings)
     if uses_batch_engine(settings):
         runnable = [p for p in planned if isinstance(p, _Plan)]
         batched = iter(_batch_runs(runnable, settings))
@@ -102,6 +111,87 @@ class _Plan:
     settings: EvaluationSettings
     trajectory: JointTrajectory
     plan_s: float
+    cases: tuple[tuple[ArmDesign, float, str], ...] = ()  # (simulated arm, payload, error)
+    tune_s: float = 0.0
+
+
+def run_cases(design: ArmDesign, settings: EvaluationSettings):
+    """The runs of ``design``: (simulated design, payload kg, error name), the payload
+    cases on the nominal arm ("") and then each plant error's payload cases."""
+    from design.space import with_plant_error
+
+    out = [(design, p, "") for p in settings.payloads_kg]
+    for error in settings.plant_errors:
+        plant = with_plant_error(design, error)
+        out += [(plant, p, error.name) for p in settings.payloads_kg]
+    return tuple(out)
+
+
+def _tuned(planned: list, settings: EvaluationSettings) -> list:
+    """Each plan with its runs and its own controller settings: sliding mode's disturbance
+    bound, and the max_bandwidth natural frequency (a plan with none feasible becomes a
+    failed evaluation with the reason)."""
+    from models.controllers import static_disturbance_bound_N_m
+
+    c = settings.controller_settings
+    out = []
+    for p in planned:
+        if not isinstance(p, _Plan):
+            out.append(p)
+            continue
+        cases = run_cases(p.design, settings)
+        if settings.controller == "sliding_mode" and c.switching_torque_fraction is None:
+            bound = static_disturbance_bound_N_m(p.design, c, [(d, m) for d, m, _ in cases])
+            c_design = replace(c, disturbance_bound_N_m=tuple(float(x) for x in bound))
+        else:
+            c_design = c
+        own = replace(settings, controller_settings=c_design)
+        out.append(replace(p, settings=own, cases=cases))
+    if c.tuning != "max_bandwidth":
+        return out
+    return _max_bandwidth(out, settings)
+
+
+def _max_bandwidth(planned: list, settings: EvaluationSettings) -> list:
+    """The plans tuned at their largest feasible bandwidth (optimisation/tuning.py)."""
+    plans = [p for p in planned if isinstance(p, _Plan)]
+    t0 = time.perf_counter()
+    chosen = max_bandwidths(
+        [
+            TuningCase(
+                p.design,
+                p.trajectory,
+                p.settings.controller_settings,
+                tuple((d, m) for d, m, _ in p.cases),
+            )
+            for p in plans
+        ],
+        settings=settings,
+    )
+    share = (time.perf_counter() - t0) / max(len(plans), 1)
+    tuned = {}
+    for p, bw in zip(plans, chosen):
+        if bw.natural_frequency_rad_per_s is None:
+            tuned[id(p)] = _failed(p, bw.reason)
+            continue
+        cs = with_frequency(p.settings.controller_settings, bw.natural_frequency_rad_per_s)
+        own = replace(p.settings, controller_settings=cs)
+        tuned[id(p)] = replace(p, settings=own, tune_s=share)
+    return [tuned.get(id(p), p) for p in planned]
+
+
+def _failed(p: _Plan, reason: str) -> Evaluation:
+    """A planned design that cannot be evaluated, as a failed evaluation."""
+    return Evaluation(
+        design=p.design,
+        task=p.task,
+        settings=p.settings,
+        trajectory=p.trajectory,
+        runs=(),
+        failed=True,
+        reason=reason,
+        stage_seconds={"plan_s": p.plan_s},
+    )
 
 
 def _planned(design: ArmDesign, task: Task, settings: EvaluationSettings) -> _Plan | Evaluation:
@@ -123,27 +213,31 @@ def _planned(design: ArmDesign, task: Task, settings: EvaluationSettings) -> _Pl
 
 
 def _single_runs(p: _Plan, settings: EvaluationSettings) -> tuple[list[SimulationResult], float]:
-    """One design's payload cases, one at a time (perfect tracking or the Drake diagram),
-    and the time they took (s)."""
+    """One design's runs, one at a time (perfect tracking or the Drake diagram), and the
+    time they took (s)."""
+    settings = p.settings
     t0 = time.perf_counter()
     runs = []
-    for payload in settings.payloads_kg:
+    for plant, payload, error in p.cases:
         if settings.fidelity == "perfect_tracking":
-            runs.append(
-                perfect_tracking_run(design=p.design, trajectory=p.trajectory, payload_kg=payload)
-            )
-            continue
-        runs.append(
-            simulate(
-                design=p.design,
+            run = perfect_tracking_run(design=plant, trajectory=p.trajectory, payload_kg=payload)
+        else:
+            run = simulate(
+                design=plant,
                 trajectory=p.trajectory,
                 controller=settings.controller,
                 payload_kg=payload,
                 controller_settings=settings.controller_settings,
                 settings=settings.simulation,
+                model_design=p.design,
             )
-        )
+        runs.append(_tagged(run, error))
     return runs, time.perf_counter() - t0
+
+
+def _tagged(run: SimulationResult, error: str) -> SimulationResult:
+    """The run with its plant error case's name in ``extras["plant_error"]``."""
+    return replace(run, extras={**run.extras, "plant_error": error})
 
 
 def _batch_runs(
@@ -156,7 +250,17 @@ def _batch_runs(
     if not plans:
         return []
     t0 = time.perf_counter()
-    runs = [Run(p.design, p.trajectory, payload) for p in plans for payload in settings.payloads_kg]
+    runs = [
+        Run(
+            plant,
+            p.trajectory,
+            payload,
+            model_design=None if plant is p.design else p.design,
+            controller_settings=p.settings.controller_settings,
+        )
+        for p in plans
+        for plant, payload, _ in p.cases
+    ]
     results = simulate_batch(
         runs,
         controller=settings.controller,
@@ -164,8 +268,12 @@ def _batch_runs(
         settings=settings.simulation,
     )
     share = (time.perf_counter() - t0) / len(plans)
-    n = len(settings.payloads_kg)
-    return [(results[i * n : (i + 1) * n], share) for i in range(len(plans))]
+    out, start = [], 0
+    for p in plans:
+        done = results[start : start + len(p.cases)]
+        out.append(([_tagged(r, c[2]) for r, c in zip(done, p.cases)], share))
+        start += len(p.cases)
+    return out
 
 
 def _evaluation(p: _Plan, done: tuple[list[SimulationResult], float]) -> Evaluation:
@@ -173,7 +281,11 @@ def _evaluation(p: _Plan, done: tuple[list[SimulationResult], float]) -> Evaluat
     runs, seconds = done
     closed = p.settings.fidelity == "closed_loop"
     stages = {"plan_s": p.plan_s, "simulate_s" if closed else "perfect_tracking_s": seconds}
-    failures = [f"payload {r.payload_kg:g} kg: {r.reason}" for r in runs if r.failed]
+    if p.tune_s:
+        stages["tune_s"] = p.tune_s
+    failures = [
+        f"payload {r.payload_kg:g} kg{_error_label(r)}: {r.reason}" for r in runs if r.failed
+    ]
     return Evaluation(
         design=p.design,
         task=p.task,
@@ -184,3 +296,9 @@ def _evaluation(p: _Plan, done: tuple[list[SimulationResult], float]) -> Evaluat
         reason="; ".join(failures),
         stage_seconds=stages,
     )
+
+
+def _error_label(run: SimulationResult) -> str:
+    """`` (plant error NAME)`` for a plant error's run, else empty."""
+    name = run.extras.get("plant_error", "")
+    return f" (plant error {name})" if name else ""

@@ -15,6 +15,7 @@ from design.loader import ROOT
 LEVELS = {
     "design": 0,
     "models": 1,
+    "optimisation.tuning": 2,
     "optimisation.evaluation": 2,
     "optimisation.metrics": 3,
     "optimisation.results": 3,

@@ -1,4 +1,5 @@
-"""Metrics of the controller's model of the design: what its gravity database costs."""
+"""Metrics of the controller's model of the design: its tuning (natural frequency and gains,
+the ones ``tuning: max_bandwidth`` chose) and what its gravity database costs."""
 
 from __future__ import annotations
 
@@ -30,3 +31,39 @@ def gravity_table_error(ev: Evaluation) -> float | None:
     a, b = np.meshgrid(g2, g3, indexing="ij")
     q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
     return float(np.abs(db(q) - paper.static_torque(p, q))[:, 1:].max())
+
+
+@design_metric("natural_frequency_rad_per_s", unit="rad/s")
+def natural_frequency(ev: Evaluation) -> float | None:
+    """The servo's natural frequency w (rad/s): the study's, or under ``tuning:
+    max_bandwidth`` the largest feasible one found for this design (optimisation/tuning.py)."""
+    if ev.trajectory is None:
+        return None
+    return float(ev.settings.controller_settings.natural_frequency_rad_per_s)
+
+
+def _gain(ev: Evaluation, name: str, j: int) -> float | None:
+    if ev.trajectory is None:
+        return None
+    return float(getattr(ev.controller_model, name)[j])
+
+
+def _register_gains() -> None:
+    """kp_{drive}_N_m_per_rad and kd_{drive}_N_m_s_per_rad: the servo gains in actuated
+    coordinates (models/controllers.servo_gains)."""
+    from design.arm import JOINT_NAMES
+    from optimisation.metrics.registry import METRICS, Metric
+
+    for j, joint in enumerate(JOINT_NAMES):
+        for name, unit, suffix, what in (
+            ("kp", "N m/rad", "N_m_per_rad", "proportional"),
+            ("kd", "N m s/rad", "N_m_s_per_rad", "derivative"),
+        ):
+            key = f"{name}_{joint}_{suffix}"
+            doc = f"The {joint} drive's {what} gain {name.upper()} ({unit}, actuated coordinates)."
+            METRICS[key] = Metric(
+                key, doc, unit, "controller", lambda ev, n=name, j=j: _gain(ev, n, j)
+            )
+
+
+_register_gains()

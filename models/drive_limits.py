@@ -1,0 +1,30 @@
+"""Whether a run keeps every drive within its limits: the one test of the
+``within_drive_limits`` metric (optimisation/metrics/actuator.py) and of the bandwidth
+search (optimisation/tuning.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design.arm import ArmDesign
+from models.plant import actuation_matrix
+from models.simulation import SimulationResult
+
+#: Relative slack of the test, so a profile planned exactly at a speed limit passes.
+LIMIT_TOLERANCE = 1e-9
+
+
+def within_limits(design: ArmDesign, run: SimulationResult) -> bool:
+    """True when the run finished and every drive of ``design`` stayed within its torque
+    limit, max |u_i| <= limit_i, and its speed limit, max |y_i'| <= limit_i with
+    y' = B^T q' (actuated coordinates), each to 1e-9 relative.  A failed run is not."""
+    if run.failed:
+        return False
+    drives = design.drives.as_tuple()
+    tol = 1.0 + LIMIT_TOLERANCE
+    torque = np.array([d.torque_limit_N_m for d in drives])
+    speed = np.array([d.speed_limit_rad_per_s for d in drives])
+    b = actuation_matrix(design.elbow_actuation)
+    u_ok = np.abs(run.motor_torque_N_m).max(0) <= torque * tol
+    w_ok = np.abs(run.v_rad_per_s @ b).max(0) <= speed * tol
+    return bool(np.all(u_ok) and np.all(w_ok))
