@@ -1,0 +1,172 @@
+"""The max_bandwidth tuning (optimisation/tuning.py) and the tuning rules' gains.
+
+The bracketing against a known feasibility threshold (the search's logic, one batch call
+per step); on the real plant: trallfa on the two-stop task breaks its waist's speed limit
+at every w (the plan cruises at the limit and any closed loop overshoots it), so the case
+fails with the reason; with twice the speed limits every move stays below them and the
+ceiling is chosen, the final evaluation runs there and the gain columns report it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from helpers.factories import preset
+
+from design.settings import (
+    ControllerSettings,
+    EvaluationSettings,
+    bandwidth_ceiling_rad_per_s,
+    check_evaluation,
+)
+from design.task import task_from_mapping
+from models.controllers import build_controller_model
+from models.drive_limits import within_limits
+from optimisation import tuning
+from optimisation.evaluation import evaluate, evaluate_designs
+from optimisation.metrics import compute_metrics
+
+TASK = task_from_mapping(
+    {
+        "name": "two_stops",
+        "cyclic": True,
+        "setpoints": [
+            {"name": "chuck", "position_m": [1.45, -0.35, 0.85], "dwell_s": 0.2},
+            {"name": "gauge", "position_m": [0.9, 0.9, 0.8], "dwell_s": 0.2},
+        ],
+    },
+    source="test",
+)
+
+
+def _settings(**controller) -> EvaluationSettings:
+    cs = ControllerSettings(tuning="max_bandwidth", **controller)
+    return EvaluationSettings(
+        engine="batch", payloads_kg=(0.0, 10.0), workspace_grid=5, controller_settings=cs
+    )
+
+
+def _fast(design, factor: float = 2.0):
+    """``design`` with every drive's speed limit ``factor`` times higher."""
+    drives = design.drives
+    faster = {
+        name: replace(getattr(drives, name), speed_limit_rad_per_s=factor * d.speed_limit_rad_per_s)
+        for name, d in zip(("waist", "shoulder", "elbow"), drives.as_tuple())
+    }
+    return replace(design, drives=replace(drives, **faster))
+
+
+def test_the_ceiling_is_the_sampling_rule_or_half_the_resonance():
+    c = ControllerSettings(rate_Hz=500.0, sampling_ratio=20.0)
+    assert bandwidth_ceiling_rad_per_s(c) == pytest.approx(2 * math.pi * 500 / 20, rel=1e-12)
+    c = replace(c, structural_resonance_rad_per_s=100.0)
+    assert bandwidth_ceiling_rad_per_s(c) == 50.0
+
+
+def test_bisection_brackets_a_known_threshold_with_one_batch_per_step(monkeypatch):
+    thresholds = [7.0, 40.0, 200.0, 1.0]  # feasible iff w <= threshold (case i)
+    calls = []
+
+    def fake(cases, frequencies, settings):
+        calls.append(len(frequencies))
+        return [w <= c.design for c, w in zip([*cases] * 2, frequencies)]
+
+    monkeypatch.setattr(tuning, "_feasible", fake)
+    c = ControllerSettings(tuning="max_bandwidth", bisection_steps=6)
+    cases = [tuning.TuningCase(t, None, c, ()) for t in thresholds]
+    out = tuning.max_bandwidths(cases, settings=EvaluationSettings(controller_settings=c))
+    ceiling, w_min = bandwidth_ceiling_rad_per_s(c), c.min_natural_frequency_rad_per_s
+    ratio = (ceiling / w_min) ** (1 / 2**6)
+    for t, bw in zip(thresholds[:2], out[:2]):
+        lo, hi = bw.bracket_rad_per_s
+        assert bw.natural_frequency_rad_per_s == lo <= t < hi
+        assert hi / lo == pytest.approx(ratio, rel=1e-9)
+    assert out[2].natural_frequency_rad_per_s == ceiling  # feasible at the ceiling
+    assert out[3].natural_frequency_rad_per_s is None  # infeasible at w_min
+    assert "no bandwidth >= w_min" in out[3].reason
+    assert calls == [8, 2, 2, 2, 2, 2, 2]  # ends of all four, then the two open ones
+
+
+def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth():
+    ev = evaluate(preset("trallfa"), TASK, _settings())
+    assert ev.failed and not ev.runs
+    assert "no bandwidth >= w_min = 2 rad/s keeps the drives within limits" in ev.reason
+    # Independently: the closed loop at w_min and at the ceiling, each over the limit.
+    for w in (2.0, bandwidth_ceiling_rad_per_s(ev.settings.controller_settings)):
+        s = _settings()
+        s = replace(
+            s,
+            controller_settings=replace(
+                s.controller_settings, tuning="fixed_bandwidth", natural_frequency_rad_per_s=w
+            ),
+        )
+        fixed = evaluate(preset("trallfa"), TASK, s)
+        assert not all(within_limits(fixed.design, r) for r in fixed.runs)
+        if not fixed.failed:  # (at w_min the 10 kg run strays 1 m: a failed run)
+            assert compute_metrics(fixed)["within_drive_limits"] == 0.0
+
+
+def test_a_design_within_its_limits_everywhere_gets_the_ceiling_and_its_gains():
+    design = _fast(preset("trallfa"))
+    settings = _settings()
+    (ev,) = evaluate_designs([design], TASK, settings)
+    assert not ev.failed, ev.reason
+    ceiling = bandwidth_ceiling_rad_per_s(settings.controller_settings)
+    m = compute_metrics(ev)
+    assert m["natural_frequency_rad_per_s"] == ceiling
+    assert m["within_drive_limits"] == 1.0
+    model = build_controller_model(
+        design, ev.settings.controller_settings, q_nominal=ev.trajectory.q_start
+    )
+    np.testing.assert_allclose(model.kp, model.nominal_inertia_kg_m2 * ceiling**2, rtol=1e-12)
+    assert m["kp_shoulder_N_m_per_rad"] == pytest.approx(model.kp[1], rel=1e-12)
+    assert m["kd_elbow_N_m_s_per_rad"] == pytest.approx(
+        2 * ceiling * model.nominal_inertia_kg_m2[2], rel=1e-12
+    )
+    # The final runs used the chosen w: their settled error is that of a fixed ceiling tuning.
+    fixed = replace(
+        settings.controller_settings, tuning="fixed_bandwidth", natural_frequency_rad_per_s=ceiling
+    )
+    again = evaluate(design, TASK, replace(settings, controller_settings=fixed))
+    for a, b in zip(ev.runs, again.runs):
+        np.testing.assert_array_equal(a.q_rad, b.q_rad)
+
+
+@pytest.mark.parametrize(
+    ("changes", "key", "word"),
+    [
+        ({"tuning": "fixed_gains"}, "kp_N_m_per_rad", "needs the gains"),
+        ({"tuning": "fixed_gains", "kp_N_m_per_rad": (1.0, 1.0, 1.0)}, "kd_N_m_s_per_rad", "needs"),
+        (
+            {"tuning": "max_bandwidth", "kp_N_m_per_rad": (1.0, 1.0, 1.0)},
+            "kp_N_m_per_rad",
+            "remove",
+        ),
+        (
+            {"tuning": "max_bandwidth", "min_natural_frequency_rad_per_s": 500.0},
+            "min_natural_frequency_rad_per_s",
+            "ceiling",
+        ),
+        ({"bisection_steps": 0}, "bisection_steps", "at least 1"),
+        ({"structural_resonance_rad_per_s": 0.0}, "structural_resonance_rad_per_s", "positive"),
+    ],
+)
+def test_bad_tunings_are_refused_naming_the_key(changes, key, word):
+    s = EvaluationSettings(controller_settings=ControllerSettings(**changes))
+    problems = check_evaluation(s, source="f.yaml")
+    hits = [p for p in problems if p.path == f"evaluation.controller_settings.{key}"]
+    assert hits and word in hits[0].reason, [str(p) for p in problems]
+
+
+def test_within_limits_is_the_within_drive_limits_metrics_test():
+    """On finished runs, inside and outside the limits, the two agree run by run."""
+    from optimisation.metrics import METRICS
+
+    metric = METRICS["within_drive_limits"].run_fn
+    for design in (preset("trallfa"), _fast(preset("trallfa"))):
+        ev = evaluate(design, TASK, replace(_settings(), controller_settings=ControllerSettings()))
+        for run in ev.finished_runs:
+            assert float(within_limits(design, run)) == metric(ev, run)
