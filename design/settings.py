@@ -80,12 +80,14 @@ class ControllerSettings:
     # sliding_mode: S = -C e + w; region 1 (e S > 0): u = U1 sgn(e) - kd w;
     # region 2 (e S < 0): u = U2 sgn(w) + kp e; sgn smoothed over a boundary layer.
     sliding_slope_per_s: float | None = None  # C, default the natural frequency
-    # U1 = U2 = 3 sqrt(3) x safety x the disturbance bound (models/controllers.switching_torques);
-    # the bound (N m per drive) is filled in per design by optimisation/evaluation.py.
+    # U1, U2 (1/p1, 1/p2) as fractions of the torque limit.  null: from the disturbance bound,
+    # U1 = U2 = 3 sqrt(3) x safety x bound (models/controllers.switching_torques), the bound
+    # (N m per drive) filled in per design by optimisation/evaluation.py.  Measured on
+    # trallfa, that rule diverges at safety 1.5 and settles worse than these fractions at
+    # smaller factors, so the fractions stay the default (see switching_torques).
+    switching_torque_fraction: tuple[float, float] | None = (0.02, 0.005)
     switching_safety_factor: float = 1.5
     disturbance_bound_N_m: tuple[float, float, float] | None = None
-    # An explicit override: U1, U2 (1/p1, 1/p2) as fractions of the torque limit.
-    switching_torque_fraction: tuple[float, float] | None = None
     boundary_layer_rad: float = 2e-3
     # mrac: s = e' + lam e; Kp' = g Kp0 s e / (lam E^2), Kd' = g Kd0 s e' / (lam E)^2, Ka' = ...
     adaptation_rate_per_s: float = 2.0

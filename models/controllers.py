@@ -74,8 +74,10 @@ class ControllerModel:
     # The tuning's natural frequency w (rad/s), shape (1,): per model, so runs of one batch
     # may carry different tunings (optimisation/tuning.py's candidates).
     natural_frequency_rad_per_s: np.ndarray
-    # sliding_mode's switching torques (U1, U2) per drive, (2, 3), N m (``switching_torques``).
+    # sliding_mode's switching torques (U1, U2) per drive, (2, 3), N m (``switching_torques``),
+    # and its boundary layer per drive, (3,), rad (``boundary_layers``).
     switching_torque_N_m: np.ndarray
+    boundary_layer_rad: np.ndarray
 
 
 def _with_link3_inertia_error(design: ArmDesign, error: float) -> ArmDesign:
@@ -127,8 +129,23 @@ def build_controller_model(
     dynamics = ArmDynamics.of(believed, payload_kg=payload)
     w = np.array([settings.natural_frequency_rad_per_s], float)
     switching = switching_torques(limits, settings)
+    layer = boundary_layers(switching[0], kp, m_y, settings)
     return ControllerModel(
-        arm, context, design, gravity, B, B_inv, limits, m_y, kp, kd, dynamics, accel, w, switching
+        arm,
+        context,
+        design,
+        gravity,
+        B,
+        B_inv,
+        limits,
+        m_y,
+        kp,
+        kd,
+        dynamics,
+        accel,
+        w,
+        switching,
+        layer,
     )
 
 
@@ -167,9 +184,17 @@ def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> n
     From the disturbance bound D (``disturbance_bound_N_m``, per drive: the payload range's
     and the plant errors' static torque at the worst pose, optimisation/evaluation.py):
     U1 = U2 = 3 sqrt(3) k D with k = ``switching_safety_factor``, so that at rest the
-    smoothed switching term alone outweighs k D inside the boundary layer.  An explicit
-    ``switching_torque_fraction`` (f1, f2) overrides it: U = f x the torque limit.  With
-    neither, no switching (U = 0: the law is the PD of its two regions).
+    smoothed switching term alone outweighs k D inside the boundary layer.  It applies when
+    ``switching_torque_fraction`` is null; the fractions (f1, f2), the default, give
+    U = f x the torque limit.  With neither, no switching (U = 0: the PD of its regions).
+
+    Measured (trallfa, 10 kg unknown payload, 3 s hold, 500 Hz): the bound rule at k = 1.5
+    (U1 = 1376 / 688 N m on shoulder / elbow) diverges (joint speed past 5 x its limit)
+    even with the widened layer (``boundary_layers``); at k = 0.2, 0.05, 0.01 the hold
+    error is 0.141, 0.056, 0.031 rad: larger switching, larger error.  The region blend's
+    own slope (the switch between laws 1 and 2 over e S within phi^2 C) adds a stiffness
+    of order U1 / phi that the layer's widening does not cover; until that is reworked the
+    fractions stay the default.
     """
     if settings.switching_torque_fraction is not None:
         return np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)
@@ -213,6 +238,27 @@ def static_disturbance_bound_N_m(
         d = paper.static_torque(paper_parameters(design, payload_kg=payload), q) - model
         bound = np.maximum(bound, np.abs(d @ b_inv.T).max(0))
     return bound
+
+
+def boundary_layers(
+    u1: np.ndarray, kp: np.ndarray, m_y: np.ndarray, settings: ControllerSettings
+) -> np.ndarray:
+    """sliding_mode's boundary layer per drive (rad): ``boundary_layer_rad``, widened where
+    the switching term's stiffness inside it would outrun the sampled servo.
+
+    Inside the layer U1 sgn(e) is U1 e / phi, a spring of U1 / phi on top of Kp; the layer is
+    widened until that stiffness keeps the natural frequency at the sampled-servo ceiling
+    w_c (design/settings.bandwidth_ceiling_rad_per_s): U1 / phi + Kp <= M_y w_c^2, i.e.
+    phi = max(boundary_layer_rad, U1 / (M_y w_c^2 - Kp)).  Continuous control: as given.
+    """
+    from design.settings import bandwidth_ceiling_rad_per_s
+
+    phi = np.full(3, settings.boundary_layer_rad)
+    if settings.rate_Hz is None:
+        return phi
+    room = m_y * bandwidth_ceiling_rad_per_s(settings) ** 2 - kp
+    wide = np.divide(u1, room, out=np.full(3, np.inf), where=room > 0)
+    return np.maximum(phi, np.where(u1 > 0, wide, 0.0))
 
 
 # A law maps (t, q, v, q_ref, v_ref, a_ref, memory) to (motor torque, d memory / dt); the
@@ -307,7 +353,7 @@ def sliding_mode(model: ControllerModel, settings: ControllerSettings) -> LawSpe
     """
     c = settings.sliding_slope_per_s or model.natural_frequency_rad_per_s
     u1, u2 = model.switching_torque_N_m[..., 0, :], model.switching_torque_N_m[..., 1, :]
-    phi = settings.boundary_layer_rad
+    phi = model.boundary_layer_rad
     y1, y2 = -model.kd, model.kp
 
     def law(t, q, v, q_ref, v_ref, a_ref, memory):

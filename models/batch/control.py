@@ -34,6 +34,7 @@ class BatchedControllerModel:
     acceleration_limit_rad_per_s2: np.ndarray
     natural_frequency_rad_per_s: np.ndarray  # (n, 1), rad/s
     switching_torque_N_m: np.ndarray  # (n, 2, 3): sliding mode's U1, U2 per drive
+    boundary_layer_rad: np.ndarray  # (n, 3): sliding mode's boundary layer per drive
 
     @classmethod
     def stack(cls, models: Sequence[ControllerModel]) -> BatchedControllerModel:
@@ -54,6 +55,7 @@ class BatchedControllerModel:
             acceleration_limit_rad_per_s2=arrays("acceleration_limit_rad_per_s2"),
             natural_frequency_rad_per_s=arrays("natural_frequency_rad_per_s"),
             switching_torque_N_m=arrays("switching_torque_N_m"),
+            boundary_layer_rad=arrays("boundary_layer_rad"),
         )
 
     def take(self, index: np.ndarray) -> BatchedControllerModel:
@@ -70,4 +72,5 @@ class BatchedControllerModel:
             acceleration_limit_rad_per_s2=self.acceleration_limit_rad_per_s2[index],
             natural_frequency_rad_per_s=self.natural_frequency_rad_per_s[index],
             switching_torque_N_m=self.switching_torque_N_m[index],
+            boundary_layer_rad=self.boundary_layer_rad[index],
         )
