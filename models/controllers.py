@@ -194,7 +194,8 @@ def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> n
     error is 0.141, 0.056, 0.031 rad: larger switching, larger error.  The region blend's
     own slope (the switch between laws 1 and 2 over e S within phi^2 C) adds a stiffness
     of order U1 / phi that the layer's widening does not cover; until that is reworked the
-    fractions stay the default.
+    fractions stay the default.  (Widening that blend to U1 phi / Kd, tried: 1.3 mrad at
+    10 kg with k = 1.5, but still chattering at 0.09 rad/s after the 3 s hold.)
     """
     if settings.switching_torque_fraction is not None:
         return np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)
@@ -460,6 +461,16 @@ class SampledController(LeafSystem):
         self.DeclareVectorOutputPort(
             "motor_torque", 3, self._output, {self.discrete_state_ticket(self._xd)}
         )
+        # The law's memory (mrac's adapted gains), held like the torque: what the log samples.
+        self.DeclareVectorOutputPort(
+            "memory",
+            spec.memory0.size,
+            self._memory_output,
+            {self.discrete_state_ticket(self._xd)},
+        )
+
+    def _memory_output(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[3:])
 
     def _update(self, context, discrete_state):
         x = self._state_in.Eval(context)

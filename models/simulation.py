@@ -100,6 +100,10 @@ class SimulationResult:
     The torque logged at t_k is the controller's held output at t_k, i.e. the one applied
     over [t_k - period, t_k) when the log and controller periods coincide (replaying the
     log open loop needs that one-sample shift).
+
+    ``extras["controller_memory"]`` is the law's memory (mrac's adapted Kp, Kd, Ka per
+    drive: (n, 9); (n, 0) for laws without one) at the log samples, held like the torque
+    (the value after the update before t_k); a continuous controller logs none.
     """
 
     t_s: np.ndarray
@@ -321,6 +325,10 @@ def simulate(
     builder.Connect(plant.get_state_output_port(), log_x.get_input_port())
     builder.Connect(ctrl.get_output_port(0), log_u.get_input_port())
     builder.Connect(source.get_output_port(0), log_r.get_input_port())
+    log_m = None  # the law's memory (mrac's gains), sampled with the log
+    if rate and spec.memory0.size:
+        log_m = builder.AddSystem(VectorLogSink(spec.memory0.size, period))
+        builder.Connect(ctrl.GetOutputPort("memory"), log_m.get_input_port())
     watchdog = builder.AddSystem(Watchdog(design, settings, source, period_s=max(period, 0.01)))
     builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     diagram = builder.Build()
@@ -371,6 +379,7 @@ def simulate(
     x = xs.data()[:, :n].T
     u = us.data()[:, :n].T
     r = rs.data()[:, :n].T
+    memory = log_m.FindLog(root).data()[:, :n].T if log_m else np.zeros((n, 0))
     u_joint = u @ arm.actuation_matrix.T
     scratch = arm.plant.CreateDefaultContext()
     forces, moments = reaction_forces(arm, scratch, x[:, :3], x[:, 3:], u_joint)
@@ -405,5 +414,6 @@ def simulate(
             "energy_start_J": float(energy0),
             "energy_end_J": float(energy1),
             "t_end_s": float(root.get_time()),
+            "controller_memory": memory,
         },
     )

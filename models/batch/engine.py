@@ -202,7 +202,7 @@ def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
     trajectories, table = _reference_table(chunk.runs, grid)
     active = _initial_set(chunk, trajectories)
     last = int(active.last_step.max())
-    log = ChunkLog.empty(n, last // grid.log_every + 1)
+    log = ChunkLog.empty(n, last // grid.log_every + 1, active.memory.shape[1])
     outcome = Outcome.empty(active.last_step // grid.log_every + 1, active.duration_s)
     energy0 = active.plant.mechanical_energy(active.q, active.v)
     t_setup = time.perf_counter()

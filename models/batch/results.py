@@ -24,21 +24,25 @@ from models.simulation import SimulationResult
 @dataclass(frozen=True, eq=False)
 class ChunkLog:
     """Logged q (rad), v (rad/s) and held motor torque u (N m) of a chunk's runs,
-    (runs, samples, 3) each; a run's samples past its end are never read."""
+    (runs, samples, 3) each, and the law's memory (mrac's gains), (runs, samples, k); a
+    run's samples past its end are never read."""
 
     q: np.ndarray
     v: np.ndarray
     u: np.ndarray
+    memory: np.ndarray
 
     @classmethod
-    def empty(cls, runs: int, samples: int) -> ChunkLog:
-        return cls(*(np.zeros((runs, samples, 3)) for _ in range(3)))
+    def empty(cls, runs: int, samples: int, memory_width: int = 0) -> ChunkLog:
+        q, v, u = (np.zeros((runs, samples, 3)) for _ in range(3))
+        return cls(q, v, u, np.zeros((runs, samples, memory_width)))
 
     def record(self, sample: int, active) -> None:
         """Log sample ``sample`` of the runs in ``active`` (the engine's ``_Active``)."""
         self.q[active.index, sample] = active.q
         self.v[active.index, sample] = active.v
         self.u[active.index, sample] = active.u
+        self.memory[active.index, sample] = active.memory
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +90,7 @@ def assemble_results(chunk, table, trajectories, log: ChunkLog, outcome: Outcome
             "friction_loss_J": float(outcome.work[r, 1]),
             "energy_start_J": float(energy0[r]),
             "t_end_s": float(outcome.t_end_s[r]),
+            "controller_memory": log.memory[r, :n].copy(),
         }
         out.append(
             _result(
