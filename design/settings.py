@@ -201,12 +201,6 @@ def check_evaluation(
     )
     out += _tuning_problems(c, need)
     out += _plant_error_problems(settings.plant_errors, source=source, path=path)
-    need(
-        not settings.plant_errors or settings.fidelity == "closed_loop",
-        "plant_errors",
-        "plant errors need fidelity: closed_loop (perfect tracking's static settled error, "
-        "models/perfect_tracking.static_settled_pose, takes the controller's model as the arm)",
-    )
     need(s.log_period_s > 0, "simulation.log_period_s", "must be positive")
     need(s.accuracy > 0, "simulation.accuracy", "must be positive")
     need(s.max_speed_factor > 0, "simulation.max_speed_factor", "must be positive")

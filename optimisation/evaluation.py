@@ -63,6 +63,19 @@ class Evaluation:
             self.design, self.settings.controller_settings, q_nominal=self.trajectory.q_start
         )
 
+    def run_design(self, run: SimulationResult) -> ArmDesign:
+        """The arm ``run`` simulated: the design, or its plant error's (``run_cases``)."""
+        from design.space import with_plant_error
+
+        name = run.extras.get("plant_error", "")
+        if not name:
+            return self.design
+        key = ("plant_design", name)
+        if key not in self.cache:
+            error = next(e for e in self.settings.plant_errors if e.name == name)
+            self.cache[key] = with_plant_error(self.design, error)
+        return self.cache[key]
+
     @property
     def finished_runs(self) -> tuple[SimulationResult, ...]:
         return tuple(r for r in self.runs if not r.failed)

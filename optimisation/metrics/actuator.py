@@ -122,10 +122,10 @@ def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:
     """Motor torques that inverse dynamics of the true arm gives along the reference (n, 3); N m."""
     if run.fidelity == "perfect_tracking":
         return run.motor_torque_N_m  # that run already is inverse dynamics of the reference
-    key = ("reference_torques", run.payload_kg)
+    key = ("reference_torques", run.payload_kg, run.extras.get("plant_error", ""))
     if key not in ev.cache:
         tau = closed_form.inverse_dynamics(
-            ev.design,
+            ev.run_design(run),  # a plant error's run: that arm's
             run.q_ref_rad,
             run.v_ref_rad_per_s,
             run.a_ref_rad_per_s2,

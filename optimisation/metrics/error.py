@@ -67,6 +67,11 @@ def settled_error_static_mm(ev: Evaluation, run) -> float | None:
         # (their measured settled errors differ from this balance by up to 10x).
         return None
     design, model = ev.design, ev.controller_model
+    if run.extras.get("plant_error"):  # a plant error's arm; the controller's model nominal
+        from dataclasses import replace
+
+        design = ev.run_design(run)
+        model = replace(model, design=design)  # static_settled_pose's true arm
     errors = []
     for stop in ev.trajectory.stops:
         q = static_settled_pose(

@@ -111,10 +111,43 @@ def margin_column(metric: str) -> str:
 
 
 def columns(study: Study) -> list[str]:
-    """The cases.csv header: ids, variables, every metric, constraint margins, status."""
+    """The cases.csv header: ids, variables, every metric, each plant error's goal metrics,
+    constraint margins, status."""
     variables = [v.name for v in study.space.variables]
     margins = [margin_column(c.metric) for c in study.spec.constraints]
-    return [*FIXED_COLUMNS, *variables, *METRICS, *margins, *TAIL_COLUMNS]
+    errors = list(error_columns(study))
+    return [*FIXED_COLUMNS, *variables, *METRICS, *errors, *margins, *TAIL_COLUMNS]
+
+
+def error_column(error: str, metric: str) -> str:
+    """The column of ``metric`` over one plant error's runs: ``error_{name}_{metric}``
+    (plain, its unit last, as the metric's)."""
+    return f"error_{error}_{metric}"
+
+
+def error_columns(study: Study) -> dict[str, tuple[str, str]]:
+    """Per plant error, the per-run metrics of the objectives and constraints: column ->
+    (error name, metric).  The metric's own column is the worst over every run (payloads
+    x errors); these give each error case's worst over its payloads."""
+    goals = [g.metric for g in (*study.spec.objectives, *study.spec.constraints)]
+    per_run = [m for m in dict.fromkeys(goals) if m in METRICS and METRICS[m].run_fn]
+    return {
+        error_column(e.name, m): (e.name, m)
+        for e in study.spec.evaluation.plant_errors
+        for m in per_run
+    }
+
+
+def _error_values(study: Study, ev) -> dict[str, float | None]:
+    """Each plant error column's value: the metric's worst over that error's finished runs."""
+    out: dict[str, float | None] = {}
+    for column, (name, metric) in error_columns(study).items():
+        m = METRICS[metric]
+        runs = [r for r in ev.finished_runs if r.extras.get("plant_error") == name]
+        values = [v for v in (m.run_fn(ev, r) for r in runs) if v is not None]
+        pick = max if m.worst == "max" else min
+        out[column] = float(pick(values)) if values else None
+    return out
 
 
 def constraint_margins(study: Study, metrics: dict[str, float]) -> dict[str, float | None]:
@@ -244,6 +277,7 @@ def _fill_row(study: Study, row: dict, ev) -> None:
     """The metrics, constraint margins and status of an evaluation, into ``row``."""
     metrics = compute_metrics(ev)
     row.update(metrics)
+    row.update(_error_values(study, ev))
     margins = constraint_margins(study, metrics)
     row.update(margins)
     objectives_ok = all(metrics.get(o.metric) is not None for o in study.spec.objectives)

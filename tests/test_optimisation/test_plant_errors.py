@@ -126,8 +126,81 @@ def test_a_bad_plant_error_is_refused_naming_its_key(tmp_path, error, key, word)
     _assert_rejected(_problems(path), path, where, word)
 
 
-def test_plant_errors_at_perfect_tracking_are_refused(tmp_path):
+def test_perfect_tracking_runs_each_error_case_on_its_arm():
+    """At perfect tracking the error runs are inverse dynamics of the plant error's arm and
+    their static settled error that arm's balance: the closed loop's after a long hold."""
+    from optimisation.metrics import METRICS
+
+    design, task = preset("trallfa"), _task(4.0)
+    settings = _settings(payloads_kg=(10.0,), plant_errors=(HEAVY,))
+    tracked = evaluate(design, task, replace(settings, fidelity="perfect_tracking"))
+    closed = evaluate(design, task, settings)
+    assert [r.extras["plant_error"] for r in tracked.runs] == ["", "heavy_link3"]
+    static = METRICS["settled_error_static_mm"].run_fn
+    settled = METRICS["settled_error_max_mm"].run_fn
+    for a, b in zip(tracked.runs, closed.runs):
+        assert static(tracked, a) == pytest.approx(settled(closed, b), rel=1e-6)
+    m = compute_metrics(tracked)
+    assert m["settled_error_static_mm"] == static(tracked, tracked.runs[1])
+
+
+def test_the_metrics_of_an_error_run_are_of_its_arm():
+    """settled_error_static_mm of the heavy-link run is the static balance of that arm under
+    the nominal model (equal to the closed loop's settled error after a long hold), and the
+    reference torques are inverse dynamics of that arm."""
+    from models import closed_form
+    from models.plant import actuation_matrix
+    from optimisation.metrics import METRICS
+
+    design, task = preset("trallfa"), _task(4.0)
+    ev = evaluate(design, task, _settings(payloads_kg=(10.0,), plant_errors=(HEAVY,)))
+    nominal_run, heavy_run = ev.runs
+    static = METRICS["settled_error_static_mm"].run_fn
+    settled = METRICS["settled_error_max_mm"].run_fn
+    for run in (nominal_run, heavy_run):
+        assert static(ev, run) == pytest.approx(settled(ev, run), rel=1e-6)
+    assert static(ev, heavy_run) > static(ev, nominal_run)
+    from optimisation.metrics.actuator import reference_motor_torques
+
+    plant = with_plant_error(design, HEAVY)
+    tau = closed_form.inverse_dynamics(
+        plant,
+        heavy_run.q_ref_rad,
+        heavy_run.v_ref_rad_per_s,
+        heavy_run.a_ref_rad_per_s2,
+        payload_kg=10.0,
+    )
+    u = np.linalg.solve(actuation_matrix(plant.elbow_actuation), tau.T).T
+    np.testing.assert_allclose(reference_motor_torques(ev, heavy_run), u, rtol=1e-12)
+    assert not np.allclose(reference_motor_torques(ev, nominal_run), u)
+
+
+def test_a_study_row_has_each_error_cases_goal_columns(tmp_path):
+    from design.study import load_study
+    from optimisation.search.cases import Case, columns, evaluate_cases
+
     data = _smoke_data()
-    data["evaluation"]["plant_errors"] = [{"name": "h", "scale": {"link3.mass_kg": 1.2}}]
-    path = _write(tmp_path, data)
-    _assert_rejected(_problems(path), path, "evaluation.plant_errors", "closed_loop")
+    data["evaluation"].update(
+        fidelity="closed_loop",
+        engine="batch",
+        plant_errors=[
+            {"name": "heavy_link3", "scale": {"link3.mass_kg": 1.2}},
+            {"name": "light_gripper", "set": {"gripper.mass_kg": 3.0}},
+        ],
+    )
+    data["objectives"][1]["metric"] = "settled_error_max_mm"
+    study = load_study(_write(tmp_path, data))
+    header = columns(study)
+    for name in ("heavy_link3", "light_gripper"):
+        assert f"error_{name}_settled_error_max_mm" in header
+        assert f"error_{name}_reference_peak_torque_shoulder_N_m" in header
+        assert f"error_{name}_coupling_index_max" in header
+    (row,) = evaluate_cases(study, [Case("c0", "sweep", None, (20.0, 10.0))])
+    assert not row["failed"], row["reason"]
+    worst = row["settled_error_max_mm"]
+    per_error = [row[f"error_{n}_settled_error_max_mm"] for n in ("heavy_link3", "light_gripper")]
+    assert max(per_error) <= worst
+    assert (
+        row["error_heavy_link3_settled_error_max_mm"]
+        > row["error_light_gripper_settled_error_max_mm"]
+    )
