@@ -6,14 +6,22 @@ Gains follow Kp = M_y,ii w^2, Kd = 2 z w M_y,ii (models/controllers.servo_gains)
 faster servo is a stiffer one: its settled error under an unknown payload shrinks as
 1/w^2, and its torque and speed demands grow.  The search brackets w in
 [w_min, ceiling] (design/settings.bandwidth_ceiling_rad_per_s: min(2 pi rate / N,
-resonance / 2)) and bisects on log w: the first step runs both ends (the ceiling feasible:
+resonance / 2)) and bisects on log w: the first step tests both ends (the ceiling feasible:
 w = ceiling; w_min infeasible: no tuning), each later step one midpoint.  Every step runs
-all designs' candidates x cases in one ``simulate_batch`` call, so a study pays
+all designs' candidates x cases in one ``simulate_batch`` call, so a study pays at most
 (2 + steps) closed-loop evaluations per design and ends with a bracket of ratio
 (ceiling / w_min)^(1 / 2^steps); the feasible end is chosen.  Feasibility is
 models/drive_limits.within_limits, the ``within_drive_limits`` metric's test, on every
-run (a failed run is infeasible).  Runs are not stopped early: the watchdog's speed test
-is on joint rates, the drive limit on actuated ones (a parallelogram elbow differs).
+run (a failed run is infeasible).
+
+The first step runs the ceiling alone, and w_min only for the designs infeasible there: on
+the current laws (which saturate at the torque limits, so only the speed test can fail) a
+faster servo overshoots its planned speed less, and most designs are decided by the
+ceiling.  Early stop: when every run's elbow is ``relative`` (actuated rates = joint rates)
+and the watchdog checks a subset of the log's samples, the search runs the watchdog at
+max_speed_factor = 1 + 1e-9, the very speed test of ``within_limits`` on those samples, so
+a run that breaks a speed limit stops there (and is infeasible either way); otherwise the
+runs go to the end.
 """
 
 from __future__ import annotations
@@ -23,7 +31,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from design.arm import ArmDesign
-from design.settings import ControllerSettings, EvaluationSettings, bandwidth_ceiling_rad_per_s
+from design.settings import (
+    ControllerSettings,
+    EvaluationSettings,
+    SimulationSettings,
+    bandwidth_ceiling_rad_per_s,
+)
 from models.drive_limits import within_limits
 from models.trajectory import JointTrajectory
 
@@ -55,8 +68,11 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
         return []
     c = cases[0].controller_settings
     w_min, ceiling = c.min_natural_frequency_rad_per_s, bandwidth_ceiling_rad_per_s(c)
-    ends = _feasible(cases, [ceiling] * len(cases) + [w_min] * len(cases), settings)
-    top, bottom = ends[: len(cases)], ends[len(cases) :]
+    top = _feasible(cases, [ceiling] * len(cases), settings)
+    below = [i for i in range(len(cases)) if not top[i]]
+    bottom = [True] * len(cases)
+    for i, ok in zip(below, _feasible([cases[i] for i in below], [w_min] * len(below), settings)):
+        bottom[i] = ok
     lo = [w_min] * len(cases)
     hi = [ceiling] * len(cases)
     open_ = [i for i in range(len(cases)) if bottom[i] and not top[i]]
@@ -90,6 +106,20 @@ def with_frequency(settings: ControllerSettings, w: float) -> ControllerSettings
     return replace(settings, natural_frequency_rad_per_s=float(w))
 
 
+def _early_stop(simulation: SimulationSettings, designs: list[ArmDesign]) -> SimulationSettings:
+    """``simulation`` with the watchdog's speed test made ``within_limits``'s (the module
+    docstring's conditions), or unchanged where that would not be the same test."""
+    from models.drive_limits import LIMIT_TOLERANCE
+
+    log = simulation.log_period_s
+    watch = max(log, 0.01)  # the watchdog's period (models/simulation.py, batch/grid.py)
+    subset = abs(watch / log - round(watch / log)) < 1e-9
+    relative = all(d.elbow_actuation == "relative" for d in designs)
+    if not (subset and relative):
+        return simulation
+    return replace(simulation, max_speed_factor=1.0 + LIMIT_TOLERANCE)
+
+
 def _feasible(
     cases: Sequence[TuningCase], frequencies: Sequence[float], settings: EvaluationSettings
 ) -> list[bool]:
@@ -97,6 +127,8 @@ def _feasible(
     every run of the case tuned at w stays within the drive limits: one simulate_batch call."""
     from models.batch.engine import Run, simulate_batch
 
+    if not frequencies:
+        return []
     runs, owner = [], []
     for k, w in enumerate(frequencies):
         case = cases[k % len(cases)]
@@ -111,7 +143,7 @@ def _feasible(
         runs,
         controller=settings.controller,
         controller_settings=cases[0].controller_settings,
-        settings=settings.simulation,
+        settings=_early_stop(settings.simulation, [r.design for r in runs]),
     )
     ok = [True] * len(frequencies)
     for k, run, result in zip(owner, runs, results):

@@ -72,7 +72,7 @@ def test_bisection_brackets_a_known_threshold_with_one_batch_per_step(monkeypatc
 
     def fake(cases, frequencies, settings):
         calls.append(len(frequencies))
-        return [w <= c.design for c, w in zip([*cases] * 2, frequencies)]
+        return [w <= c.design for c, w in zip(cases, frequencies)]
 
     monkeypatch.setattr(tuning, "_feasible", fake)
     c = ControllerSettings(tuning="max_bandwidth", bisection_steps=6)
@@ -87,7 +87,8 @@ def test_bisection_brackets_a_known_threshold_with_one_batch_per_step(monkeypatc
     assert out[2].natural_frequency_rad_per_s == ceiling  # feasible at the ceiling
     assert out[3].natural_frequency_rad_per_s is None  # infeasible at w_min
     assert "no bandwidth >= w_min" in out[3].reason
-    assert calls == [8, 2, 2, 2, 2, 2, 2]  # ends of all four, then the two open ones
+    # The ceiling for all four, w_min for the three infeasible there, then the two open ones.
+    assert calls == [4, 3, 2, 2, 2, 2, 2, 2]
 
 
 def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth():
@@ -170,3 +171,24 @@ def test_within_limits_is_the_within_drive_limits_metrics_test():
         ev = evaluate(design, TASK, replace(_settings(), controller_settings=ControllerSettings()))
         for run in ev.finished_runs:
             assert float(within_limits(design, run)) == metric(ev, run)
+
+
+def test_the_early_stop_gives_the_verdicts_of_the_full_runs(monkeypatch):
+    """The watchdog at 1 + 1e-9 times the speed limits stops a run that breaks one; the
+    verdict at each w is that of the runs to their end."""
+    from optimisation.evaluation import _planned, run_cases
+
+    settings = _settings()
+    cases = []
+    for design in (preset("trallfa"), _fast(preset("trallfa")), _fast(preset("trallfa"), 1.3)):
+        p = _planned(design, TASK, settings)
+        runs = tuple((d, m) for d, m, _ in run_cases(design, settings))
+        cases.append(tuning.TuningCase(design, p.trajectory, settings.controller_settings, runs))
+    ws = [2.0, 15.0, 157.0]
+    grid = [c for c in cases for _ in ws], [w for _ in cases for w in ws]
+    assert tuning._early_stop(settings.simulation, [c.design for c in cases]) != settings.simulation
+    early = tuning._feasible(*grid, settings)
+    monkeypatch.setattr(tuning, "_early_stop", lambda simulation, designs: simulation)
+    full = tuning._feasible(*grid, settings)
+    assert early == full
+    assert True in full and False in full  # both verdicts are exercised
