@@ -130,6 +130,10 @@ def build_controller_model(
     w = np.array([settings.natural_frequency_rad_per_s], float)
     switching = switching_torques(limits, settings)
     layer = boundary_layers(switching[0], kp, m_y, settings)
+    if settings.switching_torque_fraction is None:  # U2 held to half the layer's damping
+        c = settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
+        damping = layer_damping(switching[0], kd, m_y, layer, settings)
+        switching[1] = np.minimum(switching[1], 0.5 * damping * layer * c)
     return ControllerModel(
         arm,
         context,
@@ -183,19 +187,22 @@ def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> n
 
     From the disturbance bound D (``disturbance_bound_N_m``, per drive: the payload range's
     and the plant errors' static torque at the worst pose, optimisation/evaluation.py):
-    U1 = U2 = 3 sqrt(3) k D with k = ``switching_safety_factor``, so that at rest the
-    smoothed switching term alone outweighs k D inside the boundary layer.  It applies when
-    ``switching_torque_fraction`` is null; the fractions (f1, f2), the default, give
-    U = f x the torque limit.  With neither, no switching (U = 0: the PD of its regions).
+    U1 = U2 = 3 sqrt(3) k D with k = ``switching_safety_factor`` (default 1.5), so that at
+    rest the smoothed switching term alone outweighs k D inside the boundary layer.  At
+    rest e S = -C e^2, so the two regions blend half and half and the held torque is
+    f(x) = 0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x, x = e / phi: its first part peaks at
+    U1 / (3 sqrt 3) at x = 1 / sqrt 3, and the disturbance settles where f(x) = D.
+    ``sliding_mode`` then damps the layer's spring and limits U2 (its docstring);
+    ``boundary_layers`` widens the layer where U1 / phi would outrun the sampled servo.
+    The default (``switching_torque_fraction`` null); fractions (f1, f2) override it:
+    U = f x the torque limit.  With neither a bound nor fractions (a model built outside
+    an evaluation), U = 0: the law is the PD of its two regions.
 
-    Measured (trallfa, 10 kg unknown payload, 3 s hold, 500 Hz): the bound rule at k = 1.5
-    (U1 = 1376 / 688 N m on shoulder / elbow) diverges (joint speed past 5 x its limit)
-    even with the widened layer (``boundary_layers``); at k = 0.2, 0.05, 0.01 the hold
-    error is 0.141, 0.056, 0.031 rad: larger switching, larger error.  The region blend's
-    own slope (the switch between laws 1 and 2 over e S within phi^2 C) adds a stiffness
-    of order U1 / phi that the layer's widening does not cover; until that is reworked the
-    fractions stay the default.  (Widening that blend to U1 phi / Kd, tried: 1.3 mrad at
-    10 kg with k = 1.5, but still chattering at 0.09 rad/s after the 3 s hold.)
+    Measured (trallfa, 3 s hold, 500 Hz, model without payload, 0/5/10 kg): k = 1.5 settles
+    (|v| < 1e-9 rad/s) with errors 5.9e-7 / 3.5e-4 / 7.2e-4 rad; the old fractions
+    (0.02, 0.005) leave 1.7e-5 / 0.038 / 0.041 rad and a limit cycle under 5 and 10 kg
+    (0.04, 0.2 rad/s at the end: the static balance e = D / Kp lies in region 2, an
+    undamped spring); k = 1 (no margin) cycles at 10 kg.
     """
     if settings.switching_torque_fraction is not None:
         return np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)
@@ -239,6 +246,12 @@ def static_disturbance_bound_N_m(
         d = paper.static_torque(paper_parameters(design, payload_kg=payload), q) - model
         bound = np.maximum(bound, np.abs(d @ b_inv.T).max(0))
     return bound
+
+
+def layer_damping(u1, kd, m_y, phi, settings: ControllerSettings) -> np.ndarray:
+    """sliding_mode's region-1 rate gain under the disturbance-bound rule (N m s/rad):
+    max(Kd, 2 z sqrt(M_y U1 / phi)), the critical damping of the layer's spring U1 / phi."""
+    return np.maximum(kd, 2.0 * settings.damping_ratio * np.sqrt(m_y * u1 / phi))
 
 
 def boundary_layers(
@@ -350,12 +363,21 @@ def sliding_mode(model: ControllerModel, settings: ControllerSettings) -> LawSpe
     relative to the reference).  Region 1 (e S > 0): u = (1/p1) sgn(e) + y1 w; region 2
     (e S < 0): u = (1/p2) sgn(w) + y2 e, with y1 = -Kd < 0 and y2 = Kp > 0, plus the
     gravity database.  Sampled at the controller rate; sgn and the region switch are
-    smoothed over a boundary layer (``boundary_layer_rad``), which bounds the chattering.
+    smoothed over a boundary layer (``boundary_layer_rad``, per drive as widened by
+    ``boundary_layers``), which bounds the chattering: sgn(e) over |e| < phi, sgn(w) over
+    |w| < phi C, the region switch over |e S| < phi^2 C.  The switching torques U1 = 1/p1,
+    U2 = 1/p2 are ``switching_torques``'s.  Under its disturbance-bound rule U1 sgn(e) is a
+    spring U1 / phi inside the layer, so region 1's rate gain is raised to damp it
+    critically, y1 = -max(Kd, 2 z sqrt(M_y U1 / phi)), and U2, whose term pushes along w
+    (the paper's sign: an anti-damping U2 / (phi C) inside the layer), is held to
+    |y1| phi C / 2.
     """
     c = settings.sliding_slope_per_s or model.natural_frequency_rad_per_s
     u1, u2 = model.switching_torque_N_m[..., 0, :], model.switching_torque_N_m[..., 1, :]
     phi = model.boundary_layer_rad
     y1, y2 = -model.kd, model.kp
+    if settings.switching_torque_fraction is None:  # the disturbance-bound rule
+        y1 = -layer_damping(u1, model.kd, model.nominal_inertia_kg_m2, phi, settings)
 
     def law(t, q, v, q_ref, v_ref, a_ref, memory):
         e, ed = _actuated(model, q, v, q_ref, v_ref)
