@@ -100,3 +100,16 @@ def test_fractions_override_the_rule():
     np.testing.assert_array_equal(model.boundary_layer_rad, [2e-3] * 3)
     bare = build_controller_model(design, ControllerSettings(), q_nominal=ev.trajectory.q_start)
     np.testing.assert_array_equal(bare.switching_torque_N_m, np.zeros((2, 3)))
+
+
+def test_the_bound_rule_runs_the_same_on_drake():
+    """Both engines get the evaluation's per-design bound: the same rest pose."""
+    from dataclasses import replace
+
+    settings = EvaluationSettings(
+        controller="sliding_mode", engine="batch", payloads_kg=(10.0,), workspace_grid=5
+    )
+    batch = evaluate(preset("trallfa"), TASK, settings)
+    drake = evaluate(preset("trallfa"), TASK, replace(settings, engine="drake"))
+    assert not batch.failed and not drake.failed, (batch.reason, drake.reason)
+    np.testing.assert_allclose(batch.runs[0].q_rad[-1], drake.runs[0].q_rad[-1], atol=1e-7)
