@@ -194,15 +194,20 @@ def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> n
     U1 / (3 sqrt 3) at x = 1 / sqrt 3, and the disturbance settles where f(x) = D.
     ``sliding_mode`` then damps the layer's spring and limits U2 (its docstring);
     ``boundary_layers`` widens the layer where U1 / phi would outrun the sampled servo.
-    The default (``switching_torque_fraction`` null); fractions (f1, f2) override it:
-    U = f x the torque limit.  With neither a bound nor fractions (a model built outside
-    an evaluation), U = 0: the law is the PD of its two regions.
+    It applies when ``switching_torque_fraction`` is null; fractions (f1, f2), the default,
+    give U = f x the torque limit instead.  With neither a bound nor fractions (a model built
+    outside an evaluation), U = 0: the law is the PD of its two regions.
 
-    Measured (trallfa, 3 s hold, 500 Hz, model without payload, 0/5/10 kg): k = 1.5 settles
-    (|v| < 1e-9 rad/s) with errors 5.9e-7 / 3.5e-4 / 7.2e-4 rad; the old fractions
-    (0.02, 0.005) leave 1.7e-5 / 0.038 / 0.041 rad and a limit cycle under 5 and 10 kg
-    (0.04, 0.2 rad/s at the end: the static balance e = D / Kp lies in region 2, an
-    undamped spring); k = 1 (no margin) cycles at 10 kg.
+    Measured (trallfa, model without payload, 500 Hz).  A 3 s hold at the smoke task's
+    gauge, 0/5/10 kg: k = 1.5 settles (|v| < 1e-9 rad/s) with errors 5.9e-7 / 3.5e-4 /
+    7.2e-4 rad; the fractions (0.02, 0.005) leave 1.7e-5 / 0.038 / 0.041 rad and a limit
+    cycle under 5 and 10 kg (0.04, 0.2 rad/s at the end: their static balance e = D / Kp
+    lies in region 2, an undamped spring); k = 1 (no margin) cycles at 10 kg.  The
+    machining cell's stops under 10 kg: both cycle, the bound rule worse (settled 88 / 27 /
+    59 mm against 48 / 22 / 51 mm, |v| 0.4-1.1 rad/s at the dwells' ends, the shoulder
+    swinging between its torque limits; also with the layer held to half the sampled
+    ceiling or U1 capped at half the torque limit); at 0 kg it settles to 0.002 mm against
+    0.03-1.5 mm.  So the fractions stay the default.
     """
     if settings.switching_torque_fraction is not None:
         return np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)

@@ -4,7 +4,8 @@ With U1 = 3 sqrt(3) k D (D the payload range's static torque at the worst pose, 
 its hand maximum), the 10 kg payload the model does not carry comes to rest inside the
 boundary layer, where the smoothed law balances the disturbance by hand: with x = e / phi,
 0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x = B^-1 (G_plant(q) - G_db(q)); its error is
-far smaller than with the old fixed fractions of the torque limit (2%, 0.5%).
+far smaller than with the fixed fractions of the torque limit (2%, 0.5%), which stay the
+default (on the machining cell's stops the rule cycles: models/controllers.switching_torques).
 """
 
 from __future__ import annotations
@@ -60,9 +61,9 @@ def test_the_bound_is_the_payload_range_static_torque_at_the_worst_pose():
 
 
 def test_the_10_kg_payload_settles_in_the_boundary_layer_at_the_hand_balance():
-    """The default rule: U1 = 3 sqrt(3) k D, the 10 kg payload comes to rest inside the
-    layer where 0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x = B^-1 (G_plant - G_db)."""
-    ev = _evaluation(ControllerSettings())
+    """The bound rule (fractions null): U1 = 3 sqrt(3) k D, the 10 kg payload comes to rest
+    inside the layer where 0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x = B^-1 (G_plant - G_db)."""
+    ev = _evaluation(ControllerSettings(switching_torque_fraction=None))
     assert not ev.failed, ev.reason
     c = ev.settings.controller_settings
     assert c.switching_torque_fraction is None and c.disturbance_bound_N_m is not None
@@ -88,17 +89,18 @@ def test_the_10_kg_payload_settles_in_the_boundary_layer_at_the_hand_balance():
     assert e_old > 10 * e_new and e_old > phi.max()
 
 
-def test_fractions_override_the_rule():
-    """Explicit fractions give U = f x limit and leave the layer as given; without a bound
-    (a model built outside an evaluation) there is no switching."""
+def test_the_fractions_stay_the_default():
+    """The default fractions give U = f x limit and leave the layer as given; the bound rule
+    without a bound (a model built outside an evaluation) has no switching."""
     design = preset("trallfa")
     limits = np.array([d.torque_limit_N_m for d in design.drives.as_tuple()])
-    ev = _evaluation(ControllerSettings(switching_torque_fraction=(0.02, 0.005)))
+    ev = _evaluation(ControllerSettings())
     model = ev.controller_model
     assert ev.settings.controller_settings.disturbance_bound_N_m is None
     np.testing.assert_array_equal(model.switching_torque_N_m, [0.02 * limits, 0.005 * limits])
     np.testing.assert_array_equal(model.boundary_layer_rad, [2e-3] * 3)
-    bare = build_controller_model(design, ControllerSettings(), q_nominal=ev.trajectory.q_start)
+    rule = ControllerSettings(switching_torque_fraction=None)
+    bare = build_controller_model(design, rule, q_nominal=ev.trajectory.q_start)
     np.testing.assert_array_equal(bare.switching_torque_N_m, np.zeros((2, 3)))
 
 
@@ -107,7 +109,11 @@ def test_the_bound_rule_runs_the_same_on_drake():
     from dataclasses import replace
 
     settings = EvaluationSettings(
-        controller="sliding_mode", engine="batch", payloads_kg=(10.0,), workspace_grid=5
+        controller="sliding_mode",
+        engine="batch",
+        payloads_kg=(10.0,),
+        workspace_grid=5,
+        controller_settings=ControllerSettings(switching_torque_fraction=None),
     )
     batch = evaluate(preset("trallfa"), TASK, settings)
     drake = evaluate(preset("trallfa"), TASK, replace(settings, engine="drake"))
