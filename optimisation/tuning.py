@@ -10,7 +10,9 @@ resonance / 2)) and bisects on log w: the first step tests both ends (the ceilin
 w = ceiling; w_min infeasible: no tuning), each later step one midpoint.  Every step runs
 all designs' candidates x cases in one ``simulate_batch`` call, so a study pays at most
 (2 + steps) closed-loop evaluations per design and ends with a bracket of ratio
-(ceiling / w_min)^(1 / 2^steps); the feasible end is chosen.  Feasibility is
+(ceiling / w_min)^(1 / 2^steps); the feasible end is chosen.  The search takes
+feasibility to change once over [w_min, ceiling]: a feasible band strictly inside two
+infeasible ends is not looked for.  Feasibility is
 models/drive_limits.within_limits, the ``within_drive_limits`` metric's test, on every
 run (a failed run is infeasible).
 

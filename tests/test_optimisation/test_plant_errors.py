@@ -204,3 +204,11 @@ def test_a_study_row_has_each_error_cases_goal_columns(tmp_path):
         row["error_heavy_link3_settled_error_max_mm"]
         > row["error_light_gripper_settled_error_max_mm"]
     )
+
+
+def test_the_cli_refuses_a_bad_plant_error_with_exit_2(tmp_path):
+    from test_design.test_study_checks import _refused_by_cli
+
+    data = _smoke_data()
+    data["evaluation"]["plant_errors"] = [{"name": "h", "scale": {"link9.mass_kg": 1.2}}]
+    _refused_by_cli(tmp_path, data, "evaluation.plant_errors[0].scale.link9.mass_kg", "no field")
