@@ -36,14 +36,22 @@ def gravity_table_error(ev: Evaluation) -> float | None:
 @design_metric("natural_frequency_rad_per_s", unit="rad/s")
 def natural_frequency(ev: Evaluation) -> float | None:
     """The servo's natural frequency w (rad/s): the study's, or under ``tuning:
-    max_bandwidth`` the largest feasible one found for this design (optimisation/tuning.py)."""
-    if ev.trajectory is None:
+    max_bandwidth`` the largest feasible one found for this design (optimisation/tuning.py);
+    None when that search found none."""
+    if not _tuned(ev):
         return None
     return float(ev.settings.controller_settings.natural_frequency_rad_per_s)
 
 
+def _tuned(ev: Evaluation) -> bool:
+    """Whether the design has a tuning: planned, and under max_bandwidth one was found (a
+    design the search fails has no runs)."""
+    tuning = ev.settings.controller_settings.tuning
+    return ev.trajectory is not None and (tuning != "max_bandwidth" or bool(ev.runs))
+
+
 def _gain(ev: Evaluation, name: str, j: int) -> float | None:
-    if ev.trajectory is None:
+    if not _tuned(ev):
         return None
     return float(getattr(ev.controller_model, name)[j])
 

@@ -95,6 +95,8 @@ def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth():
     ev = evaluate(preset("trallfa"), TASK, _settings())
     assert ev.failed and not ev.runs
     assert "no bandwidth >= w_min = 2 rad/s keeps the drives within limits" in ev.reason
+    m = compute_metrics(ev)
+    assert "natural_frequency_rad_per_s" not in m and "kp_shoulder_N_m_per_rad" not in m
     # Independently: the closed loop at w_min and at the ceiling, each over the limit.
     for w in (2.0, bandwidth_ceiling_rad_per_s(ev.settings.controller_settings)):
         s = _settings()
