@@ -115,6 +115,12 @@ def uses_batch_engine(settings: EvaluationSettings) -> bool:
     return settings.fidelity == "closed_loop" and settings.engine == "batch"
 
 
+def batches_designs(settings: EvaluationSettings) -> bool:
+    """Whether many designs evaluated together share batch-engine calls: closed loops on the
+    batch engine, or the max_bandwidth search (which runs on it at any fidelity)."""
+    return uses_batch_engine(settings) or settings.controller_settings.tuning == "max_bandwidth"
+
+
 @dataclass(frozen=True, eq=False)
 class _Plan:
     """A design whose task is planned, with the planning's time (s)."""

@@ -197,12 +197,14 @@ def evaluate_cases(study: Study, cases: list[Case], engine: str | None = None) -
     engine every case's design is built and all their runs (cases x payloads) go to one
     ``simulate_batch`` call; each row is then made as ``evaluate_case`` makes it, and a
     case whose design is invalid or whose task is unreachable is a failed row while the
-    others go on.  Otherwise each case is ``evaluate_case``.  A batch's time is shared
-    evenly among its rows' ``seconds`` and ``dynamics_seconds``."""
-    from optimisation.evaluation import uses_batch_engine
+    others go on.  So too under ``tuning: max_bandwidth`` at any fidelity, whose search
+    runs every case's candidates together on the batch engine.  Otherwise each case is
+    ``evaluate_case``.  A batch's time is shared evenly among its rows' ``seconds`` and
+    ``dynamics_seconds``."""
+    from optimisation.evaluation import batches_designs
 
     study = on_engine(study, engine)
-    if not uses_batch_engine(study.spec.evaluation):
+    if not batches_designs(study.spec.evaluation):
         return [evaluate_case(study, case) for case in cases]
     return _evaluate_together(study, cases)
 

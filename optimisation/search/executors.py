@@ -63,10 +63,11 @@ def _worker_evaluate(batch: list[Case], engine: str | None) -> list[dict]:
 
 
 def default_batch_size(study: Study) -> int:
-    """Cases per batch: ``BATCH_CASES`` on the batch engine, else 1."""
-    from optimisation.evaluation import uses_batch_engine
+    """Cases per batch: ``BATCH_CASES`` on the batch engine (or under the max_bandwidth
+    search, which runs there), else 1."""
+    from optimisation.evaluation import batches_designs
 
-    return BATCH_CASES if uses_batch_engine(study.spec.evaluation) else 1
+    return BATCH_CASES if batches_designs(study.spec.evaluation) else 1
 
 
 def batches(cases: list[Case], size: int, workers: int) -> Iterator[list[Case]]:
