@@ -110,12 +110,11 @@ def energy_per_cycle_J(ev: Evaluation, run) -> float:
 @run_metric("within_drive_limits", unit="", worst="min")
 def within_drive_limits(ev: Evaluation, run) -> float:
     """1 when every drive stays within its torque and speed limits on this run (to 1e-9
-    relative, so a profile planned exactly at the speed limit passes), else 0."""
-    tol = 1.0 + 1e-9
-    u = np.abs(run.motor_torque_N_m).max(0) <= _limits(ev, "torque_limit_N_m") * tol
-    b = actuation_matrix(ev.design.elbow_actuation)
-    w = np.abs(run.v_rad_per_s @ b).max(0) <= _limits(ev, "speed_limit_rad_per_s") * tol
-    return float(np.all(u) and np.all(w))
+    relative, so a profile planned exactly at the speed limit passes), else 0: the test of
+    models/drive_limits.within_limits, on the arm the run simulated."""
+    from models.drive_limits import within_limits
+
+    return float(within_limits(ev.run_design(run), run))
 
 
 def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:

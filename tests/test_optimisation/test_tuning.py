@@ -164,15 +164,29 @@ def test_bad_tunings_are_refused_naming_the_key(changes, key, word):
     assert hits and word in hits[0].reason, [str(p) for p in problems]
 
 
-def test_within_limits_is_the_within_drive_limits_metrics_test():
-    """On finished runs, inside and outside the limits, the two agree run by run."""
+def test_within_limits_by_hand_and_the_metric_uses_it():
+    """A run whose largest |u| or |y'| is put at 1 + 2e-9 times a limit fails, at exactly
+    the limit it passes (the 1e-9 slack); a failed run never passes; the metric agrees."""
     from optimisation.metrics import METRICS
 
+    design = _fast(preset("trallfa"))
+    ev = evaluate(design, TASK, replace(_settings(), controller_settings=ControllerSettings()))
+    run = ev.runs[0]
+    assert not run.failed
+    drives = design.drives.as_tuple()
     metric = METRICS["within_drive_limits"].run_fn
-    for design in (preset("trallfa"), _fast(preset("trallfa"))):
-        ev = evaluate(design, TASK, replace(_settings(), controller_settings=ControllerSettings()))
-        for run in ev.finished_runs:
-            assert float(within_limits(design, run)) == metric(ev, run)
+    for j, d in enumerate(drives):
+        for field, limit in (
+            ("motor_torque_N_m", d.torque_limit_N_m),
+            ("v_rad_per_s", d.speed_limit_rad_per_s),  # relative elbow: y' = q'
+        ):
+            for factor, ok in ((1.0, True), (1.0 + 2e-9, False)):
+                x = np.zeros_like(getattr(run, field))
+                x[len(x) // 2, j] = -factor * limit
+                probe = replace(run, **{field: x})
+                assert within_limits(design, probe) is ok, (j, field, factor)
+                assert metric(ev, probe) == float(ok)
+    assert not within_limits(design, replace(run, failed=True, reason="x"))
 
 
 def test_the_early_stop_gives_the_verdicts_of_the_full_runs(monkeypatch):
