@@ -103,6 +103,10 @@ class SimulationResult:
     The torque logged at t_k is the controller's held output at t_k, i.e. the one applied
     over [t_k - period, t_k) when the log and controller periods coincide (replaying the
     log open loop needs that one-sample shift).
+
+    ``extras["controller_memory"]`` is the law's memory (mrac's adapted Kp, Kd, Ka per
+    drive: (n, 9); (n, 0) for laws without one) at the log samples, held like the torque
+    (the value after the update before t_k); a continuous controller logs none.
     """
 
     t_s: np.ndarray
@@ -313,8 +317,12 @@ def simulate(
     controller_settings: ControllerSettings | None = None,
     settings: SimulationSettings | None = None,
     q_initial=None,
+    model_design: ArmDesign | None = None,
 ) -> SimulationResult:
     """Run ``trajectory`` on ``design`` carrying ``payload_kg`` under ``controller``.
+
+    The controller's model is of ``model_design`` (default ``design``; a plant error
+    simulates an arm that differs from the one its controller believes in).
 
     The arm starts at rest at ``q_initial`` (default: the trajectory's start).  Unknown
     controller names raise KeyError; a diverging run returns a result with ``failed``
@@ -326,7 +334,8 @@ def simulate(
     factory = CONTROLLERS[controller]
     wall0 = time.perf_counter()
 
-    model = build_controller_model(design, controller_settings, q_nominal=trajectory.q_start)
+    model_design = model_design or design
+    model = build_controller_model(model_design, controller_settings, q_nominal=trajectory.q_start)
     spec = factory(model, controller_settings)
     t_model = time.perf_counter()
     builder = DiagramBuilder()
@@ -364,6 +373,10 @@ def simulate(
     builder.Connect(plant.get_state_output_port(), log_x.get_input_port())
     builder.Connect(ctrl.get_output_port(0), log_u.get_input_port())
     builder.Connect(source.get_output_port(0), log_r.get_input_port())
+    log_m = None  # the law's memory (mrac's gains), sampled with the log
+    if rate and spec.memory0.size:
+        log_m = builder.AddSystem(VectorLogSink(spec.memory0.size, period))
+        builder.Connect(ctrl.GetOutputPort("memory"), log_m.get_input_port())
     watchdog = builder.AddSystem(Watchdog(design, settings, source, period_s=max(period, 0.01)))
     builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     diagram = builder.Build()
@@ -414,6 +427,7 @@ def simulate(
     x = xs.data()[:, :n].T
     u = us.data()[:, :n].T
     r = rs.data()[:, :n].T
+    memory = log_m.FindLog(root).data()[:, :n].T if log_m else np.zeros((n, 0))
     u_joint = u @ arm.actuation_matrix.T
     scratch = arm.plant.CreateDefaultContext()
     applied = None
@@ -434,7 +448,7 @@ def simulate(
         reaction_force_N=forces,
         reaction_moment_N_m=moments,
         payload_kg=payload_kg,
-        model_payload_kg=model_payload_kg(design, controller_settings),
+        model_payload_kg=model_payload_kg(model_design, controller_settings),
         controller=controller,
         failed=bool(failure),
         reason=failure[0] if failure else "",
@@ -451,5 +465,6 @@ def simulate(
             "energy_start_J": float(energy0),
             "energy_end_J": float(energy1),
             "t_end_s": float(root.get_time()),
+            "controller_memory": memory,
         },
     )

@@ -157,22 +157,21 @@ def energy_per_cycle_J(ev: Evaluation, run) -> float:
 def within_drive_limits(ev: Evaluation, run) -> float:
     """1 when every drive stays within its torque-speed envelope (the torque it can deliver
     at the run's speed at every sample) and its speed limit on this run (to 1e-9 relative,
-    so a profile planned exactly at the speed limit passes), else 0."""
-    tol = 1.0 + 1e-9
-    u = np.abs(run.motor_torque_N_m) <= _available_torque_N_m(ev, run) * tol
-    b = actuation_matrix(ev.design.elbow_actuation)
-    w = np.abs(run.v_rad_per_s @ b).max(0) <= _limits(ev, "speed_limit_rad_per_s") * tol
-    return float(np.all(u) and np.all(w))
+    so a profile planned exactly at the speed limit passes), else 0: the test of
+    models/drive_limits.within_limits, on the arm the run simulated."""
+    from models.drive_limits import within_limits
+
+    return float(within_limits(ev.run_design(run), run))
 
 
 def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:
     """Motor torques that inverse dynamics of the true arm gives along the reference (n, 3); N m."""
     if run.fidelity == "perfect_tracking":
         return run.motor_torque_N_m  # that run already is inverse dynamics of the reference
-    key = ("reference_torques", run.payload_kg)
+    key = ("reference_torques", run.payload_kg, run.extras.get("plant_error", ""))
     if key not in ev.cache:
         tau = closed_form.inverse_dynamics(
-            ev.design,
+            ev.run_design(run),  # a plant error's run: that arm's
             run.q_ref_rad,
             run.v_ref_rad_per_s,
             run.a_ref_rad_per_s2,
