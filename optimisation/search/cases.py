@@ -80,7 +80,11 @@ def case_settings(study: Study) -> list[EvaluationSettings]:
     for var in study.space.variables:
         if var.choices is not None:
             out += [replace(s, **{var.setting: c}) for s in list(out) for c in var.choices]
-    return list(dict.fromkeys(out))
+    unique: list[EvaluationSettings] = []  # settings hold dicts (plant errors): no hash
+    for s in out:
+        if s not in unique:
+            unique.append(s)
+    return unique
 
 
 def _metric_problems(study: Study) -> list[Problem]:
@@ -244,10 +248,14 @@ def _evaluate_together(study: Study, cases: list[Case]) -> list[dict]:
             _fail_row(row, exc)
     # One batch per evaluation setting (a level variable's choice: the batch engine runs
     # one controller per simulate_batch call).
-    groups: dict[EvaluationSettings, list[int]] = {}
+    groups: list[tuple[EvaluationSettings, list[int]]] = []  # settings hold dicts: no hash
     for i in designs:
-        groups.setdefault(cases[i].settings(study), []).append(i)
-    for settings, members in groups.items():
+        settings = cases[i].settings(study)
+        group = next((g for s, g in groups if s == settings), None)
+        if group is None:
+            groups.append((settings, group := []))
+        group.append(i)
+    for settings, members in groups:
         evaluations = _evaluations(study, [designs[i] for i in members], settings)
         for i, ev in zip(members, evaluations):
             try:

@@ -91,8 +91,19 @@ def test_bisection_brackets_a_known_threshold_with_one_batch_per_step(monkeypatc
     assert calls == [4, 3, 2, 2, 2, 2, 2, 2]
 
 
-def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth():
-    ev = evaluate(preset("trallfa"), TASK, _settings())
+def _without_planning_margin(design):
+    """``design`` planned at its full speed limits (planning_speed_fraction 1)."""
+    drives = {
+        name: replace(getattr(design.drives, name), planning_speed_fraction=1.0)
+        for name in ("waist", "shoulder", "elbow")
+    }
+    return replace(design, drives=replace(design.drives, **drives))
+
+
+def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth_without_its_margin():
+    """Planned at exactly its speed limits, every closed loop overshoots the waist's."""
+    design = _without_planning_margin(preset("trallfa"))
+    ev = evaluate(design, TASK, _settings())
     assert ev.failed and not ev.runs
     assert "no bandwidth >= w_min = 2 rad/s keeps the drives within limits" in ev.reason
     m = compute_metrics(ev)
@@ -106,10 +117,24 @@ def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth():
                 s.controller_settings, tuning="fixed_bandwidth", natural_frequency_rad_per_s=w
             ),
         )
-        fixed = evaluate(preset("trallfa"), TASK, s)
+        fixed = evaluate(design, TASK, s)
         assert not all(within_limits(fixed.design, r) for r in fixed.runs)
         if not fixed.failed:  # (at w_min the 10 kg run strays 1 m: a failed run)
             assert compute_metrics(fixed)["within_drive_limits"] == 0.0
+
+
+def test_trallfa_with_its_planning_margin_takes_the_ceiling():
+    """The preset cruises at 90% of its speed limits: the ceiling keeps every run within
+    the drives (checked independently), which a slow servo at w_min does not."""
+    ev = evaluate(preset("trallfa"), TASK, _settings())
+    assert not ev.failed, ev.reason
+    ceiling = bandwidth_ceiling_rad_per_s(ev.settings.controller_settings)
+    assert compute_metrics(ev)["natural_frequency_rad_per_s"] == ceiling
+    assert all(within_limits(ev.design, r) for r in ev.runs)
+    s = _settings()
+    cs = replace(s.controller_settings, tuning="fixed_bandwidth", natural_frequency_rad_per_s=2.0)
+    slow = evaluate(preset("trallfa"), TASK, replace(s, controller_settings=cs))
+    assert not all(within_limits(slow.design, r) for r in slow.runs)
 
 
 def test_a_design_within_its_limits_everywhere_gets_the_ceiling_and_its_gains():
