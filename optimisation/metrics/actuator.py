@@ -155,9 +155,10 @@ def energy_per_cycle_J(ev: Evaluation, run) -> float:
 
 @run_metric("within_drive_limits", unit="", worst="min")
 def within_drive_limits(ev: Evaluation, run) -> float:
-    """1 when every drive stays within its torque-speed envelope (the torque it can deliver
-    at the run's speed at every sample) and its speed limit on this run (to 1e-9 relative,
-    so a profile planned exactly at the speed limit passes), else 0: the test of
+    """1 when every drive stays within its torque-speed envelope without saturating (below
+    the torque it can deliver at the run's speed at every sample: a servo clipped at its
+    limit has lost authority) and within its speed limit on this run (to 1e-9 relative, so
+    a profile planned exactly at the speed limit passes), else 0: the test of
     models/drive_limits.within_limits, on the arm the run simulated."""
     from models.drive_limits import within_limits
 

@@ -190,8 +190,9 @@ def test_bad_tunings_are_refused_naming_the_key(changes, key, word):
 
 
 def test_within_limits_by_hand_and_the_metric_uses_it():
-    """A run whose largest |u| or |y'| is put at 1 + 2e-9 times a limit fails, at exactly
-    the limit it passes (the 1e-9 slack); a failed run never passes; the metric agrees."""
+    """A run whose largest |y'| is put at 1 + 2e-9 times its limit fails, at exactly the
+    limit it passes (the 1e-9 slack); a torque at its limit is saturated and fails, 1 - 2e-9
+    below it passes; a failed run never passes; the metric agrees."""
     from optimisation.metrics import METRICS
 
     design = _fast(preset("trallfa"))
@@ -201,11 +202,12 @@ def test_within_limits_by_hand_and_the_metric_uses_it():
     drives = design.drives.as_tuple()
     metric = METRICS["within_drive_limits"].run_fn
     for j, d in enumerate(drives):
-        for field, limit in (
-            ("motor_torque_N_m", d.torque_limit_N_m),
-            ("v_rad_per_s", d.speed_limit_rad_per_s),  # relative elbow: y' = q'
+        for field, limit, factors in (
+            ("motor_torque_N_m", d.torque_limit_N_m, ((1.0 - 2e-9, True), (1.0, False))),
+            # relative elbow: y' = q'
+            ("v_rad_per_s", d.speed_limit_rad_per_s, ((1.0, True), (1.0 + 2e-9, False))),
         ):
-            for factor, ok in ((1.0, True), (1.0 + 2e-9, False)):
+            for factor, ok in factors:
                 x = np.zeros_like(getattr(run, field))
                 x[len(x) // 2, j] = -factor * limit
                 probe = replace(run, **{field: x})
