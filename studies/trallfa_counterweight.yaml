@@ -1,51 +1,79 @@
 # The default study (`make study`): how heavy should the third link be, and where and how
 # heavy its counterweight?  The paper's question (Hou, DeSilva and Wright 1980, section 5),
-# asked of the trallfa preset on the machining-cell cycle with the decoupled-waist schedule.
+# asked of the trallfa preset on the machining-cell cycle with the decoupled-waist schedule,
+# in closed loop on the batch engine, every design with the best servo its own drives allow.
 #
-# Objectives, each the worst case over the payload range 0-10 kg:
-#   coupling_index_max            inertial coupling of the drives (0: decoupled)
-#   settled_error_static_mm       tool error where the PD + gravity-table servo comes to rest
-#                                 carrying a payload its model does not know
-#   reference_peak_total_power_W  peak power all drives draw along the cycle
-# subject to every drive staying within its torque and speed limits.
+# Objectives, each the worst case over the payload range 0-10 kg (the controller's model
+# carries none, so every payload is a load it does not know):
+#   coupling_index_max     inertial coupling of the drives (0: decoupled)
+#   settled_error_max_mm   the closed-loop tool error at the cycle's stops, averaged over the
+#                          last quarter of each dwell (at most 0.5 s): where the arm loads the
+#                          chuck and the fixture, the positional error the paper means.  The
+#                          error while the arm moves between stops (tool_error_max_mm, in
+#                          cases.csv) is in free space and does not decide the part's position,
+#                          so it is not an objective.
+#   peak_total_power_W     the peak power all drives draw in closed loop (servo transients and
+#                          overshoot included), motoring power only
+# subject to the drive limits as the closed loop meets them (every drive within its
+# torque-speed envelope without saturating, and within its speed limit, at every payload)
+# and to a settled stop (`settled`: the tool error no longer moving at the end of each dwell,
+# no limit cycle).
 #
-# Fidelity "model": perfect-tracking inverse dynamics and the servo's static balance, fast
-# enough for a dense grid; `armopt evaluate` re-checks any design in closed loop.
+# Servo tuning max_bandwidth: for each design the largest natural frequency (up to the
+# ceiling) at which the closed loop stays within its drives at every payload, found by a
+# bisection on the batch engine (optimisation/tuning.py); the chosen frequency and gains are
+# columns of cases.csv.  So designs are compared at the best servo their own hardware allows,
+# not at a gain rule that stiffens a heavier arm.  Ceiling: min(2 pi 500 Hz / 20, resonance
+# / 2) = 50 rad/s, with an assumed first resonance of 100 rad/s (16 Hz: the hydraulic oil
+# column and the tubes together; the 120 x 6 mm link-2 tube alone, clamped at the shoulder
+# with link 3 and a 30 kg counterweight at its end, is near 37 Hz).
+#
+# After the search, the front's designs are run again on the Drake engine (verification.csv).
 name: trallfa_counterweight
 description: >-
   Counterweight mass and distance and third-link mass for the trallfa arm on the
-  machining-cell cycle: coupling, positional error under a 0-10 kg payload, peak power.
+  machining-cell cycle, in closed loop at the best servo each design's drives allow:
+  coupling, settled positional error under a 0-10 kg payload, peak power.
 base_design: designs/trallfa.yaml
 variables:
   - path: counterweight.mass_kg
     bounds: [0.0, 60.0]
-    grid_points: 10
+    grid_points: 5
   - path: counterweight.distance_m
     bounds: [0.10, 0.40]
-    grid_points: 10
+    grid_points: 5
   - path: link3.mass_kg             # a density change of the steel tube (c3 stays, I ~ m)
     bounds: [4.0, 20.0]
-    grid_points: 10
+    grid_points: 5
 task: machining_cell
 evaluation:
   controller: pd_gravity_table
   controller_settings:
-    natural_frequency_rad_per_s: 15.0
+    tuning: max_bandwidth
+    structural_resonance_rad_per_s: 100.0
+    # A servo slower than 10 rad/s would leave a 10 kg payload more than ~160 mm from its
+    # stop ((15/10)^2 x the 71 mm at 15 rad/s): not a machining servo, so the search starts
+    # there; 4 bisections of [10, 50] rad/s leave a bracket of 5^(1/16) = 1.106.
+    min_natural_frequency_rad_per_s: 10.0
+    bisection_steps: 4
     damping_ratio: 1.0
     model_payload: none             # the controller's model carries no payload
   schedule: decoupled_waist
   profile: trapezoid
-  fidelity: perfect_tracking
+  fidelity: closed_loop
+  engine: batch
   payloads_kg: [0.0, 5.0, 10.0]
   workspace_grid: 25
 objectives:
   - {metric: coupling_index_max, direction: minimize}
-  - {metric: settled_error_static_mm, direction: minimize}
-  - {metric: reference_peak_total_power_W, direction: minimize}
+  - {metric: settled_error_max_mm, direction: minimize}
+  - {metric: peak_total_power_W, direction: minimize}
 constraints:
   - {metric: within_drive_limits, min: 1.0}
-sampler: {kind: grid, seed: 0}       # 10 x 10 x 10 = 1,000 cases
-optimiser: {kind: nsga2, population: 16, generations: 12, seed: 4}   # 192 cases: < 1/5 of the grid
+  - {metric: settled, min: 1.0}
+sampler: {kind: grid, seed: 0}       # 5 x 5 x 5 = 125 cases
+optimiser: {kind: nsga2, population: 32, generations: 3, seed: 4}   # 96 cases, 32 a batch
 # The reference on every plot: the preset as it is, which carries no counterweight.
 baseline: {label: no counterweight, overrides: {counterweight.mass_kg: 0.0}}
+verification: {designs: front, tolerance: 0.01}
 outputs: {plots: true, report: true, animation: true}
