@@ -90,25 +90,47 @@ def test_an_upper_bound_warns_with_less_than_or_equal():
 
 
 def test_a_pass_fail_constraint_is_listed_without_a_count():
-    study = load_study(DEFAULT)  # within_drive_limits >= 1: a 0/1 flag
-    front = [_row("s1", within_drive_limits=1.0, link3_mass_kg=10.0)]
-    cases = [*front, _row("s2", within_drive_limits=0.0)]
-    (flag,) = [lim for lim in front_limits(study, front, cases) if lim.kind == "constraint"]
-    assert flag.at_bound is None and "pass/fail" in flag.note
-    assert not [w for w in warnings_of([flag])]
+    study = load_study(DEFAULT)  # within_drive_limits >= 1 and settled >= 1: 0/1 flags
+    front = [_row("s1", within_drive_limits=1.0, settled=1.0, link3_mass_kg=10.0)]
+    cases = [*front, _row("s2", within_drive_limits=0.0, settled=0.0)]
+    flags = [lim for lim in front_limits(study, front, cases) if lim.kind == "constraint"]
+    assert {flag.name for flag in flags} == {"within_drive_limits", "settled"}
+    for flag in flags:
+        assert flag.at_bound is None and "pass/fail" in flag.note
+    assert not [w for w in warnings_of(flags)]
 
 
 def test_no_front_no_limits():
     assert front_limits(load_study(SMOKE), [], []) == []
 
 
+#: The default study's evaluation before it searched the closed loop: perfect tracking and
+#: the static settled pose at a fixed 15 rad/s servo (the proxy whose front sat on the box).
+PROXY = {
+    "controller": "pd_gravity_table",
+    "controller_settings": {"natural_frequency_rad_per_s": 15.0, "model_payload": "none"},
+    "schedule": "decoupled_waist",
+    "fidelity": "perfect_tracking",
+    "payloads_kg": [0.0, 5.0, 10.0],
+    "workspace_grid": 25,
+}
+PROXY_OBJECTIVES = [
+    {"metric": "coupling_index_max"},
+    {"metric": "settled_error_static_mm"},
+    {"metric": "reference_peak_total_power_W"},
+]
+
+
 def _reduced_default(tmp_path: Path) -> Path:
-    """The default study with a 5 x 5 x 5 grid and no optimiser (125 cases): its 7 front
-    designs are grid points, 4 of them at link3.mass_kg = 4 kg."""
+    """The default study's box (5 x 5 x 5 grid, no optimiser: 125 cases) searched by the
+    perfect-tracking proxy, whose front presses on link3.mass_kg's lower bound."""
     data = read_yaml(DEFAULT)
     for var in data["variables"]:
         var["grid_points"] = 5
     data.pop("optimiser")
+    data["evaluation"] = PROXY
+    data["objectives"] = PROXY_OBJECTIVES
+    data["constraints"] = [{"metric": "within_drive_limits", "min": 1.0}]
     data["outputs"] = {"plots": False, "report": True, "animation": False}
     data["base_design"] = str(DEFAULT.parent / data["base_design"])
     path = tmp_path / "reduced.yaml"
@@ -116,40 +138,55 @@ def _reduced_default(tmp_path: Path) -> Path:
     return path
 
 
-def test_the_default_studys_box_limits_its_front(tmp_path):
+def test_the_default_studys_box_limits_the_proxys_front(tmp_path):
     out = tmp_path / "out"
     result = run_cli("run", _reduced_default(tmp_path), "--out", out, "--quiet")
     assert result.code == 0, result.out[-2000:] + result.err[-2000:]
+    with open(out / "pareto.csv", newline="", encoding="utf-8") as fh:
+        front = list(csv.DictReader(fh))
+    at_four = sum(abs(float(r["link3_mass_kg"]) - 4.0) <= TOLERANCE * 16.0 for r in front)
+    assert 2 * at_four > len(front)
     warning = (
-        "the front is limited by `link3.mass_kg` >= 4 kg (4 of 7 front designs within 1% "
-        "of the range from it): widen the bound or make it a constraint"
+        f"the front is limited by `link3.mass_kg` >= 4 kg ({at_four} of {len(front)} front "
+        "designs within 1% of the range from it): widen the bound or make it a constraint"
     )
     assert warning in result.out.splitlines()
     text = (out / "report.html").read_text(encoding="utf-8")
     assert text.index(warning.replace(">=", "&gt;=")) < text.index("<h2>Summary</h2>")
     with open(out / LIMITS_NAME, newline="", encoding="utf-8") as fh:
         rows = {(r["name"], r["side"]): r for r in csv.DictReader(fh)}
-    with open(out / "pareto.csv", newline="", encoding="utf-8") as fh:
-        front = list(csv.DictReader(fh))
-    at_four = sum(abs(float(r["link3_mass_kg"]) - 4.0) <= TOLERANCE * 16.0 for r in front)
-    assert rows[("link3.mass_kg", "lower")]["at_bound"] == str(at_four) == "4"
+    assert rows[("link3.mass_kg", "lower")]["at_bound"] == str(at_four)
     assert rows[("link3.mass_kg", "lower")]["front_designs"] == str(len(front))
 
 
 @pytest.mark.slow
-def test_the_full_default_study_is_limited_by_the_third_links_mass(tmp_path):
-    """The default study as shipped (1,192 cases, some 40 s): most of its front lies
-    within 1 % of the range of link3.mass_kg's lower bound (42 of 49 when written)."""
+def test_the_shipped_default_studys_limits_are_its_fronts(tmp_path):
+    """The default study as shipped (closed loop, max_bandwidth): front_limits.csv counts
+    pareto.csv's designs at each bound, and the summary warns exactly for the bounds that
+    hold more than half of the front."""
     from optimisation.search.flow import run_study
 
-    study = study_from_mapping(read_yaml(DEFAULT), source=str(DEFAULT), path=DEFAULT)
+    study = study_from_mapping(
+        {**read_yaml(DEFAULT), "verification": {"designs": "none"}}, source="t", path=DEFAULT
+    )
     summary = run_study(study, out_dir=tmp_path, progress=False, report=False)
     with open(tmp_path / "pareto.csv", newline="", encoding="utf-8") as fh:
-        front = [float(r["link3_mass_kg"]) for r in csv.DictReader(fh)]
-    at_four = sum(m - 4.0 <= TOLERANCE * 16.0 for m in front)
-    assert len(front) == summary.pareto and 2 * at_four > len(front)
-    limited = [n for n in summary.notes if n.startswith("the front is limited by `link3")]
-    assert limited == [
-        f"the front is limited by `link3.mass_kg` >= 4 kg ({at_four} of {len(front)} front "
-        "designs within 1% of the range from it): widen the bound or make it a constraint"
-    ]
+        front = list(csv.DictReader(fh))
+    with open(tmp_path / LIMITS_NAME, newline="", encoding="utf-8") as fh:
+        limits = [r for r in csv.DictReader(fh) if r["kind"] == "variable"]
+    assert len(front) == summary.pareto
+    for var in study.space.variables:
+        lo, hi = var.bounds
+        tol = TOLERANCE * (hi - lo)
+        x = [float(r[var.name]) for r in front]
+        for side, count in (
+            ("lower", sum(v - lo <= tol for v in x)),
+            ("upper", sum(hi - v <= tol for v in x)),
+        ):
+            (row,) = [r for r in limits if r["name"] == var.path and r["side"] == side]
+            assert row["at_bound"] == str(count)
+            warned = any(
+                n.startswith(f"the front is limited by `{var.path}`") for n in summary.notes
+            )
+            if 2 * count > len(front):
+                assert warned

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from design.loader import ROOT, load_design
+from design.settings import ControllerSettings
 from design.space import DesignSpace, Variable, get_field, set_field
 from design.study import load_study
 from design.task import load_task, task_from_mapping
@@ -43,6 +44,19 @@ def _study(preset: str):
     """The default study (trallfa_counterweight) on ``preset`` with EXTRA variables; the PUMA
     on its own machining cell."""
     study = load_study(ROOT / "studies" / "trallfa_counterweight.yaml")
+    # The objectives an exact derivative exists for: the study's perfect-tracking proxy
+    # (the shipped study now searches the closed loop, whose metrics have none).
+    evaluation = dataclasses.replace(
+        study.spec.evaluation,
+        fidelity="perfect_tracking",
+        controller_settings=ControllerSettings(natural_frequency_rad_per_s=15.0),
+    )
+    objectives = tuple(
+        dataclasses.replace(study.spec.objectives[0], metric=m)
+        for m in ("coupling_index_max", "settled_error_static_mm", "reference_peak_total_power_W")
+    )
+    spec = dataclasses.replace(study.spec, evaluation=evaluation, objectives=objectives)
+    study = dataclasses.replace(study, spec=spec)
     base, task = study.space.base, study.task
     if preset == "puma560":
         base = load_design(ROOT / "studies" / "designs" / "puma560.yaml")
