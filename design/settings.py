@@ -117,7 +117,7 @@ class EvaluationSettings:
 
     controller: str = "pd_gravity_table"
     schedule: Literal["simultaneous", "decoupled_waist", "uncoordinated"] = "decoupled_waist"
-    profile: Literal["trapezoid", "quintic"] = "trapezoid"
+    profile: Literal["trapezoid", "quintic", "step"] = "trapezoid"
     # closed_loop: the simulated servo; perfect_tracking: inverse dynamics of the reference
     # plus the servo's static settled error (fast, for searches)
     fidelity: Fidelity = "closed_loop"

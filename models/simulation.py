@@ -11,11 +11,12 @@ run that diverges is stopped and returned as failed, with its reason.
 
 What stops a run: the end of the planned cycle; the ``Watchdog`` (a non-finite state, a
 joint faster than ``max_speed_factor`` times its limit, the tool ``max_tool_error_m`` off
-its reference), checked every log period of simulated time; the integrator giving up
-(a RuntimeError); and the ``StepGuard``, after every integrator step: the step budget
-(``step_budget``), a count and so the same on every machine, which stops an integrator
-that crawls (ever smaller error-controlled steps, so simulated time, and with it the
-Watchdog, hardly advances), and the optional wall-clock guard ``max_wall_time_s``.
+its reference, in a step profile's dwells only), checked every log period of simulated
+time; the integrator giving up (a RuntimeError); and the ``StepGuard``, after every
+integrator step: the step budget (``step_budget``), a count and so the same on every
+machine, which stops an integrator that crawls (ever smaller error-controlled steps, so
+simulated time, and with it the Watchdog, hardly advances), and the optional wall-clock
+guard ``max_wall_time_s``.
 """
 
 from __future__ import annotations
@@ -195,9 +196,13 @@ class Watchdog(LeafSystem):
     """Stops a run that diverges: checked every ``period_s`` (a periodic publish event
     that returns ReachedTermination), which costs far less than a per-step monitor."""
 
-    def __init__(self, design: ArmDesign, settings, source, *, period_s: float):
+    def __init__(self, design: ArmDesign, settings, source, *, period_s: float, trajectory=None):
         super().__init__()
         self._design = design
+        # A step profile's reference jumps at each move: its tool test watches the dwells only
+        # (JointTrajectory.tool_watched); None: always.
+        step = trajectory is not None and trajectory.profile == "step"
+        self._trajectory = trajectory if step else None
         self._settings = settings
         self._source = source
         self._speed_limit = np.array([d.speed_limit_rad_per_s for d in design.drives.as_tuple()])
@@ -217,7 +222,7 @@ class Watchdog(LeafSystem):
                 f"joint speed {np.abs(x[3:]).round(2).tolist()} rad/s exceeded "
                 f"{s.max_speed_factor} times the speed limits at t = {t:.3f} s"
             )
-        else:
+        elif self._trajectory is None or self._trajectory.tool_watched(t)[0]:
             err = _tool_distance_m(self._design, x[:3], self._source.nearest(t)[:3])
             if err > s.max_tool_error_m:
                 reason = f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
@@ -377,7 +382,9 @@ def simulate(
     if rate and spec.memory0.size:
         log_m = builder.AddSystem(VectorLogSink(spec.memory0.size, period))
         builder.Connect(ctrl.GetOutputPort("memory"), log_m.get_input_port())
-    watchdog = builder.AddSystem(Watchdog(design, settings, source, period_s=max(period, 0.01)))
+    watchdog = builder.AddSystem(
+        Watchdog(design, settings, source, period_s=max(period, 0.01), trajectory=trajectory)
+    )
     builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     diagram = builder.Build()
 

@@ -9,6 +9,14 @@ Profiles (one joint, distance D, limits v_max, a_max):
 * ``quintic``: s = D (10 u^3 - 15 u^4 + 6 u^5), u = t/T, zero velocity and
   acceleration at both ends; peak speed 15 D / (8 T) and peak acceleration
   10 D / (sqrt(3) T^2) set the fastest T.
+* ``step``: no profile at all: the set-point handed to each servo at once, as the
+  limited-sequence robots of the paper's Figure 1 command their joints.  The reference
+  jumps to the next set-point's angles at the move's start (q(t) = q0 + D for t >= t0)
+  with zero reference velocity and acceleration, and is held through the move and the
+  dwell.  The move time, the servo's allowance before the dwell starts, is the
+  trapezoid's fastest time (so a step cycle is as long as the trapezoid one, and the
+  dwells start at the same times); how the joints actually get there is the servos'
+  business: their gains and the drives' limits (a step-commanded servo saturates).
 
 Each drive's profile cruises at most at its planning speed,
 ``planning_speed_fraction`` times its speed limit (design/arm.py ``Drive``), so that the
@@ -38,14 +46,15 @@ from design.task import Task
 from models.kinematics import inverse_kinematics
 from models.plant import actuation_matrix
 
-Profile = Literal["trapezoid", "quintic"]
+Profile = Literal["trapezoid", "quintic", "step"]
 Schedule = Literal["simultaneous", "decoupled_waist", "uncoordinated"]
-PROFILES: tuple[str, ...] = ("trapezoid", "quintic")
+PROFILES: tuple[str, ...] = ("trapezoid", "quintic", "step")
 SCHEDULES: tuple[str, ...] = ("simultaneous", "decoupled_waist", "uncoordinated")
 
 
 def fastest_time_s(distance: float, *, v_max: float, a_max: float, profile: Profile) -> float:
-    """Shortest duration of a rest-to-rest move of ``distance`` (rad) within the limits."""
+    """Shortest duration of a rest-to-rest move of ``distance`` (rad) within the limits;
+    for ``step``, the servo's allowance: the trapezoid's fastest time."""
     d = abs(distance)
     if d == 0.0:
         return 0.0
@@ -73,6 +82,9 @@ class Window:
         T, d = self.duration, self.distance
         tau = np.clip(t - self.t0, 0.0, T)
         sign = np.sign(d)
+        if self.profile == "step":  # the set-point at once from t0 on; no velocity
+            zero = np.zeros_like(tau)
+            return self.q0 + np.where(t >= self.t0, d, 0.0), zero, zero
         if self.profile == "quintic":
             u = tau / T
             s = d * (10 * u**3 - 15 * u**4 + 6 * u**5)
@@ -131,6 +143,18 @@ class JointTrajectory:
                 out += [w.t0 + v / a, w.t0 + T - v / a]
         return np.unique(np.clip(out, 0.0, self.duration_s))
 
+    def tool_watched(self, t) -> np.ndarray:
+        """Whether the watchdog's tool test applies at times ``t`` (s): (len(t),) bool.
+        Always, except inside a ``step`` move: there the reference has jumped to the next
+        set-point, so the tool is far from it by design until the servos arrive, and only
+        the dwells (and the speed and finiteness tests) watch the run."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.ones(t.shape, bool)
+        for w in self.windows:
+            if w.profile == "step":
+                out &= ~((t >= w.t0) & (t < w.t0 + w.duration))
+        return out
+
     def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, v, a) at times ``t`` (s), each shaped (len(t), 3); rad, rad/s, rad/s^2."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -168,7 +192,7 @@ def _move(
             dist[j],
             v_max=drives[j].planning_speed_rad_per_s,  # the speed limit less its margin
             a_max=drives[j].acceleration_limit_rad_per_s2,
-            profile=profile,
+            profile=profile,  # step: the trapezoid's time, the servo's allowance
         )
         for j in range(3)
     ]

@@ -43,7 +43,7 @@ from models.batch.control import BatchedControllerModel
 from models.batch.grid import Grid
 from models.batch.integrate import integrate
 from models.batch.results import ChunkLog, Outcome, assemble_results
-from models.batch.watchdog import failures
+from models.batch.watchdog import failures, tool_watched
 from models.controllers import (
     CONTROLLERS,
     ControllerModel,
@@ -358,6 +358,9 @@ def _watch(active: _Active, table, k: int, chunk: _Chunk, outcome, wall0: float)
         settings=chunk.settings,
         t_s=k * grid.step_s,
         wall_share_s=(time.perf_counter() - wall0) / len(chunk.runs),
+        watched=tool_watched(
+            [chunk.runs[i].trajectory for i in active.index[alive]], k * grid.step_s
+        ),
     )
     if not found:
         return

@@ -2,8 +2,9 @@
 
 A run fails when its state is non-finite, a joint outruns ``max_speed_factor`` times its
 speed limit, the tool strays ``max_tool_error_m`` from the reference sample nearest in
-time, or (``max_wall_time_s``) the wall clock runs out.  The runs of a chunk share the
-clock, so a run's wall time is the chunk's elapsed time over its number of runs.
+time (a step profile's: in its dwells only, ``tool_watched``), or (``max_wall_time_s``)
+the wall clock runs out.  The runs of a chunk share the clock, so a run's wall time is
+the chunk's elapsed time over its number of runs.
 """
 
 from __future__ import annotations
@@ -23,6 +24,14 @@ def tool_offsets(lengths: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.stack([r * np.cos(t1), r * np.sin(t1), l2 * np.sin(t2) - l3 * np.cos(phi)], -1)
 
 
+def tool_watched(trajectories, t_s: float) -> np.ndarray:
+    """(n,) bool: whether each run's tool test applies at t_s (JointTrajectory.tool_watched:
+    not inside a step profile's move, where the reference has jumped ahead of the arm)."""
+    return np.array(
+        [tr.profile != "step" or bool(tr.tool_watched(t_s)[0]) for tr in trajectories], bool
+    )
+
+
 def failures(
     *,
     q: np.ndarray,
@@ -33,12 +42,16 @@ def failures(
     settings: SimulationSettings,
     t_s: float,
     wall_share_s: float,
+    watched: np.ndarray | None = None,
 ) -> dict[int, str]:
-    """The failing runs (positions in the arrays, (n, 3) each) and their reasons at t_s."""
+    """The failing runs (positions in the arrays, (n, 3) each) and their reasons at t_s;
+    ``watched`` ((n,) bool, default all): the runs whose tool test applies."""
     finite = np.isfinite(q).all(-1) & np.isfinite(v).all(-1)
     too_fast = (np.abs(v) > settings.max_speed_factor * speed_limit).any(-1)
     error = np.linalg.norm(tool_offsets(lengths, q) - tool_offsets(lengths, q_ref), axis=1)
     strayed = error > settings.max_tool_error_m
+    if watched is not None:
+        strayed &= watched
     budget = settings.max_wall_time_s
     late = budget is not None and wall_share_s > budget
     out = {}

@@ -21,9 +21,10 @@ from models.batch.control import BatchedControllerModel
 from models.batch.engine import EngineSettings, Grid, Run, simulate_batch
 from models.batch.gravity import GravityTables
 from models.controllers import CONTROLLERS, ControllerSettings, build_controller_model
+from models.kinematics import tool_position
 from models.plant import actuation_matrix, build_arm_plant
 from models.simulation import SimulationSettings, simulate
-from models.trajectory import plan
+from models.trajectory import plan, setpoint_joints
 
 PAYLOADS = (0.0, 5.0, 10.0)
 #: Two stops per preset (the smoke study's for trallfa; the PUMA cell's first two).
@@ -453,3 +454,37 @@ def test_the_energy_meter_and_end_state_match_simulate():
             "actuator_work_J"
         ]
     )
+
+
+def test_a_step_commanded_run_agrees_and_its_watchdog_watches_the_dwells_only():
+    """The step profile (the set-point handed to each servo at once): the tool starts the
+    move as far from its reference as the move is long, so with a tool bound a tenth of
+    that both engines finish it (the bound applies in the dwells), agreeing on the tool
+    error at each dwell's end (1% or 0.05 mm), the peak torques (1%: the servos saturate)
+    and the reference.  The same bound fails a servo too slow to arrive (0.5 rad/s), on
+    both engines, at the same check inside a dwell."""
+    design, task = preset("trallfa"), _two_stop_task("trallfa", dwell_s=1.0)
+    trajectory = plan(design, task, schedule="simultaneous", profile="step")
+    q = setpoint_joints(design, task)
+    jump_m = float(np.linalg.norm(tool_position(design, q[1]) - tool_position(design, q[0])))
+    settings = SimulationSettings(max_tool_error_m=0.1 * jump_m)
+    for w, fails in ((8.0, False), (0.5, True)):
+        cs = ControllerSettings(natural_frequency_rad_per_s=w)
+        kw = dict(controller="pd_gravity_table", controller_settings=cs, settings=settings)
+        ours = simulate_batch([Run(design, trajectory, 0.0)], **kw)[0]
+        drake = simulate(design=design, trajectory=trajectory, payload_kg=0.0, **kw)
+        assert ours.failed == drake.failed == fails, (ours.reason, drake.reason)
+        assert ours.extras["t_end_s"] == drake.extras["t_end_s"]
+        if fails:
+            assert ours.reason == drake.reason and "tool strayed" in ours.reason
+            t_fail = drake.extras["t_end_s"]
+            assert any(s.t_arrive_s <= t_fail <= s.t_leave_s for s in trajectory.stops)
+            continue
+        assert drake.tool_error_m.max() > 0.9 * jump_m  # far off its reference by design
+        ends = _dwell_ends(drake, trajectory)
+        for mine, theirs in zip(ours.tool_error_m[ends], drake.tool_error_m[ends]):
+            assert _near(mine, theirs, rel=0.01, atol=5e-5)
+        peak = np.abs(drake.motor_torque_N_m).max(0)
+        np.testing.assert_allclose(np.abs(ours.motor_torque_N_m).max(0), peak, rtol=0.01)
+        np.testing.assert_allclose(ours.q_ref_rad, drake.q_ref_rad, rtol=0, atol=1e-12)
+        assert not drake.v_ref_rad_per_s.any() and not ours.a_ref_rad_per_s2.any()

@@ -55,3 +55,60 @@ def test_the_planner_cruises_at_the_planning_speed_fraction_of_the_limit():
         _, v, _ = traj.sample(np.linspace(0.0, traj.duration_s, 20001))
         peak = np.abs(v[:, 0]).max()
         assert abs(peak - fraction * waist.speed_limit_rad_per_s) < 1e-12 * peak, fraction
+
+
+def _three_stops() -> Task:
+    return Task(
+        name="three",
+        setpoints=(
+            SetPoint(name="a", joints_rad=(-1.0, 0.4, 0.6), dwell_s=0.3),
+            SetPoint(name="b", joints_rad=(0.8, 0.7, 0.2), dwell_s=0.5),
+            SetPoint(name="c", joints_rad=(0.1, 0.2, 1.0), dwell_s=0.4),
+        ),
+        cyclic=True,
+    )
+
+
+def test_a_step_reference_is_the_set_points_held_and_dwells_when_the_trapezoid_does():
+    """The step profile: the reference is piecewise constant at the set-points' joint
+    angles (each from its move's start until the next move), with zero velocity and
+    acceleration; its stops (moves given the trapezoid's time) fall at the trapezoid
+    plan's times, on every schedule; the watchdog's tool test is off inside the moves."""
+    design = preset("trallfa")
+    task = _three_stops()
+    joints = [np.array(sp.joints_rad) for sp in task.setpoints]
+    for schedule in SCHEDULES:
+        step = plan(design, task, schedule=schedule, profile="step")
+        trap = plan(design, task, schedule=schedule, profile="trapezoid")
+        assert step.duration_s == trap.duration_s
+        for s, t in zip(step.stops, trap.stops, strict=True):
+            assert (s.name, s.t_arrive_s, s.t_leave_s) == (t.name, t.t_arrive_s, t.t_leave_s)
+        t = np.linspace(0.0, step.duration_s, 7001)
+        q, v, a = step.sample(t)
+        assert not v.any() and not a.any()
+        starts = [0.0] + [s.t_leave_s for s in step.stops[:-1]]  # each move's start
+        targets = [1, 2, 0]
+        for i, (t0, target) in enumerate(zip(starts, targets, strict=True)):
+            end = starts[i + 1] if i + 1 < len(starts) else step.duration_s + 1.0
+            held = (t >= t0) & (t < end)
+            if schedule == "decoupled_waist":  # the waist steps first, then the arm
+                arm_t0 = min(
+                    w.t0
+                    for w in step.windows
+                    if w.joint != 0 and t0 <= w.t0 < step.stops[i].t_arrive_s
+                )
+                assert arm_t0 > t0
+                np.testing.assert_allclose(q[held, 0], joints[target][0], atol=1e-12)
+                early = held & (t < arm_t0)
+                previous = joints[targets[i - 1]] if i else joints[0]
+                np.testing.assert_allclose(q[early, 1:], np.tile(previous[1:], (early.sum(), 1)))
+                held &= t >= arm_t0
+            np.testing.assert_allclose(
+                q[held], np.tile(joints[target], (held.sum(), 1)), atol=1e-12
+            )
+        watched = step.tool_watched(t)
+        in_dwell = np.zeros_like(watched)
+        for s in step.stops:
+            in_dwell |= (t >= s.t_arrive_s) & (t <= s.t_leave_s)
+        np.testing.assert_array_equal(watched, in_dwell)
+        assert trap.tool_watched(t).all()
