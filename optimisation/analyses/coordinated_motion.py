@@ -24,7 +24,11 @@ with the path at the highest uniform gain; (3) the operator's per-joint speed se
 the waist's speed limit x k and acceleration limit x k^2 (``waist_limit_scales``), which
 moves the uncoordinated reference path, compared with the nominal reference path.  A
 waist-only move (shoulder and elbow told to stay) at the same gains shows where the gain
-dependence comes from: any arm-joint error there is the coupling torques' work.
+dependence comes from: any arm-joint error there is the coupling torques' work.  Beside
+it, Figure 1's own mechanism (_coordinated_motion_step.py): step commands, each servo
+handed its set-point at once, against the time-coordinated planned profile, at uniform
+gains (``step_gains_rad_per_s``) and unequal stiff ones (``step_mixed_gains_rad_per_s``),
+on the batch engine, each run labelled within its drive limits or not.
 
 Structure.  ``compute`` runs one arm at a time (``arm_run``): the move's geometry
 (``arm_move``), then each schedule (``schedule_run``: the gain sweep, the unequal gains,
@@ -36,125 +40,35 @@ figure per helper (tool paths per arm, deviation against gain, path sensitivity)
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from design.arm import JOINT_NAMES
-from design.settings import ControllerSettings
 from design.task import Task
-from models.controllers import build_controller_model
 from models.kinematics import tool_position
 from models.simulation import SimulationResult, simulate
 from models.trajectory import Profile, plan, setpoint_joints
 from optimisation.analyses import AnalysisDef, register
+from optimisation.analyses._coordinated_motion_paths import (
+    SERVO,
+    hausdorff_m,
+    line_deviation_mm,
+    move_task,
+    path_change_mm,
+    per_joint_gains,
+    reference_path,
+    uniform_gain,
+    waist_scaled,
+)
+from optimisation.analyses._coordinated_motion_step import CommandRun, command_runs, step_figure
 from optimisation.reporting.figures import footnote, save_figure
 
 SCHEDULES = ("uncoordinated", "simultaneous")
 STYLE = {"uncoordinated": "-", "simultaneous": "--"}
 MIXED_COLOURS = ("tab:orange", "tab:pink", "tab:brown")
-DENSE_SPACING_M = 5e-4  # Hausdorff distances are exact to a quarter of a millimetre
 ARM_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple")
-SERVO = "pd_gravity_table"  # the paper's independent joint servos
-
-
-# --- Path geometry (pure) ---------------------------------------------------------------
-
-
-def point_to_polyline_m(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance of each point (n, 3) from the polyline through ``line`` (m, 3), m."""
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    length2 = np.maximum((ab * ab).sum(1), 1e-24)
-    rel = points[:, None, :] - a[None]
-    s = np.clip((rel * ab[None]).sum(2) / length2, 0.0, 1.0)
-    return np.linalg.norm(rel - s[..., None] * ab[None], axis=2).min(1)
-
-
-def densified(path: np.ndarray, spacing_m: float = DENSE_SPACING_M) -> np.ndarray:
-    """The polyline resampled along its arc length with at most ``spacing_m`` between points."""
-    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-    return by_arc_length(path, max(2, int(np.ceil(length / spacing_m)) + 1))
-
-
-def hausdorff_m(p: np.ndarray, q: np.ndarray) -> float:
-    """Hausdorff distance between two polylines (m): the largest distance from a point of
-    either to the other, i.e. how far apart the two paths are in space (timing aside).
-    Both are densified to DENSE_SPACING_M, so the value is within half that spacing."""
-    from scipy.spatial import cKDTree
-
-    dp, dq = densified(p), densified(q)
-    return float(max(cKDTree(dq).query(dp)[0].max(), cKDTree(dp).query(dq)[0].max()))
-
-
-def path_change_mm(paths: dict) -> float:
-    """The largest Hausdorff distance between two of the paths (mm)."""
-    return max(
-        (1e3 * hausdorff_m(paths[x], paths[y]) for x, y in itertools.combinations(paths, 2)),
-        default=0.0,
-    )
-
-
-def by_arc_length(path: np.ndarray, n: int) -> np.ndarray:
-    """The path resampled at ``n`` points equally spaced along its arc length."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
-    if s[-1] <= 0.0:
-        return np.repeat(path[:1], n, axis=0)
-    u = np.linspace(0.0, s[-1], n)
-    return np.stack([np.interp(u, s, path[:, k]) for k in range(3)], -1)
-
-
-def line_deviation_mm(path: np.ndarray, p0, p1, n: int) -> tuple[float, float]:
-    """(max, RMS over arc length) distance of the path from the segment p0-p1, mm."""
-    d = point_to_polyline_m(by_arc_length(path, n), np.stack([p0, p1]))
-    return 1e3 * float(d.max()), 1e3 * float(np.sqrt(np.mean(d * d)))
-
-
-def move_task(task: Task, names, settle_s: float | None) -> Task:
-    """The two-set-point task of one move, dwelling ``settle_s`` at its end."""
-    sp = {s.name: s for s in task.setpoints}
-    a, b = (sp[n] for n in names)
-    if settle_s is not None:
-        b = replace(b, dwell_s=float(settle_s))
-    return Task(name=f"{a.name}->{b.name}", setpoints=(a, b), cyclic=False)
-
-
-def waist_scaled(design, k: float):
-    """The design whose waist drive is k times as fast (speed x k, acceleration x k^2)."""
-    w = design.drives.waist
-    w = replace(
-        w,
-        speed_limit_rad_per_s=w.speed_limit_rad_per_s * k,
-        acceleration_limit_rad_per_s2=w.acceleration_limit_rad_per_s2 * k * k,
-    )
-    return replace(design, drives=replace(design.drives, waist=w))
-
-
-def reference_path(design, trajectory, period_s: float = 0.002) -> np.ndarray:
-    """The planned tool path (n, 3), m: the trajectory sampled every ``period_s`` s."""
-    t = np.arange(0.0, trajectory.duration_s + period_s, period_s)
-    return tool_position(design, trajectory.sample(t)[0])
-
-
-def per_joint_gains(design, trajectory, w: tuple[float, float, float], zeta: float = 1.0):
-    """ControllerSettings with natural frequency w_i (rad/s) on drive i, tuned as the
-    controllers tune a uniform one: Kp = M_y,ii w_i^2 (N m/rad), Kd = 2 z w_i M_y,ii
-    (N m s/rad) on the nominal inertia M_y (kg m^2)."""
-    m_y = build_controller_model(
-        design, ControllerSettings(), q_nominal=trajectory.q_start
-    ).nominal_inertia_kg_m2
-    w = np.asarray(w, dtype=float)
-    return ControllerSettings(
-        kp_N_m_per_rad=tuple(float(x) for x in m_y * w**2),
-        kd_N_m_s_per_rad=tuple(float(x) for x in 2.0 * zeta * w * m_y),
-    )
-
-
-def uniform_gain(g: float) -> ControllerSettings:
-    """The controllers' own tuning at servo natural frequency ``g`` (rad/s)."""
-    return ControllerSettings(natural_frequency_rad_per_s=g)
 
 
 # --- Parameters and result --------------------------------------------------------------
@@ -168,7 +82,10 @@ class Parameters:
     waist/shoulder/elbow natural frequencies of the unequal-gain runs;
     ``comparison_controller``: the model-based controller run at the same gains;
     ``waist_limit_scales``: k of the waist's speed x k, acceleration x k^2 (plan only);
-    ``arc_points``: arc-length resampling for the RMS distance."""
+    ``arc_points``: arc-length resampling for the RMS distance; ``step_gains_rad_per_s``
+    and ``step_mixed_gains_rad_per_s``: the uniform and per-axis gains of the step-command
+    experiment (_coordinated_motion_step.py), run beside the planned ``profile``
+    (trapezoid or quintic) on the batch engine."""
 
     move: tuple[str, str] = ("chuck", "measuring_station")
     settle_s: float | None = None
@@ -179,6 +96,13 @@ class Parameters:
     comparison_controller: str = "computed_torque"
     waist_limit_scales: tuple[float, ...] = (0.5, 2.0)
     arc_points: int = 400
+    step_gains_rad_per_s: tuple[float, ...] = (3.0, 4.5, 6.0, 9.0, 12.0, 15.0)
+    step_mixed_gains_rad_per_s: tuple[tuple[float, float, float], ...] = (
+        (9.0, 15.0, 15.0),
+        (15.0, 9.0, 9.0),
+        (15.0, 15.0, 9.0),
+        (15.0, 9.0, 15.0),
+    )
 
 
 @dataclass(frozen=True)
@@ -227,6 +151,7 @@ class ArmRun:
 
     move: Move
     schedules: tuple[ScheduleRun, ...]
+    commands: tuple[CommandRun, ...] = ()  # step commands, then the planned profile
 
 
 @dataclass(frozen=True)
@@ -398,6 +323,11 @@ def waist_only_numbers(move: Move, p: Parameters, numbers: dict) -> None:
             r.tool_position_m, ref
         )
     numbers[f"{label}_waist_only_path_change_with_gain_mm"] = path_change_mm(waist_paths)
+    g = min(p.step_gains_rad_per_s)
+    kp = per_joint_gains(move.design, tr, (g, g, g)).kp_N_m_per_rad[0]
+    friction = move.design.drives.waist.coulomb_friction_N_m
+    # The waist's dead band: where its Coulomb friction outweighs the servo's pull Kp e.
+    numbers[f"{label}_waist_stall_band_w{g:g}_rad"] = friction / kp
 
 
 def arm_run(label: str, design, full_task: Task, p: Parameters, numbers: dict) -> ArmRun:
@@ -409,11 +339,14 @@ def arm_run(label: str, design, full_task: Task, p: Parameters, numbers: dict) -
     numbers[f"{label}_joint_interpolation_line_deviation_max_mm"] = dev[0]
     schedules = tuple(schedule_run(move, s, p, numbers) for s in SCHEDULES)
     waist_only_numbers(move, p, numbers)
-    return ArmRun(move, schedules)
+    return ArmRun(move, schedules, command_runs(move, p, numbers))
 
 
 def compute(a, p: Parameters) -> Result:
-    """Every arm's runs and the headline numbers."""
+    """Every arm's runs and the headline numbers.  ValueError for a ``step`` profile: the
+    planned profile is the one the step commands are compared with."""
+    if p.profile == "step":
+        raise ValueError("parameters.profile: step commands run beside the planned profile")
     numbers: dict = {}
     arms = tuple(arm_run(label, design, task, p, numbers) for label, design, task in a.arms)
     return Result(parameters=p, arms=arms, numbers=numbers)
@@ -583,7 +516,8 @@ def sensitivity_figure(r: Result):
 
 
 def figures(r: Result, out_dir: Path) -> list[Path]:
-    """tool_paths_LABEL.png per arm, deviation_vs_gain.png, path_sensitivity.png."""
+    """tool_paths_LABEL.png per arm, deviation_vs_gain.png, path_sensitivity.png,
+    step_commands.png."""
     paths = [
         save_figure(
             tool_paths_figure(arm, r.parameters), out_dir / f"tool_paths_{arm.move.label}.png"
@@ -592,6 +526,8 @@ def figures(r: Result, out_dir: Path) -> list[Path]:
     ]
     paths.append(save_figure(deviation_figure(r), out_dir / "deviation_vs_gain.png"))
     paths.append(save_figure(sensitivity_figure(r), out_dir / "path_sensitivity.png"))
+    fig = step_figure(r.arms, [arm.commands for arm in r.arms], r.parameters)
+    paths.append(save_figure(fig, out_dir / "step_commands.png"))
     return paths
 
 
@@ -636,6 +572,8 @@ def verdict_tests(r: Result) -> dict[str, bool]:
             lambda n: (
                 n("waist_only_path_change_with_gain_mm")
                 > 0.5 * n(f"{sim}_path_change_with_gain_mm")
+                and n(f"waist_only_w{min(r.parameters.gains_rad_per_s):g}_arm_joint_error_max_rad")
+                > 0.05
             ),
         ),
         "comparison_fixes": every_arm(
@@ -646,7 +584,77 @@ def verdict_tests(r: Result) -> dict[str, bool]:
             ),
         ),
         "straight": every_arm(r, lambda n: n(f"{sim}_w{g:g}_line_deviation_max_mm") < 10.0),
+        **step_tests(r),
     }
+
+
+def step_tests(r: Result) -> dict[str, bool]:
+    """The step-command experiment's tests on every arm: between the two stiffest gains and
+    under unequal stiff gains the step path moves more than the planned one (1.5x and 1x),
+    and at the top gain it strays 1.5x as far from joint interpolation."""
+    top = max(r.parameters.step_gains_rad_per_s)
+    return {
+        "step_sensitive": every_arm(
+            r,
+            lambda n: (
+                n("step_stiff_path_change_mm") > 1.5 * n("planned_stiff_path_change_mm")
+                and n("step_mixed_gains_path_change_mm") > n("planned_mixed_gains_path_change_mm")
+            ),
+        ),
+        "step_uncoordinated": every_arm(
+            r,
+            lambda n: (
+                n(f"step_w{top:g}_from_joint_interpolation_mm")
+                > 1.5 * n(f"planned_w{top:g}_from_joint_interpolation_mm")
+            ),
+        ),
+    }
+
+
+def cause_text(r: Result) -> str:
+    """Where the PD path's change with gain comes from, per arm: the waist's coupling
+    torques bending the arm joints, or the waist's Coulomb friction stalling it."""
+    g, gs = min(r.parameters.gains_rad_per_s), min(r.parameters.step_gains_rad_per_s)
+    out = []
+    for lbl in r.labels:
+        n = r.numbers
+        band = n[f"{lbl}_waist_stall_band_w{gs:g}_rad"]
+        if band > 0.05:
+            out.append(
+                f"on {lbl} the waist's Coulomb friction: at {gs:g} rad/s it holds the waist "
+                f"anywhere within {band:.2f} rad of its set-point (friction / Kp), and the "
+                f"planned move ends {n[f'{lbl}_planned_w{gs:g}_arrival_error_mm']:.0f} mm short"
+            )
+        elif n[f"{lbl}_waist_only_w{g:g}_arm_joint_error_max_rad"] > 0.05:
+            out.append(
+                f"on {lbl} the waist's coupling torques, which bend the arm joints by "
+                f"{n[f'{lbl}_waist_only_w{g:g}_arm_joint_error_max_rad']:.2f} rad in a "
+                f"waist-only move at {g:g} rad/s"
+            )
+    return ("; the cause: " + " and ".join(out)) if out else ""
+
+
+def step_text(r: Result, t: dict[str, bool]) -> str:
+    """The verdict's step-command part, with the drive-limit label and the rules."""
+    gains = r.parameters.step_gains_rad_per_s
+    top, second = sorted(gains)[-1], sorted(gains)[-2]
+    verb = "does" if t["step_sensitive"] else "does not"
+    return (
+        "; with step commands (Figure 1's mechanism: each servo handed its set-point at once) "
+        f"the path {verb} depend on the gains more than the planned profile's: between "
+        f"{second:g} and {top:g} rad/s it moves {each_arm(r, 'step_stiff_path_change_mm')} mm "
+        f"(planned {each_arm(r, 'planned_stiff_path_change_mm')} mm), unequal stiff gains "
+        f"move it {each_arm(r, 'step_mixed_gains_path_change_mm')} mm (planned "
+        f"{each_arm(r, 'planned_mixed_gains_path_change_mm')} mm), and at {top:g} rad/s it "
+        f"strays {each_arm(r, f'step_w{top:g}_from_joint_interpolation_mm')} mm from joint "
+        f"interpolation (planned {each_arm(r, f'planned_w{top:g}_from_joint_interpolation_mm')}"
+        f" mm); the step runs saturate their drives ({each_arm(r, 'step_runs_within_drive_limits')}"
+        f" of {each_arm(r, 'step_runs')} within limits), the planned ones "
+        f"{each_arm(r, 'planned_runs_within_drive_limits')} of {each_arm(r, 'planned_runs')}"
+        " (rules: PD + gravity table tuned Kp = M_y w^2, damping ratio 1, uniform or per axis; "
+        "no plant errors, empty gripper; drives with torque-speed envelopes, the PUMA's "
+        "Coulomb friction)"
+    )
 
 
 def plan_and_gain_text(r: Result, gain_alike: bool) -> str:
@@ -674,8 +682,10 @@ def verdict(r: Result) -> str:
     t = verdict_tests(r)
     other, g = r.parameters.comparison_controller, max(r.parameters.gains_rad_per_s)
     head = "fails"
-    if t["plan_uncontrolled"]:
-        head = "holds partly" if t["gain_alike"] else "holds"
+    if t["plan_uncontrolled"] or t["step_sensitive"]:
+        head = "holds partly"
+    if t["plan_uncontrolled"] and t["step_sensitive"] and not t["gain_alike"]:
+        head = "holds"
     out = f"{head} ({' / '.join(r.labels)}): " + plan_and_gain_text(r, t["gain_alike"])
     if t["coupling"]:
         out += (
@@ -687,13 +697,14 @@ def verdict(r: Result) -> str:
             f", which {controller_name(other)} removes "
             f"({each_arm(r, f'simultaneous_{other}_path_change_with_gain_mm', '{:.1f}')} mm)"
         )
+    out += cause_text(r)
     return out + (
         "; "
         + ("the simultaneous path follows" if t["straight"] else "neither schedule comes near")
         + " the Cartesian straight line "
         f"({each_arm(r, f'uncoordinated_w{g:g}_line_deviation_max_mm')} mm uncoordinated, "
         f"{each_arm(r, f'simultaneous_w{g:g}_line_deviation_max_mm')} mm simultaneous at "
-        f"{g:g} rad/s, max)."
+        f"{g:g} rad/s, max)" + step_text(r, t) + "."
     )
 
 

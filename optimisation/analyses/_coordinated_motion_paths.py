@@ -1,0 +1,116 @@
+"""Claim 7's path geometry and servo tunings, shared by coordinated_motion.py and its
+step-command experiment (_coordinated_motion_step.py): distances of a tool path from a
+line and between paths (Hausdorff), the planned tool path, and the PD servos' tunings
+(uniform, or per axis as Figure 1's X/Y gains)."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+
+import numpy as np
+
+from design.settings import ControllerSettings
+from design.task import Task
+from models.controllers import build_controller_model
+from models.kinematics import tool_position
+
+DENSE_SPACING_M = 5e-4  # Hausdorff distances are exact to a quarter of a millimetre
+SERVO = "pd_gravity_table"  # the paper's independent joint servos
+
+
+# --- Path geometry (pure) ---------------------------------------------------------------
+
+
+def point_to_polyline_m(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance of each point (n, 3) from the polyline through ``line`` (m, 3), m."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    length2 = np.maximum((ab * ab).sum(1), 1e-24)
+    rel = points[:, None, :] - a[None]
+    s = np.clip((rel * ab[None]).sum(2) / length2, 0.0, 1.0)
+    return np.linalg.norm(rel - s[..., None] * ab[None], axis=2).min(1)
+
+
+def densified(path: np.ndarray, spacing_m: float = DENSE_SPACING_M) -> np.ndarray:
+    """The polyline resampled along its arc length with at most ``spacing_m`` between points."""
+    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    return by_arc_length(path, max(2, int(np.ceil(length / spacing_m)) + 1))
+
+
+def hausdorff_m(p: np.ndarray, q: np.ndarray) -> float:
+    """Hausdorff distance between two polylines (m): the largest distance from a point of
+    either to the other, i.e. how far apart the two paths are in space (timing aside).
+    Both are densified to DENSE_SPACING_M, so the value is within half that spacing."""
+    from scipy.spatial import cKDTree
+
+    dp, dq = densified(p), densified(q)
+    return float(max(cKDTree(dq).query(dp)[0].max(), cKDTree(dp).query(dq)[0].max()))
+
+
+def path_change_mm(paths: dict) -> float:
+    """The largest Hausdorff distance between two of the paths (mm)."""
+    return max(
+        (1e3 * hausdorff_m(paths[x], paths[y]) for x, y in itertools.combinations(paths, 2)),
+        default=0.0,
+    )
+
+
+def by_arc_length(path: np.ndarray, n: int) -> np.ndarray:
+    """The path resampled at ``n`` points equally spaced along its arc length."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    if s[-1] <= 0.0:
+        return np.repeat(path[:1], n, axis=0)
+    u = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(u, s, path[:, k]) for k in range(3)], -1)
+
+
+def line_deviation_mm(path: np.ndarray, p0, p1, n: int) -> tuple[float, float]:
+    """(max, RMS over arc length) distance of the path from the segment p0-p1, mm."""
+    d = point_to_polyline_m(by_arc_length(path, n), np.stack([p0, p1]))
+    return 1e3 * float(d.max()), 1e3 * float(np.sqrt(np.mean(d * d)))
+
+
+def move_task(task: Task, names, settle_s: float | None) -> Task:
+    """The two-set-point task of one move, dwelling ``settle_s`` at its end."""
+    sp = {s.name: s for s in task.setpoints}
+    a, b = (sp[n] for n in names)
+    if settle_s is not None:
+        b = replace(b, dwell_s=float(settle_s))
+    return Task(name=f"{a.name}->{b.name}", setpoints=(a, b), cyclic=False)
+
+
+def waist_scaled(design, k: float):
+    """The design whose waist drive is k times as fast (speed x k, acceleration x k^2)."""
+    w = design.drives.waist
+    w = replace(
+        w,
+        speed_limit_rad_per_s=w.speed_limit_rad_per_s * k,
+        acceleration_limit_rad_per_s2=w.acceleration_limit_rad_per_s2 * k * k,
+    )
+    return replace(design, drives=replace(design.drives, waist=w))
+
+
+def reference_path(design, trajectory, period_s: float = 0.002) -> np.ndarray:
+    """The planned tool path (n, 3), m: the trajectory sampled every ``period_s`` s."""
+    t = np.arange(0.0, trajectory.duration_s + period_s, period_s)
+    return tool_position(design, trajectory.sample(t)[0])
+
+
+def per_joint_gains(design, trajectory, w: tuple[float, float, float], zeta: float = 1.0):
+    """ControllerSettings with natural frequency w_i (rad/s) on drive i, tuned as the
+    controllers tune a uniform one: Kp = M_y,ii w_i^2 (N m/rad), Kd = 2 z w_i M_y,ii
+    (N m s/rad) on the nominal inertia M_y (kg m^2)."""
+    m_y = build_controller_model(
+        design, ControllerSettings(), q_nominal=trajectory.q_start
+    ).nominal_inertia_kg_m2
+    w = np.asarray(w, dtype=float)
+    return ControllerSettings(
+        kp_N_m_per_rad=tuple(float(x) for x in m_y * w**2),
+        kd_N_m_s_per_rad=tuple(float(x) for x in 2.0 * zeta * w * m_y),
+    )
+
+
+def uniform_gain(g: float) -> ControllerSettings:
+    """The controllers' own tuning at servo natural frequency ``g`` (rad/s)."""
+    return ControllerSettings(natural_frequency_rad_per_s=g)
