@@ -48,7 +48,8 @@ from models.plant import actuation_matrix
 
 Profile = Literal["trapezoid", "quintic", "step"]
 Schedule = Literal["simultaneous", "decoupled_waist", "uncoordinated"]
-PROFILES: tuple[str, ...] = ("trapezoid", "quintic", "step")
+# The planned profiles (a step command plans no motion: tests of profile shapes loop over these).
+PROFILES: tuple[str, ...] = ("trapezoid", "quintic")
 SCHEDULES: tuple[str, ...] = ("simultaneous", "decoupled_waist", "uncoordinated")
 
 
