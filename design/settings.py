@@ -222,6 +222,12 @@ def check_evaluation(
         "the batch engine runs sampled controllers only (controller_settings.rate_Hz is "
         "null): write engine: drake for a continuous-time controller",
     )
+    need(
+        settings.profile != "step" or settings.fidelity != "perfect_tracking",
+        "profile",
+        "a step reference has no velocity or acceleration, so perfect tracking of it would "
+        "be static torques only: run profile: step at fidelity: closed_loop",
+    )
     need(settings.workspace_grid >= 2, "workspace_grid", "must be at least 2")
     need(
         settings.workspace_grid <= MAX_WORKSPACE_GRID,

@@ -101,7 +101,7 @@ def register(sub) -> None:
         help="payload cases, kg (default 0 5 10)",
     )
     cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
-    cmd.add_argument("--profile", choices=PROFILES, default="trapezoid")
+    cmd.add_argument("--profile", choices=(*PROFILES, "step"), default="trapezoid")
     cmd.add_argument(
         "--engine",
         choices=("batch", "drake"),

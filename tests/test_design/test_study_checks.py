@@ -459,3 +459,16 @@ def test_a_crawling_integrator_is_stopped_by_its_step_budget(monkeypatch):
     )
     assert stopped.failed and "step budget" in stopped.reason, stopped.reason
     assert stopped.extras["t_end_s"] < trajectory.duration_s
+
+
+def test_a_step_profile_at_perfect_tracking_is_refused():
+    """A step reference has zero velocity and acceleration: perfect tracking of it would be
+    static torques only, a silently wrong actuator load."""
+    from design.settings import EvaluationSettings, check_evaluation
+
+    bad = EvaluationSettings(profile="step", fidelity="perfect_tracking")
+    (problem,) = check_evaluation(bad, source="s.yaml")
+    assert problem.path == "evaluation.profile" and "closed_loop" in problem.reason
+    assert not check_evaluation(
+        EvaluationSettings(profile="step", fidelity="closed_loop"), source="s"
+    )
