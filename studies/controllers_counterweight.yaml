@@ -4,16 +4,19 @@
 # four controllers of the paper's section 2, in closed loop on the batch engine (sliding mode
 # and MRAC have no perfect-tracking counterpart, so this study runs the closed loop itself).
 #
+# The same evaluation as the default study: each design and controller at the fastest servo
+# its drives allow (max_bandwidth, ceiling 50 rad/s; for computed torque the bandwidth is its
+# error dynamics' w), so the controllers are compared each tuned within the same drives.
 # Objectives, each the worst case over the payload range 0-10 kg:
-#   coupling_index_max   inertial coupling of the drives (0: decoupled; the same under every
-#                        controller: it is the mechanics')
-#   tool_error_max_mm    the largest tool error over the cycle in closed loop: tracking error
-#                        while the arm moves and the settled error at the stops, which is what
-#                        a controller changes (the static rest pose exists for the PD-type laws
-#                        only, so it cannot rank all four)
-#   peak_total_power_W   the peak power all drives draw in closed loop (overshoot and
-#                        chattering cost power, so this also differs between controllers)
-# subject to every drive staying within its torque and speed limits in closed loop.
+#   coupling_index_max     inertial coupling of the drives (0: decoupled; the same under every
+#                          controller: it is the mechanics')
+#   settled_error_max_mm   the tool error at the cycle's stops (the last quarter of each dwell),
+#                          which is what a controller changes; the static rest pose exists for
+#                          the PD-type laws only, so it cannot rank all four
+#   peak_total_power_W     the peak power all drives draw in closed loop (overshoot and
+#                          chattering cost power, so this also differs between controllers)
+# subject to every drive within its limits without saturating, and a settled stop (a limit
+# cycle, as sliding mode's switching can give, is infeasible rather than ranked).
 #
 # The report's "Per choice of evaluation.controller" section gives each controller's best
 # design and, design by design, which controller wins each objective.
@@ -38,7 +41,10 @@ task: machining_cell
 evaluation:
   controller: pd_gravity_table        # the baseline case's controller
   controller_settings:
-    natural_frequency_rad_per_s: 15.0
+    tuning: max_bandwidth
+    structural_resonance_rad_per_s: 100.0
+    min_natural_frequency_rad_per_s: 10.0
+    bisection_steps: 4
     damping_ratio: 1.0
     model_payload: none
   schedule: decoupled_waist
@@ -49,10 +55,11 @@ evaluation:
   workspace_grid: 25
 objectives:
   - {metric: coupling_index_max, direction: minimize}
-  - {metric: tool_error_max_mm, direction: minimize}
+  - {metric: settled_error_max_mm, direction: minimize}
   - {metric: peak_total_power_W, direction: minimize}
 constraints:
   - {metric: within_drive_limits, min: 1.0}
+  - {metric: settled, min: 1.0}
 sampler: {kind: grid, seed: 0}        # 4 x 4 x 4 designs x 4 controllers = 256 cases
 baseline: {label: no counterweight, overrides: {counterweight.mass_kg: 0.0}}
 verification: {designs: knee}         # the knee run again on the Drake engine
