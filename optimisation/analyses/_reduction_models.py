@@ -47,15 +47,17 @@ def model_torque(name: str, p, q, joint_torque) -> np.ndarray:
 def model_acceleration(name: str, p, q, v, joint_torque, *, reflected, damping) -> np.ndarray:
     """Joint accelerations (rad/s^2) of model ``name`` under the joint torques (N m), states
     (..., 3).  Every model but ``full_without_drives`` is completed with the drives:
-    (A + R) vdot = u - h - D v, i.e. vdot = (I + A^-1 R)^-1 f(u - D v), where f is the
-    model and A^-1 its response to unit torques."""
+    (A + R) vdot = u - h - tau_f(v), i.e. vdot = (I + A^-1 R)^-1 f(u - tau_f(v)), where f is
+    the model, A^-1 its response to unit torques and tau_f the drives' friction: ``damping``
+    times v, or ``damping(v)`` when it is a callable (viscous plus Coulomb, models/drives.py)."""
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
     base = "full" if name == "full_without_drives" else name
     u = model_torque(base, p, q, joint_torque)
     if name == "full_without_drives":
         return raw_acceleration(base, p, q, v, u)
-    u = u - damping * v
+    # The drives' friction: viscous D v, or (a callable of v) viscous plus Coulomb.
+    u = u - (damping(v) if callable(damping) else damping * v)
     if not np.any(reflected):
         return raw_acceleration(base, p, q, v, u)
     # One call for u and the three unit torques on top of it (the model is affine in u).
@@ -71,15 +73,24 @@ class DrakeDerivatives:
     one state per call (its continuous time derivatives, with the actuation input fixed)."""
 
     def __init__(self, design, payload_kg: float):
+        from models.drives import coulomb_friction_N_m, coulomb_smoothing_speed_rad_per_s
+
         self.arm = build_arm_plant(design=design, payload_kg=payload_kg)
+        # The plant carries the viscous friction (joint damping) but not the Coulomb friction,
+        # which the closed-loop diagram applies as a force: subtract it from the torque here.
+        self._coulomb = coulomb_friction_N_m(design)
+        self._smoothing = coulomb_smoothing_speed_rad_per_s(design)
         self.context = self.arm.plant.CreateDefaultContext()
         self._fixed = self.arm.plant.get_actuation_input_port().FixValue(self.context, np.zeros(3))
 
     def one(self, x: np.ndarray, joint_torque: np.ndarray) -> np.ndarray:
         """Accelerations at one state x = (q, v) (6,)."""
         plant = self.arm.plant
+        from models.drives import coulomb_torque_N_m
+
         plant.SetPositionsAndVelocities(self.context, x)
-        self._fixed.GetMutableData().get_mutable_value().SetFromVector(joint_torque)
+        tau = joint_torque - coulomb_torque_N_m(self._coulomb, self._smoothing, x[3:])
+        self._fixed.GetMutableData().get_mutable_value().SetFromVector(tau)
         return plant.EvalTimeDerivatives(self.context).CopyToVector()[3:]
 
     def __call__(self, q, v, joint_torque) -> np.ndarray:

@@ -60,13 +60,15 @@ fields of ``Parameters``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
 from design import PaperParameters, balanced, paper_parameters
 from design.settings import ControllerSettings, SimulationSettings
 from models import kinematics
-from models.closed_form import damping_N_m_s_per_rad, reflected_inertia_kg_m2
+from models.closed_form import reflected_inertia_kg_m2
+from models.drives import friction_torque_N_m
 from models.simulation import simulate
 from models.trajectory import plan
 from optimisation.analyses import AnalysisDef, register
@@ -548,7 +550,8 @@ def arm_accuracy(label, base, task, par: Parameters, h: float, numbers: dict):
     for c in conditions:
         numbers.update(servo_rate_numbers(c))
     reflected = reflected_inertia_kg_m2(base)  # the counterweight leaves the drives alone
-    damping = damping_N_m_s_per_rad(base)
+    # Viscous plus Coulomb friction (models/drives.py), as the closed loop's plant has it.
+    damping = partial(friction_torque_N_m, base)
     b = replay_batch([(c, s) for c in conditions for s in c.segments], h)
     w = replay_batch(window_rows(conditions, par.replay_horizon_steps, par.replay_stride_steps), h)
     for c in conditions:
