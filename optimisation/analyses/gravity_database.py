@@ -404,13 +404,30 @@ def check_model_payload(a, value) -> None:
     raise ConfigError([Problem(a.source, "parameters.model_payload", reason)])
 
 
+def without_coulomb_friction(design):
+    """``design`` whose drives have no Coulomb friction.  The table is judged by where the
+    servo comes to rest; with Coulomb friction a PD servo stops anywhere in a band of about
+    tau_c / Kp around its balance (the PUMA's waist: 26 N m), so the friction, not the
+    table, would set the stop.  That confound is removed, and its size is reported."""
+    from dataclasses import replace
+
+    drives = {
+        name: replace(getattr(design.drives, name), coulomb_friction_N_m=0.0)
+        for name in ("waist", "shoulder", "elbow")
+    }
+    return replace(design, drives=replace(design.drives, **drives))
+
+
 def compute(a, p: Parameters) -> Result:
-    """Every arm's runs and static curve, and the headline numbers."""
+    """Every arm's runs and static curve, and the headline numbers, on each arm without its
+    drives' Coulomb friction (``without_coulomb_friction``)."""
     check_model_payload(a, p.model_payload)
     numbers: dict = {"exact_resolution_deg": p.exact_resolution_deg}
     arms = []
     for label, design, task in a.arms:
-        arm = compute_arm(label, design, task, p)
+        coulomb = max(d.coulomb_friction_N_m for d in design.drives.as_tuple())
+        numbers[f"{label}_coulomb_friction_left_out_max_N_m"] = coulomb
+        arm = compute_arm(label, without_coulomb_friction(design), task, p)
         numbers.update(arm_numbers(arm))
         arms.append(arm)
     return Result(exact_resolution_deg=p.exact_resolution_deg, arms=tuple(arms), numbers=numbers)
