@@ -1,0 +1,250 @@
+"""Claim 6's closed loops (optimisation/analyses/rival_controllers.py): each controller
+variant's evaluation on the batch engine, tuned, with the plant errors, and the numbers of
+its runs.
+
+A *variant* is a controller law with its tuning rule (``VARIANTS``):
+
+* ``pd_gravity_table``, ``computed_torque``, ``mrac`` and ``sliding_mode`` (switching gain
+  from the disturbance bound, ``switching_torque_fraction: null``): ``max_bandwidth``, the
+  largest w up to the ceiling that keeps every drive within its limits for every payload
+  and plant error (optimisation/tuning.py), searched per controller;
+* ``sliding_mode_room`` (bound rule) and ``sliding_mode_fractions`` (the old fractions,
+  "before"): fixed bandwidth at ``sliding_room_fraction`` x the ceiling.  At the ceiling
+  the bound rule's boundary layer has no stiffness left to take (models/controllers.py
+  ``boundary_layers``: phi = U1 / (M_y w_c^2 - Kp), unbounded as Kp -> M_y w_c^2), so the
+  switching term vanishes there; at w_c / sqrt 2 half the room is the layer's;
+* ``pd_mrac_gains``: the PD servo at MRAC's final adapted Kp, Kd (``fixed_gains``, from
+  ``run.extras["controller_memory"]`` of MRAC's heaviest-payload nominal run).
+
+A max_bandwidth variant that no w keeps within the drives runs at the ceiling with its
+``tuned`` flag 0, so its numbers are labelled as outside the drive limits.
+
+Every variant's evaluation has the payload cases on the nominal arm and then on each plant
+error's arm (``plant_errors``: link-3 mass and inertia, friction, gripper mass; the
+controller's model nominal, optimisation/evaluation.py), logged at ``log_period_s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from design.settings import (
+    ControllerSettings,
+    EvaluationSettings,
+    PlantError,
+    SimulationSettings,
+    bandwidth_ceiling_rad_per_s,
+)
+from optimisation.evaluation import Evaluation, evaluate
+from optimisation.metrics import METRICS
+from optimisation.metrics.error import settled_errors_m
+
+#: Per run: the metric registry's numbers findings.json keeps.
+RUN_METRICS = (
+    "tool_error_max_mm",
+    "tool_error_rms_mm",
+    "settled_error_max_mm",
+    "settled",
+    "settling_spread_mm",
+    "within_drive_limits",
+    "peak_total_power_W",
+    "energy_per_cycle_J",
+)
+#: Per plant-error run: the numbers findings.json keeps.
+ERROR_METRICS = ("tool_error_max_mm", "settled_error_max_mm", "settled", "within_drive_limits")
+#: The max_bandwidth variants (law, switching fractions or None for the bound rule).
+TUNED = {
+    "pd_gravity_table": ("pd_gravity_table", None),
+    "computed_torque": ("computed_torque", None),
+    "sliding_mode": ("sliding_mode", None),
+    "mrac": ("mrac", None),
+}
+FRICTION_PATHS = tuple(
+    f"drives.{d}.{k}"
+    for d in ("waist", "shoulder", "elbow")
+    for k in ("viscous_friction_N_m_s_per_rad", "coulomb_friction_N_m")
+)
+
+
+def plant_errors(link3: tuple, friction: tuple, gripper: tuple) -> tuple[PlantError, ...]:
+    """The simulated arm's errors: link-3 mass (its inertia scales with it), every drive's
+    viscous and Coulomb friction, and the gripper's mass, each by the given factors."""
+    out = []
+    for k in link3:
+        out.append(PlantError(name=f"link3_mass_x{k:g}", scale={"link3.mass_kg": k}))
+    for k in friction:
+        out.append(PlantError(name=f"friction_x{k:g}", scale=dict.fromkeys(FRICTION_PATHS, k)))
+    for k in gripper:
+        out.append(PlantError(name=f"gripper_mass_x{k:g}", scale={"gripper.mass_kg": k}))
+    return tuple(out)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Setup:
+    """What every variant of one preset shares: schedule, payloads (kg), the resonance
+    that sets the ceiling (rad/s), plant errors, log period (s)."""
+
+    schedule: str
+    payloads_kg: tuple[float, ...]
+    resonance_rad_per_s: float | None
+    errors: tuple[PlantError, ...]
+    log_period_s: float
+
+    def controller(self, **kw) -> ControllerSettings:
+        """The controllers' settings: model without payload, this ceiling, and ``kw``."""
+        base = ControllerSettings(
+            model_payload="none", structural_resonance_rad_per_s=self.resonance_rad_per_s
+        )
+        return replace(base, **kw)
+
+    @property
+    def ceiling_rad_per_s(self) -> float:
+        return bandwidth_ceiling_rad_per_s(self.controller())
+
+    def settings(
+        self, law: str, c: ControllerSettings, *, payloads=None, errors=None, engine="batch"
+    ):
+        """Evaluation settings of ``law`` with controller settings ``c``."""
+        return EvaluationSettings(
+            controller=law,
+            schedule=self.schedule,
+            engine=engine,
+            payloads_kg=tuple(self.payloads_kg if payloads is None else payloads),
+            controller_settings=c,
+            simulation=SimulationSettings(log_period_s=self.log_period_s),
+            plant_errors=self.errors if errors is None else errors,
+        )
+
+
+@dataclass(frozen=True)
+class VariantRun:
+    """One variant's evaluation: law, whether its tuning rule found a w within the drives
+    (``tuned``; the reason when not), the w it ran at (rad/s), its gains (actuated
+    coordinates, N m/rad and N m s/rad) and the evaluation."""
+
+    variant: str
+    law: str
+    tuned: bool
+    reason: str
+    natural_frequency_rad_per_s: float
+    ev: Evaluation
+
+
+def run_variant(
+    variant: str, law: str, c: ControllerSettings, design, task, s: Setup
+) -> VariantRun:
+    """``law`` under ``c``; a max_bandwidth search that finds nothing runs at the ceiling
+    instead, ``tuned`` False."""
+    ev = evaluate(design, task, s.settings(law, c))
+    tuned, reason = True, ""
+    if c.tuning == "max_bandwidth" and ev.failed and not ev.runs:
+        tuned, reason = False, ev.reason
+        fixed = replace(
+            c, tuning="fixed_bandwidth", natural_frequency_rad_per_s=s.ceiling_rad_per_s
+        )
+        ev = evaluate(design, task, s.settings(law, fixed))
+    w = ev.settings.controller_settings.natural_frequency_rad_per_s
+    if c.tuning == "fixed_gains":  # no single w: the gains' own per drive (numbers module)
+        w = float("nan")
+    return VariantRun(variant, law, tuned, reason, float(w), ev)
+
+
+def tuned_variant(variant: str, design, task, s: Setup) -> VariantRun:
+    """A max_bandwidth variant of ``TUNED``."""
+    law, fractions = TUNED[variant]
+    c = s.controller(tuning="max_bandwidth", switching_torque_fraction=fractions)
+    return run_variant(variant, law, c, design, task, s)
+
+
+def sliding_beside(variant: str, fractions, room: float, design, task, s: Setup) -> VariantRun:
+    """Sliding mode at fixed bandwidth room x the ceiling, with the bound rule (fractions
+    None) or the given switching fractions."""
+    c = s.controller(
+        natural_frequency_rad_per_s=room * s.ceiling_rad_per_s,
+        switching_torque_fraction=None if fractions is None else tuple(fractions),
+    )
+    return run_variant(variant, "sliding_mode", c, design, task, s)
+
+
+def nominal_runs(ev: Evaluation):
+    """The runs on the nominal arm, one per payload."""
+    return [r for r in ev.runs if not r.extras.get("plant_error")]
+
+
+def mrac_final_gains(mrac: VariantRun) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """MRAC's (final Kp, final Kd, initial Kp, initial Kd) on its heaviest-payload nominal
+    run (actuated coordinates; N m/rad, N m s/rad)."""
+    runs = [r for r in nominal_runs(mrac.ev) if not r.failed]
+    run = max(runs, key=lambda r: r.payload_kg)
+    memory = run.extras["controller_memory"]
+    return memory[-1, :3], memory[-1, 3:6], memory[0, :3], memory[0, 3:6]
+
+
+def pd_at_gains(kp, kd, design, task, s: Setup) -> VariantRun:
+    """The PD servo with gravity table at the fixed gains ``kp``, ``kd``."""
+    c = s.controller(
+        tuning="fixed_gains",
+        kp_N_m_per_rad=tuple(float(x) for x in kp),
+        kd_N_m_s_per_rad=tuple(float(x) for x in kd),
+    )
+    return run_variant("pd_mrac_gains", "pd_gravity_table", c, design, task, s)
+
+
+def run_numbers(ev: Evaluation, run, names=RUN_METRICS) -> dict[str, float]:
+    """The metrics ``names`` of one run (NaN for a failed run)."""
+    if run.failed:
+        return {name: float("nan") for name in names}
+    return {name: float(METRICS[name].run_fn(ev, run)) for name in names}
+
+
+def _fixed(v: VariantRun) -> ControllerSettings:
+    """``v``'s controller settings with the w it ran at fixed (its gains as they ran)."""
+    c = v.ev.settings.controller_settings
+    return replace(c, tuning="fixed_bandwidth") if c.tuning == "max_bandwidth" else c
+
+
+def belief_error(v: VariantRun, e: float, payload: float, design, task, s: Setup) -> float:
+    """Max tool error (mm) of ``v``'s law at its w with the controller's link-3 inertia
+    wrong by ``e`` (a belief error: the simulated arm nominal), at ``payload`` (kg)."""
+    c = replace(_fixed(v), link3_inertia_error=e)
+    ev = evaluate(design, task, s.settings(v.law, c, payloads=[payload], errors=()))
+    return run_numbers(ev, ev.runs[0], ("tool_error_max_mm",))["tool_error_max_mm"]
+
+
+@dataclass(frozen=True)
+class Adaptation:
+    """The repeated cycle: settled error (mm) at each set-point reached, in order, and the
+    worst of the repeated set-points on their first and last visits (mm)."""
+
+    stop_names: tuple[str, ...]
+    settled_error_mm: np.ndarray
+    first_mm: float
+    last_mm: float
+
+
+def adaptation(v: VariantRun, task, cycles: int, payload: float, design, s: Setup):
+    """``v``'s law at its w, the cycle ``cycles`` times over at ``payload`` (kg), nominal
+    arm: the Adaptation, or None when the run failed."""
+    c = _fixed(v)
+    repeated = replace(task, setpoints=task.setpoints * cycles)
+    ev = evaluate(design, repeated, s.settings(v.law, c, payloads=[payload], errors=()))
+    run = ev.runs[0]
+    if run.failed:
+        return None
+    settled = settled_errors_m(ev, run) * 1e3
+    names = [stop.name for stop in ev.trajectory.stops]
+    again = {m for m in names if names.count(m) > 1}
+    first = max(settled[names.index(m)] for m in again)
+    last = max(settled[len(names) - 1 - names[::-1].index(m)] for m in again)
+    return Adaptation(tuple(names), settled, float(first), float(last))
+
+
+def drake_check(v: VariantRun, payload: float, design, task, s: Setup) -> dict[str, float]:
+    """``v``'s nominal run at ``payload`` (kg) on the Drake diagram, at the same gains:
+    its tool_error_max_mm and settled_error_max_mm."""
+    ev = evaluate(
+        design, task, s.settings(v.law, _fixed(v), payloads=[payload], errors=(), engine="drake")
+    )
+    return run_numbers(ev, ev.runs[0], ("tool_error_max_mm", "settled_error_max_mm"))
