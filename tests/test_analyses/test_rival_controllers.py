@@ -1,44 +1,68 @@
-"""Claim 6, reduced: with an exact model computed torque tracks best; with a payload its
-model lacks, MRAC's adapted gains leave far less settled error than the PD servo, and
-improve from one visit of a set-point to the next; sliding mode is no less sensitive than
-PD to the payload, and chatters in the dwells."""
+"""Claim 6, reduced: every law tuned by max_bandwidth within the same drives, plant errors
+in the simulated arm.  Computed torque tracks best with an exact model; sliding mode at
+the ceiling (where its switching term has no room) is no less sensitive than the PD servo
+to plant errors and payload, and given room below the ceiling its bound-rule switching
+does not settle at the heavy stop (a limit cycle) and chatters; on the PUMA no bandwidth
+keeps it within the drives.  MRAC learns from cycle to cycle, but a PD servo at MRAC's
+final gains settles as well: what it adapts is stiffness, past the ceiling."""
+
+import math
 
 import pytest
 
-# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
+# A real analysis, reduced (some 30 s of closed loops): `make test-fast` leaves it out.
 pytestmark = pytest.mark.slow
+
+LAWS = ("pd_gravity_table", "computed_torque", "sliding_mode", "mrac")
 
 
 def test_rival_controllers(quick_analysis, tmp_path):
     n = quick_analysis("rival_controllers", tmp_path)
     assert n["failed_runs"] == 0
     for arm, heavy in (("trallfa", 10), ("puma560", 4)):
-        err = {
-            c: n[f"{arm}_{c}_payload_0kg_tool_error_max_mm"]
-            for c in ("pd_gravity_table", "computed_torque", "sliding_mode", "mrac")
-        }
+        ceiling = n[f"{arm}_bandwidth_ceiling_rad_per_s"]
+        assert ceiling == pytest.approx(50.0, rel=1e-12)  # min(2 pi 500 / 20, 100 / 2)
+        for c in LAWS:
+            assert n[f"{arm}_{c}_natural_frequency_rad_per_s"] <= ceiling * (1 + 1e-12)
+
+        def at(c, kg, name, arm=arm):
+            return n[f"{arm}_{c}_payload_{kg}kg_{name}"]
+
         # An exact model: computed torque tracks best, by far.
+        err = {c: at(c, 0, "tool_error_max_mm") for c in LAWS}
         assert err["computed_torque"] < 0.2 * min(
             v for c, v in err.items() if c != "computed_torque"
         )
-        # A payload the models lack: every controller errs more ...
-        for c in err:
-            assert n[f"{arm}_{c}_payload_{heavy}kg_tool_error_max_mm"] > err[c]
-        # ... MRAC adapts: much less settled error than the PD servo, and less on the
-        # second visit of a set-point than on the first; PD learns nothing.
-        pd = n[f"{arm}_pd_gravity_table_payload_{heavy}kg_settled_error_max_mm"]
-        assert n[f"{arm}_mrac_payload_{heavy}kg_settled_error_max_mm"] < 0.5 * pd
+        # Sliding mode at the ceiling: the bound rule's layer has no stiffness left.
+        assert math.isinf(n[f"{arm}_sliding_mode_boundary_layer_shoulder_rad"])
+        # MRAC learns from one cycle to the next; the PD servo does not ...
         assert n[f"{arm}_mrac_adaptation_ratio"] < 0.95
-        assert abs(n[f"{arm}_pd_gravity_table_adaptation_ratio"] - 1.0) < 0.01
-        # Sliding mode is not insensitive to the load: its error grows at least as fast.
+        assert n[f"{arm}_pd_gravity_table_adaptation_ratio"] == pytest.approx(1.0, abs=0.01)
+        # ... but the PD servo at MRAC's final gains settles within 10 % of MRAC: what
+        # adapts is the stiffness, beyond the ceiling the other laws are held to.
+        mrac = at("mrac", heavy, "settled_error_max_mm")
+        assert at("pd_mrac_gains", heavy, "settled_error_max_mm") <= 1.1 * mrac
+        assert at("pd_mrac_gains", heavy, "within_drive_limits") == 1.0
         assert (
-            n[f"{arm}_sliding_mode_error_growth_mm_per_kg"]
-            >= n[f"{arm}_pd_gravity_table_error_growth_mm_per_kg"]
+            max(n[f"{arm}_mrac_final_bandwidth_{j}_rad_per_s"] for j in ("shoulder", "elbow"))
+            > ceiling
         )
-        # It chatters where the others hold a steady torque.
-        key = f"payload_{heavy}kg_dwell_torque_rate_rms_N_m_per_s"
-        assert n[f"{arm}_sliding_mode_{key}"] > 10.0 * n[f"{arm}_pd_gravity_table_{key}"]
-        # A 20 % link-3 inertia error matters most to the law that uses the model most.
-        assert n[f"{arm}_computed_torque_inertia_error_sensitivity"] > 1.0
+        # A belief error of the link-3 inertia matters most to the law that uses the model.
+        assert n[f"{arm}_computed_torque_belief_inertia_error_sensitivity"] > 1.0
+    # trallfa: sliding mode tuned within the drives and settled, yet more sensitive than PD.
+    assert n["trallfa_sliding_mode_tuned"] == 1.0
+    assert n["trallfa_sliding_mode_all_settled"] == 1.0
+    assert n["trallfa_sliding_mode_all_within_drive_limits"] == 1.0
+    for name in ("plant_error_settled_change_mm", "settled_error_growth_mm_per_kg"):
+        assert n[f"trallfa_sliding_mode_{name}"] > n[f"trallfa_pd_gravity_table_{name}"]
+    # With room for its switching term it cycles at the heavy stop, within the drives,
+    # and chatters.
+    assert n["trallfa_sliding_mode_room_payload_10kg_settled"] == 0.0
+    assert n["trallfa_sliding_mode_room_payload_10kg_within_drive_limits"] == 1.0
+    key = "payload_10kg_dwell_torque_rate_rms_N_m_per_s"
+    assert n[f"trallfa_sliding_mode_room_{key}"] > 100.0 * n[f"trallfa_pd_gravity_table_{key}"]
+    # puma560: no bandwidth keeps sliding mode within the drives.
+    assert n["puma560_sliding_mode_tuned"] == 0.0
+    assert n["puma560_sliding_mode_all_within_drive_limits"] == 0.0
     for name in ("error_vs_payload.png", "robustness.png", "chattering.png", "adaptation.png"):
         assert (tmp_path / name).stat().st_size > 1000
