@@ -70,8 +70,8 @@ def _sliding_preset(n, label) -> tuple[str, str]:
         else f"no w within the drives (run at the {w:.3g} rad/s ceiling)"
     )
     layer_text = (
-        "boundary layer unbounded (the ceiling leaves its switching term no stiffness: it "
-        "vanishes, the law is its two regions' PD parts blended)"
+        "shoulder and elbow boundary layers unbounded (at the ceiling the switching term "
+        "has no stiffness left: it vanishes)"
         if not np.isfinite(layer)
         else f"boundary layer up to {layer:.3g} rad"
     )

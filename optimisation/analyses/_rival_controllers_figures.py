@@ -36,6 +36,8 @@ def draw_error_vs_payload(ax, arm) -> None:
         settled = [r["settled_error_max_mm"] for r in v.rows]
         w = v.natural_frequency_rad_per_s
         label = f"{v.variant} ({w:.3g} rad/s{'' if v.tuned else ', untuned'})"
+        if w != w:  # fixed gains: no single w
+            label = f"{v.variant} (fixed gains)"
         ax.plot(arm.payloads_kg, settled, "-", color=colour, label=label)
         ax.plot(arm.payloads_kg, [r["tool_error_max_mm"] for r in v.rows], ":", color=colour)
         for m, r, y in zip(arm.payloads_kg, v.rows, settled):

@@ -68,15 +68,19 @@ def ranking(n: dict, label: str, controllers, payload, name: str):
     return sorted(ranked, key=lambda x: x[1]), left
 
 
-def _criterion_text(n, labels, controllers, what, payload, name, unit) -> str:
+def _criterion_text(n, labels, controllers, what, payload, name, unit, left: dict) -> str:
+    """The criterion's winner per preset; the variants it could not rank go into ``left``
+    ({(label, variant, why): {where}})."""
     parts = []
     for label in labels:
-        ranked, left = ranking(n, label, controllers, payload, name)
-        best = f"{ranked[0][0]} {ranked[0][1]:.3g} {unit}" if ranked else "none rankable"
-        if left:
-            best += " (not ranked: " + ", ".join(f"{v} {w}" for v, w in left.items()) + ")"
-        parts.append(f"{label} {best}")
-    return f"{what}: " + "; ".join(parts)
+        ranked, out = ranking(n, label, controllers, payload, name)
+        parts.append(f"{label} {ranked[0][0]} {ranked[0][1]:.3g} {unit}" if ranked else "none")
+        for v, why in out.items():
+            where = {"light": "lightest payload", "heavy": "heaviest payload"}.get(
+                payload, "plant errors"
+            )
+            left.setdefault((label, v, why), set()).add(where)
+    return f"{what}: " + ", ".join(parts)
 
 
 def _values(fn: Callable, labels, fmt: str = ".3g") -> str:
@@ -88,11 +92,16 @@ def verdict(r) -> str:
     from optimisation.analyses._rival_controllers_claims import mrac_text, sliding_mode_text
 
     n, labels, controllers = r.numbers, [a.label for a in r.arms], r.controllers
-    text = (
-        "Rankings (settled runs within drive limits only): "
-        + "; ".join(_criterion_text(n, labels, controllers, *c) for c in CRITERIA)
-        + "."
+    left: dict = {}
+    text = "Rankings (settled runs within drive limits only): " + "; ".join(
+        _criterion_text(n, labels, controllers, *c, left) for c in CRITERIA
     )
+    if left:
+        text += "; not ranked: " + ", ".join(
+            f"{label} {v} ({why}: {', '.join(sorted(where))})"
+            for (label, v, why), where in left.items()
+        )
+    text += "."
     if {"sliding_mode", "pd_gravity_table"} <= set(controllers):
         text += " " + sliding_mode_text(n, labels)
     if {"mrac", "pd_gravity_table"} <= set(controllers):
