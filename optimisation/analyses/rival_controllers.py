@@ -278,10 +278,63 @@ def arm_result(label, design, task, p: Parameters) -> tuple[ArmResult, list[Vari
     return arm, done, s
 
 
+def _problems(a, p: Parameters) -> list[tuple[str, str]]:
+    """(key, reason) for each parameter no run can use."""
+    out = []
+    unknown = [c for c in p.controllers if c not in CONTROLLERS]
+    if not p.controllers or unknown or len(set(p.controllers)) < len(p.controllers):
+        out.append(("controllers", f"needs distinct laws of {', '.join(CONTROLLERS)}"))
+    for key in ("adaptation_controllers", "drake_check"):
+        if not set(getattr(p, key)) <= set(p.controllers):
+            out.append((key, "may name only laws listed in controllers"))
+    for label, _, _ in a.arms:
+        missing = [
+            key
+            for key in ("payloads_kg", "structural_resonance_rad_per_s")
+            if isinstance(getattr(p, key), dict) and label not in getattr(p, key)
+        ]
+        out += [(key, f"names no value for the case {label!r}") for key in missing]
+        if missing:
+            continue
+        payloads = per_arm(p.payloads_kg, label)
+        if isinstance(payloads, tuple) and (not payloads or min(payloads) < 0):
+            out.append(("payloads_kg", f"{label}: needs payloads >= 0 kg"))
+        resonance = per_arm(p.structural_resonance_rad_per_s, label)
+        if isinstance(resonance, float) and not resonance > 0:
+            out.append(("structural_resonance_rad_per_s", f"{label}: must be positive"))
+    for key in ("link3_mass_scales", "friction_scales", "gripper_mass_scales"):
+        if any(not k > 0 for k in getattr(p, key)):
+            out.append((key, "factors must be positive"))
+    if any(not e > -1 for e in p.inertia_errors):
+        out.append(("inertia_errors", "must exceed -1"))
+    if not 0 < p.sliding_room_fraction <= 1:
+        out.append(("sliding_room_fraction", "must be in (0, 1]"))
+    if min(p.sliding_fractions) < 0:
+        out.append(("sliding_fractions", "must not be negative"))
+    for key in ("smoothing_s", "log_period_s"):
+        if not getattr(p, key) > 0:
+            out.append((key, "must be positive"))
+    if p.settle_s < 0 or p.setpoints < 0 or p.cycles < 1:
+        out.append(("settle_s/setpoints/cycles", "need settle_s >= 0, setpoints >= 0, cycles >= 1"))
+    if p.dwell_s is not None and not p.dwell_s > 0:
+        out.append(("dwell_s", "must be positive (or null: the task's)"))
+    return out
+
+
+def check_parameters(a, p: Parameters) -> None:
+    """ConfigError, before any work, naming each parameter of ``p`` no run can use."""
+    from design.schema import ConfigError, Problem
+
+    problems = [Problem(a.source, f"parameters.{k}", why) for k, why in _problems(a, p)]
+    if problems:
+        raise ConfigError(problems)
+
+
 def compute(a, p: Parameters) -> Result:
     """Every preset's variants, and the numbers for findings.json."""
     from optimisation.analyses._rival_controllers_numbers import arm_numbers
 
+    check_parameters(a, p)
     numbers: dict = {}
     arms, failures = [], []
     for label, design, base_task in a.arms:

@@ -66,3 +66,37 @@ def test_rival_controllers(quick_analysis, tmp_path):
     assert n["puma560_sliding_mode_all_within_drive_limits"] == 0.0
     for name in ("error_vs_payload.png", "robustness.png", "chattering.png", "adaptation.png"):
         assert (tmp_path / name).stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ({"controllers": ["pd_gravity_table", "bang_bang"]}, "parameters.controllers"),
+        ({"drake_check": ["computed_torque"], "controllers": ["mrac"]}, "parameters.drake_check"),
+        ({"payloads_kg": {"trallfa": [0.0, 10.0]}}, "parameters.payloads_kg"),
+        ({"friction_scales": [0.0]}, "parameters.friction_scales"),
+        ({"sliding_room_fraction": 1.5}, "parameters.sliding_room_fraction"),
+        ({"log_period_s": 0.0}, "parameters.log_period_s"),
+    ],
+)
+def test_bad_parameters_are_refused_before_any_work(tmp_path, override, key):
+    """A parameter no run can use is a ConfigError naming it, raised before any closed loop
+    (and before the output folder is made)."""
+    import dataclasses
+
+    from design.analysis import load_analysis
+    from design.loader import ROOT
+    from design.schema import ConfigError
+    from optimisation.analyses import run_analysis
+
+    a = load_analysis(ROOT / "studies" / "paper" / "rival_controllers.yaml")
+    spec = dataclasses.replace(
+        a.spec,
+        parameters={**a.spec.parameters, **override},
+        quick={},
+        out_dir=str(tmp_path / "out"),
+    )
+    with pytest.raises(ConfigError) as exc:
+        run_analysis(dataclasses.replace(a, spec=spec))
+    assert any(p.path == key for p in exc.value.problems), exc.value.problems
+    assert not (tmp_path / "out").exists()
