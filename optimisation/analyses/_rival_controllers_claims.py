@@ -24,6 +24,9 @@ from optimisation.analyses._rival_controllers_verdict import rankable
 MRAC_BETTER = 0.75
 #: MRAC learns when its last cycle's settled error is under this fraction of its first's.
 MRAC_LEARNS = 0.95
+#: An unsettled stop's oscillation is sustained when its spread over the dwell's last quarter
+#: is above this fraction of the third quarter's (rival_controllers.ringing_ratio).
+SUSTAINED = 0.95
 #: The PD servo at MRAC's final gains matches it when within this factor of its error.
 SAME_STIFFNESS = 1.1
 
@@ -48,7 +51,12 @@ def _unsettled(n, label, v) -> str:
     if not bad:
         return "settled at every payload"
     spread = max(n[f"{label}_{v}_payload_{m:g}kg_settling_spread_mm"] for m in bad)
-    return f"not settled at {', '.join(f'{m:g}' for m in bad)} kg (spread up to {spread:.2g} mm)"
+    ratio = max(n.get(f"{label}_{v}_payload_{m:g}kg_ringing_ratio", np.nan) for m in bad)
+    kind = "a sustained limit cycle" if ratio > SUSTAINED else "still dying out"
+    return (
+        f"not settled at {', '.join(f'{m:g}' for m in bad)} kg (spread up to {spread:.2g} mm; "
+        f"{kind}, last-quarter spread {ratio:.2f} of the third's)"
+    )
 
 
 def _limits(n, label, v) -> str:

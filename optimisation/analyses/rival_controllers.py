@@ -170,6 +170,23 @@ def chattering(run, trajectory, *, settle_s: float, smoothing_s: float) -> dict[
     }
 
 
+def ringing_ratio(run, trajectory) -> float:
+    """Whether an unsettled stop's oscillation dies out: max over the stops whose tool
+    error still spreads over 0.05 mm in the last quarter of the dwell of that spread over
+    the third quarter's (about 1: a sustained limit cycle; below 1: a ringing that decays,
+    still approaching at departure); 0 when every stop is that still."""
+    from optimisation.metrics.error import SETTLE_SPREAD_ABS_M
+
+    e, out = run.tool_error_m, 0.0
+    for stop in trajectory.stops:
+        seg = e[(run.t_s >= stop.t_arrive_s) & (run.t_s < stop.t_leave_s)]
+        q = len(seg) // 4
+        if q < 2 or np.ptp(seg[3 * q :]) <= SETTLE_SPREAD_ABS_M:
+            continue
+        out = max(out, float(np.ptp(seg[3 * q :]) / np.ptp(seg[2 * q : 3 * q])))
+    return out
+
+
 def dwell_trace(run, trajectory, settle_s: float) -> DwellTrace:
     """The run's motor torques over the longest dwell, less their mean over its settled
     part (from settle_s after arrival)."""
@@ -196,6 +213,7 @@ def _nominal(v: VariantRun, p: Parameters) -> tuple[list[dict], list[str], Dwell
             row.update(
                 chattering(run, ev.trajectory, settle_s=p.settle_s, smoothing_s=p.smoothing_s)
             )
+            row["ringing_ratio"] = ringing_ratio(run, ev.trajectory)
             trace = dwell_trace(run, ev.trajectory, p.settle_s)  # the last: heaviest
         rows.append(row)
     return rows, failures, trace
@@ -283,7 +301,8 @@ def _problems(a, p: Parameters) -> list[tuple[str, str]]:
     out = []
     unknown = [c for c in p.controllers if c not in CONTROLLERS]
     if not p.controllers or unknown or len(set(p.controllers)) < len(p.controllers):
-        out.append(("controllers", f"needs distinct laws of {', '.join(CONTROLLERS)}"))
+        known = ", ".join(CONTROLLERS)
+        out.append(("controllers", f"needs distinct laws of {known} (got {list(p.controllers)})"))
     for key in ("adaptation_controllers", "drake_check"):
         if not set(getattr(p, key)) <= set(p.controllers):
             out.append((key, "may name only laws listed in controllers"))
