@@ -2,7 +2,7 @@
 in the simulated arm.  Computed torque tracks best with an exact model; sliding mode at
 the ceiling (where its switching term has no room) is no less sensitive than the PD servo
 to plant errors and payload, and given room below the ceiling its bound-rule switching
-does not settle at the heavy stop (a limit cycle) and chatters; on the PUMA no bandwidth
+does not settle at the heavy stop (a slowly dying ringing) and chatters; on the PUMA no bandwidth
 keeps it within the drives.  MRAC learns from cycle to cycle, but a PD servo at MRAC's
 final gains settles as well: what it adapts is stiffness, past the ceiling."""
 
@@ -55,10 +55,15 @@ def test_rival_controllers(quick_analysis, tmp_path):
     assert n["trallfa_sliding_mode_all_within_drive_limits"] == 1.0
     for name in ("plant_error_settled_change_mm", "settled_error_growth_mm_per_kg"):
         assert n[f"trallfa_sliding_mode_{name}"] > n[f"trallfa_pd_gravity_table_{name}"]
-    # With room for its switching term it cycles at the heavy stop, within the drives,
-    # and chatters.
+    # With room for its switching term it does not settle at the heavy stop, within the
+    # drives, and chatters ...
     assert n["trallfa_sliding_mode_room_payload_10kg_settled"] == 0.0
     assert n["trallfa_sliding_mode_room_payload_10kg_within_drive_limits"] == 1.0
+    # ... a ringing that dies out too slowly for the dwell, where the old fractions'
+    # oscillation hardly decays.
+    ring = n["trallfa_sliding_mode_room_payload_10kg_ringing_ratio"]
+    assert 0.0 < ring < 0.8
+    assert n["trallfa_sliding_mode_fractions_payload_10kg_ringing_ratio"] > ring
     key = "payload_10kg_dwell_torque_rate_rms_N_m_per_s"
     assert n[f"trallfa_sliding_mode_room_{key}"] > 100.0 * n[f"trallfa_pd_gravity_table_{key}"]
     # puma560: no bandwidth keeps sliding mode within the drives.
@@ -100,3 +105,29 @@ def test_bad_parameters_are_refused_before_any_work(tmp_path, override, key):
         run_analysis(dataclasses.replace(a, spec=spec))
     assert any(p.path == key for p in exc.value.problems), exc.value.problems
     assert not (tmp_path / "out").exists()
+
+
+def test_ringing_ratio_tells_a_sustained_cycle_from_a_decaying_one():
+    """A sinusoid of constant amplitude over the dwell: 1; one decaying as exp(-t / tau):
+    the amplitude ratio over a quarter of the dwell, exp(-T / (4 tau)), to the resolution
+    of the sampled peaks; an error that is still: 0."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from optimisation.analyses.rival_controllers import ringing_ratio
+
+    t = np.arange(0.0, 2.0, 1e-4)
+    stop = SimpleNamespace(t_arrive_s=0.0, t_leave_s=2.0)
+    trajectory = SimpleNamespace(stops=(stop,))
+    wave = np.sin(2 * np.pi * 40.0 * t)  # 20 periods per quarter
+
+    def run(error_m):
+        return SimpleNamespace(t_s=t, tool_error_m=error_m)
+
+    sustained = ringing_ratio(run(1e-3 + 2e-4 * wave), trajectory)
+    assert sustained == pytest.approx(1.0, abs=1e-6)
+    tau = 0.8
+    decaying = ringing_ratio(run(1e-3 + 2e-4 * np.exp(-t / tau) * wave), trajectory)
+    assert decaying == pytest.approx(np.exp(-0.5 / tau), rel=0.02)
+    assert ringing_ratio(run(np.full(t.shape, 1e-3)), trajectory) == 0.0
