@@ -70,6 +70,9 @@ def _sliding_preset(n, label) -> tuple[str, str]:
     change, pd_change = (_n(n, label, v, "plant_error_settled_change_mm") for v in (sm, pd))
     grow, pd_grow = (_n(n, label, v, "settled_error_growth_mm_per_kg") for v in (sm, pd))
     why = rankable(n, label, sm, None)
+    unbounded = all(
+        _n(n, label, sm, f"boundary_layer_unbounded_{j}") == 1.0 for j in ("shoulder", "elbow")
+    )
     layer = max(_n(n, label, sm, f"boundary_layer_{j}_rad") for j in ("shoulder", "elbow"))
     w = _n(n, label, sm, "natural_frequency_rad_per_s")
     tuning = (
@@ -80,7 +83,7 @@ def _sliding_preset(n, label) -> tuple[str, str]:
     layer_text = (
         "shoulder and elbow boundary layers unbounded (at the ceiling the switching term "
         "has no stiffness left: it vanishes)"
-        if not np.isfinite(layer)
+        if unbounded
         else f"boundary layer up to {layer:.3g} rad"
     )
     text = (

@@ -72,17 +72,21 @@ def gain_numbers(key: str, run: runs_.VariantRun) -> dict[str, float]:
         if run.law == "sliding_mode":
             u1 = np.asarray(model.switching_torque_N_m)[..., 0, :].ravel()
             n[f"{key}_switching_torque_{joint}_N_m"] = float(u1[j])
-            n[f"{key}_boundary_layer_{joint}_rad"] = float(np.ravel(model.boundary_layer_rad)[j])
+            layer = float(np.ravel(model.boundary_layer_rad)[j])
+            # Unbounded where the ceiling leaves the switching term no stiffness: a flag, as
+            # JSON has no infinity.
+            n[f"{key}_boundary_layer_unbounded_{joint}"] = float(not np.isfinite(layer))
+            if np.isfinite(layer):
+                n[f"{key}_boundary_layer_{joint}_rad"] = layer
     return n
 
 
 def variant_numbers(arm, v, run: runs_.VariantRun, p) -> dict[str, float]:
     """Every number of one variant, keyed ``{label}_{variant}_...``."""
     key = f"{arm.label}_{v.variant}"
-    n: dict[str, float] = {
-        f"{key}_natural_frequency_rad_per_s": v.natural_frequency_rad_per_s,
-        f"{key}_tuned": float(v.tuned),
-    }
+    n: dict[str, float] = {f"{key}_tuned": float(v.tuned)}
+    if np.isfinite(v.natural_frequency_rad_per_s):  # fixed gains have none (NaN)
+        n[f"{key}_natural_frequency_rad_per_s"] = v.natural_frequency_rad_per_s
     n.update(gain_numbers(key, run))
     for m, row in zip(arm.payloads_kg, v.rows):
         n.update({f"{key}_payload_{m:g}kg_{name}": x for name, x in row.items()})

@@ -34,7 +34,9 @@ def test_rival_controllers(quick_analysis, tmp_path):
             v for c, v in err.items() if c != "computed_torque"
         )
         # Sliding mode at the ceiling: the bound rule's layer has no stiffness left.
-        assert math.isinf(n[f"{arm}_sliding_mode_boundary_layer_shoulder_rad"])
+        assert n[f"{arm}_sliding_mode_boundary_layer_unbounded_shoulder"] == 1.0
+        assert n[f"{arm}_sliding_mode_room_boundary_layer_unbounded_shoulder"] == 0.0
+        assert math.isfinite(n[f"{arm}_sliding_mode_room_boundary_layer_shoulder_rad"])
         # MRAC learns from one cycle to the next; the PD servo does not ...
         assert n[f"{arm}_mrac_adaptation_ratio"] < 0.95
         assert n[f"{arm}_pd_gravity_table_adaptation_ratio"] == pytest.approx(1.0, abs=0.01)
