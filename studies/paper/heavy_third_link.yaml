@@ -4,7 +4,13 @@
 # controller's model does not hold (pd_gravity_table, model_payload none).  Settled error
 # (static rest pose; closed loop at a few masses), error along the task, trallfa's tube
 # deflection, peak power and energy per cycle, the drives' torque limits; with gains tuned
-# per design (Kp = M omega^2) and with the base design's gains fixed.
+# per design (Kp = M omega^2) and with the base design's gains fixed: the confound (with fixed
+# gains a balanced link cannot change the payload's static torque; with a fixed bandwidth the
+# error falls as 1/Kp whether or not the drives can deliver it).  The test: each design's own
+# max_bandwidth servo (the largest w, up to the ceiling, whose closed loop stays within every
+# drive's limits for every payload of its range; batch engine) and the payload's closed-loop
+# error at it; and the relative reading (the payload's relative change of the arm's inertia
+# and coupling, closed form).
 # `armopt run studies/paper/heavy_third_link.yaml`
 name: heavy_third_link
 description: link-3 mass against the payload's positional error, power and energy
@@ -25,7 +31,22 @@ parameters:
   step_factor: 1.0
   min_error_reduction: 0.10
   max_power_rise: 0.10
+  # max_bandwidth: link-3 masses (x preset) and payload ranges 0..P, each range tuned on its own
+  bandwidth_factors: [0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5]
+  bandwidth_payloads_kg:
+    trallfa: [0.0, 2.5, 5.0, 10.0]
+    puma560: [0.0, 1.0, 2.5, 4.0]      # 2.5 kg: the PUMA 560's rated payload
+  headline_payload_kg: {trallfa: 10.0, puma560: 2.5}
+  # ceiling = min(2 pi 500 Hz / 20 = 157 rad/s, resonance / 2): 50 rad/s on both (trallfa as
+  # the default study; the PUMA's first structural mode taken as the same 100 rad/s, ~16 Hz)
+  structural_resonance_rad_per_s: {trallfa: 100.0, puma560: 100.0}
+  relative_payload_kg: {trallfa: 10.0, puma560: 2.5}
+  relative_grid: 25
 quick:
   mass_factors: [0.5, 1.0, 2.0]
   closed_loop_factors: [1.0, 2.0]
   payloads_kg: {trallfa: [0.0, 10.0], puma560: [0.0, 4.0]}
+  bandwidth_factors: [0.5, 1.0, 2.0]
+  bandwidth_payloads_kg: {trallfa: [0.0, 5.0], puma560: [0.0, 2.5]}
+  headline_payload_kg: {trallfa: 5.0, puma560: 2.5}
+  relative_grid: 9

@@ -1,0 +1,150 @@
+"""Claim 2 under ``max_bandwidth`` tuning: per link-3 mass, the stiffest servo the drives
+allow, and the unmodelled payload's closed-loop error at that servo.
+
+With fixed gains the payload's static torque (and so its settled error) does not depend
+on a balanced link's mass; with a fixed bandwidth the error scales as 1/Kp = 1/(M w^2),
+so a heavier link "wins" by being given stiffer gains, whether or not its drives can
+deliver them.  Here each design gets its own largest feasible w (optimisation/tuning.py:
+the closed loop within every drive's limits, without saturating, for every payload of
+the range it is tuned for), up to the ceiling min(2 pi rate / sampling_ratio, resonance /
+2).  A heavier link may allow a stiffer servo (more inertia to divide the payload by) or
+forbid one (its own torques use up the drives): the sweep measures which.
+
+Each payload range 0..P (the study's payloads up to P) is tuned separately, since a servo
+is tuned for the loads it must carry; the errors reported are those with payload P.
+Closed loops on the batch engine, ``pd_gravity_table`` with ``model_payload: none``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.settings import ControllerSettings, EvaluationSettings, bandwidth_ceiling_rad_per_s
+from design.space import get_field
+from optimisation.analyses._heavy_third_link_designs import heavy_design
+from optimisation.evaluation import evaluate_designs
+from optimisation.metrics import per_payload_metrics
+
+#: The closed-loop metrics kept per (design, payload) run at the chosen servo.
+BANDWIDTH_METRICS = (
+    "settled_error_max_mm",
+    "settled",
+    "tool_error_max_mm",
+    "within_drive_limits",
+    "peak_total_power_W",
+)
+
+
+@dataclass(frozen=True)
+class BandwidthSweep:
+    """One arm's max_bandwidth sweep: the mass factors, the ceiling (rad/s), and per
+    payload-range top P (kg) a series: ``w`` (rad/s, None: no feasible servo), ``kp``
+    and ``kd`` (per drive, N m/rad and N m s/rad; None), ``reason`` and, at payload P,
+    BANDWIDTH_METRICS (NaN where infeasible); the CSV rows (every payload of every range)."""
+
+    factors: tuple[float, ...]
+    ceiling_rad_per_s: float
+    series: dict
+    rows: tuple[dict, ...]
+
+
+def bandwidth_settings(resonance_rad_per_s: float | None) -> ControllerSettings:
+    """The ``max_bandwidth`` servo settings (the rest the project's defaults: 500 Hz,
+    sampling ratio 20, w_min 2 rad/s, 6 bisection steps)."""
+    return ControllerSettings(
+        tuning="max_bandwidth", structural_resonance_rad_per_s=resonance_rad_per_s
+    )
+
+
+def payload_ranges(payloads) -> dict[float, tuple[float, ...]]:
+    """top P (kg) -> the payloads (kg) up to P, for every P > 0 of ``payloads``."""
+    ps = sorted(float(p) for p in payloads)
+    return {p: tuple(q for q in ps if q <= p) for p in ps if p > 0}
+
+
+def design_gains(ev) -> tuple[float | None, list | None, list | None]:
+    """(w rad/s, Kp, Kd) of a tuned evaluation; Nones when no servo was feasible."""
+    if ev.failed and not ev.runs:
+        return None, None, None
+    model = ev.controller_model
+    w = float(ev.settings.controller_settings.natural_frequency_rad_per_s)
+    return w, [float(k) for k in model.kp], [float(k) for k in model.kd]
+
+
+def range_series(label, m0, factors, top, evs) -> tuple[dict, list[dict]]:
+    """One payload range's series (as ``BandwidthSweep.series[top]``) and CSV rows."""
+    series: dict = {k: [] for k in ("w", "kp", "kd", "reason", *BANDWIDTH_METRICS)}
+    rows = []
+    for f, ev in zip(factors, evs, strict=True):
+        w, kp, kd = design_gains(ev)
+        for k, v in (("w", w), ("kp", kp), ("kd", kd), ("reason", ev.reason)):
+            series[k].append(v)
+        by_p = {row["payload_kg"]: row for row in per_payload_metrics(ev)}
+        at_top = by_p.get(top, {})
+        for k in BANDWIDTH_METRICS:
+            series[k].append(float(at_top.get(k, np.nan)))
+        base = {"arm": label, "payload_range_top_kg": top, "mass_factor": f}
+        base |= {"link3_mass_kg": m0 * f, "natural_frequency_rad_per_s": w}
+        base |= {"feasible": w is not None, "reason": ev.reason}
+        for j, name in enumerate(("waist", "shoulder", "elbow")):
+            base[f"kp_{name}_N_m_per_rad"] = None if kp is None else kp[j]
+        for p, row in by_p.items() if by_p else [(None, {})]:
+            rows.append(base | {"payload_kg": p} | {k: row.get(k) for k in BANDWIDTH_METRICS})
+    return series, rows
+
+
+def bandwidth_sweep(label, preset, task, factors, payloads, resonance, bal_kg) -> BandwidthSweep:
+    """Every mass factor's max_bandwidth servo, per payload range (``payload_ranges``),
+    and its closed-loop metrics; one ``evaluate_designs`` call (batch engine) per range."""
+    m0 = get_field(preset, "link3.mass_kg")
+    designs = [heavy_design(preset, f, balance_payload_kg=bal_kg) for f in factors]
+    controller = bandwidth_settings(resonance)
+    series, rows = {}, []
+    for top, ps in payload_ranges(payloads).items():
+        settings = EvaluationSettings(
+            fidelity="closed_loop", engine="batch", payloads_kg=ps, controller_settings=controller
+        )
+        evs = evaluate_designs(designs, task, settings)
+        series[top], r = range_series(label, m0, factors, top, evs)
+        rows += r
+    ceiling = bandwidth_ceiling_rad_per_s(controller)
+    return BandwidthSweep(tuple(factors), ceiling, series, tuple(rows))
+
+
+def monotone(values, *, rising: bool) -> bool | None:
+    """Whether the finite ``values`` never fall (``rising``) or never rise; None with
+    fewer than two."""
+    v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
+    if v.size < 2:
+        return None
+    d = np.diff(v)
+    return bool(np.all(d >= -1e-9) if rising else np.all(d <= 1e-9))
+
+
+def bandwidth_numbers(label: str, sweep: BandwidthSweep, headline_kg: float) -> dict:
+    """Per payload range and factor the chosen w, gains, feasibility and the errors at P
+    (mm; None where infeasible); per range the heaviest feasible factor and whether w
+    falls with mass; the headline range's feasible settled errors and their direction."""
+    n: dict = {f"{label}_bw_ceiling_rad_per_s": sweep.ceiling_rad_per_s}
+    nan_none = lambda x: None if x is None or not np.isfinite(x) else float(x)  # noqa: E731
+    for top, s in sweep.series.items():
+        for i, f in enumerate(sweep.factors):
+            tag = f"{label}_bw_0-{top:g}kg_{f:g}x"
+            n[f"{tag}_feasible"] = s["w"][i] is not None
+            n[f"{tag}_natural_frequency_rad_per_s"] = s["w"][i]
+            n[f"{tag}_kp_N_m_per_rad"] = s["kp"][i]
+            for k in BANDWIDTH_METRICS:
+                n[f"{tag}_{k}"] = nan_none(s[k][i])
+        feasible = [f for f, w in zip(sweep.factors, s["w"]) if w is not None]
+        n[f"{label}_bw_0-{top:g}kg_heaviest_feasible_factor"] = max(feasible, default=None)
+        n[f"{label}_bw_0-{top:g}kg_w_falls_with_mass"] = monotone(s["w"], rising=False)
+    s = sweep.series[headline_kg]
+    ok = [w is not None for w in s["w"]]
+    err = [e for e, o in zip(s["settled_error_max_mm"], ok) if o]
+    n[f"{label}_bw_headline_payload_kg"] = headline_kg
+    n[f"{label}_bw_headline_feasible_factors"] = [f for f, o in zip(sweep.factors, ok) if o]
+    n[f"{label}_bw_headline_settled_error_mm"] = err
+    n[f"{label}_bw_headline_error_rises_with_mass"] = monotone(err, rising=True)
+    return n

@@ -1,0 +1,84 @@
+"""Claim 2's relative reading: a heavy third link makes the gripper's payload a smaller
+*relative* change of the arm's inertia and inertial coupling (closed form, no servo).
+
+The payload, a point mass P at the tool point (tool_distance_m from the elbow), adds to
+the arm's inertia matrix M(q) (paper eqs. 10-15, models/closed_form.mass_matrix with the
+drives' reflected inertia).  In the drives' coordinates, M_y = B^-1 M B^-T, over the
+(theta2, theta3) workspace grid of the coupling metrics: the relative rise of each
+drive's own inertia, max over the grid of (M_y,ii(P) - M_y,ii(0)) / M_y,ii(0), and the
+coupling index |M_ij| / sqrt(M_ii M_jj) (optimisation/metrics/coupling.py) with and
+without the payload.  A heavier link (and its heavier balancing counterweight) adds to
+M_y,ii but not to the payload's term, so the relative rise falls with link mass.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design.arm import JOINT_NAMES
+from design.space import get_field
+from models import closed_form
+from models.plant import actuation_matrix
+from optimisation.analyses._heavy_third_link_designs import heavy_design
+from optimisation.metrics.coupling import coupling_indices
+
+
+def workspace_grid(design, n: int) -> np.ndarray:
+    """The coupling metrics' (theta2, theta3) grid of n x n poses, theta1 = 0; rad."""
+    d = design.drives
+    t2 = np.linspace(d.shoulder.position_min_rad, d.shoulder.position_max_rad, n)
+    t3 = np.linspace(d.elbow.position_min_rad, d.elbow.position_max_rad, n)
+    a, b = np.meshgrid(t2, t3, indexing="ij")
+    return np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+
+
+def actuated_inertia(design, poses, payload_kg: float) -> np.ndarray:
+    """M_y = B^-1 M(q) B^-T at ``poses`` (n, 3, 3); kg m^2."""
+    b_inv = np.linalg.inv(actuation_matrix(design.elbow_actuation))
+    return b_inv @ closed_form.mass_matrix(design, poses, payload_kg=payload_kg) @ b_inv.T
+
+
+def relative_change(design, payload_kg: float, grid: int) -> dict:
+    """The payload's relative rise of each drive's inertia (max over the grid;
+    dimensionless) and the coupling index max with and without it (dimensionless)."""
+    poses = workspace_grid(design, grid)
+    m0 = actuated_inertia(design, poses, 0.0)
+    mp = actuated_inertia(design, poses, payload_kg)
+    d0, dp = np.einsum("nii->ni", m0), np.einsum("nii->ni", mp)
+    rise = ((dp - d0) / d0).max(axis=0)
+    out = {f"inertia_rise_{j}": float(rise[i]) for i, j in enumerate(JOINT_NAMES)}
+    c0, cp = coupling_indices(m0), coupling_indices(mp)
+    out["coupling_index_max_empty"] = float(c0.max())
+    out["coupling_index_max_loaded"] = float(cp.max())
+    out["coupling_index_rise_max"] = float((cp - c0).max())
+    return out
+
+
+def relative_sweep(label, preset, factors, payload_kg: float, bal_kg: float, grid: int):
+    """(series: quantity -> one value per factor, rows) of ``relative_change`` with
+    payload ``payload_kg`` over the mass ``factors``."""
+    m0 = get_field(preset, "link3.mass_kg")
+    series: dict = {}
+    rows = []
+    for f in factors:
+        r = relative_change(heavy_design(preset, f, balance_payload_kg=bal_kg), payload_kg, grid)
+        for k, v in r.items():
+            series.setdefault(k, []).append(v)
+        rows.append(
+            {"arm": label, "mass_factor": f, "link3_mass_kg": m0 * f, "payload_kg": payload_kg} | r
+        )
+    return series, tuple(rows)
+
+
+def relative_numbers(label: str, factors, series: dict, payload_kg: float) -> dict:
+    """At 1x and at the factor nearest 2x: each quantity; and whether the inertia rises
+    and the coupling index with the payload fall monotonically with link mass."""
+    f = list(factors)
+    k1, k2 = f.index(1.0), int(np.argmin(np.abs(np.array(f) - 2.0)))
+    n: dict = {f"{label}_rel_payload_kg": payload_kg}
+    for k, v in series.items():
+        n[f"{label}_rel_{k}_at_1x"] = v[k1]
+        n[f"{label}_rel_{k}_at_{f[k2]:g}x"] = v[k2]
+    for k in ("inertia_rise_shoulder", "inertia_rise_elbow", "coupling_index_max_loaded"):
+        n[f"{label}_rel_{k}_falls_with_mass"] = bool(np.all(np.diff(series[k]) <= 1e-12))
+    return n
