@@ -123,6 +123,17 @@ def monotone(values, *, rising: bool) -> bool | None:
     return bool(np.all(d >= -1e-9) if rising else np.all(d <= 1e-9))
 
 
+def best_design(factors, s: dict) -> tuple[float, float] | None:
+    """(factor, settled error mm) of the feasible, settled design with the smallest
+    settled error at payload P; None if there is none."""
+    ok = [
+        (e, f)
+        for f, w, e, st in zip(factors, s["w"], s["settled_error_max_mm"], s["settled"])
+        if w is not None and st >= 1.0
+    ]
+    return None if not ok else (min(ok)[1], min(ok)[0])
+
+
 def bandwidth_numbers(label: str, sweep: BandwidthSweep, headline_kg: float) -> dict:
     """Per payload range and factor the chosen w, gains, feasibility and the errors at P
     (mm; None where infeasible); per range the heaviest feasible factor and whether w
@@ -140,6 +151,9 @@ def bandwidth_numbers(label: str, sweep: BandwidthSweep, headline_kg: float) -> 
         feasible = [f for f, w in zip(sweep.factors, s["w"]) if w is not None]
         n[f"{label}_bw_0-{top:g}kg_heaviest_feasible_factor"] = max(feasible, default=None)
         n[f"{label}_bw_0-{top:g}kg_w_falls_with_mass"] = monotone(s["w"], rising=False)
+        best = best_design(sweep.factors, s)
+        n[f"{label}_bw_0-{top:g}kg_best_factor"] = None if best is None else best[0]
+        n[f"{label}_bw_0-{top:g}kg_best_settled_error_mm"] = None if best is None else best[1]
     s = sweep.series[headline_kg]
     ok = [w is not None for w in s["w"]]
     err = [e for e, o in zip(s["settled_error_max_mm"], ok) if o]

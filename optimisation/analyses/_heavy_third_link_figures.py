@@ -12,6 +12,8 @@ if TYPE_CHECKING:
 
 import numpy as np
 
+from optimisation.analyses._heavy_third_link_bandwidth_figure import bandwidth_figure
+from optimisation.analyses._heavy_third_link_relative_figure import relative_figure
 from optimisation.analyses._heavy_third_link_runs import GAINS
 from optimisation.reporting.figures import footnote, save_figure
 from optimisation.results.files import write_csv
@@ -228,16 +230,25 @@ def csv_header(rows) -> list[str]:
 
 
 def figures(r: Result, out_dir: Path) -> list[Path]:
-    """error_vs_link3_mass.png, power_energy_vs_link3_mass.png and (arms with a tube)
-    deflection_vs_link3_mass.png; sweep.csv and closed_loop.csv beside them."""
+    """error_vs_link3_mass.png, power_energy_vs_link3_mass.png, (arms with a tube)
+    deflection_vs_link3_mass.png, bandwidth_vs_link3_mass.png (max_bandwidth) and
+    relative_change_vs_link3_mass.png; sweep.csv, closed_loop.csv, bandwidth.csv and
+    relative_change.csv beside them."""
     paths = [
         save_figure(error_figure(r), out_dir / "error_vs_link3_mass.png"),
         save_figure(power_figure(r), out_dir / "power_energy_vs_link3_mass.png"),
     ]
     if any(arm.has_tube for arm in r.arms):
         paths.append(save_figure(deflection_figure(r), out_dir / "deflection_vs_link3_mass.png"))
-    sweep = [row for arm in r.arms for row in arm.sweep_rows]
-    loop = [row for arm in r.arms for row in arm.loop_rows]
-    write_csv(out_dir / "sweep.csv", sweep, csv_header(sweep))
-    write_csv(out_dir / "closed_loop.csv", loop, csv_header(loop))
+    paths.append(save_figure(bandwidth_figure(r), out_dir / "bandwidth_vs_link3_mass.png"))
+    paths.append(save_figure(relative_figure(r), out_dir / "relative_change_vs_link3_mass.png"))
+    for name, attr in (
+        ("sweep.csv", "sweep_rows"),
+        ("closed_loop.csv", "loop_rows"),
+        ("relative_change.csv", "relative_rows"),
+    ):
+        rows = [row for arm in r.arms for row in getattr(arm, attr)]
+        write_csv(out_dir / name, rows, csv_header(rows))
+    rows = [row for arm in r.arms for row in arm.bandwidth.rows]
+    write_csv(out_dir / "bandwidth.csv", rows, csv_header(rows))
     return paths

@@ -8,10 +8,14 @@ drives' reflected inertia).  In the drives' coordinates, M_y = B^-1 M B^-T, over
 drive's own inertia, max over the grid of (M_y,ii(P) - M_y,ii(0)) / M_y,ii(0), and the
 coupling index |M_ij| / sqrt(M_ii M_jj) (optimisation/metrics/coupling.py) with and
 without the payload.  A heavier link (and its heavier balancing counterweight) adds to
-M_y,ii but not to the payload's term, so the relative rise falls with link mass.
+M_y,ii but not to the payload's term, so the relative rise falls with link mass.  The
+coupling is also given for the same arm with a parallelogram elbow (phi actuated), where a
+balanced link leaves the shoulder-elbow coupling to the payload alone.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -51,6 +55,12 @@ def relative_change(design, payload_kg: float, grid: int) -> dict:
     out["coupling_index_max_empty"] = float(c0.max())
     out["coupling_index_max_loaded"] = float(cp.max())
     out["coupling_index_rise_max"] = float((cp - c0).max())
+    # The same arm with its elbow driven through a parallelogram (phi actuated): at c3 = 0
+    # the shoulder-elbow coupling is then the payload's alone (the cross term's first moment).
+    par = replace(design, elbow_actuation="parallelogram")
+    for tag, kg in (("empty", 0.0), ("loaded", payload_kg)):
+        c = coupling_indices(actuated_inertia(par, poses, kg))
+        out[f"coupling_index_max_{tag}_parallelogram"] = float(c.max())
     return out
 
 
@@ -79,6 +89,7 @@ def relative_numbers(label: str, factors, series: dict, payload_kg: float) -> di
     for k, v in series.items():
         n[f"{label}_rel_{k}_at_1x"] = v[k1]
         n[f"{label}_rel_{k}_at_{f[k2]:g}x"] = v[k2]
-    for k in ("inertia_rise_shoulder", "inertia_rise_elbow", "coupling_index_max_loaded"):
+    falls = ("inertia_rise_shoulder", "inertia_rise_elbow", "coupling_index_max_loaded")
+    for k in (*falls, "coupling_index_max_loaded_parallelogram"):
         n[f"{label}_rel_{k}_falls_with_mass"] = bool(np.all(np.diff(series[k]) <= 1e-12))
     return n

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from optimisation.analyses.heavy_third_link import ArmResult, Result
 
+from optimisation.analyses._heavy_third_link_bandwidth_verdict import bandwidth_verdict
 from optimisation.analyses._heavy_third_link_numbers import has_track_comparison
 
 
@@ -76,6 +77,14 @@ def verdict_head(r: Result) -> str:
 
 
 def verdict(r: Result) -> str:
-    """The head and, in brackets, one part per arm."""
+    """The max_bandwidth verdict (the test), then, as the confound shown, the two fixed
+    tunings' head and, in brackets, one part per arm."""
     parts = [arm_verdict(arm, r.numbers) for arm in r.arms]
-    return verdict_head(r) + " (" + "; ".join(parts) + ")"
+    return (
+        bandwidth_verdict(r)
+        + ". Confound shown, fixed tunings (fixed_bandwidth 15 rad/s and fixed_gains): "
+        + verdict_head(r)
+        + " ("
+        + "; ".join(parts)
+        + ")"
+    )

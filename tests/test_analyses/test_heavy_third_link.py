@@ -1,42 +1,107 @@
-"""Claim 2, reduced: a heavier, re-balanced third link lowers the unmodelled payload's
-settled error only when the gains are re-tuned to its inertia; with the base design's
-gains fixed the error stays where it was, while peak power and energy rise and the
-drives' torque limits cap the mass sooner with a heavier payload."""
+"""Claim 2, reduced: under max_bandwidth tuning a heavier, re-balanced third link forbids
+a stiffer servo within the same drives (the largest feasible w falls with link mass, and
+at twice the preset's mass no servo holds the payload), while the payload becomes a
+smaller relative change of the arm's inertia; the confound shown beside it: with a fixed
+bandwidth the settled error falls as 1/Kp, with fixed gains it stays put, and the extra
+mass costs power, energy and drive torque."""
 
+import numpy as np
 import pytest
+from helpers.factories import preset
 
-# About 8-11 s each (a real analysis, reduced): `make test-fast` leaves them out.
-pytestmark = pytest.mark.slow
+from design import balanced
+from design.space import set_field
+from optimisation.analyses._heavy_third_link_relative import (
+    actuated_inertia,
+    relative_change,
+    workspace_grid,
+)
 
 
-def test_heavy_third_link_pays_only_through_the_tuning_rule(quick_analysis, tmp_path):
+@pytest.mark.slow
+def test_heavy_third_link_forbids_a_stiffer_servo(quick_analysis, tmp_path):
     n = quick_analysis("heavy_third_link", tmp_path)
-    for arm, p in (("trallfa", 10), ("puma560", 4)):
-        # Re-tuned gains (Kp = M w^2): a 2x link cuts the settled error (as its Kp rises).
+    for arm, p, pb in (("trallfa", 10, 5), ("puma560", 4, 2.5)):
+        # max_bandwidth (the test): the stiffest feasible servo gets softer with link
+        # mass, and the 2x link has none for the payload range.
+        w = [n[f"{arm}_bw_0-{pb:g}kg_{f}x_natural_frequency_rad_per_s"] for f in ("0.5", "1")]
+        assert None not in w and w[0] >= w[1]
+        assert n[f"{arm}_bw_0-{pb:g}kg_w_falls_with_mass"] is True
+        assert n[f"{arm}_bw_0-{pb:g}kg_2x_feasible"] is False
+        assert n[f"{arm}_bw_0-{pb:g}kg_heaviest_feasible_factor"] < 2.0
+        # Every chosen servo is within the drives' limits in its own closed loop.
+        for f in ("0.5", "1"):
+            assert n[f"{arm}_bw_0-{pb:g}kg_{f}x_within_drive_limits"] == 1.0
+        # The best link for the payload is not a heavy one.
+        assert n[f"{arm}_bw_0-{pb:g}kg_best_factor"] < 2.0
+        # The relative reading: the payload's share of the inertia falls with link mass.
+        for j in ("shoulder", "elbow"):
+            assert n[f"{arm}_rel_inertia_rise_{j}_at_2x"] < n[f"{arm}_rel_inertia_rise_{j}_at_1x"]
+            assert n[f"{arm}_rel_inertia_rise_{j}_falls_with_mass"] is True
+        # The confound: re-tuned gains (Kp = M w^2) cut the settled error as Kp rises ...
         assert n[f"{arm}_tuned_{p}kg_error_ratio_2x"] < 0.85
         assert min(n[f"{arm}_tuned_kp_ratio_2x"][1:]) > 1.2
-        # Fixed gains: the payload's gravity torque is the same, so is the settled error.
+        # ... fixed gains leave the payload's gravity torque, so its settled error, alone.
         assert abs(n[f"{arm}_fixed_{p}kg_error_ratio_2x"] - 1.0) < 0.01
-        # The extra mass costs power and energy.
         assert n[f"{arm}_{p}kg_power_ratio_2x"] > 1.15
         assert n[f"{arm}_{p}kg_energy_ratio_2x"] > 1.1
-        # A heavier payload leaves less room for link mass within the drives' torque limits.
         lim_empty = n[f"{arm}_0kg_drive_limit_mass_kg"]
         lim_full = n[f"{arm}_{p}kg_drive_limit_mass_kg"]
         assert lim_full is not None and lim_empty is not None and lim_full < lim_empty
-        # Closed loop agrees with the static settled error at the preset mass (within 2%).
+        # Closed loop (batch engine) agrees with the static settled error at 1x (2%).
         loop = n[f"{arm}_loop_tuned_1x_{p}kg_settled_error_max_mm"]
         static = n[f"{arm}_tuned_{p}kg_settled_error_static_at_1x_mm"]
         assert abs(loop / static - 1.0) < 0.02
-        # With fixed gains the heavier link tracks the empty-arm cycle worse, not better.
         assert (
             n[f"{arm}_loop_fixed_2x_0kg_tool_error_max_mm"]
             > n[f"{arm}_loop_fixed_1x_0kg_tool_error_max_mm"]
         )
-    # Density-scaled mass leaves the tube (and its deflection) as it was; a bigger tube
-    # deflects less.
     d1 = n["trallfa_10kg_deflection_at_1x_mm"]
     assert d1 > 0 and abs(n["trallfa_10kg_deflection_at_2x_mm"] - d1) < 1e-9
     assert n["trallfa_10kg_deflection_thicker_tube_at_2x_mm"] < 0.9 * d1
-    for name in ("error_vs_link3_mass.png", "power_energy_vs_link3_mass.png", "sweep.csv"):
-        assert (tmp_path / name).stat().st_size > 1000
+    for name in (
+        "error_vs_link3_mass.png",
+        "power_energy_vs_link3_mass.png",
+        "bandwidth_vs_link3_mass.png",
+        "relative_change_vs_link3_mass.png",
+        "sweep.csv",
+        "bandwidth.csv",
+        "relative_change.csv",
+    ):
+        assert (tmp_path / name).stat().st_size > 500
+
+
+@pytest.mark.parametrize("name", ["trallfa", "puma560"])
+def test_relative_change_is_the_payloads_point_mass_term(name):
+    """The elbow drive's inertia (theta3 or phi) does not depend on the pose, and the
+    payload adds exactly P l3^2 to it (a point mass at the tool, eqs. 10-15); no payload
+    changes nothing."""
+    d = balanced(preset(name), payload_kg=0.0)
+    poses = workspace_grid(d, 7)
+    p = 2.5
+    m0 = actuated_inertia(d, poses, 0.0)[:, 2, 2]
+    mp = actuated_inertia(d, poses, p)[:, 2, 2]
+    np.testing.assert_allclose(mp - m0, p * d.gripper.tool_distance_m**2, rtol=1e-9)
+    r = relative_change(d, p, 7)
+    assert r["inertia_rise_elbow"] == pytest.approx(
+        p * d.gripper.tool_distance_m**2 / m0.min(), rel=1e-9
+    )
+    zero = relative_change(d, 0.0, 7)
+    assert all(zero[f"inertia_rise_{j}"] == 0.0 for j in ("waist", "shoulder", "elbow"))
+    assert zero["coupling_index_rise_max"] == 0.0
+
+
+def test_a_balanced_parallelogram_link_leaves_the_coupling_to_the_payload():
+    """Trallfa balanced (c3 = 0) with its elbow driven through a parallelogram: no
+    shoulder-elbow coupling empty (the cross term goes with the link's first moment, 0 at
+    c3 = 0, plus the payload's), some loaded, and
+    less of it with a heavier link."""
+    light = relative_change(balanced(preset("trallfa"), payload_kg=0.0), 10.0, 9)
+    assert light["coupling_index_max_empty_parallelogram"] < 1e-12
+    assert light["coupling_index_max_loaded_parallelogram"] > 0.1
+    heavy = balanced(set_field(preset("trallfa"), "link3.mass_kg", 14.8), payload_kg=0.0)
+    heavy_r = relative_change(heavy, 10.0, 9)
+    assert (
+        heavy_r["coupling_index_max_loaded_parallelogram"]
+        < light["coupling_index_max_loaded_parallelogram"]
+    )

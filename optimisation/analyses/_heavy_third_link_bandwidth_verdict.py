@@ -1,0 +1,142 @@
+"""Claim 2's verdict under max_bandwidth tuning and the relative reading: what the
+heavier link does to the stiffest servo the drives allow, to the payload's settled error
+at that servo, and to the payload's share of the arm's inertia and coupling."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from optimisation.analyses.heavy_third_link import ArmResult, Result
+
+#: The rules the max_bandwidth verdict holds under (its tuning, plant and drives).
+RULES = (
+    "rules: pd_gravity_table servo whose model has no payload, tuning max_bandwidth "
+    "(per design and payload range the largest w <= min(2 pi 500 Hz / 20, resonance / 2) "
+    "= {ceil} whose closed loop, on the batch engine, keeps every drive within its torque "
+    "envelope and speed limit without saturating, for every payload of the range), nominal "
+    "plant (no plant errors), drives with Coulomb friction, torque-speed envelope and the "
+    "planner's 0.9 speed margin, counterweight re-balanced (c3 = 0 empty) at every mass"
+)
+
+
+def feasible_series(arm: ArmResult) -> list[tuple[float, float, float, bool]]:
+    """(factor, w rad/s, settled error mm, settled) of the headline range's feasible
+    designs, lightest first."""
+    n, lbl = arm.numbers, arm.label
+    p = n[f"{lbl}_bw_headline_payload_kg"]
+    out = []
+    for f in arm.bandwidth.factors:
+        tag = f"{lbl}_bw_0-{p:g}kg_{f:g}x"
+        if n[f"{tag}_feasible"]:
+            e, s = n[f"{tag}_settled_error_max_mm"], n[f"{tag}_settled"]
+            out.append((f, n[f"{tag}_natural_frequency_rad_per_s"], e, bool(s and s >= 1)))
+    return out
+
+
+def heavy_pays(arm: ArmResult) -> bool:
+    """Whether, under max_bandwidth, a link of at least twice the preset's mass is
+    feasible with the headline payload and settles it closer than the preset's link (or,
+    if the preset is infeasible, than the lightest feasible one)."""
+    series = feasible_series(arm)
+    heavy = [e for f, _, e, ok in series if f >= 2.0 - 1e-9 and ok]
+    ref = [e for f, _, e, _ in series if abs(f - 1.0) < 1e-9] or [e for _, _, e, _ in series[:1]]
+    return bool(heavy and ref and min(heavy) < ref[0])
+
+
+def range_part(arm: ArmResult) -> str:
+    """Per payload range: the heaviest link with a feasible servo and the link with the
+    smallest settled error (factors of the preset's mass), with that error (mm)."""
+    n, lbl = arm.numbers, arm.label
+    parts = []
+    for top in arm.bandwidth.series:
+        tag = f"{lbl}_bw_0-{top:g}kg"
+        heavy, best = n[f"{tag}_heaviest_feasible_factor"], n[f"{tag}_best_factor"]
+        text = f"0-{top:g} kg: feasible up to " + ("none" if heavy is None else f"{heavy:g}x")
+        if best is not None:
+            text += f", best {best:g}x ({n[f'{tag}_best_settled_error_mm']:.2f} mm)"
+        parts.append(text)
+    return ", ".join(parts)
+
+
+def bandwidth_part(arm: ArmResult) -> str:
+    """One arm's max_bandwidth sentence: per range the feasible and best links; for the
+    headline range w and settled error per feasible mass, and where no servo is."""
+    n, lbl = arm.numbers, arm.label
+    p = n[f"{lbl}_bw_headline_payload_kg"]
+    series = feasible_series(arm)
+    pts = ", ".join(
+        f"{f:g}x: w {w:.1f} rad/s, {e:.1f} mm{'' if ok else ' (not settled)'}"
+        for f, w, e, ok in series
+    )
+    infeasible = [f for f in arm.bandwidth.factors if f not in {s[0] for s in series}]
+    text = f"{lbl}: {range_part(arm)}; with 0-{p:g} kg {pts or 'no feasible servo at any mass'}"
+    if infeasible:
+        text += f", no feasible servo at {', '.join(f'{f:g}x' for f in infeasible)}"
+    return text
+
+
+def relative_part(arm: ArmResult) -> str:
+    """One arm's relative reading at 1x and 2x."""
+    n, lbl = arm.numbers, arm.label
+    p = n[f"{lbl}_rel_payload_kg"]
+    g = lambda k, f: n[f"{lbl}_rel_{k}_at_{f}"]  # noqa: E731
+    return (
+        f"{lbl}: a {p:g} kg payload raises the elbow drive's inertia by "
+        f"{100 * g('inertia_rise_elbow', '1x'):.0f}% at 1x and "
+        f"{100 * g('inertia_rise_elbow', '2x'):.0f}% at 2x (shoulder "
+        f"{100 * g('inertia_rise_shoulder', '1x'):.0f}% -> "
+        f"{100 * g('inertia_rise_shoulder', '2x'):.0f}%), and the coupling index by at most "
+        f"{g('coupling_index_rise_max', '1x'):.3f} -> {g('coupling_index_rise_max', '2x'):.3f}"
+        f" (with a parallelogram elbow: {g('coupling_index_max_loaded_parallelogram', '1x'):.3f}"
+        f" -> {g('coupling_index_max_loaded_parallelogram', '2x'):.3f} loaded, "
+        f"{g('coupling_index_max_empty_parallelogram', '1x'):.3f} empty)"
+    )
+
+
+def bandwidth_verdict(r: Result) -> str:
+    """The max_bandwidth head, its rules, one part per arm, and the relative reading."""
+    pays = [heavy_pays(arm) for arm in r.arms]
+    ceil = ", ".join(
+        f"{arm.label} {r.numbers[f'{arm.label}_bw_ceiling_rad_per_s']:g} rad/s" for arm in r.arms
+    )
+    if all(pays):
+        head = (
+            "holds under max_bandwidth: a heavier, re-balanced link 3 lets the drives "
+            "hold a stiffer servo and settles the unmodelled payload closer"
+        )
+    elif any(pays):
+        head = "holds on one preset only under max_bandwidth"
+    else:
+        lighter = all(
+            (r.numbers[f"{arm.label}_bw_0-{p:g}kg_best_factor"] or 9.0) < 1.0
+            for arm in r.arms
+            for p in [r.numbers[f"{arm.label}_bw_headline_payload_kg"]]
+        )
+        head = (
+            "fails under max_bandwidth on both presets: no link of twice the preset's mass "
+            "has a servo that keeps the drives within their limits for any payload range "
+            "swept; a heavier link lowers the settled error only while the drives still "
+            "hold the bandwidth ceiling (as 1/M at the ceiling's w), the mass at which "
+            "they stop holding it falls as the payload grows, and beyond it the largest "
+            "feasible w falls (or none exists) and the error rises"
+            + (
+                "; with the headline payload the best link is lighter than the preset's"
+                if lighter
+                else ""
+            )
+        )
+    rel = all(
+        r.numbers[f"{arm.label}_rel_inertia_rise_elbow_falls_with_mass"]
+        and r.numbers[f"{arm.label}_rel_inertia_rise_shoulder_falls_with_mass"]
+        for arm in r.arms
+    )
+    rel_head = (
+        "the relative reading holds but buys no accuracy: the payload is a smaller relative "
+        "change of the arm's inertia and coupling as the link gets heavier"
+        if rel
+        else "the relative reading does not hold on every arm"
+    )
+    parts = "; ".join(bandwidth_part(arm) for arm in r.arms)
+    rparts = "; ".join(relative_part(arm) for arm in r.arms)
+    return f"{head} ({parts}); {rel_head} ({rparts}) [{RULES.format(ceil=ceil)}]"
