@@ -15,8 +15,6 @@ balanced link leaves the shoulder-elbow coupling to the payload alone.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from design.arm import JOINT_NAMES
@@ -24,6 +22,7 @@ from design.space import get_field
 from models import closed_form
 from models.plant import actuation_matrix
 from optimisation.analyses._heavy_third_link_designs import heavy_design
+from optimisation.analyses.counterweight_balancing import as_actuation
 from optimisation.metrics.coupling import coupling_indices
 
 
@@ -55,9 +54,10 @@ def relative_change(design, payload_kg: float, grid: int) -> dict:
     out["coupling_index_max_empty"] = float(c0.max())
     out["coupling_index_max_loaded"] = float(cp.max())
     out["coupling_index_rise_max"] = float((cp - c0).max())
-    # The same arm with its elbow driven through a parallelogram (phi actuated): at c3 = 0
-    # the shoulder-elbow coupling is then the payload's alone (the cross term's first moment).
-    par = replace(design, elbow_actuation="parallelogram")
+    # The same arm with its elbow driven through a parallelogram (phi actuated; claim 1's
+    # variant, its elbow rotor's reflected inertia left out): at c3 = 0 the shoulder-elbow
+    # coupling is then the payload's alone (the cross term's first moment).
+    par = as_actuation(design, "parallelogram")
     for tag, kg in (("empty", 0.0), ("loaded", payload_kg)):
         c = coupling_indices(actuated_inertia(par, poses, kg))
         out[f"coupling_index_max_{tag}_parallelogram"] = float(c.max())
