@@ -9,7 +9,18 @@ at each mass the counterweight is re-balanced for ``balance_payload_kg``
 a heavier counterweight.  Each design runs the task carrying each payload under the
 paper's servo, ``pd_gravity_table`` (PD + gravity table) whose model has no payload
 (``model_payload: none``): the payload is the "gripper loading" the controller does not
-know.  Two tunings:
+know.
+
+The test (``max_bandwidth``, _heavy_third_link_bandwidth.py): with fixed gains a
+balanced link cannot change the payload's static torque, and with a fixed bandwidth the
+error falls as 1/Kp whether or not the drives can deliver the stiffer servo, so neither
+tests the mass.  Each design, per payload range 0..P, gets its own largest w (up to the
+ceiling) whose closed loop (batch engine) keeps every drive within its limits, and its
+closed-loop settled error with P at that servo is the headline, from feasible designs
+only.  The relative reading (_heavy_third_link_relative.py): the payload's relative rise
+of each drive's inertia and of the coupling index, closed form.
+
+The confound, shown beside it, two fixed tunings:
 
 * ``tuned``: gains from a fixed bandwidth on each design's own inertia,
   Kp = M_y omega^2, Kd = 2 zeta omega M_y, so a heavier link gets stiffer servos;
@@ -34,11 +45,12 @@ error by less than ``min_error_reduction`` while raising the peak power by more 
 swept mass whose perfect-tracking torques stay within the drives' limits.
 
 Structure.  ``compute`` runs, per arm (``compute_arm``), the dense perfect-tracking sweep
-(``tracking_sweep``) and the closed-loop confirmations (``closed_loop_runs``), and turns
-them into the headline numbers (``*_numbers``); ``figures`` draws one figure per helper
-(``error_figure``, ``power_figure``, ``deflection_figure``) and writes the dense sweep's
-rows to sweep.csv and the closed-loop rows to closed_loop.csv beside them; ``verdict``
-joins ``verdict_head`` and one ``arm_verdict`` per arm.  The settings are ``Parameters``.
+(``tracking_sweep``), the closed-loop confirmations (``closed_loop_runs``), the
+max_bandwidth sweep (``arm_bandwidth``) and the relative reading (``relative_sweep``), and
+turns them into the headline numbers (``*_numbers``); ``figures`` draws the figures and
+writes sweep.csv, closed_loop.csv, bandwidth.csv and relative_change.csv; ``verdict``
+joins the max_bandwidth verdict and the fixed tunings' one.  The settings are
+``Parameters``.
 """
 
 from __future__ import annotations
@@ -90,7 +102,8 @@ class Parameters:
     preset's; 1 is always added), ``bandwidth_payloads_kg`` (kg; each range 0..P tuned
     on its own), ``headline_payload_kg`` (the range whose settled error vs mass is the
     headline), ``structural_resonance_rad_per_s`` (the servo's ceiling is half of it, or
-    2 pi 500 Hz / 20 if lower).  The relative reading:
+    2 pi 500 Hz / 20 if lower), ``bandwidth_scan_points`` (the log scan of w that finds
+    each design's feasible band before the search).  The relative reading:
     ``relative_payload_kg`` (kg) on the ``relative_grid`` x ``relative_grid`` workspace,
     over ``mass_factors``."""
 
@@ -108,6 +121,7 @@ class Parameters:
     bandwidth_payloads_kg: tuple[float, ...] | dict[str, tuple[float, ...]] = (0.0, 5.0, 10.0)
     headline_payload_kg: float | dict[str, float] = 10.0
     structural_resonance_rad_per_s: float | dict[str, float] = 100.0
+    bandwidth_scan_points: int = 12
     relative_payload_kg: float | dict[str, float] = 10.0
     relative_grid: int = 25
 
@@ -156,7 +170,8 @@ def arm_bandwidth(label, preset, task, p: Parameters) -> BandwidthSweep:
     factors = sorted({1.0, *(float(f) for f in p.bandwidth_factors)})
     payloads = per_arm(p.bandwidth_payloads_kg, label)
     resonance = per_arm(p.structural_resonance_rad_per_s, label)
-    return bandwidth_sweep(label, preset, task, factors, payloads, resonance, p.balance_payload_kg)
+    bal, points = p.balance_payload_kg, p.bandwidth_scan_points
+    return bandwidth_sweep(label, preset, task, factors, payloads, resonance, bal, points)
 
 
 def compute_arm(label, preset, task, p: Parameters, factors, loop_factors) -> ArmResult:
