@@ -107,3 +107,28 @@ def test_a_balanced_parallelogram_link_leaves_the_coupling_to_the_payload():
         heavy_r["coupling_index_max_loaded_parallelogram"]
         < light["coupling_index_max_loaded_parallelogram"]
     )
+
+
+@pytest.mark.slow
+def test_the_scan_finds_the_band_the_search_rejects():
+    """trallfa at 1x with 0-10 kg: the tuning search, which tests 2 and 50 rad/s first,
+    finds no servo; the scan finds a feasible w between, whose every closed-loop run is
+    within the drives' limits, and none above it on the grid."""
+    from design.loader import ROOT
+    from design.task import load_task
+    from models.drive_limits import within_limits
+    from optimisation.analyses._heavy_third_link_bandwidth import (
+        bandwidth_settings,
+        scan_at,
+        tuned_range,
+    )
+
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    d = balanced(preset("trallfa"), payload_kg=0.0)
+    evs, grid, scanned = tuned_range([d], task, (0.0, 10.0), bandwidth_settings(100.0), 6)
+    w = scanned[0]  # a float only where the search alone found no servo
+    assert isinstance(w, float) and grid[0] < w < grid[-1]
+    ev = evs[0]
+    assert ev.runs and all(within_limits(ev.run_design(r), r) for r in ev.runs)
+    above = [x for x in grid if x > w]
+    assert not any(ok for _, ok in scan_at([d], task, (0.0, 10.0), above[0]))
