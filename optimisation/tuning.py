@@ -10,9 +10,12 @@ resonance / 2)) and bisects on log w: the first step tests both ends (the ceilin
 w = ceiling; w_min infeasible: no tuning), each later step one midpoint.  Every step runs
 all designs' candidates x cases in one ``simulate_batch`` call, so a study pays at most
 (2 + steps) closed-loop evaluations per design and ends with a bracket of ratio
-(ceiling / w_min)^(1 / 2^steps); the feasible end is chosen.  The search takes
-feasibility to change once over [w_min, ceiling]: a feasible band strictly inside two
-infeasible ends is not looked for.  Feasibility is
+(ceiling / w_min)^(1 / 2^steps); the feasible end is chosen.  A design infeasible at
+both ends can still have a feasible band inside (a slow servo lags into a limit, a stiff
+one overshoots into one): SCAN_POINTS log-spaced interior frequencies are tried for it, and
+the bisection then refines the band's upper edge.  So the search takes feasibility to change
+at most twice over [w_min, ceiling], and a band narrower than the scan's spacing can be
+missed.  Feasibility is
 models/drive_limits.within_limits, the ``within_drive_limits`` metric's test, on every
 run (a failed run is infeasible).
 
@@ -77,6 +80,9 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
         bottom[i] = ok
     lo = [w_min] * len(cases)
     hi = [ceiling] * len(cases)
+    _scan_inside(
+        cases, [i for i in below if not bottom[i]], (w_min, ceiling), settings, bottom, lo, hi
+    )
     open_ = [i for i in range(len(cases)) if bottom[i] and not top[i]]
     for _ in range(c.bisection_steps):
         if not open_:
@@ -95,12 +101,39 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
         elif not bottom[i]:
             reason = (
                 f"no bandwidth >= w_min = {w_min:g} rad/s keeps the drives within limits "
-                f"(tuning max_bandwidth, ceiling {ceiling:.4g} rad/s)"
+                f"(tuning max_bandwidth, ceiling {ceiling:.4g} rad/s; both ends and "
+                f"{SCAN_POINTS} interior points tried)"
             )
             out.append(Bandwidth(None, (0.0, w_min), reason))
         else:
             out.append(Bandwidth(lo[i], (lo[i], hi[i])))
     return out
+
+
+#: Interior frequencies tried, log-spaced, for a design infeasible at both ends: a slow
+#: servo can lag into a speed or torque limit and a stiff one overshoot into one, leaving a
+#: feasible band inside (trallfa's 1x link with 0-10 kg: infeasible at 2 and at 50 rad/s,
+#: feasible near 8-20 rad/s; docs/findings/heavy_third_link).
+SCAN_POINTS = 4
+
+
+def _scan_inside(cases, both_fail, span, settings, bottom, lo, hi) -> None:
+    """For the designs infeasible at both ends of ``span`` (indices ``both_fail``), try
+    SCAN_POINTS log-spaced interior frequencies in one batch; where some are feasible, the
+    bracket becomes [highest feasible, next point above] (``lo``/``hi``, and ``bottom``
+    set), for the bisection to refine.  A feasible band narrower than the spacing,
+    (ceiling / w_min)^(1 / (SCAN_POINTS + 1)), can still be missed."""
+    if not both_fail:
+        return
+    w_min, ceiling = span
+    ratio = (ceiling / w_min) ** (1.0 / (SCAN_POINTS + 1))
+    points = [w_min * ratio**k for k in range(1, SCAN_POINTS + 1)]
+    pairs = [(i, w) for w in points for i in both_fail]
+    ok = _feasible([cases[i] for i, _ in pairs], [w for _, w in pairs], settings)
+    for (i, w), good in zip(pairs, ok):
+        if good and (not bottom[i] or w > lo[i]):
+            bottom[i], lo[i] = True, w
+            hi[i] = min(w * ratio, ceiling)
 
 
 def with_frequency(settings: ControllerSettings, w: float) -> ControllerSettings:

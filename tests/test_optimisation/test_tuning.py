@@ -87,8 +87,30 @@ def test_bisection_brackets_a_known_threshold_with_one_batch_per_step(monkeypatc
     assert out[2].natural_frequency_rad_per_s == ceiling  # feasible at the ceiling
     assert out[3].natural_frequency_rad_per_s is None  # infeasible at w_min
     assert "no bandwidth >= w_min" in out[3].reason
-    # The ceiling for all four, w_min for the three infeasible there, then the two open ones.
-    assert calls == [4, 3, 2, 2, 2, 2, 2, 2]
+    # The ceiling for all four, w_min for the three infeasible there, the interior scan for
+    # the one infeasible at both (SCAN_POINTS frequencies), then the two open ones.
+    assert calls == [4, 3, tuning.SCAN_POINTS, 2, 2, 2, 2, 2, 2]
+
+
+def test_a_feasible_band_inside_infeasible_ends_is_found(monkeypatch):
+    """Feasible only for 8 <= w <= 20 rad/s (too slow lags into a limit, too stiff overshoots
+    into one): the scan finds the band and the bisection brackets its upper edge; a band
+    that no interior point reaches stays infeasible, with the reason."""
+    bands = [(8.0, 20.0), (3.0, 3.1)]
+
+    def fake(cases, frequencies, settings):
+        return [c.design[0] <= w <= c.design[1] for c, w in zip(cases, frequencies)]
+
+    monkeypatch.setattr(tuning, "_feasible", fake)
+    c = ControllerSettings(tuning="max_bandwidth", bisection_steps=6)
+    cases = [tuning.TuningCase(b, None, c, ()) for b in bands]
+    inside, missed = tuning.max_bandwidths(
+        cases, settings=EvaluationSettings(controller_settings=c)
+    )
+    lo, hi = inside.bracket_rad_per_s
+    assert inside.natural_frequency_rad_per_s == lo <= 20.0 < hi and lo >= 8.0
+    assert hi / lo < 1.1
+    assert missed.natural_frequency_rad_per_s is None and "interior" in missed.reason
 
 
 def _without_planning_margin(design):
