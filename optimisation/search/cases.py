@@ -196,10 +196,19 @@ class Case:
     generation: int | None  # the optimiser's generation; None for sweep and baseline cases
     x: tuple[float, ...]
     design: object | None = None
+    # A max_bandwidth case already tuned (rad/s): run at this w instead of searching again
+    # (the front's verification on Drake runs each design at the batch engine's choice).
+    tuned_w: float | None = None
 
     def settings(self, study: Study) -> EvaluationSettings:
-        """What this case runs: the study's evaluation with its level variables' choices."""
-        return study.space.settings(self.x, study.spec.evaluation)
+        """What this case runs: the study's evaluation with its level variables' choices
+        (and, for a case already tuned, the fixed bandwidth it was tuned at)."""
+        settings = study.space.settings(self.x, study.spec.evaluation)
+        cs = settings.controller_settings
+        if self.tuned_w is None or cs.tuning != "max_bandwidth":
+            return settings
+        fixed = replace(cs, tuning="fixed_bandwidth", natural_frequency_rad_per_s=self.tuned_w)
+        return replace(settings, controller_settings=fixed)
 
 
 def evaluate_case(study: Study, case: Case) -> dict:

@@ -46,9 +46,12 @@ def verified_rows(study: Study, front: list[CaseRow]) -> list[CaseRow]:
 
 
 def row_case(study: Study, row: CaseRow) -> Case:
-    """The case a recorded row is of (its design from the recorded variables)."""
+    """The case a recorded row is of (its design from the recorded variables), at the servo
+    the batch engine's max_bandwidth search chose for it: the engines are compared on the
+    same gains, and Drake does not repeat the search."""
     x = tuple(row.number(v.name) for v in study.space.variables)
-    return Case(row.case_id, row.stage, row.generation, x)
+    w = row.number("natural_frequency_rad_per_s")
+    return Case(row.case_id, row.stage, row.generation, x, tuned_w=w if math.isfinite(w) else None)
 
 
 def relative_difference(value: float | None, reference: float | None) -> float:

@@ -257,3 +257,30 @@ def test_the_early_stop_gives_the_verdicts_of_the_full_runs(monkeypatch):
     full = tuning._feasible(*grid, settings)
     assert early == full
     assert True in full and False in full  # both verdicts are exercised
+
+
+def test_the_fronts_verification_runs_each_design_at_its_chosen_servo():
+    """Drake re-runs a max_bandwidth case at the w the batch engine chose (recorded in its
+    row), not a search of its own: the engines are compared on the same gains."""
+    from conftest import SMOKE
+
+    from design.study import load_study
+    from optimisation.results.rows import CaseRow
+    from optimisation.search.verification import row_case
+
+    study = load_study(
+        SMOKE,
+        overrides={
+            "evaluation.fidelity": "closed_loop",
+            "evaluation.controller_settings.tuning": "max_bandwidth",
+        },
+    )
+    values = {"counterweight_mass_kg": 20.0, "link3_mass_kg": 10.0}
+    tuned = CaseRow(
+        "s1", "sweep", None, True, False, "", {**values, "natural_frequency_rad_per_s": 31.5}
+    )
+    settings = row_case(study, tuned).settings(study)
+    assert settings.controller_settings.tuning == "fixed_bandwidth"
+    assert settings.controller_settings.natural_frequency_rad_per_s == 31.5
+    untuned = CaseRow("s2", "sweep", None, False, True, "x", values)  # no servo was found
+    assert row_case(study, untuned).settings(study).controller_settings.tuning == "max_bandwidth"
