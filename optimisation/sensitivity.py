@@ -460,19 +460,24 @@ def default_cases(study: Study, front: list[CaseRow]) -> list[tuple[CaseRow, str
 
 
 def evaluate_sensitivities(
-    study: Study, design: ArmDesign, x: list[float] | None = None
+    study: Study, design: ArmDesign, x: list[float] | None = None, tuned_w: float | None = None
 ) -> dict[str, Derivative]:
     """Each objective's sensitivity for ``design`` run with the settings of the case at
-    ``x`` (its level variables' choices; the study's own without ``x``); SensitivityError
-    if its evaluation fails.  The evaluation is perfect tracking whatever the study's
-    fidelity."""
+    ``x`` (its level variables' choices; the study's own without ``x``) and, for a case a
+    max_bandwidth search tuned, at its chosen ``tuned_w`` (rad/s) with fixed gains (the
+    chosen w is the edge of a feasibility test, not a smooth function of the design);
+    SensitivityError if its evaluation fails.  The evaluation is perfect tracking whatever
+    the study's fidelity."""
     problems = check_design(design, source="case")
     if problems:
         raise SensitivityError("; ".join(f"{p.path}: {p.reason}" for p in problems))
     settings = (
         study.spec.evaluation if x is None else study.space.settings(x, study.spec.evaluation)
     )
-    settings = dataclasses.replace(settings, fidelity="perfect_tracking")
+    cs = settings.controller_settings
+    if tuned_w is not None and cs.tuning == "max_bandwidth":
+        cs = dataclasses.replace(cs, tuning="fixed_bandwidth", natural_frequency_rad_per_s=tuned_w)
+    settings = dataclasses.replace(settings, fidelity="perfect_tracking", controller_settings=cs)
     ev = evaluate(design, study.task, settings)
     if ev.failed:
         raise SensitivityError(f"the case failed: {ev.reason}")
@@ -492,7 +497,9 @@ def sensitivity_rows(study: Study, row: CaseRow, role: str) -> list[dict]:
         raise SensitivityError(f"case {row.case_id} failed: {row.reason or 'no reason recorded'}")
     x = [row.values.get(v.name, math.nan) for v in study.space.variables]
     x = None if row.stage == "baseline" else x
-    result = evaluate_sensitivities(study, case_design(study, row), x)
+    w = row.number("natural_frequency_rad_per_s")
+    w = w if math.isfinite(w) else None
+    result = evaluate_sensitivities(study, case_design(study, row), x, w)
     out = []
     for metric, d in result.items():
         m_unit = METRICS[metric].unit if metric in METRICS else ""

@@ -284,3 +284,24 @@ def test_the_fronts_verification_runs_each_design_at_its_chosen_servo():
     assert settings.controller_settings.natural_frequency_rad_per_s == 31.5
     untuned = CaseRow("s2", "sweep", None, False, True, "x", values)  # no servo was found
     assert row_case(study, untuned).settings(study).controller_settings.tuning == "max_bandwidth"
+
+
+def test_sensitivities_of_a_tuned_case_use_its_servo_without_a_search(monkeypatch):
+    from conftest import SMOKE
+
+    from design.study import load_study
+    from optimisation.results.rows import CaseRow
+    from optimisation.sensitivity import sensitivity_rows
+
+    def no_search(*args, **kwargs):
+        raise AssertionError("the case was tuned already")
+
+    monkeypatch.setattr(tuning, "max_bandwidths", no_search)
+    study = load_study(SMOKE, overrides={"evaluation.controller_settings.tuning": "max_bandwidth"})
+    values = {"counterweight_mass_kg": 20.0, "link3_mass_kg": 10.0}
+    row = CaseRow(
+        "s1", "sweep", None, True, False, "", {**values, "natural_frequency_rad_per_s": 31.5}
+    )
+    rows = sensitivity_rows(study, row, "asked")
+    settled = [r for r in rows if r["metric"] == "settled_error_static_mm"]
+    assert settled and all(r["status"] == "exact" for r in settled)
