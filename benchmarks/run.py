@@ -153,10 +153,26 @@ def bench_evaluation() -> tuple[float, dict[str, float]]:
     return statistics.median(totals), stages
 
 
+#: The default study at the perfect-tracking fidelity with a fixed 15 rad/s servo (the
+#: proxy it searched before the batch engine), for the perfect-tracking figure.
+PERFECT_TRACKING = {
+    "evaluation.fidelity": "perfect_tracking",
+    "evaluation.controller_settings.tuning": "fixed_bandwidth",
+    "evaluation.controller_settings.natural_frequency_rad_per_s": 15.0,
+    "objectives": [
+        {"metric": "coupling_index_max"},
+        {"metric": "settled_error_static_mm"},
+        {"metric": "reference_peak_total_power_W"},
+    ],
+    "constraints": [{"metric": "within_drive_limits", "min": 1.0}],
+}
+
+
 def bench_study(n_cases: int = 120) -> dict:
-    """Designs per second of the default study's sweep (its first ``n_cases`` grid cases),
-    with 1 and 2 worker processes, recorded to a scratch cases.csv as a real run does;
-    and the share of the time spent inside dynamics (Drake and closed form)."""
+    """Designs per second of the default study's sweep at perfect tracking (its first
+    ``n_cases`` grid cases, ``PERFECT_TRACKING``), with 1 and 2 worker processes, recorded
+    to a scratch cases.csv as a real run does; and the share of the time spent inside
+    dynamics (Drake and closed form)."""
     import tempfile
 
     from design.study import load_study
@@ -164,7 +180,7 @@ def bench_study(n_cases: int = 120) -> dict:
     from optimisation.search.cases import columns, sweep_cases
     from optimisation.search.executors import Executor
 
-    study = load_study(ROOT / "studies/trallfa_counterweight.yaml")
+    study = load_study(ROOT / "studies/trallfa_counterweight.yaml", overrides=PERFECT_TRACKING)
     cases = sweep_cases(study)[:n_cases]
     out: dict = {"cases": len(cases)}
     for workers in (1, 2):
@@ -207,7 +223,8 @@ def bench_search() -> list[dict]:
         summary = run_study(study, workers=2, out_dir=Path(tmp), progress=False, report=False)
         seconds = time.perf_counter() - t0
     print(
-        f"\ndefault study end to end, 2 workers, no report: {summary.cases} cases in {seconds:.1f} s"
+        f"\ndefault study (closed loop, batch engine, max_bandwidth) end to end, 2 workers, "
+        f"no report: {summary.cases} cases in {seconds:.1f} s"
     )
     print(
         "| stage | generation | evaluations | hypervolume | share of the grid's |\n|---|---|---|---|---|"
@@ -332,9 +349,7 @@ def main() -> None:
         print(f"| {name} | {t * 1e3:,.1f} |")
     st = bench_study()
     one = st[1]
-    print(
-        f"\ndefault study (trallfa_counterweight, perfect-tracking fidelity), {st['cases']} grid cases:"
-    )
+    print(f"\ndefault study's box at perfect tracking (15 rad/s servo), {st['cases']} grid cases:")
     print("| workers | wall s | designs/s | time in dynamics / wall |\n|---|---|---|---|")
     for w in (1, 2):
         r = st[w]
