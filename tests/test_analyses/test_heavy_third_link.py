@@ -110,10 +110,11 @@ def test_a_balanced_parallelogram_link_leaves_the_coupling_to_the_payload():
 
 
 @pytest.mark.slow
-def test_the_scan_finds_the_band_the_search_rejects():
-    """trallfa at 1x with 0-10 kg: the tuning search, which tests 2 and 50 rad/s first,
-    finds no servo; the scan finds a feasible w between, whose every closed-loop run is
-    within the drives' limits, and none above it on the grid."""
+def test_the_search_finds_the_band_inside_infeasible_ends():
+    """trallfa at 1x with 0-10 kg is infeasible at 2 and at 50 rad/s (checked here) but
+    feasible between: the tuning search's interior scan finds the band itself (the
+    analysis's own scan is not needed), and every closed-loop run at the chosen w is within
+    the drives' limits."""
     from design.loader import ROOT
     from design.task import load_task
     from models.drive_limits import within_limits
@@ -122,13 +123,15 @@ def test_the_scan_finds_the_band_the_search_rejects():
         scan_at,
         tuned_range,
     )
+    from optimisation.metrics import compute_metrics
 
     task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
     d = balanced(preset("trallfa"), payload_kg=0.0)
-    evs, grid, scanned = tuned_range([d], task, (0.0, 10.0), bandwidth_settings(100.0), 6)
-    w = scanned[0]  # a float only where the search alone found no servo
-    assert isinstance(w, float) and grid[0] < w < grid[-1]
+    evs, _, scanned = tuned_range([d], task, (0.0, 10.0), bandwidth_settings(100.0), 6)
+    assert scanned[0] is None  # the search alone found the servo
     ev = evs[0]
+    w = compute_metrics(ev)["natural_frequency_rad_per_s"]
+    assert 2.0 < w < 50.0
     assert ev.runs and all(within_limits(ev.run_design(r), r) for r in ev.runs)
-    above = [x for x in grid if x > w]
-    assert not any(ok for _, ok in scan_at([d], task, (0.0, 10.0), above[0]))
+    for end in (2.0, 50.0):
+        assert not any(ok for _, ok in scan_at([d], task, (0.0, 10.0), end))
