@@ -45,6 +45,7 @@ class Winners:
     direction: str  # minimize | maximize
     designs: int
     wins: dict[str, int]
+    ties: int = 0  # designs where every choice gives the same value (to 1e-12 relative)
 
     @property
     def depends_on_design(self) -> bool:
@@ -102,10 +103,15 @@ def _winners(study, var, rows: list[CaseRow]) -> list[Winners]:
     out = []
     for j, o in enumerate(study.spec.objectives):
         wins: Counter = Counter({c: 0 for c in var.choices})
+        ties = 0
         for group in compared:
+            values = [_minimised(study, r)[j] for r in group]
+            if max(values) - min(values) <= 1e-12 * max(abs(min(values)), 1e-300):
+                ties += 1  # a property of the design, not of the choice: nobody wins
+                continue
             best = min(group, key=lambda r: _minimised(study, r)[j])
             wins[var.choice(best.number(var.name))] += 1
-        out.append(Winners(o.metric, o.direction, len(compared), dict(wins)))
+        out.append(Winners(o.metric, o.direction, len(compared), dict(wins), ties))
     return out
 
 
@@ -133,6 +139,13 @@ def level_sentences(summary: LevelSummary) -> list[str]:
             continue
         sign = -1.0 if w.direction == "maximize" else 1.0
         (value, case_id), choice = min(best, key=lambda b: sign * b[0][0])
+        if w.designs and w.ties == w.designs:
+            out.append(
+                f"{w.metric}: the best feasible design has {with_unit(value, w.metric)} "
+                f"({case_id}); it is the same under every choice on all {w.designs} designs "
+                "compared (a property of the design, not of the choice)."
+            )
+            continue
         text = (
             f"{w.metric}: the best feasible design overall runs {choice} "
             f"({with_unit(value, w.metric)}, {case_id})"
@@ -142,5 +155,7 @@ def level_sentences(summary: LevelSummary) -> list[str]:
             shares = ", ".join(f"{c} {n}" for c, n in ranked)
             verdict = "depends on the design" if w.depends_on_design else "is the same everywhere"
             text += f"; design by design ({w.designs} designs), the best choice {verdict}: {shares}"
+            if w.ties:
+                text += f" ({w.ties} ties)"
         out.append(text + ".")
     return out

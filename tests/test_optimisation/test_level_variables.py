@@ -216,3 +216,25 @@ def test_front_limits_leave_a_level_variable_out():
     rows = [_row("a0", 0.0, 0, 1.0, 50.0), _row("a1", 40.0, 3, 2.0, 40.0)]
     names = {limit.name for limit in variable_limits(study, rows)}
     assert names == {"counterweight.mass_kg"}
+
+
+def test_a_metric_equal_under_every_choice_has_no_winner():
+    """The coupling index is the mechanics': the same under every controller, a tie on
+    every design rather than a win for the first choice."""
+    study = level_study(
+        variables=[
+            {"path": "counterweight.mass_kg", "bounds": [0.0, 40.0], "grid_points": 2},
+            {"path": "evaluation.controller", "choices": ["pd_gravity_table", "mrac"]},
+        ],
+        objectives=[{"metric": "coupling_index_max"}],
+    )
+    rows = []
+    for case_id, cw, k in (("a0", 0.0, 0), ("a1", 0.0, 1), ("b0", 40.0, 0), ("b1", 40.0, 1)):
+        values = {"counterweight_mass_kg": cw, "evaluation_controller": float(k)}
+        values["coupling_index_max"] = 0.9 if cw == 0.0 else 0.7
+        rows.append(CaseRow(case_id, "sweep", None, True, False, "", values))
+    (summary,) = level_summaries(study, rows)
+    (w,) = summary.winners
+    assert w.ties == 2 and w.wins == {"pd_gravity_table": 0, "mrac": 0}
+    assert not w.depends_on_design
+    assert "the same under every choice on all 2 designs" in level_sentences(summary)[0]
