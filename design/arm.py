@@ -179,6 +179,13 @@ class Drives:
     def as_tuple(self) -> tuple[Drive, Drive, Drive]:
         return (self.waist, self.shoulder, self.elbow)
 
+    def with_each(self, **fields) -> Drives:
+        """The three drives with the same ``fields`` changed on each (e.g.
+        ``coulomb_friction_N_m=0.0``)."""
+        from dataclasses import replace
+
+        return Drives(**{n: replace(getattr(self, n), **fields) for n in JOINT_NAMES})
+
 
 @dataclass(frozen=True, kw_only=True)
 class ArmDesign:

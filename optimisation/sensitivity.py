@@ -51,6 +51,7 @@ from optimisation.results.files import write_csv
 from optimisation.results.rows import CaseRow
 from optimisation.search.cases import objective_matrix
 from optimisation.search.pareto import knee_index
+from optimisation.tuning import as_tuned
 
 #: The relative step (of a variable's scale) at which smoothness is judged: a metric whose
 #: arg max switches within it is "not differentiable".
@@ -474,10 +475,7 @@ def evaluate_sensitivities(
     settings = (
         study.spec.evaluation if x is None else study.space.settings(x, study.spec.evaluation)
     )
-    cs = settings.controller_settings
-    if tuned_w is not None and cs.tuning == "max_bandwidth":
-        cs = dataclasses.replace(cs, tuning="fixed_bandwidth", natural_frequency_rad_per_s=tuned_w)
-    settings = dataclasses.replace(settings, fidelity="perfect_tracking", controller_settings=cs)
+    settings = dataclasses.replace(as_tuned(settings, tuned_w), fidelity="perfect_tracking")
     ev = evaluate(design, study.task, settings)
     if ev.failed:
         raise SensitivityError(f"the case failed: {ev.reason}")

@@ -141,6 +141,17 @@ def with_frequency(settings: ControllerSettings, w: float) -> ControllerSettings
     return replace(settings, natural_frequency_rad_per_s=float(w))
 
 
+def as_tuned(settings: EvaluationSettings, w: float | None) -> EvaluationSettings:
+    """A max_bandwidth evaluation already tuned at ``w`` (rad/s) as the fixed bandwidth it
+    chose, so that running it again does not search again (the front's verification, the
+    sensitivities); ``settings`` itself for any other tuning or without a ``w``."""
+    cs = settings.controller_settings
+    if w is None or cs.tuning != "max_bandwidth":
+        return settings
+    fixed = replace(with_frequency(cs, w), tuning="fixed_bandwidth")
+    return replace(settings, controller_settings=fixed)
+
+
 def _early_stop(simulation: SimulationSettings, designs: list[ArmDesign]) -> SimulationSettings:
     """``simulation`` with the watchdog's speed test made ``within_limits``'s (the module
     docstring's conditions), or unchanged where that would not be the same test."""

@@ -411,11 +411,7 @@ def without_coulomb_friction(design):
     table, would set the stop.  That confound is removed, and its size is reported."""
     from dataclasses import replace
 
-    drives = {
-        name: replace(getattr(design.drives, name), coulomb_friction_N_m=0.0)
-        for name in ("waist", "shoulder", "elbow")
-    }
-    return replace(design, drives=replace(design.drives, **drives))
+    return replace(design, drives=design.drives.with_each(coulomb_friction_N_m=0.0))
 
 
 def compute(a, p: Parameters) -> Result:

@@ -119,28 +119,43 @@ def variable_limits(study, front: list[CaseRow]) -> list[Limit]:
         x = np.array([r.number(var.name) for r in front], float)
         tol = TOLERANCE * (hi - lo)
         for side, margin, bound in (("lower", x - lo, lo), ("upper", hi - x, hi)):
-            at = int(np.sum(np.isfinite(margin) & (margin <= tol)))
-            out.append(
-                Limit(
-                    kind="variable",
-                    name=var.path,
-                    side=side,
-                    bound=float(bound),
-                    tolerance=tol,
-                    front_designs=len(front),
-                    at_bound=at,
-                    margin_min=_margins(margin)[0],
-                    margin_median=_margins(margin)[1],
-                    unit_name=var.name,
-                )
-            )
+            at = _at_bound(margin, tol)
+            out.append(_limit("variable", var.path, side, bound, tol, margin, at, var.name))
     return out
+
+
+def _at_bound(margin: np.ndarray, tol: float) -> int:
+    """How many front designs lie within ``tol`` of the bound."""
+    return int(np.sum(np.isfinite(margin) & (margin <= tol)))
+
+
+def _limit(kind, name, side, bound, tol, margin, at, unit_name, note="") -> Limit:
+    """One side's Limit from the front's margins to it."""
+    low, median = _margins(margin)
+    return Limit(
+        kind=kind,
+        name=name,
+        side=side,
+        bound=float(bound),
+        tolerance=tol,
+        front_designs=len(margin),
+        at_bound=at,
+        margin_min=low,
+        margin_median=median,
+        unit_name=unit_name,
+        note=note,
+    )
+
+
+def _evaluated(cases: list[CaseRow], metric: str) -> np.ndarray:
+    """The finite values of ``metric`` over the cases that were evaluated."""
+    values = np.array([r.number(metric) for r in cases if not r.failed], float)
+    return values[np.isfinite(values)]
 
 
 def _is_flag(cases: list[CaseRow], metric: str) -> bool:
     """Every evaluated value of ``metric`` is 0 or 1 (a pass/fail metric)."""
-    values = np.array([r.number(metric) for r in cases if not r.failed], float)
-    values = values[np.isfinite(values)]
+    values = _evaluated(cases, metric)
     return bool(len(values)) and bool(np.isin(values, (0.0, 1.0)).all())
 
 
@@ -149,8 +164,7 @@ def _scale(cases: list[CaseRow], metric: str, bound: float) -> float:
     the metric's spread over the evaluated cases."""
     if bound != 0:
         return abs(bound)
-    values = np.array([r.number(metric) for r in cases if not r.failed], float)
-    values = values[np.isfinite(values)]
+    values = _evaluated(cases, metric)
     return float(np.ptp(values)) if len(values) else 0.0
 
 
@@ -166,21 +180,19 @@ def constraint_limits(study, front: list[CaseRow], cases: list[CaseRow]) -> list
                 continue
             margin = value - bound if side == "min" else bound - value
             tol = TOLERANCE * _scale(cases, c.metric, bound)
-            at = None if flag else int(np.sum(np.isfinite(margin) & (margin <= tol)))
+            at = None if flag else _at_bound(margin, tol)
             note = "a pass/fail metric (0 or 1): its margin cannot say whether it binds"
             out.append(
-                Limit(
-                    kind="constraint",
-                    name=c.metric,
-                    side=side,
-                    bound=float(bound),
-                    tolerance=tol,
-                    front_designs=len(front),
-                    at_bound=at,
-                    margin_min=_margins(margin)[0],
-                    margin_median=_margins(margin)[1],
-                    unit_name=c.metric,
-                    note=note if flag else "",
+                _limit(
+                    "constraint",
+                    c.metric,
+                    side,
+                    bound,
+                    tol,
+                    margin,
+                    at,
+                    c.metric,
+                    note if flag else "",
                 )
             )
     return out

@@ -203,12 +203,9 @@ class Case:
     def settings(self, study: Study) -> EvaluationSettings:
         """What this case runs: the study's evaluation with its level variables' choices
         (and, for a case already tuned, the fixed bandwidth it was tuned at)."""
-        settings = study.space.settings(self.x, study.spec.evaluation)
-        cs = settings.controller_settings
-        if self.tuned_w is None or cs.tuning != "max_bandwidth":
-            return settings
-        fixed = replace(cs, tuning="fixed_bandwidth", natural_frequency_rad_per_s=self.tuned_w)
-        return replace(settings, controller_settings=fixed)
+        from optimisation.tuning import as_tuned
+
+        return as_tuned(study.space.settings(self.x, study.spec.evaluation), self.tuned_w)
 
 
 def evaluate_case(study: Study, case: Case) -> dict:

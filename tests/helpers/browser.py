@@ -101,21 +101,31 @@ def render_to_png(
             height=height,
             profile_dir=profile,
         )
-        try:
-            proc = subprocess.run(
-                cmd,
-                capture_output=True,
-                text=True,
-                timeout=timeout_s,
-                check=False,
-                stdin=subprocess.DEVNULL,
-            )
-        except subprocess.TimeoutExpired:
-            raise RenderError(f"{browser} took longer than {timeout_s:g} s") from None
+        proc = _run_browser(browser, cmd, timeout_s)
     if not png_path.is_file() or png_path.stat().st_size == 0:
-        tail = "\n".join((proc.stderr or "").strip().splitlines()[-8:])
-        raise RenderError(f"{browser} wrote no screenshot (exit {proc.returncode}):\n{tail}")
+        raise RenderError(_failure(browser, "wrote no screenshot", proc))
     return png_path
+
+
+def _run_browser(browser: str, cmd: list[str], timeout_s: float):
+    """Run the headless browser, its output captured; RenderError on a timeout."""
+    try:
+        return subprocess.run(
+            cmd,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+            check=False,
+            stdin=subprocess.DEVNULL,
+        )
+    except subprocess.TimeoutExpired:
+        raise RenderError(f"{browser} took longer than {timeout_s:g} s") from None
+
+
+def _failure(browser: str, what: str, proc) -> str:
+    """Why a browser run gave nothing: its exit code and the end of its stderr."""
+    tail = "\n".join((proc.stderr or "").strip().splitlines()[-8:])
+    return f"{browser} {what} (exit {proc.returncode}):\n{tail}"
 
 
 def dump_dom(
@@ -149,20 +159,9 @@ def dump_dom(
         )
         cmd = [c for c in cmd if not c.startswith("--screenshot")]
         cmd[-1:-1] = ["--dump-dom", f"--virtual-time-budget={virtual_time_ms}"]
-        try:
-            proc = subprocess.run(
-                cmd,
-                capture_output=True,
-                text=True,
-                timeout=timeout_s,
-                check=False,
-                stdin=subprocess.DEVNULL,
-            )
-        except subprocess.TimeoutExpired:
-            raise RenderError(f"{browser} took longer than {timeout_s:g} s") from None
+        proc = _run_browser(browser, cmd, timeout_s)
     if "<html" not in proc.stdout.lower():
-        tail = "\n".join((proc.stderr or "").strip().splitlines()[-8:])
-        raise RenderError(f"{browser} dumped no document (exit {proc.returncode}):\n{tail}")
+        raise RenderError(_failure(browser, "dumped no document", proc))
     return proc.stdout
 
 

@@ -81,11 +81,7 @@ def random_design(
 
 def frictionless(design: ArmDesign) -> ArmDesign:
     """The design with every drive's viscous friction removed."""
-    drives = {
-        name: replace(getattr(design.drives, name), viscous_friction_N_m_s_per_rad=0.0)
-        for name in ("waist", "shoulder", "elbow")
-    }
-    return replace(design, drives=Drives(**drives))
+    return replace(design, drives=design.drives.with_each(viscous_friction_N_m_s_per_rad=0.0))
 
 
 def preset(name: str) -> ArmDesign:

@@ -115,11 +115,7 @@ def test_a_feasible_band_inside_infeasible_ends_is_found(monkeypatch):
 
 def _without_planning_margin(design):
     """``design`` planned at its full speed limits (planning_speed_fraction 1)."""
-    drives = {
-        name: replace(getattr(design.drives, name), planning_speed_fraction=1.0)
-        for name in ("waist", "shoulder", "elbow")
-    }
-    return replace(design, drives=replace(design.drives, **drives))
+    return replace(design, drives=design.drives.with_each(planning_speed_fraction=1.0))
 
 
 def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth_without_its_margin():
