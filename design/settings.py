@@ -80,12 +80,12 @@ class ControllerSettings:
     # sliding_mode: S = -C e + w; region 1 (e S > 0): u = U1 sgn(e) - kd w;
     # region 2 (e S < 0): u = U2 sgn(w) + kp e; sgn smoothed over a boundary layer.
     sliding_slope_per_s: float | None = None  # C, default the natural frequency
-    # sliding_mode's U1, U2 (1/p1, 1/p2) as fractions of the torque limit; null: from the
-    # disturbance bound, U1 = 3 sqrt(3) x safety x bound (models/controllers.switching_torques),
-    # the bound (N m per drive: payload range and plant errors at the worst pose) filled in
-    # per design by optimisation/evaluation.py.  The fractions stay the default: the bound
-    # rule settles a hold far better but cycles at the machining cell's stops under 10 kg.
-    switching_torque_fraction: tuple[float, float] | None = (0.02, 0.005)
+    # sliding_mode's U1, U2 (1/p1, 1/p2): null (the default) from the disturbance bound D with
+    # the layer's balance condition, phi = max(boundary_layer_rad, safety x D / Kp),
+    # U1 = Kp phi, U2 = -Kd C phi (models/controllers.switching_rule); D (N m per drive: the
+    # payload range and plant errors, static and along the planned motion) is filled in per
+    # design by optimisation/evaluation.py.  [f1, f2]: fractions of the torque limit, the old rule.
+    switching_torque_fraction: tuple[float, float] | None = None
     switching_safety_factor: float = 1.5
     disturbance_bound_N_m: tuple[float, float, float] | None = None
     boundary_layer_rad: float = 2e-3

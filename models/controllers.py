@@ -25,7 +25,7 @@ Registry ``CONTROLLERS``: name -> law factory.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,7 +81,7 @@ class ControllerModel:
     boundary_layer_rad: np.ndarray
 
 
-def _with_link3_inertia_error(design: ArmDesign, error: float) -> ArmDesign:
+def with_link3_inertia_error(design: ArmDesign, error: float) -> ArmDesign:
     """The design whose link 3 believes its inertia (about the elbow) is (1 + error) times.
 
     A *belief* error only: the controller's model changes, the simulated arm does not (for
@@ -108,7 +108,7 @@ def build_controller_model(
     design: ArmDesign, settings: ControllerSettings, *, q_nominal
 ) -> ControllerModel:
     """The controller's belief about ``design`` and its tuned gains."""
-    believed = _with_link3_inertia_error(design, settings.link3_inertia_error)
+    believed = with_link3_inertia_error(design, settings.link3_inertia_error)
     payload = model_payload_kg(design, settings)
     arm, context = plants.PLANTS.get(believed, payload_kg=payload, role="controller")
     shoulder, elbow = design.drives.shoulder, design.drives.elbow
@@ -129,12 +129,7 @@ def build_controller_model(
     accel = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
     dynamics = ArmDynamics.of(believed, payload_kg=payload)
     w = np.array([settings.natural_frequency_rad_per_s], float)
-    switching = switching_torques(limits, settings)
-    layer = boundary_layers(switching[0], kp, m_y, settings)
-    if settings.switching_torque_fraction is None:  # U2 held to half the layer's damping
-        c = settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
-        damping = layer_damping(switching[0], kd, m_y, layer, settings)
-        switching[1] = np.minimum(switching[1], 0.5 * damping * layer * c)
+    switching, layer = switching_rule(limits, kp, kd, m_y, settings)
     return ControllerModel(
         arm,
         context,
@@ -178,98 +173,70 @@ def servo_gains(m_y: np.ndarray, settings: ControllerSettings) -> tuple[np.ndarr
     return np.asarray(kp, float), np.asarray(kd, float)
 
 
-#: sliding_mode: the smoothed law at rest holds at most U1 / (3 sqrt 3) with its switching
-#: term (``sliding_mode``'s docstring), so U1 = U2 = this factor x safety x the bound.
-SWITCHING_PEAK_FACTOR = 3.0 * np.sqrt(3.0)
+def switching_rule(
+    limits_N_m: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    m_y: np.ndarray,
+    settings: ControllerSettings,
+) -> tuple[np.ndarray, np.ndarray]:
+    """sliding_mode's switching torques (U1, U2) = (1/p1, 1/p2) per drive, (2, 3), N m, and
+    its boundary layer phi per drive, (3,), rad.
 
+    **Disturbance-bound rule** (``switching_torque_fraction: null``, the default).  D is the
+    bound on the torque the law's model leaves out, per drive (``disturbance_bound_N_m``,
+    models/disturbance.py: the payload range and the plant errors, static and along the
+    planned motion with its inertial and friction torques).  The layer obeys the balance
+    condition of Slotine and Li (Applied Nonlinear Control, 1991, sec. 7.2): inside it the
+    smoothed switching terms are the servo itself, so the layer's dynamics are the tuned
+    servo's and never outrun the sampled controller, whatever the bandwidth:
 
-def switching_torques(limits_N_m: np.ndarray, settings: ControllerSettings) -> np.ndarray:
-    """sliding_mode's (U1, U2) = (1/p1, 1/p2) per drive, (2, 3), N m.
+        phi = max(boundary_layer_rad, k D / Kp),  U1 = Kp phi,  U2 = -Kd C phi,
 
-    From the disturbance bound D (``disturbance_bound_N_m``, per drive: the payload range's
-    and the plant errors' static torque at the worst pose, optimisation/evaluation.py):
-    U1 = U2 = 3 sqrt(3) k D with k = ``switching_safety_factor`` (default 1.5), so that at
-    rest the smoothed switching term alone outweighs k D inside the boundary layer.  At
-    rest e S = -C e^2, so the two regions blend half and half and the held torque is
-    f(x) = 0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x, x = e / phi: its first part peaks at
-    U1 / (3 sqrt 3) at x = 1 / sqrt 3, and the disturbance settles where f(x) = D.
-    ``sliding_mode`` then damps the layer's spring and limits U2 (its docstring);
-    ``boundary_layers`` widens the layer where U1 / phi would outrun the sampled servo.
-    It applies when ``switching_torque_fraction`` is null; fractions (f1, f2), the default,
-    give U = f x the torque limit instead.  With neither a bound nor fractions (a model built
-    outside an evaluation), U = 0: the law is the PD of its two regions.
+    k = ``switching_safety_factor`` (default 1.5).  Then U1 sat(e / phi) = Kp e and
+    U2 sat(w / (phi C)) = -Kd w inside the layer, so regions 1 and 2 give the same torque,
+    Kp e - Kd w (the PD servo), and the blend between them is exact there.  U1 = Kp phi >= k D:
+    a disturbance up to D is held inside the layer at e = d / Kp.  The layer shrinks as
+    1 / w^2 with the bandwidth.  Outside it the law is the report's: region 1 pushes
+    toward the reference with U1 and brakes with Kd, region 2 is the spring Kp e with a
+    braking switch |U2|, and the state reaches the line S = 0 from either region wherever
+    |e| > phi (a double integrator with C = w, z = 1 and no disturbance: in region 1,
+    S' has the sign that brings S to 0 iff |e'| > U1 / (M C), i.e. on the line iff |e| > phi;
+    in region 2 iff Kp |e| + M C^2 |e| > |U2|, i.e. |e| > phi).  The report leaves the
+    sign of p2 open; it is taken braking here so that the two regions agree inside the
+    layer (with U2 > 0 the layer is anti-damped where the regions blend at rest, and the
+    arm rings or cycles at the stops).  Without a bound (a model built outside an
+    evaluation), D = 0: phi is ``boundary_layer_rad`` and U1, U2 follow from it.
 
-    Measured (trallfa, model without payload, 500 Hz).  A 3 s hold at the smoke task's
-    gauge, 0/5/10 kg: k = 1.5 settles (|v| < 1e-9 rad/s) with errors 5.9e-7 / 3.5e-4 /
-    7.2e-4 rad; the fractions (0.02, 0.005) leave 1.7e-5 / 0.038 / 0.041 rad and a limit
-    cycle under 5 and 10 kg (0.04, 0.2 rad/s at the end: their static balance e = D / Kp
-    lies in region 2, an undamped spring); k = 1 (no margin) cycles at 10 kg.  The
-    machining cell's stops under 10 kg: both cycle, the bound rule worse (settled 88 / 27 /
-    59 mm against 48 / 22 / 51 mm, |v| 0.4-1.1 rad/s at the dwells' ends, the shoulder
-    swinging between its torque limits; also with the layer held to half the sampled
-    ceiling or U1 capped at half the torque limit); at 0 kg it settles to 0.002 mm against
-    0.03-1.5 mm.  So the fractions stay the default.
+    **Fractions** (f1, f2): U = f x the torque limit, the old rule, kept for comparison; its
+    layer is ``boundary_layers``'s.
     """
     if settings.switching_torque_fraction is not None:
-        return np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)
-    if settings.disturbance_bound_N_m is None:
-        return np.zeros((2, 3))
-    u = SWITCHING_PEAK_FACTOR * settings.switching_safety_factor
-    bound = u * np.asarray(settings.disturbance_bound_N_m, float)
-    return np.stack([bound, bound])
-
-
-def static_disturbance_bound_N_m(
-    model_design: ArmDesign,
-    settings: ControllerSettings,
-    plants: Sequence[tuple[ArmDesign, float]],
-) -> np.ndarray:
-    """The largest static torque error the controller's model makes, per drive (N m).
-
-    max over the poses of its gravity table's grid (the drives' position ranges at
-    ``gravity_resolution_rad``) and over the simulated arms ``plants`` (design, payload kg)
-    of |B^-1 (G_plant(q) - G_model(q))|, with G the closed-form static torques (the
-    paper's section 4(a)) of the plant with its payload and of the believed design with the
-    model payload: the payload range and the plant errors the switching gain must reject.
-    """
-    from design.mass_properties import paper_parameters
-    from models import paper
-    from models.plant import actuation_matrix
-
-    shoulder, elbow = model_design.drives.shoulder, model_design.drives.elbow
-    step = settings.gravity_resolution_rad
-    t2 = np.arange(shoulder.position_min_rad, shoulder.position_max_rad + step, step)
-    t3 = np.arange(elbow.position_min_rad, elbow.position_max_rad + step, step)
-    a, b = np.meshgrid(t2, t3, indexing="ij")
-    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
-    believed = _with_link3_inertia_error(model_design, settings.link3_inertia_error)
-    model = paper.static_torque(
-        paper_parameters(believed, payload_kg=model_payload_kg(model_design, settings)), q
+        u = np.array([f * limits_N_m for f in settings.switching_torque_fraction], float)
+        return u, boundary_layers(u[0], kp, m_y, settings)
+    bound = (
+        np.zeros(3) if settings.disturbance_bound_N_m is None else settings.disturbance_bound_N_m
     )
-    b_inv = np.linalg.inv(actuation_matrix(model_design.elbow_actuation))
-    bound = np.zeros(3)
-    for design, payload in plants:
-        d = paper.static_torque(paper_parameters(design, payload_kg=payload), q) - model
-        bound = np.maximum(bound, np.abs(d @ b_inv.T).max(0))
-    return bound
-
-
-def layer_damping(u1, kd, m_y, phi, settings: ControllerSettings) -> np.ndarray:
-    """sliding_mode's region-1 rate gain under the disturbance-bound rule (N m s/rad):
-    max(Kd, 2 z sqrt(M_y U1 / phi)), the critical damping of the layer's spring U1 / phi."""
-    return np.maximum(kd, 2.0 * settings.damping_ratio * np.sqrt(m_y * u1 / phi))
+    wanted = settings.switching_safety_factor * np.asarray(bound, float)
+    phi = np.maximum(
+        settings.boundary_layer_rad, np.divide(wanted, kp, out=np.zeros(3), where=kp > 0)
+    )
+    c = settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
+    return np.stack([kp * phi, -kd * c * phi]), phi
 
 
 def boundary_layers(
     u1: np.ndarray, kp: np.ndarray, m_y: np.ndarray, settings: ControllerSettings
 ) -> np.ndarray:
-    """sliding_mode's boundary layer per drive (rad): ``boundary_layer_rad``, widened where
-    the switching term's stiffness inside it would outrun the sampled servo.
+    """The fractions rule's boundary layer per drive (rad): ``boundary_layer_rad``, widened
+    where the switching term's stiffness inside it would outrun the sampled servo.
 
     Inside the layer U1 sgn(e) is U1 e / phi, a spring of U1 / phi on top of Kp; the layer is
     widened until that stiffness keeps the natural frequency at the sampled-servo ceiling
     w_c (design/settings.bandwidth_ceiling_rad_per_s): U1 / phi + Kp <= M_y w_c^2, i.e.
     phi = max(boundary_layer_rad, U1 / (M_y w_c^2 - Kp)).  Continuous control: as given.
+    Unbounded as Kp reaches M_y w_c^2, which is why the disturbance-bound rule uses the
+    balance condition instead (``switching_rule``).
     """
     from design.settings import bandwidth_ceiling_rad_per_s
 
@@ -369,21 +336,15 @@ def sliding_mode(model: ControllerModel, settings: ControllerSettings) -> LawSpe
     relative to the reference).  Region 1 (e S > 0): u = (1/p1) sgn(e) + y1 w; region 2
     (e S < 0): u = (1/p2) sgn(w) + y2 e, with y1 = -Kd < 0 and y2 = Kp > 0, plus the
     gravity database.  Sampled at the controller rate; sgn and the region switch are
-    smoothed over a boundary layer (``boundary_layer_rad``, per drive as widened by
-    ``boundary_layers``), which bounds the chattering: sgn(e) over |e| < phi, sgn(w) over
-    |w| < phi C, the region switch over |e S| < phi^2 C.  The switching torques U1 = 1/p1,
-    U2 = 1/p2 are ``switching_torques``'s.  Under its disturbance-bound rule U1 sgn(e) is a
-    spring U1 / phi inside the layer, so region 1's rate gain is raised to damp it
-    critically, y1 = -max(Kd, 2 z sqrt(M_y U1 / phi)), and U2, whose term pushes along w
-    (the paper's sign: an anti-damping U2 / (phi C) inside the layer), is held to
-    |y1| phi C / 2.
+    smoothed over a boundary layer phi per drive, which bounds the chattering: sgn(e) over
+    |e| < phi, sgn(w) over |w| < phi C, the region switch over |e S| < phi^2 C.  U1, U2 and
+    phi are ``switching_rule``'s: under its disturbance-bound rule (the default) the two
+    regions give the PD servo's torque inside the layer, and their switching outside it.
     """
     c = settings.sliding_slope_per_s or model.natural_frequency_rad_per_s
     u1, u2 = model.switching_torque_N_m[..., 0, :], model.switching_torque_N_m[..., 1, :]
     phi = model.boundary_layer_rad
     y1, y2 = -model.kd, model.kp
-    if settings.switching_torque_fraction is None:  # the disturbance-bound rule
-        y1 = -layer_damping(u1, model.kd, model.nominal_inertia_kg_m2, phi, settings)
 
     def law(t, q, v, q_ref, v_ref, a_ref, memory):
         e, ed = _actuated(model, q, v, q_ref, v_ref)

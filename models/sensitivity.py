@@ -29,7 +29,7 @@ from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, Ini
 from design.arm import ArmDesign
 from design.settings import ControllerSettings
 from models.batch.arm import ArmDynamics
-from models.controllers import ControllerModel, _with_link3_inertia_error, model_payload_kg
+from models.controllers import ControllerModel, model_payload_kg, with_link3_inertia_error
 from models.gravity_database import GravityDatabase
 from models.plant import PLANTS, ArmPlant
 
@@ -231,7 +231,7 @@ def law_residual(
     controller's belief (link-3 inertia error, model payload), its gains Kp = w^2 diag M_y(q_nom)
     and gravity table all follow the design."""
     q, q_ref = np.asarray(q, float), np.asarray(q_ref, float)
-    believed_design = _with_link3_inertia_error(design_ad, settings.link3_inertia_error)
+    believed_design = with_link3_inertia_error(design_ad, settings.link3_inertia_error)
     believed = dynamics(believed_design, payload_kg=model_payload_kg(design_ad, settings))
     g_true = static_torque(dynamics(design_ad, payload_kg=payload_kg), q)
     w2 = settings.natural_frequency_rad_per_s**2
@@ -288,7 +288,7 @@ def settled_pose_derivative(
     the float controller model of the same design (its Drake plant must be at that design)."""
     design = model.design
     true_arm = float_plant(design, payload_kg=payload_kg)
-    believed = _with_link3_inertia_error(design, settings.link3_inertia_error)
+    believed = with_link3_inertia_error(design, settings.link3_inertia_error)
     model_payload = model_payload_kg(design, settings)
     model_arm = PLANTS.get(believed, payload_kg=model_payload, role=ROLE + "_model")
     q = np.asarray(q, float).copy()

@@ -150,7 +150,7 @@ def _tuned(planned: list, settings: EvaluationSettings) -> list:
     """Each plan with its runs and its own controller settings: sliding mode's disturbance
     bound, and the max_bandwidth natural frequency (a plan with none feasible becomes a
     failed evaluation with the reason)."""
-    from models.controllers import static_disturbance_bound_N_m
+    from models.disturbance import disturbance_bound_N_m
 
     c = settings.controller_settings
     out = []
@@ -160,7 +160,8 @@ def _tuned(planned: list, settings: EvaluationSettings) -> list:
             continue
         cases = run_cases(p.design, settings)
         if settings.controller == "sliding_mode" and c.switching_torque_fraction is None:
-            bound = static_disturbance_bound_N_m(p.design, c, [(d, m) for d, m, _ in cases])
+            plants = [(d, m) for d, m, _ in cases]
+            bound = disturbance_bound_N_m(p.design, c, plants, p.trajectory)
             c_design = replace(c, disturbance_bound_N_m=tuple(float(x) for x in bound))
         else:
             c_design = c

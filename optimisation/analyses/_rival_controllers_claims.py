@@ -4,8 +4,9 @@ Sliding mode "insensitive to parameter variations": holds on a preset when its t
 variant settled within the drives in every run and the plant errors' largest change of
 its settled error and the settled error's growth with payload are at most half the PD
 servo's; a preset whose sliding mode left its drive limits or did not settle cannot credit
-it.  The variants beside (the switching term given room below the ceiling, bound rule and
-old fractions) are reported with their settling and limits.
+it.  Reported with it: how often its state left the boundary layer (inside it the bound
+rule is the PD servo) and its settled error against PD's.  The old fractions beside (a thin
+layer, below the ceiling) are reported with their settling and limits.
 
 MRAC adapting to the load: it learns (the last cycle's settled error under 0.95 of the
 first) and beats the PD servo at the same ceiling (under 0.75 of PD's settled error at the
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from design.arm import JOINT_NAMES
 from optimisation.analyses._rival_controllers_verdict import rankable
 
 #: MRAC beats PD when its settled error is under this fraction of PD's.
@@ -69,26 +71,27 @@ def _sliding_preset(n, label) -> tuple[str, str]:
     sm, pd = "sliding_mode", "pd_gravity_table"
     change, pd_change = (_n(n, label, v, "plant_error_settled_change_mm") for v in (sm, pd))
     grow, pd_grow = (_n(n, label, v, "settled_error_growth_mm_per_kg") for v in (sm, pd))
-    why = rankable(n, label, sm, None)
-    unbounded = all(
-        _n(n, label, sm, f"boundary_layer_unbounded_{j}") == 1.0 for j in ("shoulder", "elbow")
+    heavy = n[f"{label}_heavy_payload_kg"]
+    settled, pd_settled = (
+        _n(n, label, v, f"payload_{heavy:g}kg_settled_error_max_mm") for v in (sm, pd)
     )
+    outside = max(
+        _n(n, label, sm, f"payload_{m:g}kg_outside_layer_fraction") for m in _payloads(n, label)
+    )
+    why = rankable(n, label, sm, None)
     layer = max(_n(n, label, sm, f"boundary_layer_{j}_rad") for j in ("shoulder", "elbow"))
+    bound = max(_n(n, label, sm, f"disturbance_bound_{j}_N_m") for j in JOINT_NAMES)
     w = _n(n, label, sm, "natural_frequency_rad_per_s")
     tuning = (
         f"tuned to {w:.3g} rad/s"
         if n.get(f"{label}_{sm}_tuned") == 1.0
         else f"no w within the drives (run at the {w:.3g} rad/s ceiling)"
     )
-    layer_text = (
-        "shoulder and elbow boundary layers unbounded (at the ceiling the switching term "
-        "has no stiffness left: it vanishes)"
-        if unbounded
-        else f"boundary layer up to {layer:.3g} rad"
-    )
     text = (
-        f"{label}: {tuning}, {layer_text}, plant errors change its "
-        f"settled error by up to {change:.3g} mm (PD {pd_change:.3g}), it grows "
+        f"{label}: {tuning}, disturbance bound up to {bound:.3g} N m, boundary layer up to "
+        f"{layer:.3g} rad, the state outside it in {100 * outside:.3g} % of the samples at "
+        f"most; settled error at {heavy:g} kg {settled:.3g} mm (PD {pd_settled:.3g}), plant "
+        f"errors change it by up to {change:.3g} mm (PD {pd_change:.3g}), it grows "
         f"{grow:.3g} mm/kg with payload (PD {pd_grow:.3g}), {_unsettled(n, label, sm)}, "
         f"{_limits(n, label, sm)}"
     )
@@ -110,22 +113,23 @@ def _beside(n, label, v) -> str:
 
 
 def sliding_mode_text(n, labels) -> str:
-    """Sliding mode's expectation, per preset, and the variants beside."""
+    """Sliding mode's expectation, per preset, and the old fractions beside."""
     graded = [_sliding_preset(n, label) for label in labels]
     grades = {g for g, _ in graded}
     overall = grades.pop() if len(grades) == 1 else " / ".join(g for g, _ in graded)
     text = (
         f"Sliding mode 'insensitive to parameter variations' {overall} (switching gain from "
-        "the disturbance bound): " + "; ".join(t for _, t in graded) + "."
+        "the disturbance bound, layer by the balance condition): "
+        + "; ".join(t for _, t in graded)
+        + "."
     )
     beside = [
-        _beside(n, label, v)
+        _beside(n, label, "sliding_mode_fractions")
         for label in labels
-        for v in ("sliding_mode_room", "sliding_mode_fractions")
-        if f"{label}_{v}_tuned" in n
+        if f"{label}_sliding_mode_fractions_tuned" in n
     ]
     if beside:
-        text += " With room for the switching term below the ceiling: " + "; ".join(beside) + "."
+        text += " The old fractions (a thin layer) below the ceiling: " + "; ".join(beside) + "."
     return text
 
 

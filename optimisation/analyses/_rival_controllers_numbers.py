@@ -73,11 +73,32 @@ def gain_numbers(key: str, run: runs_.VariantRun) -> dict[str, float]:
             u1 = np.asarray(model.switching_torque_N_m)[..., 0, :].ravel()
             n[f"{key}_switching_torque_{joint}_N_m"] = float(u1[j])
             layer = float(np.ravel(model.boundary_layer_rad)[j])
-            # Unbounded where the ceiling leaves the switching term no stiffness: a flag, as
-            # JSON has no infinity.
+            # Unbounded where the ceiling leaves the fractions' switching term no stiffness:
+            # a flag, as JSON has no infinity.
             n[f"{key}_boundary_layer_unbounded_{joint}"] = float(not np.isfinite(layer))
             if np.isfinite(layer):
                 n[f"{key}_boundary_layer_{joint}_rad"] = layer
+            bound = run.ev.settings.controller_settings.disturbance_bound_N_m
+            if bound is not None:
+                n[f"{key}_disturbance_bound_{joint}_N_m"] = float(bound[j])
+    if run.law == "sliding_mode":
+        n.update(layer_numbers(key, run))
+    return n
+
+
+def layer_numbers(key: str, run: runs_.VariantRun) -> dict[str, float]:
+    """Sliding mode: per nominal run, the share of logged samples in which some drive's
+    error |B^T (q_ref - q)| was outside its boundary layer phi, where the law switches
+    (inside it the disturbance-bound rule is the PD servo, models/controllers.switching_rule)."""
+    model = run.ev.controller_model
+    phi = np.ravel(model.boundary_layer_rad)
+    n = {}
+    for r in runs_.nominal_runs(run.ev):
+        if r.failed:
+            continue
+        e = (r.q_ref_rad - r.q_rad) @ model.B  # rows: e = B^T (q_ref - q)
+        outside = np.any(np.abs(e) > phi, axis=-1)
+        n[f"{key}_payload_{r.payload_kg:g}kg_outside_layer_fraction"] = float(outside.mean())
     return n
 
 

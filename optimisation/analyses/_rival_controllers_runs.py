@@ -5,14 +5,14 @@ its runs.
 A *variant* is a controller law with its tuning rule (``VARIANTS``):
 
 * ``pd_gravity_table``, ``computed_torque``, ``mrac`` and ``sliding_mode`` (switching gain
-  from the disturbance bound, ``switching_torque_fraction: null``): ``max_bandwidth``, the
-  largest w up to the ceiling that keeps every drive within its limits for every payload
+  from the disturbance bound with the layer's balance condition, the default
+  ``switching_torque_fraction: null``, models/controllers.switching_rule): ``max_bandwidth``,
+  the largest w up to the ceiling that keeps every drive within its limits for every payload
   and plant error (optimisation/tuning.py), searched per controller;
-* ``sliding_mode_room`` (bound rule) and ``sliding_mode_fractions`` (the old fractions,
-  "before"): fixed bandwidth at ``sliding_room_fraction`` x the ceiling.  At the ceiling
-  the bound rule's boundary layer has no stiffness left to take (models/controllers.py
-  ``boundary_layers``: phi = U1 / (M_y w_c^2 - Kp), unbounded as Kp -> M_y w_c^2), so the
-  switching term vanishes there; at w_c / sqrt 2 half the room is the layer's;
+* ``sliding_mode_fractions`` (the old fractions of the torque limit, "before", a 2 mrad
+  layer: the near-ideal switching the report's argument assumes): fixed bandwidth at
+  ``sliding_room_fraction`` x the ceiling, where the fractions' layer (widened to keep the
+  sampled servo's stiffness at the ceiling, ``boundary_layers``) stays finite;
 * ``pd_mrac_gains``: the PD servo at MRAC's final adapted Kp, Kd (``fixed_gains``, from
   ``run.extras["controller_memory"]`` of MRAC's heaviest-payload nominal run).
 
@@ -159,8 +159,8 @@ def tuned_variant(variant: str, design, task, s: Setup) -> VariantRun:
 
 
 def sliding_beside(variant: str, fractions, room: float, design, task, s: Setup) -> VariantRun:
-    """Sliding mode at fixed bandwidth room x the ceiling, with the bound rule (fractions
-    None) or the given switching fractions."""
+    """Sliding mode at fixed bandwidth room x the ceiling, with the given switching
+    fractions (None: the disturbance-bound rule)."""
     c = s.controller(
         natural_frequency_rad_per_s=room * s.ceiling_rad_per_s,
         switching_torque_fraction=None if fractions is None else tuple(fractions),

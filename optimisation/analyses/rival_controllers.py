@@ -16,8 +16,9 @@ stays within its limits for every payload and plant error; searched per controll
 robustness is to errors of the simulated arm with the controller's model nominal
 (``evaluation.plant_errors``: link-3 mass and inertia, friction, gripper mass), the old
 belief error of the model's link-3 inertia beside it, labelled; sliding mode's switching
-gain comes from the disturbance bound (``switching_torque_fraction: null``), with the old
-fractions beside it ("before"); MRAC is set against the PD servo at its final adapted
+gain comes from the disturbance bound (the default ``switching_torque_fraction: null``; its
+layer obeys the balance condition, so inside it the law is the PD servo), with the old
+fractions beside it ("before", a thin layer); MRAC is set against the PD servo at its final adapted
 gains; a run whose error has not settled at a dwell's end (the ``settled`` metric: still
 approaching, or a limit cycle) and a run outside its drive limits are listed, not ranked.
 The variants and their tuning: optimisation/analyses/_rival_controllers_runs.py.
@@ -60,7 +61,7 @@ class Parameters:
     ``structural_resonance_rad_per_s``: per preset or one (rad/s; the ceiling is half of it
     or 2 pi rate / 20, the smaller); ``*_scales``: plant-error factors; ``inertia_errors``:
     belief errors of the model's link-3 inertia (beside); ``sliding_room_fraction``: the
-    sliding-mode variants beside run at this fraction of the ceiling; ``sliding_fractions``:
+    old fractions beside run at this fraction of the ceiling; ``sliding_fractions``:
     the old switching fractions; ``adaptation_controllers``: laws run ``cycles`` times over;
     ``drake_check``: laws re-run on Drake at the heaviest payload; ``schedule``,
     ``setpoints`` (0: all), ``dwell_s`` (s; None: the task's), ``settle_s`` (s),
@@ -260,12 +261,11 @@ def variant_result(v: VariantRun, design, task, s: Setup, p: Parameters) -> Vari
 
 
 def variant_runs(design, task, s: Setup, p: Parameters) -> list[VariantRun]:
-    """Every variant's evaluation: the tuned laws, sliding mode beside (bound rule and the
-    old fractions at the room fraction of the ceiling), and PD at MRAC's final gains."""
+    """Every variant's evaluation: the tuned laws, sliding mode's old fractions beside (at
+    the room fraction of the ceiling), and PD at MRAC's final gains."""
     out = [runs_.tuned_variant(c, design, task, s) for c in p.controllers]
     if "sliding_mode" in p.controllers:
         room = p.sliding_room_fraction
-        out.append(runs_.sliding_beside("sliding_mode_room", None, room, design, task, s))
         out.append(
             runs_.sliding_beside(
                 "sliding_mode_fractions", p.sliding_fractions, room, design, task, s

@@ -1,10 +1,10 @@
 """Claim 6, reduced: every law tuned by max_bandwidth within the same drives, plant errors
-in the simulated arm.  Computed torque tracks best with an exact model; sliding mode at
-the ceiling (where its switching term has no room) is no less sensitive than the PD servo
-to plant errors and payload, and given room below the ceiling its bound-rule switching
-does not settle at the heavy stop (a slowly dying ringing) and chatters; on the PUMA no bandwidth
-keeps it within the drives.  MRAC learns from cycle to cycle, but a PD servo at MRAC's
-final gains settles as well: what it adapts is stiffness, past the ceiling."""
+in the simulated arm.  Computed torque tracks best with an exact model; sliding mode with
+its switching gain from the disturbance bound never leaves its boundary layer, where it is
+the PD servo, so it is exactly as sensitive as PD to plant errors and payload; the old
+fractions (a thin layer) cycle at the heavy stop and chatter.  MRAC learns from cycle to
+cycle, but a PD servo at MRAC's final gains settles as well: what it adapts is stiffness,
+past the ceiling."""
 
 import math
 
@@ -33,10 +33,17 @@ def test_rival_controllers(quick_analysis, tmp_path):
         assert err["computed_torque"] < 0.2 * min(
             v for c, v in err.items() if c != "computed_torque"
         )
-        # Sliding mode at the ceiling: the bound rule's layer has no stiffness left.
-        assert n[f"{arm}_sliding_mode_boundary_layer_unbounded_shoulder"] == 1.0
-        assert n[f"{arm}_sliding_mode_room_boundary_layer_unbounded_shoulder"] == 0.0
-        assert math.isfinite(n[f"{arm}_sliding_mode_room_boundary_layer_shoulder_rad"])
+        # Sliding mode: tuned within the drives, it never leaves its boundary layer, where
+        # the bound rule is the PD servo, so at the same w its numbers are PD's.
+        sm, pd = f"{arm}_sliding_mode", f"{arm}_pd_gravity_table"
+        assert n[f"{sm}_tuned"] == 1.0 and n[f"{sm}_all_within_drive_limits"] == 1.0
+        assert n[f"{sm}_boundary_layer_unbounded_shoulder"] == 0.0
+        assert n[f"{sm}_disturbance_bound_waist_N_m"] > 0.0  # inertial and friction torques
+        for kg in (0, heavy):
+            assert at("sliding_mode", kg, "outside_layer_fraction") == 0.0
+        assert n[f"{sm}_natural_frequency_rad_per_s"] == n[f"{pd}_natural_frequency_rad_per_s"]
+        for name in ("plant_error_settled_change_mm", "settled_error_growth_mm_per_kg"):
+            assert n[f"{sm}_{name}"] == pytest.approx(n[f"{pd}_{name}"], rel=1e-9)
         # MRAC learns from one cycle to the next; the PD servo does not ...
         assert n[f"{arm}_mrac_adaptation_ratio"] < 0.95
         assert n[f"{arm}_pd_gravity_table_adaptation_ratio"] == pytest.approx(1.0, abs=0.01)
@@ -51,26 +58,14 @@ def test_rival_controllers(quick_analysis, tmp_path):
         )
         # A belief error of the link-3 inertia matters most to the law that uses the model.
         assert n[f"{arm}_computed_torque_belief_inertia_error_sensitivity"] > 1.0
-    # trallfa: sliding mode tuned within the drives and settled, yet more sensitive than PD.
-    assert n["trallfa_sliding_mode_tuned"] == 1.0
-    assert n["trallfa_sliding_mode_all_settled"] == 1.0
-    assert n["trallfa_sliding_mode_all_within_drive_limits"] == 1.0
-    for name in ("plant_error_settled_change_mm", "settled_error_growth_mm_per_kg"):
-        assert n[f"trallfa_sliding_mode_{name}"] > n[f"trallfa_pd_gravity_table_{name}"]
-    # With room for its switching term it does not settle at the heavy stop, within the
-    # drives, and chatters ...
-    assert n["trallfa_sliding_mode_room_payload_10kg_settled"] == 0.0
-    assert n["trallfa_sliding_mode_room_payload_10kg_within_drive_limits"] == 1.0
-    # ... a ringing that dies out too slowly for the dwell, where the old fractions'
-    # oscillation hardly decays.
-    ring = n["trallfa_sliding_mode_room_payload_10kg_ringing_ratio"]
-    assert 0.0 < ring < 0.8
-    assert n["trallfa_sliding_mode_fractions_payload_10kg_ringing_ratio"] > ring
+    # The old fractions below the ceiling: a thin layer, left in most samples at 10 kg;
+    # trallfa's heavy stop ends in a sustained cycle, outside the drives, and chatters.
+    old = "trallfa_sliding_mode_fractions_payload_10kg"
+    assert n[f"{old}_outside_layer_fraction"] > 0.5
+    assert n[f"{old}_settled"] == 0.0 and n[f"{old}_within_drive_limits"] == 0.0
+    assert n[f"{old}_ringing_ratio"] > 0.9
     key = "payload_10kg_dwell_torque_rate_rms_N_m_per_s"
-    assert n[f"trallfa_sliding_mode_room_{key}"] > 100.0 * n[f"trallfa_pd_gravity_table_{key}"]
-    # puma560: no bandwidth keeps sliding mode within the drives.
-    assert n["puma560_sliding_mode_tuned"] == 0.0
-    assert n["puma560_sliding_mode_all_within_drive_limits"] == 0.0
+    assert n[f"trallfa_sliding_mode_fractions_{key}"] > 100.0 * n[f"trallfa_sliding_mode_{key}"]
     for name in ("error_vs_payload.png", "robustness.png", "chattering.png", "adaptation.png"):
         assert (tmp_path / name).stat().st_size > 1000
 

@@ -1,27 +1,40 @@
-"""Sliding mode's switching gain from the disturbance bound (models/controllers.py).
+"""Sliding mode's switching gain from the disturbance bound (models/controllers.switching_rule,
+models/disturbance.py).
 
-With U1 = 3 sqrt(3) k D (D the payload range's static torque at the worst pose, against
-its hand maximum), the 10 kg payload the model does not carry comes to rest inside the
-boundary layer, where the smoothed law balances the disturbance by hand: with x = e / phi,
-0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x = B^-1 (G_plant(q) - G_db(q)); its error is
-far smaller than with the fixed fractions of the torque limit (2%, 0.5%), which stay the
-default (on the machining cell's stops the rule cycles: models/controllers.switching_torques).
+The bound D is checked by hand (the payload's static torque at the worst pose) and against
+Drake's inverse dynamics along the planned motion.  The rule's layer obeys the balance
+condition phi = k D / Kp, U1 = Kp phi, U2 = -Kd C phi: inside it the law is the PD servo to
+rounding, so an unknown 10 kg payload rests at the hand static balance e = B^-1 dG / Kp, and
+on the machining cell under 10 kg at the bandwidth ceiling it settles within the drives,
+where the old rule (U1 = 3 sqrt(3) k D with a layer widened to the sampled ceiling) cycled.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+import pytest
 from helpers.factories import preset
 
 from design.mass_properties import paper_parameters
 from design.settings import ControllerSettings, EvaluationSettings
-from design.task import task_from_mapping
+from design.task import load_task, task_from_mapping
+from models import dynamics as dy
 from models import paper
-from models.controllers import (
-    SWITCHING_PEAK_FACTOR,
-    build_controller_model,
+from models.controllers import CONTROLLERS, build_controller_model, switching_rule
+from models.disturbance import (
+    reference_samples,
     static_disturbance_bound_N_m,
+    task_disturbance_bound_N_m,
 )
+from models.drives import (
+    coulomb_friction_N_m,
+    coulomb_smoothing_speed_rad_per_s,
+    coulomb_torque_N_m,
+)
+from models.plant import apply_design, build_arm_plant
+from models.trajectory import plan
 from optimisation.evaluation import evaluate
 
 TASK = task_from_mapping(
@@ -37,18 +50,18 @@ TASK = task_from_mapping(
 )
 
 
-def _evaluation(controller_settings: ControllerSettings):
+def _evaluation(controller_settings: ControllerSettings, design=None, task=TASK, payloads=None):
     settings = EvaluationSettings(
         controller="sliding_mode",
         engine="batch",
-        payloads_kg=(0.0, 10.0),
+        payloads_kg=payloads or (0.0, 10.0),
         workspace_grid=5,
         controller_settings=controller_settings,
     )
-    return evaluate(preset("trallfa"), TASK, settings)
+    return evaluate(design or preset("trallfa"), task, settings)
 
 
-def test_the_bound_is_the_payload_range_static_torque_at_the_worst_pose():
+def test_the_static_bound_is_the_payload_range_static_torque_at_the_worst_pose():
     design, c = preset("trallfa"), ControllerSettings()
     bound = static_disturbance_bound_N_m(design, c, [(design, 0.0), (design, 10.0)])
     assert bound[0] == 0.0
@@ -60,60 +73,173 @@ def test_the_bound_is_the_payload_range_static_torque_at_the_worst_pose():
     assert bound[2] > 0.5 * 9.81 * dm3c3
 
 
-def test_the_10_kg_payload_settles_in_the_boundary_layer_at_the_hand_balance():
-    """The bound rule (fractions null): U1 = 3 sqrt(3) k D, the 10 kg payload comes to rest
-    inside the layer where 0.5 (1 - x^2) U1 x + 0.5 (1 + x^2) Kp phi x = B^-1 (G_plant - G_db)."""
-    ev = _evaluation(ControllerSettings(switching_torque_fraction=None))
+def test_the_task_bound_is_drakes_inverse_dynamics_less_the_table():
+    """Along the planned motion: max |B^-1 (tau_plant(q, v, a) - G_model(q))| with tau_plant
+    from Drake's CalcInverseDynamics (gravity and viscous damping as force elements) plus
+    the Coulomb term by hand, on the PUMA (Coulomb friction on every joint) at 0 and 4 kg."""
+    design, c = preset("puma560"), ControllerSettings()
+    task = load_task("studies/tasks/machining_cell_puma560.yaml")
+    trajectory = plan(design, task, schedule="decoupled_waist", profile="trapezoid")
+    plants = [(design, 0.0), (design, 4.0)]
+    bound = task_disturbance_bound_N_m(design, c, plants, trajectory)
+    t = reference_samples(trajectory, c)
+    assert t.size > trajectory.duration_s * c.rate_Hz  # every period and the breakpoints
+    q, v, a = trajectory.sample(t[::7])  # a subsample: Drake per state
+    arm = build_arm_plant(design=design, payload_kg=0.0, clamp_effort=False)
+    context = arm.plant.CreateDefaultContext()
+    model_g = paper.static_torque(paper_parameters(design, payload_kg=0.0), q)
+    b_inv = np.linalg.inv(arm.actuation_matrix)
+    coulomb, smoothing = coulomb_friction_N_m(design), coulomb_smoothing_speed_rad_per_s(design)
+    expected = np.zeros(3)
+    for _, payload in plants:
+        apply_design(arm, context, design=design, payload_kg=payload)
+        for k in range(len(q)):
+            dy.set_state(arm, context, q[k], v[k])
+            tau = dy.inverse_dynamics(arm, context, a[k])
+            tau = tau + coulomb_torque_N_m(coulomb, smoothing, v[k])  # not in Drake's plant
+            expected = np.maximum(expected, np.abs(b_inv @ (tau - model_g[k])))
+    # The subsample's max is below the full one and within the sampling's spread of it.
+    assert np.all(expected <= bound * (1 + 1e-9))
+    np.testing.assert_allclose(expected, bound, rtol=0.02)
+    # The waist carries no gravity, yet its bound is its inertial and Coulomb torque.
+    waist_coulomb = design.drives.waist.coulomb_friction_N_m
+    assert bound[0] > waist_coulomb * np.tanh(np.abs(v[:, 0]).max() / 0.05) * (1 - 1e-9)
+
+
+def test_inside_the_layer_the_law_is_the_pd_servo():
+    """Balance condition: U1 sat(e / phi) = Kp e and U2 sat(w / (phi C)) = -Kd w inside the
+    layer, so both regions give Kp e + Kd e' and the blend between them drops out."""
+    design = preset("trallfa")
+    c = ControllerSettings(disturbance_bound_N_m=(120.0, 260.0, 150.0))
+    q_nom = np.array([0.1, 0.3, -0.2])
+    model = build_controller_model(design, c, q_nominal=q_nom)
+    slide, pd = CONTROLLERS["sliding_mode"](model, c), CONTROLLERS["pd_gravity_table"](model, c)
+    rng = np.random.default_rng(3)
+    phi, slope = model.boundary_layer_rad, c.natural_frequency_rad_per_s
+    e = rng.uniform(-0.99, 0.99, (200, 3)) * phi
+    w = rng.uniform(-0.99, 0.99, (200, 3)) * phi * slope
+    q_ref = q_nom + rng.uniform(-0.05, 0.05, (200, 3))
+    q = q_ref - np.linalg.solve(model.B.T, e.T).T
+    v_ref = rng.uniform(-0.5, 0.5, (200, 3))
+    v = v_ref + np.linalg.solve(model.B.T, w.T).T
+    for k in range(200):  # one state at a time: a single model's gravity table
+        args = (0.0, q[k], v[k], q_ref[k], v_ref[k], np.zeros(3), np.zeros(0))
+        u_slide, u_pd = slide.law(*args)[0], pd.law(*args)[0]
+        np.testing.assert_allclose(u_slide, u_pd, rtol=0, atol=1e-12 * np.abs(u_pd).max())
+    # Outside the layer it is not: heading into the reference at |e| = 3 phi (region 1) the
+    # push is U1 = Kp phi, not Kp e.
+    e_out = 3.0 * phi
+    args = (0.0, q_nom - e_out, q_nom - e_out + 4 * slope * e_out, q_nom, np.zeros(3))
+    diff = (
+        slide.law(*args, np.zeros(3), np.zeros(0))[0] - pd.law(*args, np.zeros(3), np.zeros(0))[0]
+    )
+    np.testing.assert_allclose(diff, -model.kp * 2.0 * phi, rtol=1e-9)
+
+
+def test_the_layer_shrinks_with_the_bandwidth():
+    """phi = max(floor, k D / Kp) with Kp = M_y w^2: 4x thinner at 2x the bandwidth, never
+    the old rule's layer that grew without bound as Kp reached the sampled ceiling."""
+    design = preset("trallfa")
+    limits = np.array([d.torque_limit_N_m for d in design.drives.as_tuple()])
+    m_y = np.array([20.0, 30.0, 5.0])
+    bound = (100.0, 200.0, 50.0)
+    layers = []
+    for w in (20.0, 40.0, 50.0):
+        c = ControllerSettings(natural_frequency_rad_per_s=w, disturbance_bound_N_m=bound)
+        kp, kd = m_y * w**2, 2 * w * m_y
+        (u1, u2), phi = switching_rule(limits, kp, kd, m_y, c)
+        np.testing.assert_allclose(phi, 1.5 * np.array(bound) / kp, rtol=1e-12)
+        np.testing.assert_allclose(u1, 1.5 * np.array(bound), rtol=1e-12)  # U1 = k D
+        np.testing.assert_allclose(u2, -kd * w * phi, rtol=1e-12)
+        layers.append(phi)
+    np.testing.assert_allclose(layers[0] / layers[1], 4.0, rtol=1e-12)
+    assert np.all(np.isfinite(layers[2]))  # at the 50 rad/s ceiling (500 Hz, resonance 100)
+    # No bound (a model built outside an evaluation): the floor, and U from it.
+    c = ControllerSettings()
+    (u1, _), phi = switching_rule(limits, m_y * 225.0, 30 * m_y, m_y, c)
+    np.testing.assert_array_equal(phi, [2e-3] * 3)
+    np.testing.assert_allclose(u1, m_y * 225.0 * 2e-3)
+
+
+def test_the_10_kg_payload_rests_at_the_hand_static_balance():
+    """The default rule: the 10 kg payload the model lacks rests inside the layer at
+    Kp e = B^-1 (G_plant(q) - G_db(q)) (the PD servo's balance), and D covers it."""
+    ev = _evaluation(ControllerSettings())
     assert not ev.failed, ev.reason
     c = ev.settings.controller_settings
     assert c.switching_torque_fraction is None and c.disturbance_bound_N_m is not None
     model = ev.controller_model
-    u1 = model.switching_torque_N_m[0]
-    bound = np.array(c.disturbance_bound_N_m)
-    np.testing.assert_allclose(u1, SWITCHING_PEAK_FACTOR * c.switching_safety_factor * bound)
     run = ev.runs[1]
     assert run.payload_kg == 10.0
     q, q_ref = run.q_rad[-1], ev.trajectory.stops[-1].q
-    assert np.abs(run.v_rad_per_s[-1]).max() < 1e-8  # at rest
-    phi = model.boundary_layer_rad
-    x = (model.B.T @ (q_ref - q)) / phi
-    assert np.abs(x).max() < 1.0  # inside the layer
+    assert np.abs(run.v_rad_per_s[-1]).max() < 1e-7  # at rest
+    e = model.B.T @ (q_ref - q)
+    assert np.all(np.abs(e) < model.boundary_layer_rad / c.switching_safety_factor)
     g_plant = paper.static_torque(paper_parameters(ev.design, payload_kg=10.0), q)
     disturbance = model.B_inv @ (g_plant - model.gravity.at(q))
-    held = 0.5 * (1 - x**2) * u1 * x + 0.5 * (1 + x**2) * model.kp * phi * x
-    np.testing.assert_allclose(held, disturbance, rtol=0, atol=1e-6 * np.abs(disturbance).max())
-    # The old fractions of the torque limit leave the 10 kg error outside the layer.
-    old = _evaluation(ControllerSettings(switching_torque_fraction=(0.02, 0.005)))
-    e_old = np.abs(old.trajectory.stops[-1].q - old.runs[1].q_rad[-1]).max()
-    e_new = np.abs(q_ref - q).max()
-    assert e_old > 10 * e_new and e_old > phi.max()
+    assert np.all(np.abs(disturbance) <= np.array(c.disturbance_bound_N_m) * (1 + 1e-9))
+    np.testing.assert_allclose(
+        model.kp * e, disturbance, rtol=0, atol=1e-6 * np.abs(disturbance).max()
+    )
 
 
-def test_the_fractions_stay_the_default():
-    """The default fractions give U = f x limit and leave the layer as given; the bound rule
-    without a bound (a model built outside an evaluation) has no switching."""
+def test_at_the_ceiling_the_machining_cell_settles_under_10_kg_within_the_drives():
+    """The case the old bound rule failed: max_bandwidth (ceiling 50 rad/s) on the machining
+    cell with 10 kg the model lacks.  The rule settles at every stop within the drives, with
+    the PD servo's settled error (the arm never leaves the layer); the fractions' layer,
+    widened to the sampled ceiling, is unbounded there, their switching term vanishes and
+    the law is its regions' PD parts blended half and half at rest: twice the error."""
+    from optimisation.metrics import compute_metrics
+
+    task = load_task("studies/tasks/machining_cell.yaml")
+    tuned = ControllerSettings(tuning="max_bandwidth", structural_resonance_rad_per_s=100.0)
+    names = ["settled", "within_drive_limits", "settled_error_max_mm"]
+    ev = _evaluation(tuned, task=task, payloads=(10.0,))
+    assert not ev.failed, ev.reason
+    m = compute_metrics(ev, names)
+    assert m["settled"] == 1.0 and m["within_drive_limits"] == 1.0
+    assert ev.settings.controller_settings.natural_frequency_rad_per_s == 50.0
+    fixed = replace(tuned, tuning="fixed_bandwidth", natural_frequency_rad_per_s=50.0)
+    old = _evaluation(
+        replace(fixed, switching_torque_fraction=(0.02, 0.005)), task=task, payloads=(10.0,)
+    )
+    m_old = compute_metrics(old, names)
+    assert np.all(np.isinf(old.controller_model.boundary_layer_rad[1:]))
+    pd = evaluate(
+        preset("trallfa"),
+        task,
+        EvaluationSettings(
+            controller="pd_gravity_table",
+            engine="batch",
+            payloads_kg=(10.0,),
+            workspace_grid=5,
+            controller_settings=fixed,
+        ),
+    )
+    m_pd = compute_metrics(pd, names)
+    assert m["settled_error_max_mm"] == pytest.approx(m_pd["settled_error_max_mm"], rel=1e-9)
+    ratio = m_old["settled_error_max_mm"] / m["settled_error_max_mm"]
+    assert 1.8 < ratio < 2.2, ratio
+
+
+def test_the_fractions_are_still_there():
+    """[f1, f2]: U = f x limit and the old layer (as given at 15 rad/s, 500 Hz)."""
     design = preset("trallfa")
     limits = np.array([d.torque_limit_N_m for d in design.drives.as_tuple()])
-    ev = _evaluation(ControllerSettings())
+    ev = _evaluation(ControllerSettings(switching_torque_fraction=(0.02, 0.005)))
     model = ev.controller_model
     assert ev.settings.controller_settings.disturbance_bound_N_m is None
     np.testing.assert_array_equal(model.switching_torque_N_m, [0.02 * limits, 0.005 * limits])
     np.testing.assert_array_equal(model.boundary_layer_rad, [2e-3] * 3)
-    rule = ControllerSettings(switching_torque_fraction=None)
-    bare = build_controller_model(design, rule, q_nominal=ev.trajectory.q_start)
-    np.testing.assert_array_equal(bare.switching_torque_N_m, np.zeros((2, 3)))
 
 
 def test_the_bound_rule_runs_the_same_on_drake():
     """Both engines get the evaluation's per-design bound: the same rest pose."""
-    from dataclasses import replace
-
     settings = EvaluationSettings(
         controller="sliding_mode",
         engine="batch",
         payloads_kg=(10.0,),
         workspace_grid=5,
-        controller_settings=ControllerSettings(switching_torque_fraction=None),
     )
     batch = evaluate(preset("trallfa"), TASK, settings)
     drake = evaluate(preset("trallfa"), TASK, replace(settings, engine="drake"))

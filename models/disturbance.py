@@ -1,0 +1,118 @@
+"""Bounds on the torque a controller's model leaves out: sliding mode's disturbance bound D.
+
+The sliding-mode law (models/controllers.sliding_mode) supplies only the gravity database of
+its believed design and model payload.  Everything else the simulated arm needs is, to the
+law, a disturbance its switching torques must outweigh: the payload range and the plant
+errors (their static torques, section 4(a) of the report), and along the planned motion the
+arm's whole inverse dynamics (inertial, Coriolis and centrifugal, friction) less that
+table.  ``disturbance_bound_N_m`` is the larger of the two per drive, in motor torques
+u = B^-1 tau; models/controllers.switching_rule turns it into U1, U2 and the layer.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from design.arm import ArmDesign
+from design.mass_properties import paper_parameters
+from design.settings import ControllerSettings
+from models import paper
+from models.batch.arm import ArmDynamics
+from models.controllers import model_payload_kg, with_link3_inertia_error
+from models.plant import actuation_matrix
+from models.trajectory import JointTrajectory
+
+#: Sampling of the planned reference when the controller is continuous (s).
+CONTINUOUS_SAMPLE_PERIOD_S = 1e-3
+
+
+def _model_gravity(model_design: ArmDesign, settings: ControllerSettings, q) -> np.ndarray:
+    """G of the controller's belief (believed design, model payload) at poses q; N m."""
+    believed = with_link3_inertia_error(model_design, settings.link3_inertia_error)
+    payload = model_payload_kg(model_design, settings)
+    return paper.static_torque(paper_parameters(believed, payload_kg=payload), q)
+
+
+def _motor(model_design: ArmDesign, joint_torques: np.ndarray) -> np.ndarray:
+    """|B^-1 tau| per drive, the max over the rows of ``joint_torques`` (..., 3); N m."""
+    b_inv = np.linalg.inv(actuation_matrix(model_design.elbow_actuation))
+    return np.abs(joint_torques @ b_inv.T).reshape(-1, 3).max(0)
+
+
+def static_disturbance_bound_N_m(
+    model_design: ArmDesign,
+    settings: ControllerSettings,
+    plants: Sequence[tuple[ArmDesign, float]],
+) -> np.ndarray:
+    """The largest static torque error the controller's model makes, per drive (N m).
+
+    max over the poses of its gravity table's grid (the drives' position ranges at
+    ``gravity_resolution_rad``) and over the simulated arms ``plants`` (design, payload kg)
+    of |B^-1 (G_plant(q) - G_model(q))|, with G the closed-form static torques (the
+    report's section 4(a)) of the plant with its payload and of the believed design with
+    the model payload: what holding still anywhere in range asks of the switching terms.
+    """
+    shoulder, elbow = model_design.drives.shoulder, model_design.drives.elbow
+    step = settings.gravity_resolution_rad
+    t2 = np.arange(shoulder.position_min_rad, shoulder.position_max_rad + step, step)
+    t3 = np.arange(elbow.position_min_rad, elbow.position_max_rad + step, step)
+    a, b = np.meshgrid(t2, t3, indexing="ij")
+    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+    model = _model_gravity(model_design, settings, q)
+    bound = np.zeros(3)
+    for design, payload in plants:
+        d = paper.static_torque(paper_parameters(design, payload_kg=payload), q) - model
+        bound = np.maximum(bound, _motor(model_design, d))
+    return bound
+
+
+def reference_samples(trajectory: JointTrajectory, settings: ControllerSettings) -> np.ndarray:
+    """Times at which the planned reference is sampled for the bound (s): every controller
+    period, and both sides of every breakpoint, where a trapezoid's acceleration jumps
+    and the inertial torque peaks."""
+    period = 1.0 / settings.rate_Hz if settings.rate_Hz else CONTINUOUS_SAMPLE_PERIOD_S
+    grid = np.arange(0.0, trajectory.duration_s, period)
+    edges = trajectory.breakpoints()
+    t = np.concatenate([grid, edges - 1e-9, edges + 1e-9, [trajectory.duration_s]])
+    return np.unique(np.clip(t, 0.0, trajectory.duration_s))
+
+
+def task_disturbance_bound_N_m(
+    model_design: ArmDesign,
+    settings: ControllerSettings,
+    plants: Sequence[tuple[ArmDesign, float]],
+    trajectory: JointTrajectory,
+) -> np.ndarray:
+    """The largest torque the law's model leaves out along the planned motion, per drive (N m).
+
+    max over the reference (q, v, a)(t) (``reference_samples``) and the simulated arms
+    ``plants`` (design, payload kg) of |B^-1 (tau_plant(q, v, a) - G_model(q))|, with
+    tau_plant = M(q) a + C(q, v) v + G(q) + D v + tau_c tanh(v / v_s) the plant's inverse
+    dynamics (eqs. (1)-(3) corrected, models/batch/arm.py) and G_model the controller's
+    gravity table in closed form: the torque the switching terms must supply for the arm to
+    follow the reference exactly.  A ``step`` profile has no planned motion (v = a = 0):
+    this is then the static error at the set-points.
+    """
+    q, v, a = trajectory.sample(reference_samples(trajectory, settings))
+    model = _model_gravity(model_design, settings, q)
+    bound = np.zeros(3)
+    for design, payload in plants:
+        tau = ArmDynamics.of(design, payload_kg=payload).inverse_dynamics(q, v, a)
+        bound = np.maximum(bound, _motor(model_design, tau - model))
+    return bound
+
+
+def disturbance_bound_N_m(
+    model_design: ArmDesign,
+    settings: ControllerSettings,
+    plants: Sequence[tuple[ArmDesign, float]],
+    trajectory: JointTrajectory,
+) -> np.ndarray:
+    """Sliding mode's D per drive (N m): the larger of the static bound over the gravity
+    table's range and the bound along the planned motion."""
+    return np.maximum(
+        static_disturbance_bound_N_m(model_design, settings, plants),
+        task_disturbance_bound_N_m(model_design, settings, plants, trajectory),
+    )
