@@ -68,13 +68,29 @@ def ranking(n: dict, label: str, controllers, payload, name: str):
     return sorted(ranked, key=lambda x: x[1]), left
 
 
+#: Values within this relative difference of the best are a tie, named together: sliding
+#: mode inside its boundary layer is the PD servo, and must not win on rounding.
+TIE_REL = 1e-9
+
+
+def winners(ranked: list) -> list[str]:
+    """The variants tied with the best of ``ranked`` (best first), in ranking order."""
+    best = ranked[0][1]
+    return [v for v, x in ranked if abs(x - best) <= TIE_REL * abs(best)]
+
+
 def _criterion_text(n, labels, controllers, what, payload, name, unit, left: dict) -> str:
-    """The criterion's winner per preset; the variants it could not rank go into ``left``
-    ({(label, variant, why): {where}})."""
+    """The criterion's winner per preset (ties named together, in the controllers' order);
+    the variants it could not rank go into ``left`` ({(label, variant, why): {where}})."""
     parts = []
     for label in labels:
         ranked, out = ranking(n, label, controllers, payload, name)
-        parts.append(f"{label} {ranked[0][0]} {ranked[0][1]:.3g} {unit}" if ranked else "none")
+        if ranked:
+            tied = [v for v in controllers if v in winners(ranked)]
+            tie = " (a tie)" if len(tied) > 1 else ""
+            parts.append(f"{label} {' = '.join(tied)} {ranked[0][1]:.3g} {unit}{tie}")
+        else:
+            parts.append("none")
         for v, why in out.items():
             where = {"light": "lightest payload", "heavy": "heaviest payload"}.get(
                 payload, "plant errors"

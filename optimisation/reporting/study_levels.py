@@ -44,8 +44,11 @@ class Winners:
     metric: str
     direction: str  # minimize | maximize
     designs: int
+    # Per winner: a choice, or choices sharing the best value joined by " = " (sliding mode
+    # inside its boundary layer is the PD servo: the two tie rather than one winning on
+    # rounding); designs where every choice ties are ``ties``, not wins.
     wins: dict[str, int]
-    ties: int = 0  # designs where every choice gives the same value (to 1e-12 relative)
+    ties: int = 0  # designs where every choice gives the same value (to TIE_REL)
 
     @property
     def depends_on_design(self) -> bool:
@@ -60,6 +63,16 @@ class LevelSummary:
     path: str
     choices: list[ChoiceBest]
     winners: list[Winners]
+
+
+#: Values within this relative difference of the best are the same value.
+TIE_REL = 1e-9
+
+
+def _tied(values: list[float]) -> list[int]:
+    """Indices of ``values`` (minimised) within TIE_REL of the smallest."""
+    best = min(values)
+    return [i for i, v in enumerate(values) if v - best <= TIE_REL * max(abs(best), 1e-300)]
 
 
 def _minimised(study, row: CaseRow) -> list[float]:
@@ -106,11 +119,12 @@ def _winners(study, var, rows: list[CaseRow]) -> list[Winners]:
         ties = 0
         for group in compared:
             values = [_minimised(study, r)[j] for r in group]
-            if max(values) - min(values) <= 1e-12 * max(abs(min(values)), 1e-300):
+            tied = _tied(values)
+            if len(tied) == len(group):
                 ties += 1  # a property of the design, not of the choice: nobody wins
                 continue
-            best = min(group, key=lambda r: _minimised(study, r)[j])
-            wins[var.choice(best.number(var.name))] += 1
+            names = sorted(group[i].number(var.name) for i in tied)
+            wins[" = ".join(var.choice(k) for k in names)] += 1
         out.append(Winners(o.metric, o.direction, len(compared), dict(wins), ties))
     return out
 
@@ -138,7 +152,9 @@ def level_sentences(summary: LevelSummary) -> list[str]:
             out.append(f"No feasible case, so nothing is known of {w.metric} per choice.")
             continue
         sign = -1.0 if w.direction == "maximize" else 1.0
-        (value, case_id), choice = min(best, key=lambda b: sign * b[0][0])
+        tied = _tied([sign * b[0][0] for b in best])
+        (value, case_id), choice = best[tied[0]]
+        choice = " = ".join(best[i][1] for i in tied)
         if w.designs and w.ties == w.designs:
             out.append(
                 f"{w.metric}: the best feasible design has {with_unit(value, w.metric)} "
@@ -151,7 +167,9 @@ def level_sentences(summary: LevelSummary) -> list[str]:
             f"({with_unit(value, w.metric)}, {case_id})"
         )
         if w.designs:
-            ranked = sorted(w.wins.items(), key=lambda kv: -kv[1])
+            ranked = sorted(
+                ((c, n) for c, n in w.wins.items() if n or " = " not in c), key=lambda kv: -kv[1]
+            )
             shares = ", ".join(f"{c} {n}" for c, n in ranked)
             verdict = "depends on the design" if w.depends_on_design else "is the same everywhere"
             text += f"; design by design ({w.designs} designs), the best choice {verdict}: {shares}"

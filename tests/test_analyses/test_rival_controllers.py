@@ -6,8 +6,6 @@ fractions (a thin layer) cycle at the heavy stop and chatter.  MRAC learns from 
 cycle, but a PD servo at MRAC's final gains settles as well: what it adapts is stiffness,
 past the ceiling."""
 
-import math
-
 import pytest
 
 # A real analysis, reduced (some 30 s of closed loops): `make test-fast` leaves it out.

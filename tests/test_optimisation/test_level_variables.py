@@ -242,3 +242,36 @@ def test_a_metric_equal_under_every_choice_has_no_winner():
     assert w.ties == 2 and w.wins == {"pd_gravity_table": 0, "mrac": 0}
     assert not w.depends_on_design
     assert "the same under every choice on all 2 designs" in level_sentences(summary)[0]
+
+
+def test_two_choices_sharing_the_best_value_share_the_win():
+    """Sliding mode inside its boundary layer is the PD servo: on a design where the two
+    give the same power (to rounding, 1e-13 relative) and beat MRAC, the win is theirs
+    together, not PD's for coming first; a real difference (1e-6) is a win."""
+    study = level_study(
+        variables=[
+            {"path": "counterweight.mass_kg", "bounds": [0.0, 40.0], "grid_points": 2},
+            {
+                "path": "evaluation.controller",
+                "choices": ["pd_gravity_table", "sliding_mode", "mrac"],
+            },
+        ],
+        objectives=[{"metric": "peak_total_power_W"}],
+    )
+    rows = []
+    for cw, powers in (
+        (0.0, (240.0, 240.0 * (1 + 1e-13), 300.0)),
+        (40.0, (250.0, 250.0 * (1 - 1e-6), 300.0)),
+    ):
+        for k, power in enumerate(powers):
+            values = {"counterweight_mass_kg": cw, "evaluation_controller": float(k)}
+            values["peak_total_power_W"] = power
+            rows.append(CaseRow(f"c{cw:g}_{k}", "sweep", None, True, False, "", values))
+    (summary,) = level_summaries(study, rows)
+    (w,) = summary.winners
+    assert w.ties == 0 and w.designs == 2
+    assert w.wins["pd_gravity_table = sliding_mode"] == 1 and w.wins["sliding_mode"] == 1
+    assert w.wins["pd_gravity_table"] == 0
+    text = level_sentences(summary)[0]
+    assert "the best feasible design overall runs pd_gravity_table = sliding_mode (240 W" in text
+    assert "pd_gravity_table = sliding_mode 1" in text
