@@ -246,7 +246,7 @@ def bench_closed_loop_engines(batch_sizes=(1, 8, 32, 96)) -> dict:
     batched engine at several batch sizes (designs per simulate_batch call), one process,
     measured in the same run; and the ratio."""
     from design.study import load_study
-    from models.batch.engine import Run, simulate_batch
+    from models.batch.engine import EngineSettings, Run, simulate_batch
     from models.simulation import simulate
     from models.trajectory import plan
 
@@ -265,18 +265,39 @@ def bench_closed_loop_engines(batch_sizes=(1, 8, 32, 96)) -> dict:
             controller_settings=ev.controller_settings,
         )
     drake = 1.0 / (time.perf_counter() - t0)
+    # Load (or, on a fresh checkout, compile: a few seconds, once per machine) the numba
+    # kernel before timing.
+    simulate_batch(
+        [Run(designs[0], plans[0], 0.0)],
+        controller=ev.controller,
+        controller_settings=ev.controller_settings,
+    )
     rates = {}
     for n in batch_sizes:
         runs = [Run(d, t, p) for d, t in zip(designs[:n], plans[:n]) for p in ev.payloads_kg]
         t0 = time.perf_counter()
         simulate_batch(runs, controller=ev.controller, controller_settings=ev.controller_settings)
         rates[n] = n / (time.perf_counter() - t0)
+    # The plant's step in numpy instead of the numba kernel (models/batch/kernel.py), at the
+    # largest batch: what the compiled kernel earns.
+    n = max(batch_sizes)
+    runs = [Run(d, t, p) for d, t in zip(designs[:n], plans[:n]) for p in ev.payloads_kg]
+    t0 = time.perf_counter()
+    simulate_batch(
+        runs,
+        controller=ev.controller,
+        controller_settings=ev.controller_settings,
+        engine=EngineSettings(compiled=False),
+    )
+    numpy_rate = n / (time.perf_counter() - t0)
     print("\nclosed loop, default study settings (3 payloads, 10.8 s cycle, 500 Hz), one process:")
     print("| engine | designs per call | designs/s | vs drake |\n|---|---|---|---|")
     print(f"| drake | 1 | {drake:.2f} | 1.0 |")
-    for n, r in rates.items():
-        print(f"| batch | {n} | {r:.2f} | {r / drake:.1f} |")
-    return {"drake": drake, "batch": rates}
+    for k, r in rates.items():
+        print(f"| batch | {k} | {r:.2f} | {r / drake:.1f} |")
+    print(f"| batch, plant step in numpy | {n} | {numpy_rate:.2f} | {numpy_rate / drake:.1f} |")
+    print(f"compiled plant step over numpy at {n} designs per call: {rates[n] / numpy_rate:.2f}x")
+    return {"drake": drake, "batch": rates, "batch_numpy_step": numpy_rate}
 
 
 def bench_cheap_search(grid: int = 15, population: int = 8, generations: int = 20) -> dict:

@@ -92,6 +92,9 @@ class EngineSettings:
     substeps: int = 1  # scheme steps per grid step (the controller period at 500 Hz)
     chunk_runs: int = 600  # runs advanced together; larger chunks amortise numpy's overhead
     compact_fraction: float = 0.25  # drop ended runs from the arrays once they are this share
+    # The plant's integration compiled (models/batch/kernel.py, numba) or in numpy
+    # (models/batch/integrate.py): the same arithmetic, held to each other by the tests.
+    compiled: bool = True
 
 
 def simulate_batch(
@@ -331,6 +334,7 @@ def _step(k: int, active: _Active, table, chunk: _Chunk, log, outcome, wall0: fl
         scheme=chunk.engine.scheme,
         substeps=chunk.engine.substeps,
         work=work,
+        compiled=chunk.engine.compiled,
     )
     if work is not None:
         active.work = work

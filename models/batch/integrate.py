@@ -43,12 +43,39 @@ def _combine(x: np.ndarray, dt: np.ndarray, weights, rates: list[np.ndarray]) ->
     return out
 
 
-def integrate(plant: ArmDynamics, q, v, tau, h, *, scheme: str, substeps: int, work=None):
+def dense(tableau: Tableau) -> tuple[np.ndarray, np.ndarray]:
+    """The tableau as arrays: a (s, s), lower triangular with zeros where row i weighs no
+    stage, and b (s,)."""
+    s = len(tableau.b)
+    a = np.zeros((s, s))
+    for i, row in enumerate(tableau.a):
+        a[i, : len(row)] = row
+    return a, np.array(tableau.b, float)
+
+
+def integrate(
+    plant: ArmDynamics,
+    q,
+    v,
+    tau,
+    h,
+    *,
+    scheme: str,
+    substeps: int,
+    work=None,
+    compiled: bool = True,
+):
     """``substeps`` steps of ``scheme`` (TABLEAUS) of the plant under the held joint torque
     ``tau`` (N m, (n, 3)) over each run's span ``h`` (s, (n,)).  With ``work`` (n, 2) the
     actuator work int tau . v dt and the friction loss int v . (D v + tau_c tanh(v / v_s)) dt
     are integrated alongside (J), as models/simulation.py's EnergyMeter does.  Returns
-    (q, v, work)."""
+    (q, v, work).  ``compiled``: the same arithmetic in models/batch/kernel.py's numba
+    loop (the engine's default); False: here, in numpy (the reference it is tested
+    against)."""
+    if compiled:
+        from models.batch.kernel import integrate_compiled
+
+        return integrate_compiled(plant, q, v, tau, h, scheme=scheme, substeps=substeps, work=work)
     tableau = TABLEAUS[scheme]
     dt = (h / substeps)[:, None]
 

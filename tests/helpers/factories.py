@@ -86,3 +86,22 @@ def frictionless(design: ArmDesign) -> ArmDesign:
 
 def preset(name: str) -> ArmDesign:
     return load_design({"trallfa": TRALLFA, "puma560": PUMA560}[name])
+
+
+def two_stop_task(
+    a_m, b_m, *, dwell_a_s: float, dwell_b_s: float, cyclic: bool = False, names=("a", "b")
+):
+    """A task of two set-points (tool positions in m) with their dwells (s)."""
+    from design.task import task_from_mapping
+
+    return task_from_mapping(
+        {
+            "name": "two_stops",
+            "cyclic": cyclic,
+            "setpoints": [
+                {"name": names[0], "position_m": list(a_m), "dwell_s": dwell_a_s},
+                {"name": names[1], "position_m": list(b_m), "dwell_s": dwell_b_s},
+            ],
+        },
+        source="test",
+    )

@@ -10,10 +10,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers.factories import preset, random_design
+from helpers.factories import preset, random_design, two_stop_task
 
 from design.arm import JOINT_NAMES
-from design.task import Task, task_from_mapping
+from design.task import Task
 from models import drives
 from models import dynamics as dy
 from models.batch.arm import ArmDynamics
@@ -45,16 +45,8 @@ CASES = {
 
 def _two_stop_task(preset_name: str, dwell_s: float = 0.2) -> Task:
     a, b = STOPS[preset_name]
-    return task_from_mapping(
-        {
-            "name": "two_stops",
-            "cyclic": True,
-            "setpoints": [
-                {"name": "chuck", "position_m": list(a), "dwell_s": dwell_s},
-                {"name": "gauge", "position_m": list(b), "dwell_s": dwell_s},
-            ],
-        },
-        source="test",
+    return two_stop_task(
+        a, b, dwell_a_s=dwell_s, dwell_b_s=dwell_s, cyclic=True, names=("chuck", "gauge")
     )
 
 

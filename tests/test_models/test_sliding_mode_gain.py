@@ -15,11 +15,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers.factories import preset
+from helpers.factories import preset, two_stop_task
 
 from design.mass_properties import paper_parameters
 from design.settings import ControllerSettings, EvaluationSettings
-from design.task import load_task, task_from_mapping
+from design.task import load_task
 from models import dynamics as dy
 from models import paper
 from models.controllers import CONTROLLERS, build_controller_model, switching_rule
@@ -37,17 +37,7 @@ from models.plant import apply_design, build_arm_plant
 from models.trajectory import plan
 from optimisation.evaluation import evaluate
 
-TASK = task_from_mapping(
-    {
-        "name": "hold",
-        "cyclic": False,
-        "setpoints": [
-            {"name": "a", "position_m": [1.45, -0.35, 0.85], "dwell_s": 0.2},
-            {"name": "b", "position_m": [0.9, 0.9, 0.8], "dwell_s": 3.0},
-        ],
-    },
-    source="test",
-)
+TASK = two_stop_task([1.45, -0.35, 0.85], [0.9, 0.9, 0.8], dwell_a_s=0.2, dwell_b_s=3.0)
 
 
 def _evaluation(controller_settings: ControllerSettings, design=None, task=TASK, payloads=None):

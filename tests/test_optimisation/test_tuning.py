@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers.factories import preset
+from helpers.factories import preset, two_stop_task
 
 from design.settings import (
     ControllerSettings,
@@ -22,23 +22,19 @@ from design.settings import (
     bandwidth_ceiling_rad_per_s,
     check_evaluation,
 )
-from design.task import task_from_mapping
 from models.controllers import build_controller_model
 from models.drive_limits import within_limits
 from optimisation import tuning
 from optimisation.evaluation import evaluate, evaluate_designs
 from optimisation.metrics import compute_metrics
 
-TASK = task_from_mapping(
-    {
-        "name": "two_stops",
-        "cyclic": True,
-        "setpoints": [
-            {"name": "chuck", "position_m": [1.45, -0.35, 0.85], "dwell_s": 0.2},
-            {"name": "gauge", "position_m": [0.9, 0.9, 0.8], "dwell_s": 0.2},
-        ],
-    },
-    source="test",
+TASK = two_stop_task(
+    [1.45, -0.35, 0.85],
+    [0.9, 0.9, 0.8],
+    dwell_a_s=0.2,
+    dwell_b_s=0.2,
+    cyclic=True,
+    names=("chuck", "gauge"),
 )
 
 
