@@ -159,7 +159,8 @@ def _tuned(planned: list, settings: EvaluationSettings) -> list:
             out.append(p)
             continue
         cases = run_cases(p.design, settings)
-        if settings.controller == "sliding_mode" and c.switching_torque_fraction is None:
+        bound_rule = c.switching_torque_fraction is None and c.disturbance_bound_N_m is None
+        if settings.controller == "sliding_mode" and bound_rule:  # a given bound is kept
             plants = [(d, m) for d, m, _ in cases]
             bound = disturbance_bound_N_m(p.design, c, plants, p.trajectory)
             c_design = replace(c, disturbance_bound_N_m=tuple(float(x) for x in bound))

@@ -212,6 +212,15 @@ def test_at_the_ceiling_the_machining_cell_settles_under_10_kg_within_the_drives
     assert 1.8 < ratio < 2.2, ratio
 
 
+def test_a_given_bound_is_kept():
+    """disturbance_bound_N_m given in the settings is used as given, not recomputed."""
+    given = (50.0, 60.0, 70.0)
+    ev = _evaluation(ControllerSettings(disturbance_bound_N_m=given), payloads=(0.0,))
+    assert ev.settings.controller_settings.disturbance_bound_N_m == given
+    kp = ev.controller_model.kp
+    np.testing.assert_allclose(ev.controller_model.boundary_layer_rad, 1.5 * np.array(given) / kp)
+
+
 def test_the_fractions_are_still_there():
     """[f1, f2]: U = f x limit and the old layer (as given at 15 rad/s, 500 Hz)."""
     design = preset("trallfa")
