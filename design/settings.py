@@ -87,6 +87,10 @@ class ControllerSettings:
     # design by optimisation/evaluation.py.  [f1, f2]: fractions of the torque limit, the old rule.
     switching_torque_fraction: tuple[float, float] | None = None
     switching_safety_factor: float = 1.5
+    # sliding_mode's switching spring U1 / phi over the servo's Kp (1: the balance condition,
+    # inside the layer the law is the PD servo; > 1: a thinner layer, for a servo tuned below
+    # the sampled ceiling, so the switching term has room).
+    layer_stiffness_ratio: float = 1.0
     disturbance_bound_N_m: tuple[float, float, float] | None = None
     boundary_layer_rad: float = 2e-3
     # mrac: s = e' + lam e; Kp' = g Kp0 s e / (lam E^2), Kd' = g Kd0 s e' / (lam E)^2, Ka' = ...
@@ -305,6 +309,7 @@ def _tuning_problems(c: ControllerSettings, need) -> list:
             "(min(2 pi rate_Hz / sampling_ratio, structural_resonance_rad_per_s / 2))",
         )
     need(c.switching_safety_factor > 0, f"{key}.switching_safety_factor", "must be positive")
+    need(c.layer_stiffness_ratio >= 1, f"{key}.layer_stiffness_ratio", "must be at least 1")
     need(
         c.disturbance_bound_N_m is None or all(d >= 0 for d in c.disturbance_bound_N_m),
         f"{key}.disturbance_bound_N_m",

@@ -191,9 +191,12 @@ def switching_rule(
     smoothed switching terms are the servo itself, so the layer's dynamics are the tuned
     servo's and never outrun the sampled controller, whatever the bandwidth:
 
-        phi = max(boundary_layer_rad, k D / Kp),  U1 = Kp phi,  U2 = -Kd C phi,
+        phi = max(boundary_layer_rad, k D / (r Kp)),  U1 = r Kp phi,  U2 = -Kd C phi,
 
-    k = ``switching_safety_factor`` (default 1.5).  Then U1 sat(e / phi) = Kp e and
+    k = ``switching_safety_factor`` (default 1.5), r = ``layer_stiffness_ratio`` (default 1,
+    the balance condition; r > 1 gives a thinner layer whose switching spring U1 / phi is r
+    times the servo's, for a servo tuned below the sampled ceiling by sqrt r: the switching
+    term "with room").  With r = 1, U1 sat(e / phi) = Kp e and
     U2 sat(w / (phi C)) = -Kd w inside the layer, so regions 1 and 2 give the same torque,
     Kp e - Kd w (the PD servo), and the blend between them is exact there.  U1 = Kp phi >= k D:
     a disturbance up to D is held inside the layer at e = d / Kp.  The layer shrinks as
@@ -205,7 +208,9 @@ def switching_rule(
     in region 2 iff Kp |e| + M C^2 |e| > |U2|, i.e. |e| > phi).  The report leaves the
     sign of p2 open; it is taken braking here so that the two regions agree inside the
     layer (with U2 > 0 the layer is anti-damped where the regions blend at rest, and the
-    arm rings or cycles at the stops).  Without a bound (a model built outside an
+    arm rings or cycles at the stops).  The reaching argument holds near the line (for
+    region 2 with e > 0, up to w > -C (e + 2 phi)); far off it the spring and damping of
+    the two regions bring the state back.  Without a bound (a model built outside an
     evaluation), D = 0: phi is ``boundary_layer_rad`` and U1, U2 follow from it.
 
     **Fractions** (f1, f2): U = f x the torque limit, the old rule, kept for comparison; its
@@ -218,11 +223,13 @@ def switching_rule(
         np.zeros(3) if settings.disturbance_bound_N_m is None else settings.disturbance_bound_N_m
     )
     wanted = settings.switching_safety_factor * np.asarray(bound, float)
+    stiffness = settings.layer_stiffness_ratio * kp  # the switching spring U1 / phi
     phi = np.maximum(
-        settings.boundary_layer_rad, np.divide(wanted, kp, out=np.zeros(3), where=kp > 0)
+        settings.boundary_layer_rad,
+        np.divide(wanted, stiffness, out=np.zeros(3), where=stiffness > 0),
     )
     c = settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
-    return np.stack([kp * phi, -kd * c * phi]), phi
+    return np.stack([stiffness * phi, -kd * c * phi]), phi
 
 
 def boundary_layers(

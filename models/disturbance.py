@@ -79,28 +79,41 @@ def reference_samples(trajectory: JointTrajectory, settings: ControllerSettings)
     return np.unique(np.clip(t, 0.0, trajectory.duration_s))
 
 
+def left_out_N_m(
+    model_design: ArmDesign,
+    settings: ControllerSettings,
+    plant: tuple[ArmDesign, float],
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+) -> np.ndarray:
+    """|B^-1 (tau_plant(q, v, a) - G_model(q))| per state and drive, (k, 3), N m: the torque
+    the law's model leaves out for the simulated arm ``plant`` (design, payload kg) to
+    follow the states (q, v, a) (k, 3) exactly.  tau_plant = M(q) a + C(q, v) v + G(q) +
+    D v + tau_c tanh(v / v_s), the plant's inverse dynamics (eqs. (1)-(3) corrected,
+    models/batch/arm.py), and G_model the controller's gravity table in closed form."""
+    design, payload = plant
+    tau = ArmDynamics.of(design, payload_kg=payload).inverse_dynamics(q, v, a)
+    b_inv = np.linalg.inv(actuation_matrix(model_design.elbow_actuation))
+    return np.abs((tau - _model_gravity(model_design, settings, q)) @ b_inv.T)
+
+
 def task_disturbance_bound_N_m(
     model_design: ArmDesign,
     settings: ControllerSettings,
     plants: Sequence[tuple[ArmDesign, float]],
     trajectory: JointTrajectory,
 ) -> np.ndarray:
-    """The largest torque the law's model leaves out along the planned motion, per drive (N m).
-
-    max over the reference (q, v, a)(t) (``reference_samples``) and the simulated arms
-    ``plants`` (design, payload kg) of |B^-1 (tau_plant(q, v, a) - G_model(q))|, with
-    tau_plant = M(q) a + C(q, v) v + G(q) + D v + tau_c tanh(v / v_s) the plant's inverse
-    dynamics (eqs. (1)-(3) corrected, models/batch/arm.py) and G_model the controller's
-    gravity table in closed form: the torque the switching terms must supply for the arm to
-    follow the reference exactly.  A ``step`` profile has no planned motion (v = a = 0):
-    this is then the static error at the set-points.
+    """The largest torque the law's model leaves out along the planned motion, per drive (N m):
+    ``left_out_N_m``'s max over the reference (q, v, a)(t) (``reference_samples``) and the
+    simulated arms ``plants`` (design, payload kg), the torque the switching terms must
+    supply for the arm to follow the reference exactly.  A ``step`` profile has no planned
+    motion (v = a = 0): this is then the static error at the set-points.
     """
     q, v, a = trajectory.sample(reference_samples(trajectory, settings))
-    model = _model_gravity(model_design, settings, q)
     bound = np.zeros(3)
-    for design, payload in plants:
-        tau = ArmDynamics.of(design, payload_kg=payload).inverse_dynamics(q, v, a)
-        bound = np.maximum(bound, _motor(model_design, tau - model))
+    for plant in plants:
+        bound = np.maximum(bound, left_out_N_m(model_design, settings, plant, q, v, a).max(0))
     return bound
 
 

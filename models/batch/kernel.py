@@ -6,9 +6,10 @@ overhead, not arithmetic, sets the pace (`make bench`).  This kernel does the sa
 arithmetic in one compiled loop over runs, stages and substeps: the closed form of
 models/batch/arm.py (``ArmDynamics._terms`` and ``forward_dynamics``, term for term and in
 the same order), the Runge-Kutta tableau of integrate.py (zero weights skipped, as there)
-and the energy meter's two integrals.  Only the libm sine, cosine and tanh differ from
-numpy's (to an ulp): tests/test_models/test_batch_kernel.py holds the two paths to 1e-12
-over a step and to 1e-9 over whole closed-loop runs.
+and the energy meter's two integrals.  Only the elementary functions may differ from
+numpy's (to an ulp; here q and v come out bitwise equal, the meter within 1e-18 J):
+tests/test_models/test_batch_kernel.py holds the two paths to 1e-12 over a step and to
+1e-9 over whole closed-loop runs.
 
 Compiled on first use and cached beside this file (``cache=True``), so a process pays the
 compilation (a few seconds) once per machine.
@@ -49,8 +50,16 @@ _DENSE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
 def integrate_compiled(plant: ArmDynamics, q, v, tau, h, *, scheme: str, substeps: int, work):
     """integrate.py's ``integrate`` through the kernel: new arrays (q, v, work)."""
-    from models.batch.integrate import TABLEAUS, dense
+    from models.batch.integrate import TABLEAUS, dense, integrate
 
+    n = np.shape(q)[0]
+    runs = np.shape(plant.damping_N_m_s_per_rad)
+    if len(runs) != 2:  # one design broadcast over the states: numpy's path does that
+        return integrate(
+            plant, q, v, tau, h, scheme=scheme, substeps=substeps, work=work, compiled=False
+        )
+    if runs[0] != n or np.shape(tau)[0] != n or np.shape(h)[0] != n:
+        raise ValueError(f"a plant of {runs[0]} runs, states of {n}: one plant per run")
     if plant not in _PACKED:
         _PACKED[plant] = packed(plant)
     if scheme not in _DENSE:

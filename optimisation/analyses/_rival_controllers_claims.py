@@ -106,9 +106,13 @@ def _beside(n, label, v) -> str:
     u1 = max(_n(n, label, v, f"switching_torque_{j}_N_m") for j in ("shoulder", "elbow"))
     heavy = n[f"{label}_heavy_payload_kg"]
     rate = n[f"{label}_{v}_payload_{heavy:g}kg_dwell_torque_rate_rms_N_m_per_s"]
+    outside = _n(n, label, v, f"payload_{heavy:g}kg_outside_layer_fraction")
+    settled = _n(n, label, v, f"payload_{heavy:g}kg_settled_error_max_mm")
     return (
-        f"{label} {v} at {w:.3g} rad/s (U1 up to {u1:.3g} N m): {_unsettled(n, label, v)}, "
-        f"{_limits(n, label, v)}, dwell torque rate {rate:.3g} N m/s at {heavy:g} kg"
+        f"{label} {v} at {w:.3g} rad/s (U1 up to {u1:.3g} N m, outside its layer in "
+        f"{100 * outside:.3g} % of the samples at {heavy:g} kg): {_unsettled(n, label, v)}, "
+        f"{_limits(n, label, v)}, settled error {settled:.3g} mm and dwell torque rate "
+        f"{rate:.3g} N m/s at {heavy:g} kg"
     )
 
 
@@ -123,13 +127,13 @@ def sliding_mode_text(n, labels) -> str:
         + "; ".join(t for _, t in graded)
         + "."
     )
-    beside = [
-        _beside(n, label, "sliding_mode_fractions")
-        for label in labels
-        if f"{label}_sliding_mode_fractions_tuned" in n
-    ]
-    if beside:
-        text += " The old fractions (a thin layer) below the ceiling: " + "; ".join(beside) + "."
+    for v, what in (
+        ("sliding_mode_room", "The bound rule with room for its switching term (a thinner layer) "),
+        ("sliding_mode_fractions", "The old fractions (a thin layer, U1 below the bound) "),
+    ):
+        beside = [_beside(n, label, v) for label in labels if f"{label}_{v}_tuned" in n]
+        if beside:
+            text += f" {what}below the ceiling: " + "; ".join(beside) + "."
     return text
 
 

@@ -17,6 +17,7 @@ COLOURS = {
     "computed_torque": "C1",
     "sliding_mode": "C2",
     "mrac": "C3",
+    "sliding_mode_room": "C4",
     "sliding_mode_fractions": "C5",
     "pd_mrac_gains": "C7",
 }

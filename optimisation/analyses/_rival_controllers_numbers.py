@@ -88,16 +88,20 @@ def gain_numbers(key: str, run: runs_.VariantRun) -> dict[str, float]:
 
 def layer_numbers(key: str, run: runs_.VariantRun) -> dict[str, float]:
     """Sliding mode: per nominal run, the share of logged samples in which some drive's
-    error |B^T (q_ref - q)| was outside its boundary layer phi, where the law switches
-    (inside it the disturbance-bound rule is the PD servo, models/controllers.switching_rule)."""
+    state was outside its boundary layer, |e| > phi or |w| > C phi with e = B^T (q_ref - q)
+    and w = B^T (v - v_ref), where the law switches (inside it the disturbance-bound rule
+    with layer_stiffness_ratio 1 is the PD servo, models/controllers.switching_rule)."""
     model = run.ev.controller_model
+    c = run.ev.settings.controller_settings
     phi = np.ravel(model.boundary_layer_rad)
+    slope = c.sliding_slope_per_s or c.natural_frequency_rad_per_s
     n = {}
     for r in runs_.nominal_runs(run.ev):
         if r.failed:
             continue
         e = (r.q_ref_rad - r.q_rad) @ model.B  # rows: e = B^T (q_ref - q)
-        outside = np.any(np.abs(e) > phi, axis=-1)
+        w = (r.v_rad_per_s - r.v_ref_rad_per_s) @ model.B
+        outside = np.any((np.abs(e) > phi) | (np.abs(w) > slope * phi), axis=-1)
         n[f"{key}_payload_{r.payload_kg:g}kg_outside_layer_fraction"] = float(outside.mean())
     return n
 

@@ -9,6 +9,10 @@ A *variant* is a controller law with its tuning rule (``VARIANTS``):
   ``switching_torque_fraction: null``, models/controllers.switching_rule): ``max_bandwidth``,
   the largest w up to the ceiling that keeps every drive within its limits for every payload
   and plant error (optimisation/tuning.py), searched per controller;
+* ``sliding_mode_room``: the disturbance-bound rule with its switching term given room:
+  fixed bandwidth at ``sliding_room_fraction`` x the ceiling and ``layer_stiffness_ratio``
+  1 / fraction^2, so the layer's switching spring U1 / phi reaches the ceiling's stiffness
+  (a layer that many times thinner than the balance condition's, U1 still k D);
 * ``sliding_mode_fractions`` (the old fractions of the torque limit, "before", a 2 mrad
   layer: the near-ideal switching the report's argument assumes): fixed bandwidth at
   ``sliding_room_fraction`` x the ceiling, where the fractions' layer (widened to keep the
@@ -158,12 +162,15 @@ def tuned_variant(variant: str, design, task, s: Setup) -> VariantRun:
     return run_variant(variant, law, c, design, task, s)
 
 
-def sliding_beside(variant: str, fractions, room: float, design, task, s: Setup) -> VariantRun:
+def sliding_beside(
+    variant: str, fractions, room: float, design, task, s: Setup, **controller
+) -> VariantRun:
     """Sliding mode at fixed bandwidth room x the ceiling, with the given switching
-    fractions (None: the disturbance-bound rule)."""
+    fractions (None: the disturbance-bound rule) and any other ``controller`` settings."""
     c = s.controller(
         natural_frequency_rad_per_s=room * s.ceiling_rad_per_s,
         switching_torque_fraction=None if fractions is None else tuple(fractions),
+        **controller,
     )
     return run_variant(variant, "sliding_mode", c, design, task, s)
 

@@ -61,7 +61,8 @@ class Parameters:
     ``structural_resonance_rad_per_s``: per preset or one (rad/s; the ceiling is half of it
     or 2 pi rate / 20, the smaller); ``*_scales``: plant-error factors; ``inertia_errors``:
     belief errors of the model's link-3 inertia (beside); ``sliding_room_fraction``: the
-    old fractions beside run at this fraction of the ceiling; ``sliding_fractions``:
+    sliding-mode variants beside run at this fraction of the ceiling (the bound rule's with
+    a layer 1 / fraction^2 thinner); ``sliding_fractions``:
     the old switching fractions; ``adaptation_controllers``: laws run ``cycles`` times over;
     ``drake_check``: laws re-run on Drake at the heaviest payload; ``schedule``,
     ``setpoints`` (0: all), ``dwell_s`` (s; None: the task's), ``settle_s`` (s),
@@ -261,11 +262,18 @@ def variant_result(v: VariantRun, design, task, s: Setup, p: Parameters) -> Vari
 
 
 def variant_runs(design, task, s: Setup, p: Parameters) -> list[VariantRun]:
-    """Every variant's evaluation: the tuned laws, sliding mode's old fractions beside (at
-    the room fraction of the ceiling), and PD at MRAC's final gains."""
+    """Every variant's evaluation: the tuned laws, sliding mode beside at the room fraction
+    of the ceiling (the bound rule with a thinner layer, and the old fractions), and PD at
+    MRAC's final gains."""
     out = [runs_.tuned_variant(c, design, task, s) for c in p.controllers]
     if "sliding_mode" in p.controllers:
         room = p.sliding_room_fraction
+        ratio = 1.0 / room**2  # the switching spring at the ceiling's stiffness
+        out.append(
+            runs_.sliding_beside(
+                "sliding_mode_room", None, room, design, task, s, layer_stiffness_ratio=ratio
+            )
+        )
         out.append(
             runs_.sliding_beside(
                 "sliding_mode_fractions", p.sliding_fractions, room, design, task, s

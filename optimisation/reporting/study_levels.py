@@ -72,7 +72,10 @@ TIE_REL = 1e-9
 def _tied(values: list[float]) -> list[int]:
     """Indices of ``values`` (minimised) within TIE_REL of the smallest."""
     best = min(values)
-    return [i for i, v in enumerate(values) if v - best <= TIE_REL * max(abs(best), 1e-300)]
+    # v == best first: +inf ties +inf (a missing value on every choice), where inf - inf is NaN.
+    return [
+        i for i, v in enumerate(values) if v == best or v - best <= TIE_REL * max(abs(best), 1e-300)
+    ]
 
 
 def _minimised(study, row: CaseRow) -> list[float]:

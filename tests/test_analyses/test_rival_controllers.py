@@ -1,8 +1,10 @@
 """Claim 6, reduced: every law tuned by max_bandwidth within the same drives, plant errors
 in the simulated arm.  Computed torque tracks best with an exact model; sliding mode with
 its switching gain from the disturbance bound never leaves its boundary layer, where it is
-the PD servo, so it is exactly as sensitive as PD to plant errors and payload; the old
-fractions (a thin layer) cycle at the heavy stop and chatter.  MRAC learns from cycle to
+the PD servo, so it is exactly as sensitive as PD to plant errors and payload; given room
+below the ceiling (a thinner layer) it switches and settles, but is more sensitive than PD
+at the ceiling; the old fractions (a thin layer, a gain below the bound) cycle at the heavy
+stop and chatter.  MRAC learns from cycle to
 cycle, but a PD servo at MRAC's final gains settles as well: what it adapts is stiffness,
 past the ceiling."""
 
@@ -56,6 +58,15 @@ def test_rival_controllers(quick_analysis, tmp_path):
         )
         # A belief error of the link-3 inertia matters most to the law that uses the model.
         assert n[f"{arm}_computed_torque_belief_inertia_error_sensitivity"] > 1.0
+    # The bound rule given room below the ceiling (a layer twice as thin): now it switches
+    # (outside its layer in a share of the samples at 10 kg), settles within the drives,
+    # and is still no less sensitive to the plant errors than PD at the ceiling.
+    room = "trallfa_sliding_mode_room"
+    assert n[f"{room}_payload_10kg_outside_layer_fraction"] > 0.1
+    assert n[f"{room}_payload_10kg_settled"] == 1.0
+    assert n[f"{room}_all_within_drive_limits"] == 1.0
+    pd_change = n["trallfa_pd_gravity_table_plant_error_settled_change_mm"]
+    assert n[f"{room}_plant_error_settled_change_mm"] > pd_change
     # The old fractions below the ceiling: a thin layer, left in most samples at 10 kg;
     # trallfa's heavy stop ends in a sustained cycle, outside the drives, and chatters.
     old = "trallfa_sliding_mode_fractions_payload_10kg"

@@ -472,3 +472,12 @@ def test_a_step_profile_at_perfect_tracking_is_refused():
     assert not check_evaluation(
         EvaluationSettings(profile="step", fidelity="closed_loop"), source="s"
     )
+
+
+def test_a_layer_stiffness_ratio_below_one_is_refused(tmp_path):
+    """Below 1 the switching spring would be softer than the servo: U1 < k D, the bound
+    no longer held inside the layer."""
+    data = _smoke_data()
+    data["evaluation"]["controller_settings"] = {"layer_stiffness_ratio": 0.5}
+    path = _write(tmp_path, data)
+    _assert_rejected(_problems(path), path, "evaluation.controller_settings.layer_stiffness_ratio")

@@ -1,8 +1,8 @@
 """The batch engine's compiled plant step (models/batch/kernel.py) against its numpy
 reference (models/batch/integrate.py): the same arithmetic, so the same numbers.
 
-Measured on this machine: bitwise equal (numba's sine, cosine and tanh are the same libm
-calls numpy makes here); the tolerances allow an ulp per elementary function elsewhere."""
+Measured on this machine: q and v bitwise equal, the energy meter within 1e-18 J; the
+tolerances allow an ulp per elementary function on other machines."""
 
 from __future__ import annotations
 
@@ -48,6 +48,20 @@ def test_one_step_matches_numpy(scheme, substeps):
     no_meter = integrate(plant, q, v, tau, h, work=None, compiled=True, **args)
     assert no_meter[2] is None
     np.testing.assert_array_equal(no_meter[0], fast[0])
+
+
+def test_shapes_the_kernel_cannot_take_are_refused_or_left_to_numpy():
+    """A stacked plant of another run count is a ValueError (the kernel would read past its
+    arrays); one unstacked design broadcast over states goes through numpy's path."""
+    rng = np.random.default_rng(2)
+    q, v = rng.uniform(-1, 1, (6, 3)), rng.uniform(-1, 1, (6, 3))
+    tau, h = rng.uniform(-50, 50, (6, 3)), np.full(6, 0.002)
+    with pytest.raises(ValueError, match="one plant per run"):
+        integrate(_plant(4, rng), q, v, tau, h, scheme="rk3", substeps=1)
+    one = ArmDynamics.of(preset("puma560"), payload_kg=1.0)
+    fast = integrate(one, q, v, tau, h, scheme="rk3", substeps=1)
+    slow = integrate(one, q, v, tau, h, scheme="rk3", substeps=1, compiled=False)
+    np.testing.assert_array_equal(fast[1], slow[1])
 
 
 def test_a_nan_state_stays_nan():

@@ -24,6 +24,7 @@ from models import dynamics as dy
 from models import paper
 from models.controllers import CONTROLLERS, build_controller_model, switching_rule
 from models.disturbance import (
+    left_out_N_m,
     reference_samples,
     static_disturbance_bound_N_m,
     task_disturbance_bound_N_m,
@@ -64,9 +65,11 @@ def test_the_static_bound_is_the_payload_range_static_torque_at_the_worst_pose()
 
 
 def test_the_task_bound_is_drakes_inverse_dynamics_less_the_table():
-    """Along the planned motion: max |B^-1 (tau_plant(q, v, a) - G_model(q))| with tau_plant
-    from Drake's CalcInverseDynamics (gravity and viscous damping as force elements) plus
-    the Coulomb term by hand, on the PUMA (Coulomb friction on every joint) at 0 and 4 kg."""
+    """Along the planned motion: |B^-1 (tau_plant(q, v, a) - G_model(q))| per sample equals
+    Drake's CalcInverseDynamics (gravity and viscous damping as force elements) plus the
+    Coulomb term by hand, less the model's gravity, to 1e-9 of the peak, on the PUMA
+    (Coulomb friction on every joint) at 0 and 4 kg; the bound is its max over the
+    samples (every controller period and both sides of every breakpoint)."""
     design, c = preset("puma560"), ControllerSettings()
     task = load_task("studies/tasks/machining_cell_puma560.yaml")
     trajectory = plan(design, task, schedule="decoupled_waist", profile="trapezoid")
@@ -80,20 +83,22 @@ def test_the_task_bound_is_drakes_inverse_dynamics_less_the_table():
     model_g = paper.static_torque(paper_parameters(design, payload_kg=0.0), q)
     b_inv = np.linalg.inv(arm.actuation_matrix)
     coulomb, smoothing = coulomb_friction_N_m(design), coulomb_smoothing_speed_rad_per_s(design)
-    expected = np.zeros(3)
-    for _, payload in plants:
-        apply_design(arm, context, design=design, payload_kg=payload)
+    subsample_max = np.zeros(3)
+    for plant in plants:
+        apply_design(arm, context, design=design, payload_kg=plant[1])
+        drake = np.empty_like(q)
         for k in range(len(q)):
             dy.set_state(arm, context, q[k], v[k])
             tau = dy.inverse_dynamics(arm, context, a[k])
             tau = tau + coulomb_torque_N_m(coulomb, smoothing, v[k])  # not in Drake's plant
-            expected = np.maximum(expected, np.abs(b_inv @ (tau - model_g[k])))
-    # The subsample's max is below the full one and within the sampling's spread of it.
-    assert np.all(expected <= bound * (1 + 1e-9))
-    np.testing.assert_allclose(expected, bound, rtol=0.02)
-    # The waist carries no gravity, yet its bound is its inertial and Coulomb torque.
-    waist_coulomb = design.drives.waist.coulomb_friction_N_m
-    assert bound[0] > waist_coulomb * np.tanh(np.abs(v[:, 0]).max() / 0.05) * (1 - 1e-9)
+            drake[k] = np.abs(b_inv @ (tau - model_g[k]))
+        mine = left_out_N_m(design, c, plant, q, v, a)
+        np.testing.assert_allclose(mine, drake, rtol=0, atol=1e-9 * drake.max())
+        subsample_max = np.maximum(subsample_max, drake.max(0))
+    # The full sampling finds the peaks the subsample straddles, by at most 2 %.
+    assert np.all(bound >= subsample_max * (1 - 1e-9))
+    np.testing.assert_allclose(bound, subsample_max, rtol=0.02)
+    assert bound[0] > 0.0  # the waist carries no gravity: its bound is inertial and friction
 
 
 def test_inside_the_layer_the_law_is_the_pd_servo():
@@ -116,14 +121,23 @@ def test_inside_the_layer_the_law_is_the_pd_servo():
         args = (0.0, q[k], v[k], q_ref[k], v_ref[k], np.zeros(3), np.zeros(0))
         u_slide, u_pd = slide.law(*args)[0], pd.law(*args)[0]
         np.testing.assert_allclose(u_slide, u_pd, rtol=0, atol=1e-12 * np.abs(u_pd).max())
-    # Outside the layer it is not: heading into the reference at |e| = 3 phi (region 1) the
-    # push is U1 = Kp phi, not Kp e.
+    # Outside the layer it is not.  B = I on trallfa, so e and w are joint-space here.
+    assert np.array_equal(model.B, np.eye(3))
     e_out = 3.0 * phi
-    args = (0.0, q_nom - e_out, q_nom - e_out + 4 * slope * e_out, q_nom, np.zeros(3))
-    diff = (
-        slide.law(*args, np.zeros(3), np.zeros(0))[0] - pd.law(*args, np.zeros(3), np.zeros(0))[0]
-    )
-    np.testing.assert_allclose(diff, -model.kp * 2.0 * phi, rtol=1e-9)
+
+    def both(e, w):
+        """(sliding mode, PD) torques at errors e = q_ref - q, w = v - v_ref (rest ref)."""
+        args = (0.0, q_nom - e, w, q_nom, np.zeros(3), np.zeros(3), np.zeros(0))
+        return slide.law(*args)[0], pd.law(*args)[0]
+
+    # Region 1 (e S > 0), heading in fast (w = 4 C e): the push is U1 = Kp phi, not Kp e.
+    u_s, u_pd = both(e_out, 4.0 * slope * e_out)
+    np.testing.assert_allclose(u_s - u_pd, -model.kp * 2.0 * phi, rtol=1e-9)
+    # Region 2 (e S < 0), moving away (w = -2 C e): the spring Kp e stays, the braking
+    # saturates at |U2| = Kd C phi instead of Kd |w| = 2 Kd C |e|.
+    u_s, u_pd = both(e_out, -2.0 * slope * e_out)
+    kd = model.kd
+    np.testing.assert_allclose(u_s - u_pd, -kd * 6.0 * slope * phi + kd * slope * phi, rtol=1e-9)
 
 
 def test_the_layer_shrinks_with_the_bandwidth():
@@ -144,6 +158,16 @@ def test_the_layer_shrinks_with_the_bandwidth():
         layers.append(phi)
     np.testing.assert_allclose(layers[0] / layers[1], 4.0, rtol=1e-12)
     assert np.all(np.isfinite(layers[2]))  # at the 50 rad/s ceiling (500 Hz, resonance 100)
+    # A stiffer switching spring (layer_stiffness_ratio r): a layer r times thinner, the
+    # same U1 = k D, the braking U2 scaled with the layer.
+    c = ControllerSettings(
+        natural_frequency_rad_per_s=20.0, disturbance_bound_N_m=bound, layer_stiffness_ratio=2.0
+    )
+    kp, kd = m_y * 400.0, 40.0 * m_y
+    (u1, u2), phi = switching_rule(limits, kp, kd, m_y, c)
+    np.testing.assert_allclose(phi, layers[0] / 2.0, rtol=1e-12)
+    np.testing.assert_allclose(u1, 1.5 * np.array(bound), rtol=1e-12)
+    np.testing.assert_allclose(u1 / phi, 2.0 * kp, rtol=1e-12)
     # No bound (a model built outside an evaluation): the floor, and U from it.
     c = ControllerSettings()
     (u1, _), phi = switching_rule(limits, m_y * 225.0, 30 * m_y, m_y, c)

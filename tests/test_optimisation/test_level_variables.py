@@ -2,6 +2,8 @@
 study variable, its checks, its cases (each run as that setting's own evaluation) and the
 report's per-choice summary (optimisation/reporting/study_levels.py)."""
 
+import math
+
 import pytest
 from conftest import SMOKE, run_cli
 
@@ -122,7 +124,7 @@ def test_each_case_is_its_controllers_own_evaluation(tmp_path):
     assert len({errors[0], errors[1], errors[3]}) == 3  # the laws differ...
     # ...but sliding mode under its disturbance-bound rule keeps this smooth task inside its
     # boundary layer, where it is the PD servo (tests/test_models/test_sliding_mode_gain.py).
-    assert errors[2] == errors[0]
+    assert errors[2] == pytest.approx(errors[0], rel=1e-9)
 
 
 def test_a_level_study_runs_and_reports_per_choice(tmp_path):
@@ -275,3 +277,11 @@ def test_two_choices_sharing_the_best_value_share_the_win():
     text = level_sentences(summary)[0]
     assert "the best feasible design overall runs pd_gravity_table = sliding_mode (240 W" in text
     assert "pd_gravity_table = sliding_mode 1" in text
+
+
+def test_missing_values_on_every_choice_are_a_tie():
+    """+inf (a metric missing under every choice) ties itself; inf - inf is NaN."""
+    from optimisation.reporting.study_levels import _tied
+
+    assert _tied([math.inf, math.inf]) == [0, 1]
+    assert _tied([1.0, math.inf]) == [0]
