@@ -108,11 +108,14 @@ def _beside(n, label, v) -> str:
     rate = n[f"{label}_{v}_payload_{heavy:g}kg_dwell_torque_rate_rms_N_m_per_s"]
     outside = _n(n, label, v, f"payload_{heavy:g}kg_outside_layer_fraction")
     settled = _n(n, label, v, f"payload_{heavy:g}kg_settled_error_max_mm")
+    pd = _n(n, label, "pd_room", f"payload_{heavy:g}kg_settled_error_max_mm")
+    change, pd_change = (_n(n, label, x, "plant_error_settled_change_mm") for x in (v, "pd_room"))
     return (
         f"{label} {v} at {w:.3g} rad/s (U1 up to {u1:.3g} N m, outside its layer in "
         f"{100 * outside:.3g} % of the samples at {heavy:g} kg): {_unsettled(n, label, v)}, "
-        f"{_limits(n, label, v)}, settled error {settled:.3g} mm and dwell torque rate "
-        f"{rate:.3g} N m/s at {heavy:g} kg"
+        f"{_limits(n, label, v)}, settled error {settled:.3g} mm (PD at the same w "
+        f"{pd:.3g}) and dwell torque rate {rate:.3g} N m/s at {heavy:g} kg, plant errors "
+        f"change its settled error by up to {change:.3g} mm (PD at the same w {pd_change:.3g})"
     )
 
 

@@ -19,6 +19,7 @@ COLOURS = {
     "mrac": "C3",
     "sliding_mode_room": "C4",
     "sliding_mode_fractions": "C5",
+    "pd_room": "C6",
     "pd_mrac_gains": "C7",
 }
 

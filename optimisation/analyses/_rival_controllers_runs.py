@@ -17,6 +17,8 @@ A *variant* is a controller law with its tuning rule (``VARIANTS``):
   layer: the near-ideal switching the report's argument assumes): fixed bandwidth at
   ``sliding_room_fraction`` x the ceiling, where the fractions' layer (widened to keep the
   sampled servo's stiffness at the ceiling, ``boundary_layers``) stays finite;
+* ``pd_room``: the PD servo at that same fixed bandwidth, the servo both sliding-mode
+  variants beside are built on (what their switching adds to it);
 * ``pd_mrac_gains``: the PD servo at MRAC's final adapted Kp, Kd (``fixed_gains``, from
   ``run.extras["controller_memory"]`` of MRAC's heaviest-payload nominal run).
 

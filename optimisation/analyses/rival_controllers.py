@@ -263,8 +263,8 @@ def variant_result(v: VariantRun, design, task, s: Setup, p: Parameters) -> Vari
 
 def variant_runs(design, task, s: Setup, p: Parameters) -> list[VariantRun]:
     """Every variant's evaluation: the tuned laws, sliding mode beside at the room fraction
-    of the ceiling (the bound rule with a thinner layer, and the old fractions), and PD at
-    MRAC's final gains."""
+    of the ceiling (the bound rule with a thinner layer, and the old fractions) with the PD
+    servo at that frequency, and PD at MRAC's final gains."""
     out = [runs_.tuned_variant(c, design, task, s) for c in p.controllers]
     if "sliding_mode" in p.controllers:
         room = p.sliding_room_fraction
@@ -279,6 +279,9 @@ def variant_runs(design, task, s: Setup, p: Parameters) -> list[VariantRun]:
                 "sliding_mode_fractions", p.sliding_fractions, room, design, task, s
             )
         )
+        if "pd_gravity_table" in p.controllers:  # the servo the room variants are built on
+            c = s.controller(natural_frequency_rad_per_s=room * s.ceiling_rad_per_s)
+            out.append(runs_.run_variant("pd_room", "pd_gravity_table", c, design, task, s))
     mrac = next((v for v in out if v.variant == "mrac"), None)
     if mrac is not None and any(not r.failed for r in runs_.nominal_runs(mrac.ev)):
         kp, kd, _, _ = runs_.mrac_final_gains(mrac)
