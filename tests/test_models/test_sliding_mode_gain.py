@@ -101,10 +101,9 @@ def test_the_task_bound_is_drakes_inverse_dynamics_less_the_table():
     assert bound[0] > 0.0  # the waist carries no gravity: its bound is inertial and friction
 
 
-def test_inside_the_layer_the_law_is_the_pd_servo():
-    """Balance condition: U1 sat(e / phi) = Kp e and U2 sat(w / (phi C)) = -Kd w inside the
-    layer, so both regions give Kp e + Kd e' and the blend between them drops out."""
-    design = preset("trallfa")
+def _inside_the_layer(design):
+    """The two laws of ``design``'s controller model and 200 random states inside its
+    layer (actuated errors |e| < phi, |w| < C phi): [(sliding mode, PD) torques]."""
     c = ControllerSettings(disturbance_bound_N_m=(120.0, 260.0, 150.0))
     q_nom = np.array([0.1, 0.3, -0.2])
     model = build_controller_model(design, c, q_nominal=q_nom)
@@ -117,11 +116,31 @@ def test_inside_the_layer_the_law_is_the_pd_servo():
     q = q_ref - np.linalg.solve(model.B.T, e.T).T
     v_ref = rng.uniform(-0.5, 0.5, (200, 3))
     v = v_ref + np.linalg.solve(model.B.T, w.T).T
+    out = []
     for k in range(200):  # one state at a time: a single model's gravity table
         args = (0.0, q[k], v[k], q_ref[k], v_ref[k], np.zeros(3), np.zeros(0))
-        u_slide, u_pd = slide.law(*args)[0], pd.law(*args)[0]
+        out.append((slide.law(*args)[0], pd.law(*args)[0]))
+    return model, c, slide, pd, out
+
+
+@pytest.mark.parametrize("actuation", ["relative", "parallelogram"])
+def test_inside_the_layer_the_law_is_the_pd_servo_in_actuated_coordinates(actuation):
+    """Balance condition: U1 sat(e / phi) = Kp e and U2 sat(w / (phi C)) = -Kd w inside the
+    layer, so both regions give Kp e + Kd e' and the blend between them drops out; drive by
+    drive in y = B^T q, also where B is not the identity (a parallelogram elbow servo
+    controls phi = theta2 + theta3)."""
+    model, *_, pairs = _inside_the_layer(replace(preset("trallfa"), elbow_actuation=actuation))
+    assert np.array_equal(model.B, np.eye(3)) == (actuation == "relative")
+    for u_slide, u_pd in pairs:
         np.testing.assert_allclose(u_slide, u_pd, rtol=0, atol=1e-12 * np.abs(u_pd).max())
-    # Outside the layer it is not.  B = I on trallfa, so e and w are joint-space here.
+
+
+def test_outside_the_layer_the_law_switches():
+    """Outside the layer the saturated terms differ from PD's by exact amounts."""
+    model, c, slide, pd, _ = _inside_the_layer(preset("trallfa"))
+    phi, slope = model.boundary_layer_rad, c.natural_frequency_rad_per_s
+    q_nom = np.array([0.1, 0.3, -0.2])
+    # B = I on trallfa, so e and w are joint-space here.
     assert np.array_equal(model.B, np.eye(3))
     e_out = 3.0 * phi
 
