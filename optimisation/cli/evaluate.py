@@ -106,7 +106,7 @@ def register(sub) -> None:
         "--engine",
         choices=("batch", "drake"),
         default="drake",
-        help="closed-loop engine: the batched numpy engine or the Drake diagram (default drake)",
+        help="closed-loop engine: the batched engine or the Drake diagram (default drake)",
     )
     add_servo_arguments(cmd)
     cmd.add_argument(
