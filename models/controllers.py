@@ -173,6 +173,12 @@ def servo_gains(m_y: np.ndarray, settings: ControllerSettings) -> tuple[np.ndarr
     return np.asarray(kp, float), np.asarray(kd, float)
 
 
+def sliding_slope_per_s(settings: ControllerSettings) -> float:
+    """sliding_mode's slope C of S = -C e + w (1/s): ``sliding_slope_per_s``, or the
+    natural frequency."""
+    return settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
+
+
 def switching_rule(
     limits_N_m: np.ndarray,
     kp: np.ndarray,
@@ -228,8 +234,7 @@ def switching_rule(
         settings.boundary_layer_rad,
         np.divide(wanted, stiffness, out=np.zeros(3), where=stiffness > 0),
     )
-    c = settings.sliding_slope_per_s or settings.natural_frequency_rad_per_s
-    return np.stack([stiffness * phi, -kd * c * phi]), phi
+    return np.stack([stiffness * phi, -kd * sliding_slope_per_s(settings) * phi]), phi
 
 
 def boundary_layers(

@@ -35,12 +35,6 @@ def _model_gravity(model_design: ArmDesign, settings: ControllerSettings, q) -> 
     return paper.static_torque(paper_parameters(believed, payload_kg=payload), q)
 
 
-def _motor(model_design: ArmDesign, joint_torques: np.ndarray) -> np.ndarray:
-    """|B^-1 tau| per drive, the max over the rows of ``joint_torques`` (..., 3); N m."""
-    b_inv = np.linalg.inv(actuation_matrix(model_design.elbow_actuation))
-    return np.abs(joint_torques @ b_inv.T).reshape(-1, 3).max(0)
-
-
 def static_disturbance_bound_N_m(
     model_design: ArmDesign,
     settings: ControllerSettings,
@@ -60,12 +54,8 @@ def static_disturbance_bound_N_m(
     t3 = np.arange(elbow.position_min_rad, elbow.position_max_rad + step, step)
     a, b = np.meshgrid(t2, t3, indexing="ij")
     q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
-    model = _model_gravity(model_design, settings, q)
-    bound = np.zeros(3)
-    for design, payload in plants:
-        d = paper.static_torque(paper_parameters(design, payload_kg=payload), q) - model
-        bound = np.maximum(bound, _motor(model_design, d))
-    return bound
+    at_rest = np.zeros_like(q)  # v = a = 0: the inverse dynamics is G (friction 0 at rest)
+    return _largest(model_design, settings, plants, q, at_rest, at_rest)
 
 
 def reference_samples(trajectory: JointTrajectory, settings: ControllerSettings) -> np.ndarray:
@@ -111,6 +101,11 @@ def task_disturbance_bound_N_m(
     motion (v = a = 0): this is then the static error at the set-points.
     """
     q, v, a = trajectory.sample(reference_samples(trajectory, settings))
+    return _largest(model_design, settings, plants, q, v, a)
+
+
+def _largest(model_design, settings, plants, q, v, a) -> np.ndarray:
+    """``left_out_N_m``'s max over the states and the simulated arms ``plants``, per drive."""
     bound = np.zeros(3)
     for plant in plants:
         bound = np.maximum(bound, left_out_N_m(model_design, settings, plant, q, v, a).max(0))

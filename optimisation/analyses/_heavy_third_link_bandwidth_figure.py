@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from optimisation.analyses.common import arm_rows
 from optimisation.reporting.figures import footnote
 
 if TYPE_CHECKING:
@@ -71,13 +72,7 @@ def error_panel(ax, arm: ArmResult) -> None:
 
 def bandwidth_figure(r: Result):
     """bandwidth_vs_link3_mass.png: one row per arm, w and settled error side by side."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13.0, 4.4 * len(r.arms)))
-    axes = fig.subplots(len(r.arms), 2, squeeze=False)
-    for i, arm in enumerate(r.arms):
-        w_panel(axes[i, 0], arm)
-        error_panel(axes[i, 1], arm)
+    fig = arm_rows(r.arms, w_panel, error_panel, width_in=13.0, row_height_in=4.4)
     note = (
         "max_bandwidth: per design and payload range the largest w (up to the dashed "
         "ceiling) whose closed loop (batch engine, pd_gravity_table, payload unmodelled)\n"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from optimisation.analyses.common import arm_rows
 from optimisation.reporting.figures import footnote
 
 if TYPE_CHECKING:
@@ -52,13 +53,7 @@ def coupling_panel(ax, arm: ArmResult) -> None:
 
 def relative_figure(r: Result):
     """relative_change_vs_link3_mass.png: one row per arm, inertia and coupling."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(13.0, 4.2 * len(r.arms)))
-    axes = fig.subplots(len(r.arms), 2, squeeze=False)
-    for i, arm in enumerate(r.arms):
-        inertia_panel(axes[i, 0], arm)
-        coupling_panel(axes[i, 1], arm)
+    fig = arm_rows(r.arms, inertia_panel, coupling_panel, width_in=13.0, row_height_in=4.2)
     note = (
         "Closed form (paper eqs. 10-15 with the drives' reflected inertia), in the drives' "
         "coordinates M_y = B^-1 M B^-T, over the shoulder x elbow workspace grid; the "

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from design.arm import JOINT_NAMES
+from models.controllers import sliding_slope_per_s
 from optimisation.analyses import _rival_controllers_runs as runs_
 
 
@@ -92,9 +93,8 @@ def layer_numbers(key: str, run: runs_.VariantRun) -> dict[str, float]:
     and w = B^T (v - v_ref), where the law switches (inside it the disturbance-bound rule
     with layer_stiffness_ratio 1 is the PD servo, models/controllers.switching_rule)."""
     model = run.ev.controller_model
-    c = run.ev.settings.controller_settings
     phi = np.ravel(model.boundary_layer_rad)
-    slope = c.sliding_slope_per_s or c.natural_frequency_rad_per_s
+    slope = sliding_slope_per_s(run.ev.settings.controller_settings)
     n = {}
     for r in runs_.nominal_runs(run.ev):
         if r.failed:

@@ -68,15 +68,13 @@ def ranking(n: dict, label: str, controllers, payload, name: str):
     return sorted(ranked, key=lambda x: x[1]), left
 
 
-#: Values within this relative difference of the best are a tie, named together: sliding
-#: mode inside its boundary layer is the PD servo, and must not win on rounding.
-TIE_REL = 1e-9
-
-
 def winners(ranked: list) -> list[str]:
-    """The variants tied with the best of ``ranked`` (best first), in ranking order."""
-    best = ranked[0][1]
-    return [v for v, x in ranked if abs(x - best) <= TIE_REL * abs(best)]
+    """The variants tied with the best of ``ranked`` (best first), in ranking order: equal
+    values (optimisation/reporting/study_levels.tied, 1e-9) are a tie, so sliding mode inside
+    its boundary layer, which is the PD servo, does not win on rounding."""
+    from optimisation.reporting.study_levels import tied
+
+    return [ranked[i][0] for i in tied([x for _, x in ranked])]
 
 
 def _criterion_text(n, labels, controllers, what, payload, name, unit, left: dict) -> str:

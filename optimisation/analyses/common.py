@@ -24,6 +24,19 @@ def short_task(task: Task, n: int, dwell_s: float | None = None) -> Task:
     return task
 
 
+def arm_rows(arms: Sequence, *draws: Callable, width_in: float, row_height_in: float):
+    """A Figure with one row per arm and one panel per ``draw(ax, arm)`` across it (not yet
+    laid out, so a caller may add a note before ``tight_layout``)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_in, row_height_in * len(arms)))
+    axes = fig.subplots(len(arms), len(draws), squeeze=False)
+    for row, arm in zip(axes, arms):
+        for ax, draw in zip(row, draws):
+            draw(ax, arm)
+    return fig
+
+
 def arm_panels(arms: Sequence, draw: Callable, *, panel_width_in: float, height_in: float):
     """A Figure with one panel per arm side by side, ``draw(ax, arm)`` in each (not yet
     laid out, so a caller may add a note before ``tight_layout``)."""

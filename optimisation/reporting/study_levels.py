@@ -69,7 +69,7 @@ class LevelSummary:
 TIE_REL = 1e-9
 
 
-def _tied(values: list[float]) -> list[int]:
+def tied(values: list[float]) -> list[int]:
     """Indices of ``values`` (minimised) within TIE_REL of the smallest."""
     best = min(values)
     # v == best first: +inf ties +inf (a missing value on every choice), where inf - inf is NaN.
@@ -122,11 +122,11 @@ def _winners(study, var, rows: list[CaseRow]) -> list[Winners]:
         ties = 0
         for group in compared:
             values = [_minimised(study, r)[j] for r in group]
-            tied = _tied(values)
-            if len(tied) == len(group):
+            best = tied(values)
+            if len(best) == len(group):
                 ties += 1  # a property of the design, not of the choice: nobody wins
                 continue
-            names = sorted(group[i].number(var.name) for i in tied)
+            names = sorted(group[i].number(var.name) for i in best)
             wins[" = ".join(var.choice(k) for k in names)] += 1
         out.append(Winners(o.metric, o.direction, len(compared), dict(wins), ties))
     return out
@@ -155,9 +155,9 @@ def level_sentences(summary: LevelSummary) -> list[str]:
             out.append(f"No feasible case, so nothing is known of {w.metric} per choice.")
             continue
         sign = -1.0 if w.direction == "maximize" else 1.0
-        tied = _tied([sign * b[0][0] for b in best])
-        (value, case_id), choice = best[tied[0]]
-        choice = " = ".join(best[i][1] for i in tied)
+        first = tied([sign * b[0][0] for b in best])
+        (value, case_id), choice = best[first[0]]
+        choice = " = ".join(best[i][1] for i in first)
         if w.designs and w.ties == w.designs:
             out.append(
                 f"{w.metric}: the best feasible design has {with_unit(value, w.metric)} "

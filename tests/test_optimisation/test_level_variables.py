@@ -281,7 +281,7 @@ def test_two_choices_sharing_the_best_value_share_the_win():
 
 def test_missing_values_on_every_choice_are_a_tie():
     """+inf (a metric missing under every choice) ties itself; inf - inf is NaN."""
-    from optimisation.reporting.study_levels import _tied
+    from optimisation.reporting.study_levels import tied
 
-    assert _tied([math.inf, math.inf]) == [0, 1]
-    assert _tied([1.0, math.inf]) == [0]
+    assert tied([math.inf, math.inf]) == [0, 1]
+    assert tied([1.0, math.inf]) == [0]
