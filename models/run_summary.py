@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from design.arm import ArmDesign
+from design.mass_properties import tube_second_moment_m4
 from models.drive_limits import LIMIT_TOLERANCE
 from models.drives import TorqueEnvelope
 from models.plant import actuation_matrix
@@ -46,7 +47,32 @@ SUM_U2, WORK, TOOL_MAX, TOOL_SUM2, SUPPLY_MAX, MARGIN, WITHIN, COUNT, LAST_P, LA
 #: Then the peak |F| and |M| each joint transmits (3 each) and the root bending moments
 #: of links 2 and 3 (2).
 FORCE, MOMENT, BENDING = 18, 21, 24
-WIDTH = 26
+#: Then, folded at the log's samples only (models/batch/log_summary.py): the peak drive
+#: speeds |y'| (3, rad/s); the first sample breaking a drive limit (time, s, or -1: none;
+#: its u (3) and v (3)); the peak payload deflection |d| and total error |e + d| (m);
+#: the coupling's sums of |C v|^2 and |M vdot|^2 (vdot: np.gradient of the samples' v),
+#: the peaks over the shoulder and elbow drives of the waist rate's torque |B^-1 (C v -
+#: C v')| and of the inertial |B^-1 M vdot| (N m), the last two samples' v and the last
+#: sample's M (M11, M22, M23, M33: the ring for vdot's central difference); the log
+#: samples folded; along the reference, inverse dynamics' peak |u| (3), peak total and
+#: supply power (W), positive work (J) and the last sample's total motoring power (W).
+LOG_SPEED, VIOLATION_T, VIOLATION_U, VIOLATION_V = 26, 29, 30, 33
+DEFLECTION, TOTAL_ERROR = 36, 37
+CV2, MA2, WAIST_DELTA, WAIST_INERTIAL, RING_M, RING_V, RING_V2, LOG_COUNT = (
+    38,
+    39,
+    40,
+    41,
+    42,
+    46,
+    49,
+    52,
+)
+REF_TORQUE, REF_TOTAL_POWER, REF_SUPPLY, REF_WORK, REF_LAST_P = 53, 56, 57, 58, 59
+WIDTH = 60
+#: The settling windows' columns (models/batch/log_summary.py): sum, min and max of the
+#: tool error (m) and the samples folded, per set-point.
+SETTLE_SUM, SETTLE_MIN, SETTLE_MAX, SETTLE_COUNT, SETTLE_WIDTH = 0, 1, 2, 3, 4
 
 
 def empty_accumulators(n: int) -> np.ndarray:
@@ -54,6 +80,15 @@ def empty_accumulators(n: int) -> np.ndarray:
     out = np.zeros((n, WIDTH))
     out[:, MARGIN : MARGIN + 3] = np.inf
     out[:, WITHIN] = 1.0
+    out[:, VIOLATION_T] = -1.0
+    return out
+
+
+def empty_settling(n: int, stops: int) -> np.ndarray:
+    """(n, stops, SETTLE_WIDTH) settling windows' accumulators before the first sample."""
+    out = np.zeros((n, stops, SETTLE_WIDTH))
+    out[:, :, SETTLE_MIN] = np.inf
+    out[:, :, SETTLE_MAX] = -np.inf
     return out
 
 
@@ -77,6 +112,9 @@ class RunSummary:
     peak_reaction_force_N: np.ndarray
     peak_reaction_moment_N_m: np.ndarray
     peak_bending_moment_N_m: np.ndarray
+    # The compiled loop's own, folded at the log's samples (models/batch/log_summary.py);
+    # None from a log, whose metrics read the log itself (the same per-sample formulas).
+    log: LogSummary | None = None
 
     @classmethod
     def of_log(cls, design: ArmDesign, run) -> RunSummary:
@@ -102,8 +140,9 @@ class RunSummary:
         )
 
     @classmethod
-    def of_accumulators(cls, row: np.ndarray) -> RunSummary:
-        """From a run's accumulators (WIDTH,) (models/batch/loop.py's)."""
+    def of_accumulators(cls, row: np.ndarray, settling: np.ndarray | None = None) -> RunSummary:
+        """From a run's accumulators (WIDTH,) (models/batch/loop.py's) and its settling
+        windows' (stops, SETTLE_WIDTH)."""
         n = int(row[COUNT])
         return cls(
             samples=n,
@@ -117,6 +156,61 @@ class RunSummary:
             peak_reaction_force_N=row[FORCE : FORCE + 3].copy(),
             peak_reaction_moment_N_m=row[MOMENT : MOMENT + 3].copy(),
             peak_bending_moment_N_m=row[BENDING : BENDING + 2].copy(),
+            log=LogSummary.of_accumulators(row, settling),
+        )
+
+
+@dataclass(frozen=True)
+class LogSummary:
+    """What the compiled loop folds at the log's samples for the metrics that read them:
+    the peak drive speeds |y'| (3,) (rad/s); the first sample breaking a drive limit as
+    (t (s), u (3,), v (3,)), or None; the peak payload deflection and total tool error
+    (m; deflection None without tube links); the coupling's sums of |C v|^2 and |M vdot|^2
+    over ``samples`` samples; the peaks over the shoulder and elbow drives of the waist
+    rate's torque and of the inertial torque (N m); along the reference, inverse
+    dynamics' peak |u| (3,) (N m), peak total and supply power (W) and positive work (J);
+    per set-point, the tool error's mean and spread (max - min) over its settling window
+    (m; models/settling.py)."""
+
+    samples: int
+    peak_speed_rad_per_s: np.ndarray
+    first_violation: tuple | None
+    payload_deflection_max_m: float | None
+    total_error_max_m: float
+    coupling_sums: tuple[float, float]
+    waist_torque_max_N_m: float
+    waist_inertial_max_N_m: float
+    reference_peak_torque_N_m: np.ndarray
+    reference_peak_total_power_W: float
+    reference_peak_supply_power_W: float
+    reference_energy_J: float
+    settled_error_mean_m: np.ndarray
+    settling_spread_m: np.ndarray
+
+    @classmethod
+    def of_accumulators(cls, row: np.ndarray, settling: np.ndarray | None) -> LogSummary:
+        """From a run's accumulators (WIDTH,) and settling windows (stops, SETTLE_WIDTH)."""
+        window = np.zeros((0, SETTLE_WIDTH)) if settling is None else settling
+        count = window[:, SETTLE_COUNT]
+        violation = None
+        if row[VIOLATION_T] >= 0.0:
+            u, v = row[VIOLATION_U : VIOLATION_U + 3], row[VIOLATION_V : VIOLATION_V + 3]
+            violation = (float(row[VIOLATION_T]), u.copy(), v.copy())
+        return cls(
+            samples=int(row[LOG_COUNT]),
+            peak_speed_rad_per_s=row[LOG_SPEED : LOG_SPEED + 3].copy(),
+            first_violation=violation,
+            payload_deflection_max_m=None if row[DEFLECTION] < 0.0 else float(row[DEFLECTION]),
+            total_error_max_m=float(row[TOTAL_ERROR]),
+            coupling_sums=(float(row[CV2]), float(row[MA2])),
+            waist_torque_max_N_m=float(row[WAIST_DELTA]),
+            waist_inertial_max_N_m=float(row[WAIST_INERTIAL]),
+            reference_peak_torque_N_m=row[REF_TORQUE : REF_TORQUE + 3].copy(),
+            reference_peak_total_power_W=float(row[REF_TOTAL_POWER]),
+            reference_peak_supply_power_W=float(row[REF_SUPPLY]),
+            reference_energy_J=float(row[REF_WORK]),
+            settled_error_mean_m=window[:, SETTLE_SUM] / np.maximum(count, 1.0),
+            settling_spread_m=window[:, SETTLE_MAX] - window[:, SETTLE_MIN],
         )
 
 
@@ -145,3 +239,23 @@ def bending_moments(moments: np.ndarray) -> np.ndarray:
         ],
         -1,
     )
+
+
+def _flexural_rigidity(arm: ArmDesign, link: str) -> float | None:
+    """E I of a tube link (N m^2), None without a section and material."""
+    spec = getattr(arm, link)
+    if spec.section is None or spec.material is None:
+        return None
+    return spec.material.youngs_modulus_Pa * tube_second_moment_m4(spec.section)
+
+
+def deflection_constants(arm: ArmDesign, payload_kg: float) -> tuple | None:
+    """(P, l2, l3, tube length of link 3, E I2, E I3) of scalar.payload_deflection (N, m,
+    N m^2) for ``arm`` carrying ``payload_kg``; None unless both links have tube
+    sections."""
+    ei2, ei3 = _flexural_rigidity(arm, "link2"), _flexural_rigidity(arm, "link3")
+    if ei2 is None or ei3 is None:
+        return None
+    l3 = arm.gripper.tool_distance_m
+    le = min(arm.link3.length_m, l3)
+    return payload_kg * arm.gravity_m_per_s2, arm.link2.length_m, l3, le, ei2, ei3

@@ -155,12 +155,18 @@ def evaluate(
 
 
 def evaluate_designs(
-    designs: Sequence[ArmDesign], task: Task, settings: EvaluationSettings | None = None
+    designs: Sequence[ArmDesign],
+    task: Task,
+    settings: EvaluationSettings | None = None,
+    *,
+    logs: bool = True,
 ) -> list[Evaluation]:
     """``evaluate`` for each design, in order.  On the batch engine at ``closed_loop``
     every design's payload cases run in one ``simulate_batch`` call (chunked by the
     engine); otherwise each design runs alone.  A design whose task is unreachable is a
-    failed evaluation and the others go on."""
+    failed evaluation and the others go on.  ``logs=False``: the batch engine's runs keep
+    no time series, only the compiled loop's summary, which is all the metrics read (a
+    study's cases); other engines log anyway."""
     settings = settings or EvaluationSettings()
     if settings.controller not in CONTROLLERS:
         raise KeyError(
@@ -169,7 +175,7 @@ def evaluate_designs(
     planned = _tuned([_planned(design, task, settings) for design in designs], settings)
     if uses_batch_engine(settings):
         runnable = [p for p in planned if isinstance(p, _Plan)]
-        batched = iter(_batch_runs(runnable, settings))
+        batched = iter(_batch_runs(runnable, settings, logs=logs))
         return [_evaluation(p, next(batched)) if isinstance(p, _Plan) else p for p in planned]
     if settings.fidelity == "perfect_tracking":
         runnable = [p for p in planned if isinstance(p, _Plan)]
@@ -402,17 +408,18 @@ def _tagged(run: SimulationResult, error: str) -> SimulationResult:
 
 
 def _batch_runs(
-    plans: list[_Plan], settings: EvaluationSettings
+    plans: list[_Plan], settings: EvaluationSettings, *, logs: bool
 ) -> list[tuple[list[SimulationResult], float]]:
-    """Every plan's payload cases in one ``simulate_batch`` call; per plan its results and
-    its share of the batch's time (s)."""
+    """Every plan's payload cases in one ``simulate_batch`` call (with time series when
+    ``logs``); per plan its results and its share of the batch's time (s)."""
     from models.batch.engine import EngineSettings, Run, simulate_batch
 
     if not plans:
         return []
     # The structure metrics read the reactions' peaks from the compiled loop's summary
-    # (models/run_summary.py): no reaction series is built.
-    engine = EngineSettings(reaction_series=False)
+    # (models/run_summary.py), and without ``logs`` every metric reads it: no reaction
+    # series is built.
+    engine = EngineSettings(reaction_series=False, log=logs)
     t0 = time.perf_counter()
     runs = [
         Run(

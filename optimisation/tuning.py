@@ -348,9 +348,10 @@ def _simulate(
         controller=settings.controller,
         controller_settings=cases[0].controller_settings,
         settings=_early_stop(settings.simulation, [r.design for r in runs]),
-        # The verdict reads no reactions; a run that saturates a drive at a log sample
-        # fails within_limits there, so it stops there.
-        engine=EngineSettings(reaction_series=False, stop_at_saturation=True),
+        # The verdict reads no reactions and no log (within_limits and first_violation read
+        # the summary's log samples); a run that saturates a drive at a log sample fails
+        # within_limits there, so it stops there.
+        engine=EngineSettings(reaction_series=False, stop_at_saturation=True, log=False),
     )
     out: list[list] = [[] for _ in frequencies]
     for k, run, result in zip(owner, runs, results):

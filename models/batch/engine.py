@@ -48,6 +48,7 @@ from models.batch.arm import ArmDynamics
 from models.batch.control import BatchedControllerModel
 from models.batch.grid import Grid
 from models.batch.integrate import integrate
+from models.batch.log_summary import deflection_inputs
 from models.batch.results import ChunkLog, Outcome, assemble_results
 from models.batch.watchdog import failures, tool_watched
 from models.batch.watchdog import reason as failure_reason
@@ -117,6 +118,10 @@ class EngineSettings:
     # models/drive_limits.within_limits' torque test (a failed run, which that test fails
     # anyway): the bandwidth search's probes only; the stepped loop runs on.
     stop_at_saturation: bool = False
+    # The time series: False writes none (the compiled loop with a summary, whose
+    # log-sample part holds all a study's metrics read of them: models/run_summary.py),
+    # and each result's series then have no samples; the stepped loop logs anyway.
+    log: bool = True
 
 
 def simulate_batch(
@@ -246,13 +251,18 @@ def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
     trajectories, table = _reference_table(chunk.runs, grid)
     active = _initial_set(chunk, trajectories)
     last = int(active.last_step.max())
-    log = ChunkLog.empty(n, last // grid.log_every + 1, active.memory.shape[1])
-    outcome = Outcome.empty(active.last_step // grid.log_every + 1, active.duration_s)
+    unlogged = _fused(chunk) and chunk.engine.summary and not chunk.engine.log
+    samples = 0 if unlogged else last // grid.log_every + 1
+    log = ChunkLog.empty(n, samples, active.memory.shape[1])
+    windows = _settling_windows(chunk.runs, trajectories, active.last_step, grid)
+    outcome = Outcome.empty(
+        active.last_step // grid.log_every + 1, active.duration_s, windows.shape[1]
+    )
     energy0 = active.plant.mechanical_energy(active.q, active.v)
     t_setup = time.perf_counter()
     with dynamics_time(), np.errstate(all="ignore"):  # a diverging run may overflow
         if _fused(chunk):
-            _run_fused(active, table, chunk, log, outcome)
+            _run_fused(active, table, chunk, None if unlogged else log, outcome, windows)
         else:
             _run_stepped(active, table, chunk, log, outcome, wall0)
     t_advanced = time.perf_counter()
@@ -260,7 +270,9 @@ def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
         outcome.work[:] = np.nan
     # The initial set's plant arrays are the chunk's, run for run (it is never compacted
     # in place: the stepped loop compacts copies).
-    series = chunk.engine.reaction_series or not (_fused(chunk) and chunk.engine.summary)
+    series = not unlogged and (
+        chunk.engine.reaction_series or not (_fused(chunk) and chunk.engine.summary)
+    )
     results = assemble_results(
         chunk, table, trajectories, log, outcome, energy0, active, reactions=series
     )
@@ -295,9 +307,10 @@ def _fold(active: _Active) -> None:
     active.peaks = peaks.fold(active.peaks, active.u, active.v, active.B)
 
 
-def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome) -> None:
-    """The loop in models/batch/loop.py's kernel: fills ``log`` and ``outcome`` as
-    ``_run_stepped`` does."""
+def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome, windows) -> None:
+    """The loop in models/batch/loop.py's kernel: fills ``log`` (None: no log) and
+    ``outcome`` as ``_run_stepped`` does, with the summary's settling ``windows``
+    (``_settling_windows``)."""
     from models.batch.integrate import TABLEAUS, dense
     from models.batch.loop import run_chunk
     from models.batch.watchdog import TESTS
@@ -317,9 +330,12 @@ def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome) -> None:
         summary=chunk.engine.summary,
         bodies=_bodies(chunk.runs) if chunk.engine.summary else None,
         stop_at_saturation=chunk.engine.stop_at_saturation,
+        windows=windows,
+        deflection=deflection_inputs(chunk.runs) if chunk.engine.summary else None,
     )
     if "summary" in out:
         outcome.summary[:] = out["summary"]
+        outcome.settling[:] = out["settling"]
     outcome.x_end[:] = np.concatenate([out["q"], out["v"]], axis=1)
     outcome.work[:] = out["work"]
     outcome.peaks[:] = out["peaks"]
@@ -334,6 +350,23 @@ def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome) -> None:
         )
         outcome.t_end_s[r] = k * grid.step_s
         outcome.n_log[r] = k // grid.log_every + 1
+
+
+def _settling_windows(runs: list[Run], trajectories, last_step, grid: Grid) -> np.ndarray:
+    """(trajectories, stops, 2) int: each trajectory's settling windows as [start, end) in
+    its log samples (models/settling.window_bounds), padded with empty ones to the most
+    stops of a trajectory."""
+    from models.settling import window_bounds
+
+    planned: dict[int, np.ndarray] = {}
+    for run, j, last in zip(runs, trajectories, last_step):
+        if int(j) not in planned:
+            t = np.arange(int(last) // grid.log_every + 1) * grid.log_period_s
+            planned[int(j)] = window_bounds(t, run.trajectory.stops)
+    out = np.zeros((max(planned) + 1, max(len(w) for w in planned.values()), 2), np.int64)
+    for j, w in planned.items():
+        out[j, : len(w)] = w
+    return out
 
 
 def _bodies(runs: list[Run]) -> np.ndarray:

@@ -34,6 +34,8 @@ from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias, step_run
+from models.batch.log_summary import DEFLECTION_WIDTH, close_log_summary, fold_log_sample
+from models.batch.log_summary import available_torque as _available
 from models.batch.reaction_kernel import WIDTH, sample_reactions
 from models.drive_limits import LIMIT_TOLERANCE
 
@@ -371,17 +373,6 @@ def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, st
 
 
 @njit(cache=True, error_model="numpy")
-def _available(u_i, w, envelope, i, active):
-    """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
-    direction of u_i at its speed w (rad/s, y' = B^T v)."""
-    limit = envelope[0, i]
-    lo, hi = -limit, limit
-    if active:
-        lo, hi = _envelope_bounds(limit, envelope[1, i], envelope[2, i], w, max, min)
-    return hi if u_i >= 0.0 else -lo
-
-
-@njit(cache=True, error_model="numpy")
 def _saturated(u, v, B, envelope, active, tolerance):
     """Whether a drive of the sample (held u, joint rates v) fails within_limits' torque
     test, not |u_i| < available_i (1 - tolerance) (models/drive_limits.py)."""
@@ -438,7 +429,7 @@ def _trig(q):
 
 @njit(cache=True, error_model="numpy")
 def closed_loop_kernel(
-    law, plant, params, g, envelope, schedule, tableau, state, out
+    law, plant, params, g, envelope, schedule, tableau, state, out, fold
 ):  # long: one loop, the events in order
     """Every run of the chunk through its cycle (the module's docstring gives the order).
 
@@ -454,17 +445,24 @@ def closed_loop_kernel(
     to the end, in place;
     out: (log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error,
     summary), the logs (n, samples, 3 or m) or with no rows to log nothing, the
-    accumulators (n, WIDTH) (models/run_summary.py) or with one row none.
+    accumulators (n, WIDTH) (models/run_summary.py) or with one row none;
+    fold: what the summary folds at the log's samples needs (models/batch/log_summary.py):
+    (B^-1 (n, 3, 3), deflection constants (n, DEFLECTION_WIDTH), settling windows
+    (trajectories, stops, 2), the log period (s), the windows' accumulators (n, stops,
+    SETTLE_WIDTH)).
     """
     scratch = np.empty((3, max(tableau[1].shape[0], 2), 3))
     buffers = (scratch, np.empty(3), np.empty(3), np.empty((3, 3)))
+    summarised = out[8].shape[0] == state[0].shape[0]
     for r in range(state[0].shape[0]):
-        _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers)
+        _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers)
+        if summarised:
+            close_log_summary(out[8][r], fold[3], fold[0][r])
 
 
 @njit(cache=True, error_model="numpy")
 def _cycle(
-    r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers
+    r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers
 ):  # long: one run's events in order
     """Run r through its cycle (``closed_loop_kernel``'s arguments; ``buffers`` its
     scratch).  Each run's rows are taken once, and the events fall by counters (the step
@@ -491,6 +489,7 @@ def _cycle(
     active, last, duration = envelope[1], last_step[r], duration_s[r]
     acc_r, tolerance, stop = acc[r] if summarised else acc[0], limits[2], limits[3]
     structure = (bodies[r], cr, fr, lim, work3[0], work3[1])
+    settle_r, run_log = _log_run(fold, plant, limits, r, j, summarised, Br, er, active)
     # The initialization event, log sample 0 and the watchdog at t = 0.
     _law(law, r, qr, vr, ref_j[0], pr, g, mr, period_s, u, work3)
     _saturate(u, vr, Br, er, active)
@@ -499,6 +498,7 @@ def _cycle(
     _peaks(u, vr, Br, peak)
     if summarised:
         _summarise(acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[0], 0.0, tolerance, structure)
+        fold_log_sample(acc_r, settle_r, 0, qr, vr, u, ref_j[0], run_log, structure)
     code, error = _watch(qr, vr, ref_j[nearest[0]], speed, lengths_r, watch_j[0], limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
@@ -531,6 +531,8 @@ def _cycle(
             _summarise(
                 acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[n], t_n, tolerance, structure
             )
+            if phase_l == 0:
+                fold_log_sample(acc_r, settle_r, sample, qr, vr, u, ref_j[n], run_log, structure)
         if phase_w == 0:
             code, error = _watch(qr, vr, ref_j[nearest[n]], speed, lengths_r, watch_j[n], limits)
             if code != FINISHED:
@@ -539,6 +541,16 @@ def _cycle(
         if phase_l == 0 and stop and _saturated(u, vr, Br, er, active, tolerance):
             status[r], fail_step[r], fail_error[r] = SATURATED, n, 0.0
             return
+
+
+@njit(cache=True, error_model="numpy")
+def _log_run(fold, plant, limits, r, j, summarised, B, envelope, active):
+    """Run r's settling accumulators (row 0 when not ``summarised``) and its ``run`` of
+    log_summary.fold_log_sample from the kernel's arguments (trajectory j's windows)."""
+    b_inv, deflect, windows, log_period_s, settle = fold
+    speed, lengths = plant[4][r], plant[5][r]
+    run = (B, b_inv[r], envelope, active, speed, deflect[r], windows[j], log_period_s)
+    return settle[r if summarised else 0], (*run, lengths, limits[2])
 
 
 def law_parameters(law: str, model, controller_settings) -> np.ndarray:
@@ -633,7 +645,9 @@ def run_chunk(
     summary: str | None = None,
     bodies=None,
     stop_at_saturation: bool = False,
-) -> dict:
+    windows=None,
+    deflection=None,
+) -> dict:  # long: each of the kernel's inputs named
     """The engine's ``_Active`` set ``active`` (every run at rest, before any event)
     through its cycle under ``law`` (a ``LAWS`` name, with the call's
     ``controller_settings``), on the engine's ``grid`` and reference ``table`` (rows,
@@ -645,6 +659,8 @@ def run_chunk(
     structural peaks need ``bodies``, each run's packed ArmBodies (reaction_kernel.pack).
     ``stop_at_saturation`` stops a run (status ``SATURATED``) at its first log sample where
     a drive fails within_limits' torque test, which that run then fails anyway.
+    ``windows``, ``deflection``: the summary's log-sample inputs (``_fold_inputs``); its
+    windows' accumulators are returned as ``settling``.
 
     Returns the end states q, v (n, 3), ``work`` (n, 2) (J), ``memory`` (n, m), ``peaks``
     (n, PEAK_COLUMNS), ``status`` (n,) (``FINISHED`` or the failed test), ``fail_step``
@@ -664,6 +680,7 @@ def run_chunk(
     out |= {"fail_step": np.zeros(n, np.int64), "fail_error_m": np.zeros(n)}
     # Without a summary a one-row dummy the kernel never writes.
     out["summary"] = summary_arrays.empty_accumulators(n if summary else 1)
+    fold = _fold_inputs(active, grid, n if summary else 1, windows, deflection)
     a, b, substeps = tableau
     closed_loop_kernel(
         law_code(law, controller_settings),
@@ -675,9 +692,30 @@ def run_chunk(
         (a, b, int(substeps), bool(settings.meter_energy)),
         state,
         (*logs, *out.values()),
+        fold,
     )
+    if summary:
+        out["settling"] = fold[4]
     return dict(zip(("q", "v", "work", "memory"), state)) | (
         out if summary else {k: x for k, x in out.items() if k != "summary"}
+    )
+
+
+def _fold_inputs(active, grid, rows: int, windows, deflection) -> tuple:
+    """The kernel's ``fold`` tuple for the runs of ``active``, with settling accumulators
+    (rows, stops, SETTLE_WIDTH): ``windows`` (trajectories, stops, 2), each trajectory's
+    settling windows in log samples (models/settling.window_bounds; None: none), and
+    ``deflection`` (n, DEFLECTION_WIDTH), the runs' log_summary.deflection_inputs (None:
+    no tube links)."""
+    n = len(active.index)
+    if windows is None:
+        windows = np.zeros((int(np.max(active.reference, initial=0)) + 1, 0, 2), np.int64)
+    return (
+        _c(np.linalg.inv(active.B)),
+        _c(np.zeros((n, DEFLECTION_WIDTH)) if deflection is None else deflection),
+        np.ascontiguousarray(windows, np.int64),
+        float(grid.log_period_s),
+        summary_arrays.empty_settling(rows, windows.shape[1]),
     )
 
 

@@ -60,10 +60,12 @@ class Outcome:
     work: np.ndarray
     peaks: np.ndarray
     summary: np.ndarray  # the compiled loop's accumulators (run_summary.py); count 0: none
+    settling: np.ndarray  # and its settling windows' (n, stops, run_summary.SETTLE_WIDTH)
 
     @classmethod
-    def empty(cls, n_log: np.ndarray, duration_s: np.ndarray) -> Outcome:
-        """As if every run finished its trajectory (``n_log`` samples)."""
+    def empty(cls, n_log: np.ndarray, duration_s: np.ndarray, stops: int = 0) -> Outcome:
+        """As if every run finished its trajectory (``n_log`` samples), with room for the
+        settling windows of ``stops`` set-points."""
         n = len(n_log)
         return cls(
             n_log.copy(),
@@ -73,6 +75,7 @@ class Outcome:
             np.zeros((n, 2)),
             np.zeros((n, peaks.COLUMNS)),
             np.zeros((n, run_summary.WIDTH)),
+            np.zeros((n, stops, run_summary.SETTLE_WIDTH)),
         )
 
     def finish(self, active, which: np.ndarray, *, reasons=None, t_s=None, n_log=None):
@@ -100,7 +103,8 @@ def assemble_results(
     row per run of the chunk).  Without ``reactions`` the reaction series are empty
     (0, 3, 3): the outcome's summary holds their peaks."""
     grid = chunk.grid
-    counts = outcome.n_log.astype(int)
+    # Without a log (log arrays of no samples) a result has no samples: its summary.
+    counts = outcome.n_log.astype(int) if log.q.shape[1] else np.zeros(len(chunk.runs), int)
     logs = [(log.q[r, :n], log.v[r, :n], log.u[r, :n]) for r, n in enumerate(counts)]
     plant = initial.plant
     if reactions:
@@ -126,7 +130,7 @@ def assemble_results(
             "controller_rate_peaks": peaks.as_extras(outcome.peaks[r]),
         }
         if outcome.summary[r, run_summary.COUNT] > 0:
-            extras["summary"] = RunSummary.of_accumulators(outcome.summary[r])
+            extras["summary"] = RunSummary.of_accumulators(outcome.summary[r], outcome.settling[r])
         out.append(
             _result(
                 run,

@@ -181,3 +181,40 @@ def distance(a, b, sqrt):
     """|a - b| of two 3-vectors given as triples (m); ``sqrt`` the caller's."""
     d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+def payload_deflection(p, l2, l3, le, ei2, ei3, c1, s1, c2, s2, s_phi, c_phi):
+    """The tool point's deflection (m, world frame) from the payload's weight p (N)
+    bending tube links 2 and 3 (flexural rigidities ei2, ei3, N m^2) at the pose given by
+    the cosines and sines of theta1, theta2 and phi: cantilever formulas in the arm's
+    (r, z) plane (optimisation/metrics/structure.py's payload_deflection_m), link 3's
+    tube ending at le <= l3 with a rigid extension to the tool."""
+    reach = le**3 / 3.0 + (l3 - le) * le**2 + (l3 - le) ** 2 * le
+    # Link 3 along (sin phi, -cos phi), its bending normal (-cos phi, -sin phi): gravity
+    # along it is P sin phi.
+    delta3 = p * s_phi * reach / ei3
+    # Link 2 along (cos t2, sin t2), normal (sin t2, -cos t2): gravity along it P cos t2,
+    # with link 3's moment P l3 sin phi at its tip.
+    moment = p * l3 * s_phi
+    f_perp = p * c2
+    delta2 = f_perp * l2**3 / (3.0 * ei2) + moment * l2**2 / (2.0 * ei2)
+    rot2 = f_perp * l2**2 / (2.0 * ei2) + moment * l2 / ei2  # clockwise in (r, z)
+    # The clockwise rotation rot2 swings the arm l3 (sin phi, -cos phi) by rot2 (-cos, -sin).
+    r = delta3 * -c_phi + delta2 * s2 + rot2 * (-l3 * c_phi)
+    z = delta3 * -s_phi + delta2 * -c2 + rot2 * (-l3 * s_phi)
+    return r * c1, r * s1, z
+
+
+def torque_demand(u_abs, available, where, inf):
+    """|u| over the torque ``available`` from the envelope at that speed (both N m): 0 for
+    no torque where none is available, ``inf`` for some; ``where`` is the caller's
+    (numpy's, or a scalar select) (models/drive_limits.py)."""
+    some = available > 0.0
+    return where(some, u_abs / where(some, available, 1.0), where(u_abs == 0.0, 0.0, inf))
+
+
+def breaks_limits(torque_ratio, speed_ratio, tolerance):
+    """Whether a drive's sample breaks a limit of within_limits: its torque at or above
+    what the envelope gives (``torque_demand`` >= 1 - tolerance) or its speed over the
+    limit (|y'| / limit > 1 + tolerance); 0/1 or bool arrays."""
+    return (torque_ratio >= 1.0 - tolerance) + (speed_ratio > 1.0 + tolerance) > 0

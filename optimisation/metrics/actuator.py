@@ -27,7 +27,7 @@ from models.run_summary import supply_power_W as summary_supply_power_W
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import add_run_metric, run_metric
-from optimisation.metrics.summary import run_summary
+from optimisation.metrics.summary import log_summary, run_summary
 
 #: The unit suffix of a metric name and the unit it stands for.
 UNIT_OF_SUFFIX = {"N_m": "N m", "W": "W", "J": "J", "": ""}
@@ -230,10 +230,21 @@ def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:
     return ev.cached(("reference_torques", *ev.run_key(run)), compute)
 
 
+def reference_peak_torque(ev: Evaluation, run) -> np.ndarray:
+    """max |u| per drive (3,) of inverse dynamics along the reference, N m."""
+    folded = log_summary(run)
+    if folded is not None:
+        return folded.reference_peak_torque_N_m
+    return np.abs(reference_motor_torques(ev, run)).max(0)
+
+
 @run_metric("reference_peak_total_power_W", unit="W")
 def reference_peak_total_power_W(ev: Evaluation, run) -> float:
     """The peak total power of inverse dynamics along the reference (perfect tracking), W:
     the closed-loop figure's model-based counterpart."""
+    folded = log_summary(run)
+    if folded is not None:
+        return folded.reference_peak_total_power_W
     b = actuation_matrix(ev.run_design(run).elbow_actuation)
     p = reference_motor_torques(ev, run) * (run.v_ref_rad_per_s @ b)
     return float(np.maximum(p, 0.0).sum(1).max())
@@ -243,12 +254,18 @@ def reference_peak_total_power_W(ev: Evaluation, run) -> float:
 def reference_peak_supply_power_W(ev: Evaluation, run) -> float:
     """peak_supply_power_W along the reference motion instead of the run's (W): max over
     the cycle of sum_i L_i |y_ref,i'|, constant supply pressure."""
+    folded = log_summary(run)
+    if folded is not None:
+        return folded.reference_peak_supply_power_W
     return float(supply_power_W(ev, run, run.v_ref_rad_per_s).max())
 
 
 @run_metric("reference_energy_per_cycle_J", unit="J")
 def reference_energy_per_cycle_J(ev: Evaluation, run) -> float:
     """Positive work per cycle of inverse dynamics along the reference (J)."""
+    folded = log_summary(run)
+    if folded is not None:
+        return folded.reference_energy_J
     b = actuation_matrix(ev.run_design(run).elbow_actuation)
     p = reference_motor_torques(ev, run) * (run.v_ref_rad_per_s @ b)
     return float(_integral(np.maximum(p, 0.0), run.t_s).sum())
@@ -257,6 +274,6 @@ def reference_energy_per_cycle_J(ev: Evaluation, run) -> float:
 _per_joint(
     "reference_peak_torque",
     "N_m",
-    lambda ev, r: np.abs(reference_motor_torques(ev, r)).max(0),
+    lambda ev, r: reference_peak_torque(ev, r),
     "max |u| of the {0} drive from inverse dynamics of the reference (N m).",
 )

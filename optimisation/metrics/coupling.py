@@ -23,6 +23,7 @@ from optimisation.metrics.registry import (
     batch_cached,
     batched_run_metric,
 )
+from optimisation.metrics.summary import log_summary
 
 
 def workspace_grid(design, n: int) -> np.ndarray:
@@ -146,6 +147,18 @@ def velocity_coupling_ratio(pairs) -> list[float | None]:
     """RMS over the task of |C(q, v) v| over the RMS of |M(q) vdot|, along the logged
     closed-loop motion, joint coordinates (dimensionless): the weight of the Coriolis and
     centrifugal torques against the inertial ones."""
+    return _split(pairs, _folded_velocity_ratio, _velocity_ratios)
+
+
+def _folded_velocity_ratio(summary) -> float | None:
+    """velocity_coupling_ratio from the compiled loop's sums over the log's samples."""
+    n, (cv, ma) = summary.samples, summary.coupling_sums
+    return None if n < 3 else float(np.sqrt(cv / n) / max(np.sqrt(ma / n), 1e-300))
+
+
+def _velocity_ratios(pairs) -> list[float | None]:
+    """velocity_coupling_ratio of logged runs, along their logs (vdot: np.gradient of the
+    logged v)."""
     out: list[float | None] = []
     for (_, run), (cv, _, m) in zip(pairs, run_motions(pairs)):
         if len(run.t_s) < 3:
@@ -156,6 +169,23 @@ def velocity_coupling_ratio(pairs) -> list[float | None]:
         rms_cv = np.sqrt(np.mean(np.sum(np.square(cv), 1)))
         rms_ma = np.sqrt(np.mean(np.sum(np.square(ma), 1)))
         out.append(float(rms_cv / max(rms_ma, 1e-300)))
+    return out
+
+
+def _split(pairs, folded, logged) -> list:
+    """Per (evaluation, run) of a batch, ``folded(summary)`` of a run the compiled loop
+    summarised at its log's samples (models/run_summary.LogSummary), else ``logged`` over
+    the other runs together (their logs read); in order."""
+    out: list = [None] * len(pairs)
+    rest = []
+    for k, (_, run) in enumerate(pairs):
+        found = log_summary(run)
+        if found is None:
+            rest.append(k)
+        else:
+            out[k] = folded(found)
+    for k, value in zip(rest, logged([pairs[k] for k in rest]) if rest else ()):
+        out[k] = value
     return out
 
 
@@ -241,7 +271,20 @@ def waist_velocity_torque_max_N_m(pairs) -> list[float]:
     waist's rate theta1' puts on them: delta = B^-1 (C(q, v) v - C(q, v') v'), v' = v with
     theta1' = 0 (N m; the -1/2 dM11/dtheta theta1'^2 terms of eqs. 2-3; 0 when the waist is
     still).  Inertial coupling (coupling_index_*) is blind to it: it stays at c3 = 0."""
-    return [float(np.abs(delta[:, 1:]).max()) for delta, _ in waist_velocity_torques(pairs)]
+    return [float(num) for num, _ in waist_velocity_peaks(pairs)]
+
+
+def waist_velocity_peaks(pairs) -> list[tuple[float, float]]:
+    """Per (evaluation, run) of a batch: the peaks over the task and the shoulder and elbow
+    drives of |delta| and of |inertial| (``waist_velocity_torques``), N m."""
+
+    def logged(pairs):
+        return [
+            (np.abs(delta[:, 1:]).max(), np.abs(inertial[:, 1:]).max())
+            for delta, inertial in waist_velocity_torques(pairs)
+        ]
+
+    return _split(pairs, lambda s: (s.waist_torque_max_N_m, s.waist_inertial_max_N_m), logged)
 
 
 @batched_run_metric("waist_velocity_coupling_max", unit="")
@@ -253,12 +296,12 @@ def waist_velocity_coupling_max(pairs) -> list[float]:
     is the reference's for a perfect-tracking run, d/dt of the logged v in closed loop.
     Exactly 0 when the waist is still; inf when only the waist moves (no arm inertial
     torque to compare with)."""
-    return [_ratio(delta, inertial) for delta, inertial in waist_velocity_torques(pairs)]
+    return [_ratio(num, den) for num, den in waist_velocity_peaks(pairs)]
 
 
-def _ratio(delta: np.ndarray, inertial: np.ndarray) -> float:
+def _ratio(num: float, den: float) -> float:
     """max |delta| / max |inertial| over the shoulder and elbow drives (0 when delta is)."""
-    num, den = float(np.abs(delta[:, 1:]).max()), float(np.abs(inertial[:, 1:]).max())
+    num, den = float(num), float(den)
     if num == 0.0:
         return 0.0
     return num / den if den > 0.0 else float("inf")

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from models import settling
 from models.kinematics import tool_position
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import batched_run_metric, run_metric
-from optimisation.metrics.summary import run_summary
+from optimisation.metrics.summary import log_summary, run_summary
 
 
 def settled_indices(run: SimulationResult, trajectory) -> list[int]:
@@ -30,9 +31,6 @@ def settled_errors_m(ev: Evaluation, run: SimulationResult) -> np.ndarray:
     return run.tool_error_m[settled_indices(run, ev.trajectory)]
 
 
-#: The settling window: the last SETTLE_FRACTION of each dwell, at most SETTLE_WINDOW_MAX_S.
-SETTLE_FRACTION = 0.25
-SETTLE_WINDOW_MAX_S = 0.5
 #: The arm has settled at a stop when the spread (max - min) of the tool error over the
 #: window is at most SETTLE_SPREAD_ABS_M or SETTLE_SPREAD_REL of the window's mean error.
 SETTLE_SPREAD_ABS_M = 5e-5  # 0.05 mm, half a 0.1 mm repeatability class
@@ -40,21 +38,15 @@ SETTLE_SPREAD_REL = 0.02
 
 
 def settling_windows(run: SimulationResult, trajectory) -> list[np.ndarray]:
-    """Per set-point, the log samples of the last SETTLE_FRACTION of its dwell (at most
-    SETTLE_WINDOW_MAX_S), ending at the last sample before the arm leaves.  A dwell
-    shorter than one log period (or none: a pass-through set-point) has a one-sample
-    window, that last sample."""
-    out = []
-    for s in trajectory.stops:
-        width = min(SETTLE_FRACTION * (s.t_leave_s - s.t_arrive_s), SETTLE_WINDOW_MAX_S)
-        end = max(1, int(np.searchsorted(run.t_s, s.t_leave_s + 1e-9, side="right")))
-        start = int(np.searchsorted(run.t_s, s.t_leave_s - width - 1e-9, side="left"))
-        out.append(np.arange(min(start, end - 1), end))
-    return out
+    """Per set-point, the log samples of its settling window (models/settling.py)."""
+    return settling.settling_windows(run.t_s, trajectory.stops)
 
 
 def settling_stats_m(ev: Evaluation, run: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
     """(mean, spread) of the tool error over each set-point's settling window, m."""
+    folded = log_summary(run)
+    if folded is not None:
+        return folded.settled_error_mean_m, folded.settling_spread_m
     e = run.tool_error_m
     windows = settling_windows(run, ev.trajectory)
     mean = np.array([e[w].mean() for w in windows])

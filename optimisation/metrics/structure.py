@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from design.arm import JOINT_NAMES, ArmDesign
+from design.arm import JOINT_NAMES
 from design.mass_properties import tube_second_moment_m4
+from models.batch.scalar import payload_deflection
+from models.run_summary import deflection_constants
 from models.simulation import SimulationResult
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import add_run_metric, run_metric
-from optimisation.metrics.summary import run_summary
+from optimisation.metrics.summary import log_summary, run_summary
 
 for _j, _joint in enumerate(JOINT_NAMES):
     add_run_metric(
@@ -81,50 +83,31 @@ for _link in ("link2", "link3"):
     )
 
 
-def _flexural_rigidity(arm: ArmDesign, link: str) -> float | None:
-    """E I of a tube link (N m^2), None without a section and material."""
-    spec = getattr(arm, link)
-    if spec.section is None or spec.material is None:
-        return None
-    return spec.material.youngs_modulus_Pa * tube_second_moment_m4(spec.section)
-
-
 def payload_deflection_m(ev: Evaluation, run: SimulationResult) -> np.ndarray | None:
     """Tool-point deflection vector from link bending under the payload, (n, 3) in m,
     world frame, at the logged poses, for the arm the run simulated; None unless both links
     have tube sections."""
-    d = ev.run_design(run)
-    ei2, ei3 = _flexural_rigidity(d, "link2"), _flexural_rigidity(d, "link3")
-    if ei2 is None or ei3 is None:
+    constants = deflection_constants(ev.run_design(run), run.payload_kg)
+    if constants is None:
         return None
-    p = run.payload_kg * d.gravity_m_per_s2
-    l2, l3 = d.link2.length_m, d.gripper.tool_distance_m
-    t1, t2 = run.q_rad[:, 0], run.q_rad[:, 1]
-    phi = t2 + run.q_rad[:, 2]
-    # In the (r, z) plane.  Link 3 direction u3 = (sin phi, -cos phi); its bending normal
-    # n3 = (-cos phi, -sin phi) turns with it; gravity's component along n3 is P sin(phi).
-    # The tube ends at link3.length_m; a tool beyond it rides on a rigid extension.
-    le = min(d.link3.length_m, l3)
-    reach = le**3 / 3.0 + (l3 - le) * le**2 + (l3 - le) ** 2 * le
-    delta3 = p * np.sin(phi) * reach / ei3
-    n3 = np.stack([-np.cos(phi), -np.sin(phi)], -1)
-    # Link 2 direction (cos t2, sin t2), normal n2 = (sin t2, -cos t2): gravity along n2
-    # is P cos t2.
-    moment = p * l3 * np.sin(phi)
-    f_perp = p * np.cos(t2)
-    delta2 = f_perp * l2**3 / (3.0 * ei2) + moment * l2**2 / (2.0 * ei2)
-    rot2 = f_perp * l2**2 / (2.0 * ei2) + moment * l2 / (ei2)  # clockwise in (r, z)
-    n2 = np.stack([np.sin(t2), -np.cos(t2)], -1)
-    arm3 = l3 * np.stack([np.sin(phi), -np.cos(phi)], -1)
-    swing = rot2[:, None] * np.stack([arm3[:, 1], -arm3[:, 0]], -1)  # clockwise rotation of arm3
-    rz = delta3[:, None] * n3 + delta2[:, None] * n2 + swing
-    return np.stack([rz[:, 0] * np.cos(t1), rz[:, 0] * np.sin(t1), rz[:, 1]], -1)
+    q = run.q_rad
+    phi = q[:, 1] + q[:, 2]
+    d = payload_deflection(
+        *constants,
+        *(np.cos(q[:, 0]), np.sin(q[:, 0]), np.cos(q[:, 1]), np.sin(q[:, 1])),
+        *(np.sin(phi), np.cos(phi)),
+    )
+    return np.stack(d, -1)
 
 
 @run_metric("payload_deflection_max_mm", unit="mm")
 def payload_deflection_max_mm(ev: Evaluation, run) -> float | None:
     """max over the task of the tool-point deflection caused by the payload bending the tube
     links (mm; tube sections only)."""
+    folded = log_summary(run)
+    if folded is not None:
+        peak = folded.payload_deflection_max_m
+        return None if peak is None else peak * 1e3
     d = payload_deflection_m(ev, run)
     return None if d is None else float(np.linalg.norm(d, axis=1).max() * 1e3)
 
@@ -135,6 +118,9 @@ def total_error_max_mm(ev: Evaluation, run) -> float | None:
     payload's structural deflection together (mm; servo error alone without tube sections)."""
     if run.fidelity == "perfect_tracking":
         return None
+    folded = log_summary(run)
+    if folded is not None:
+        return folded.total_error_max_m * 1e3
     d = payload_deflection_m(ev, run)
     e = run.tool_position_m - run.tool_reference_m
     if d is None:

@@ -410,14 +410,14 @@ def _evaluations(study: Study, designs: list, settings: EvaluationSettings) -> l
     from optimisation.evaluation import evaluate_designs
 
     try:
-        return evaluate_designs(designs, study.task, settings)
+        return evaluate_designs(designs, study.task, settings, logs=False)
     except Exception as exc:
         if len(designs) == 1:  # nothing to separate: the error is the one design's
             return [exc]
         out: list = []
         for design in designs:
             try:
-                out += evaluate_designs([design], study.task, settings)
+                out += evaluate_designs([design], study.task, settings, logs=False)
             except Exception as exc:
                 out.append(exc)
         return out

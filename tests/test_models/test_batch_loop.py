@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from helpers.factories import metrics_of_runs, preset, two_stop_task
 
+from design.arm import Material, TubeSection
 from design.settings import ControllerSettings, EvaluationSettings, SimulationSettings, settings_for
 from models.batch import engine as eng
 from models.batch.engine import EngineSettings, Run, simulate_batch
@@ -437,5 +438,137 @@ def test_a_run_within_its_limits_is_the_same_with_the_stop():
         for key in ("t_s", "q_rad", "v_rad_per_s", "motor_torque_N_m"):
             np.testing.assert_array_equal(getattr(short, key), getattr(full, key))
         mine, theirs = short.extras["summary"], full.extras["summary"]
-        for name in vars(theirs):
-            np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name))
+        assert _fields(mine).keys() == _fields(theirs).keys()
+        for name, value in _fields(theirs).items():
+            np.testing.assert_array_equal(_fields(mine)[name], value)
+
+
+def _fields(summary) -> dict:
+    """A RunSummary's fields, its log-sample part's (LogSummary) among them by name."""
+    out = {k: x for k, x in vars(summary).items() if k != "log"}
+    for k, x in vars(summary.log).items():
+        if k == "first_violation":
+            x = () if x is None else (x[0], *x[1], *x[2])
+        out[f"log.{k}"] = x
+    return out
+
+
+#: The metrics the compiled loop folds at the log's samples (models/batch/log_summary.py)
+#: instead of reading the log.
+LOG_METRICS = (
+    "settled_error_max_mm",
+    "settling_spread_mm",
+    "settled",
+    "payload_deflection_max_mm",
+    "total_error_max_mm",
+    "velocity_coupling_ratio",
+    "waist_velocity_torque_max_N_m",
+    "waist_velocity_coupling_max",
+    "reference_peak_total_power_W",
+    "reference_peak_supply_power_W",
+    "reference_energy_per_cycle_J",
+    *(f"reference_peak_torque_{j}_N_m" for j in ("waist", "shoulder", "elbow")),
+    "within_drive_limits",
+)
+
+
+def _unsummarised(results):
+    """The runs without the compiled loop's summary: their metrics read their logs."""
+    return [
+        replace(r, extras={k: x for k, x in r.extras.items() if k != "summary"}) for r in results
+    ]
+
+
+def _assert_same_metrics(mine: dict, theirs: dict, names) -> None:
+    for name in names:
+        a, b = mine.get(name), theirs.get(name)
+        if b is None:
+            assert a is None, name
+        else:
+            assert abs(a - b) <= 1e-9 * max(abs(b), 1.0), (name, a, b)
+
+
+def test_the_log_sample_summary_equals_the_logs(paired):
+    """What the compiled loop folds at the log's samples (settling windows, drive limits
+    and the first break, the coupling along the motion, inverse dynamics along the
+    reference) gives every metric that otherwise reads the log, and within_limits and
+    first_violation, as its own log and the stepped loop's give them, to 1e-9."""
+    from models.drive_limits import first_violation, within_limits
+    from optimisation.evaluation import Evaluation
+    from optimisation.metrics.error import settling_stats_m
+
+    design, task, trajectory, fused, stepped, law = paired
+    settings = EvaluationSettings(controller=law)
+    logged = _unsummarised(fused)
+    values = metrics_of_runs(design, task, settings, trajectory, fused, logged, stepped)
+    for other in values[1:]:
+        _assert_same_metrics(values[0], other, LOG_METRICS)
+    assert values[0]["velocity_coupling_ratio"] > 0.01
+    assert values[0]["reference_energy_per_cycle_J"] > 1.0
+    ev = Evaluation(design=design, task=task, settings=settings, trajectory=trajectory, runs=())
+    for mine, theirs in zip(fused, logged):
+        assert mine.extras["summary"].log.samples == len(theirs.t_s)
+        for a, b in zip(settling_stats_m(ev, mine), settling_stats_m(ev, theirs)):
+            assert a.shape == b.shape == (2,)
+            _close(a, b)
+        assert within_limits(design, mine) == within_limits(design, theirs)
+        assert first_violation(design, mine) == first_violation(design, theirs)
+
+
+def _tubes(design):
+    """``design`` with tube sections on links 2 and 3 (link 3's tube ending short of the
+    tool), their mass properties as given: the payload's deflection applies."""
+    steel = Material(density_kg_per_m3=7850.0, youngs_modulus_Pa=2e11)
+    section = TubeSection(outer_diameter_m=0.06, wall_thickness_m=0.004)
+    short = 0.8 * design.gripper.tool_distance_m
+    return replace(
+        design,
+        link2=replace(design.link2, section=section, material=steel),
+        link3=replace(design.link3, length_m=short, section=section, material=steel),
+    )
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_a_study_s_runs_need_no_log(name):
+    """EngineSettings(log=False), as a study's cases run: the results have no samples and
+    every metric (the payload's deflection too, on tube links) is what the logged runs
+    give, to 1e-9; the drive-limit verdicts and the first break included."""
+    from models.drive_limits import first_violation, within_limits
+
+    design, task, trajectory, runs = _runs(name, payloads=(0.0, 10.0))
+    design = _tubes(design)
+    runs = [Run(design, trajectory, r.payload_kg) for r in runs]
+    settings = EvaluationSettings(controller="pd_gravity_table")
+    free = simulate_batch(
+        runs,
+        controller="pd_gravity_table",
+        engine=EngineSettings(log=False, reaction_series=False),
+    )
+    logged = simulate_batch(
+        runs, controller="pd_gravity_table", engine=EngineSettings(summary=None)
+    )
+    assert all(r.t_s.size == 0 and r.q_rad.shape == (0, 3) for r in free)
+    values = metrics_of_runs(design, task, settings, trajectory, free, logged)
+    assert set(values[0]) == set(values[1]) and values[1]["payload_deflection_max_mm"] > 0.0
+    _assert_same_metrics(values[0], values[1], values[1])
+    assert values[1]["total_error_max_mm"] != values[1]["tool_error_max_mm"]
+    for mine, theirs in zip(free, logged):
+        assert within_limits(design, mine) == within_limits(design, theirs)
+        assert first_violation(design, mine) == first_violation(design, theirs)
+
+
+def test_the_first_break_of_a_weak_arm_is_the_logs():
+    """Drives at 0.4 of their torque, run to the end without a log: the first sample that
+    breaks a limit (time, drive, limit, overload) is the log's."""
+    from models.drive_limits import first_violation, within_limits
+
+    design = _weaker(preset("trallfa"), 0.4)
+    _, _, trajectory, runs = _runs("trallfa", payloads=(10.0,))
+    runs = [Run(design, trajectory, 10.0)]
+    kw = dict(controller="pd_gravity_table", controller_settings=settings_for("pd_gravity_table"))
+    (free,) = simulate_batch(runs, engine=EngineSettings(log=False), **kw)
+    (logged,) = _unsummarised(simulate_batch(runs, **kw))
+    found = first_violation(design, free)
+    assert found is not None and found == first_violation(design, logged)
+    assert found.time_s < 0.5 and found.overload > -1e-9
+    assert not within_limits(design, free) and not within_limits(design, logged)

@@ -262,15 +262,8 @@ def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth_without_its_mar
     inf = ev.infeasibility
     assert (inf.limit, inf.drive) == ("speed", "waist")
     assert "the waist drive's speed" in ev.reason
-    # The plan is exactly at the limit (within it), so the servo's overshoot grades: the
-    # first speed break of its runs at the ceiling, |y'| / limit - 1, recomputed here.
     at_ceiling = ev.bandwidth.runs_at_ceiling
     assert len(at_ceiling) == 2 and len(ev.bandwidth.runs_at_min) == 2
-    run = next(r for _, r in at_ceiling if r.payload_kg == inf.payload_kg)
-    k = int(np.flatnonzero(run.t_s == inf.time_s)[0])
-    speed = np.abs(run.v_rad_per_s[: k + 1, 0]) / design.drives.waist.speed_limit_rad_per_s
-    assert speed[k] - 1 == pytest.approx(inf.violation, rel=1e-12)
-    assert np.all(speed[:k] <= 1 + 1e-9)  # the first break
     assert inf.violation > 0
     m = compute_metrics(ev)
     assert "bandwidth_shoulder_rad_per_s" not in m and "kp_shoulder_N_m_per_rad" not in m
@@ -288,6 +281,16 @@ def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth_without_its_mar
         )
         fixed = evaluate(design, TASK, s)
         assert not all(within_limits(fixed.design, r) for r in fixed.runs)
+        if w > 2.0:
+            # The plan is exactly at the limit (within it), so the servo's overshoot grades:
+            # the first speed break of its runs at the ceiling (the search's probes keep no
+            # log), |y'| / limit - 1, recomputed here from the logged run.
+            run = next(r for r in fixed.runs if r.payload_kg == inf.payload_kg)
+            k = int(np.flatnonzero(run.t_s == inf.time_s)[0])
+            limit = design.drives.waist.speed_limit_rad_per_s
+            speed = np.abs(run.v_rad_per_s[: k + 1, 0]) / limit
+            assert speed[k] - 1 == pytest.approx(inf.violation, rel=1e-12)
+            assert np.all(speed[:k] <= 1 + 1e-9)  # the first break
         if not fixed.failed:  # (at w_min the 10 kg run strays 1 m: a failed run)
             assert compute_metrics(fixed)["within_drive_limits"] == 0.0
 
@@ -368,6 +371,8 @@ def test_within_limits_by_hand_and_the_metric_uses_it():
     ev = evaluate(design, TASK, replace(_settings(), controller_settings=ControllerSettings()))
     run = ev.runs[0]
     assert not run.failed
+    # The log's test: without the compiled loop's summary, whose samples it would read.
+    run = replace(run, extras={k: x for k, x in run.extras.items() if k != "summary"})
     drives = design.drives.as_tuple()
     metric = METRICS["within_drive_limits"].run_fn
     for j, d in enumerate(drives):

@@ -1,0 +1,264 @@
+"""What the compiled loop folds at the log's samples, so that a study's run needs no log.
+
+models/batch/loop.py calls ``fold_log_sample`` at each log sample of a run (the samples
+the log holds, t_s = s * log period) and ``close_log_summary`` when the run ends; they
+fold into the run's accumulators (models/run_summary.py's columns from ``LOG_SPEED``)
+what the metrics otherwise read of the log, each from the same per-sample formula
+(models/batch/scalar.py, models/settling.py):
+
+* the peak drive speeds |y'| and the first sample that breaks a drive limit (its time,
+  u and v: models/drive_limits.first_violation recomputes its verdict from them);
+* the payload's deflection of the tool (scalar.payload_deflection) and the total error
+  |e + d| (optimisation/metrics/structure.py);
+* the tool error over each set-point's settling window (sum, min, max, count);
+* the coupling along the motion (optimisation/metrics/coupling.py): |C v|^2, the waist
+  rate's torque B^-1 (C v - C v'), and M vdot with vdot numpy's ``np.gradient`` of the
+  samples' v (second-order central differences inside, one-sided at the ends: a ring of
+  the last two samples' v and the last M, the last sample's closed at the run's end);
+* inverse dynamics along the reference at the samples (the ``reference_*`` metrics).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from models import run_summary as col
+from models.batch import scalar
+from models.batch.kernel import _friction, _mass_and_bias
+
+_inverse = njit(cache=True, inline="always", error_model="numpy")(scalar.inverse)
+_tool_offset = njit(cache=True, inline="always", error_model="numpy")(scalar.tool_offset)
+_envelope_bounds = njit(cache=True, inline="always", error_model="numpy")(scalar.envelope_bounds)
+_deflection = njit(cache=True, inline="always", error_model="numpy")(scalar.payload_deflection)
+_torque_demand = njit(cache=True, inline="always", error_model="numpy")(scalar.torque_demand)
+_breaks_limits = njit(cache=True, inline="always", error_model="numpy")(scalar.breaks_limits)
+
+_LOG_SPEED, _VIOLATION_T, _VIOLATION_U, _VIOLATION_V = (
+    col.LOG_SPEED,
+    col.VIOLATION_T,
+    col.VIOLATION_U,
+    col.VIOLATION_V,
+)
+_DEFLECTION, _TOTAL_ERROR, _CV2, _MA2 = col.DEFLECTION, col.TOTAL_ERROR, col.CV2, col.MA2
+_WAIST_DELTA, _WAIST_INERTIAL = col.WAIST_DELTA, col.WAIST_INERTIAL
+_RING_M, _RING_V, _RING_V2, _LOG_COUNT = col.RING_M, col.RING_V, col.RING_V2, col.LOG_COUNT
+_REF_TORQUE, _REF_TOTAL_POWER, _REF_SUPPLY, _REF_WORK, _REF_LAST_P = (
+    col.REF_TORQUE,
+    col.REF_TOTAL_POWER,
+    col.REF_SUPPLY,
+    col.REF_WORK,
+    col.REF_LAST_P,
+)
+_S_SUM, _S_MIN, _S_MAX, _S_COUNT = col.SETTLE_SUM, col.SETTLE_MIN, col.SETTLE_MAX, col.SETTLE_COUNT
+
+#: Columns of a run's deflection constants (``deflection_inputs``): scalar.payload_deflection's
+#: (P, l2, l3, le, E I2, E I3), then 1 with tube links, 0 without.
+DEFLECTION_WIDTH = 7
+
+
+@njit(cache=True, error_model="numpy")
+def _select(condition, a, b):
+    """``a`` where ``condition``, else ``b`` (np.where of one value)."""
+    return a if condition else b
+
+
+@njit(cache=True, error_model="numpy")
+def available_torque(u_i, w, envelope, i, active):
+    """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
+    direction of u_i at its speed w (rad/s, y' = B^T v); ``envelope`` (3, 3) rows: limit,
+    corner speed, slope."""
+    limit = envelope[0, i]
+    lo, hi = -limit, limit
+    if active:
+        lo, hi = _envelope_bounds(limit, envelope[1, i], envelope[2, i], w, max, min)
+    return hi if u_i >= 0.0 else -lo
+
+
+@njit(cache=True, error_model="numpy")
+def _limits(acc, t, u, v, B, envelope, active, speed, tolerance):
+    """The sample's drive speeds into their peaks, and the sample itself (t, u, v) if it
+    is the run's first to break a drive limit (scalar.breaks_limits)."""
+    broken = False
+    for i in range(3):
+        w = B[0, i] * v[0] + B[1, i] * v[1] + B[2, i] * v[2]  # y' = B^T v
+        acc[_LOG_SPEED + i] = max(acc[_LOG_SPEED + i], abs(w))
+        available = available_torque(u[i], w, envelope, i, active)
+        torque = _torque_demand(abs(u[i]), available, _select, math.inf)
+        broken = broken or _breaks_limits(torque, abs(w) / speed[i], tolerance)
+    if broken and acc[_VIOLATION_T] < 0.0:
+        acc[_VIOLATION_T] = t
+        for i in range(3):
+            acc[_VIOLATION_U + i] = u[i]
+            acc[_VIOLATION_V + i] = v[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _angles(q):
+    """cos, sin of theta1 and theta2, sin and cos of phi = theta2 + theta3."""
+    phi = q[1] + q[2]
+    return np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.sin(phi), np.cos(phi)
+
+
+@njit(cache=True, error_model="numpy")
+def _tool(acc, settle, s, q, ref, lengths, deflect, windows):
+    """The tool error e = p(q) - p(q_ref) at sample s into the settling windows it falls
+    in, and with the payload's deflection d into the peaks of |d| and |e + d|."""
+    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
+    c1, s1, c2, s2, sp, cp = _angles(q)
+    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
+    r1, t1, r2, t2, tp, rp = _angles(ref)
+    b = _tool_offset(l1, l2, l3, r1, t1, r2, t2, tp, rp)
+    e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    error = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    for k in range(windows.shape[0]):
+        if windows[k, 0] <= s < windows[k, 1]:
+            w = settle[k]
+            w[_S_SUM] += error
+            w[_S_MIN] = min(w[_S_MIN], error)
+            w[_S_MAX] = max(w[_S_MAX], error)
+            w[_S_COUNT] += 1.0
+    if deflect[6] == 0.0:  # no tube links: the total error is the servo's alone
+        acc[_DEFLECTION] = -1.0
+        acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], error)
+        return
+    c = deflect
+    d = _deflection(c[0], c[1], c[2], c[3], c[4], c[5], c1, s1, c2, s2, sp, cp)
+    size = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    t0, t1, t2 = e0 + d[0], e1 + d[1], e2 + d[2]
+    acc[_DEFLECTION] = max(acc[_DEFLECTION], size)
+    acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], math.sqrt(t0 * t0 + t1 * t1 + t2 * t2))
+
+
+@njit(cache=True, error_model="numpy")
+def _motor(b_inv, x0, x1, x2, i):
+    """Component i of B^-1 x."""
+    return b_inv[i, 0] * x0 + b_inv[i, 1] * x1 + b_inv[i, 2] * x2
+
+
+@njit(cache=True, error_model="numpy")
+def _inertial(acc, b_inv, a0, a1, a2):
+    """M vdot of the ring's sample (its M) at acceleration a into |M vdot|^2 and the peak of
+    |B^-1 M vdot| over the shoulder and elbow drives."""
+    m11, m22, m23, m33 = acc[_RING_M], acc[_RING_M + 1], acc[_RING_M + 2], acc[_RING_M + 3]
+    x0, x1, x2 = _inverse(m11, m22, m23, m33, 0.0, 0.0, 0.0, a0, a1, a2)
+    acc[_MA2] += x0 * x0 + x1 * x1 + x2 * x2
+    for i in (1, 2):
+        acc[_WAIST_INERTIAL] = max(acc[_WAIST_INERTIAL], abs(_motor(b_inv, x0, x1, x2, i)))
+
+
+@njit(cache=True, error_model="numpy")
+def _coupling(acc, s, period_s, q, v, coef, b_inv):
+    """The sample's C v and waist-rate torque, and M vdot of the sample before it (vdot
+    np.gradient's: one-sided after the first sample, central after later ones)."""
+    s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
+    m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
+        coef, s2, c2, s3, c3, v[0], v[1], v[2], 0.0, 0.0, 0.0
+    )
+    g = _mass_and_bias(coef, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    still = _mass_and_bias(coef, s2, c2, s3, c3, 0.0, v[1], v[2], 0.0, 0.0, 0.0)
+    cv0, cv1, cv2 = h1 - g[4], h2 - g[5], h3 - g[6]
+    acc[_CV2] += cv0 * cv0 + cv1 * cv1 + cv2 * cv2
+    d0, d1, d2 = h1 - still[4], h2 - still[5], h3 - still[6]  # C v - C v', v' = (0, v2, v3)
+    for i in (1, 2):
+        acc[_WAIST_DELTA] = max(acc[_WAIST_DELTA], abs(_motor(b_inv, d0, d1, d2, i)))
+    r, r2 = _RING_V, _RING_V2
+    if s == 1:
+        dx = s * period_s - (s - 1) * period_s
+        _inertial(
+            acc, b_inv, (v[0] - acc[r]) / dx, (v[1] - acc[r + 1]) / dx, (v[2] - acc[r + 2]) / dx
+        )
+    elif s >= 2:  # np.gradient's second-order weights on uneven steps, as it takes them
+        dx1 = (s - 1) * period_s - (s - 2) * period_s
+        dx2 = s * period_s - (s - 1) * period_s
+        ca = -dx2 / (dx1 * (dx1 + dx2))
+        cb = (dx2 - dx1) / (dx1 * dx2)
+        cc = dx1 / (dx2 * (dx1 + dx2))
+        _inertial(
+            acc,
+            b_inv,
+            ca * acc[r2] + cb * acc[r] + cc * v[0],
+            ca * acc[r2 + 1] + cb * acc[r + 1] + cc * v[1],
+            ca * acc[r2 + 2] + cb * acc[r + 2] + cc * v[2],
+        )
+    for i in range(3):
+        acc[_RING_V2 + i] = acc[_RING_V + i]
+        acc[_RING_V + i] = v[i]
+    acc[_RING_M], acc[_RING_M + 1], acc[_RING_M + 2], acc[_RING_M + 3] = m11, m22, m23, m33
+
+
+@njit(cache=True, error_model="numpy")
+def _reference(acc, ref, B, b_inv, envelope, coef, friction):
+    """Inverse dynamics of the arm along the reference at the sample (q_ref, v_ref, a_ref
+    in ``ref``): u = B^-1 (M a + C v + G + friction) into its peaks, motoring and supply
+    powers and positive work (the trapezoid rule)."""
+    w1, w2, w3 = ref[3], ref[4], ref[5]
+    f1, f2, f3 = _friction(friction, 0, w1), _friction(friction, 1, w2), _friction(friction, 2, w3)
+    s2, c2, s3, c3 = np.sin(ref[1]), np.cos(ref[1]), np.sin(ref[2]), np.cos(ref[2])
+    m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(coef, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
+    tau = _inverse(m11, m22, m23, m33, h1, h2, h3, ref[6], ref[7], ref[8])
+    total = 0.0
+    supply = 0.0
+    for i in range(3):
+        u = _motor(b_inv, tau[0], tau[1], tau[2], i)
+        y = B[0, i] * w1 + B[1, i] * w2 + B[2, i] * w3  # y' = B^T v_ref
+        acc[_REF_TORQUE + i] = max(acc[_REF_TORQUE + i], abs(u))
+        total += max(u * y, 0.0)
+        supply += envelope[0, i] * abs(y)
+    acc[_REF_TOTAL_POWER] = max(acc[_REF_TOTAL_POWER], total)
+    acc[_REF_SUPPLY] = max(acc[_REF_SUPPLY], supply)
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def fold_log_sample(acc, settle, s, q, v, u, ref, run, structure):
+    """Log sample s (at t = s * log period) of a run, held u, state q, v and reference row
+    ``ref`` (q_ref, v_ref, a_ref), into its accumulators ``acc`` (WIDTH,) and settling
+    windows ``settle`` (stops, SETTLE_WIDTH); ``run`` is its (B, B^-1, envelope rows,
+    envelope active, speed limits, deflection constants, settling windows (stops, 2) as
+    [start, end) samples, log period s, lengths, within_limits' tolerance), ``structure``
+    the loop's (bodies, plant coefficients, friction, ...)."""
+    B, b_inv, envelope, active, speed, deflect, windows, period_s, lengths, tolerance = run
+    coef, friction = structure[1], structure[2]
+    t = s * period_s
+    _limits(acc, t, u, v, B, envelope, active, speed, tolerance)
+    _tool(acc, settle, s, q, ref, lengths, deflect, windows)
+    _coupling(acc, s, period_s, q, v, coef, b_inv)
+    total = _reference(acc, ref, B, b_inv, envelope, coef, friction)
+    if s > 0:
+        dt = t - (s - 1) * period_s
+        acc[_REF_WORK] += dt * (acc[_REF_LAST_P] + total) / 2.0
+    acc[_REF_LAST_P] = total
+    acc[_LOG_COUNT] += 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def close_log_summary(acc, period_s, b_inv):
+    """At the run's end: M vdot of its last sample, vdot one-sided (np.gradient's edge)."""
+    n = int(acc[_LOG_COUNT])
+    if n < 2:
+        return
+    dx = (n - 1) * period_s - (n - 2) * period_s
+    r, r2 = _RING_V, _RING_V2
+    _inertial(
+        acc,
+        b_inv,
+        (acc[r] - acc[r2]) / dx,
+        (acc[r + 1] - acc[r2 + 1]) / dx,
+        (acc[r + 2] - acc[r2 + 2]) / dx,
+    )
+
+
+def deflection_inputs(runs) -> np.ndarray:
+    """Each run's deflection constants (n, DEFLECTION_WIDTH) from its design and payload
+    (models/run_summary.deflection_constants; 1s and a 0 flag without tube links)."""
+    out = np.ones((len(runs), DEFLECTION_WIDTH))
+    for r, run in enumerate(runs):
+        found = col.deflection_constants(run.design, run.payload_kg)
+        if found is None:
+            out[r, 6] = 0.0
+        else:
+            out[r, :6] = found
+    return out
