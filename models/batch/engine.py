@@ -27,7 +27,8 @@ grid step at a time in numpy over the runs (``EngineSettings.fused``; a wall-clo
 which the kernel cannot read, takes this path too).
 
 Runs are simulated in chunks of ``EngineSettings.chunk_runs``: memory is the logs (72 B
-per run and log sample: 80 kB per run for the 10.8 s machining cycle) and the reference
+per run and log sample: 80 kB per run for the 10.8 s machining cycle; none with
+``EngineSettings.log`` False, as a study's cases run) and the reference
 table (72 B per distinct trajectory and grid step: 0.4 MB for that cycle at 500 Hz).
 Runs that have ended are dropped from the arrays once they are a quarter of them.
 Results (models/batch/results.py) are the ``SimulationResult`` ``simulate`` returns.

@@ -17,7 +17,9 @@ the log and the watchdog at the step's end), with
   within_limits' torque test at the log's samples, which stops a run the same way;
 * running peaks at every controller sample (and every log sample): |u|, the motoring power
   max(u y', 0) per drive and summed, and |y'|, where the 10 ms log under-reads them;
-* the time series only when log arrays with the runs' rows are given.
+* the time series only when log arrays with the runs' rows are given; with a summary,
+  what the metrics would read of them folded at the log's samples instead
+  (models/batch/log_summary.py), so that a study's runs need none.
 
 The run's arrays are the engine's (``_Active``); ``run_chunk`` packs them and unpacks the
 outcome.  Compiled on first use and cached beside this file.
