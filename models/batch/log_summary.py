@@ -54,18 +54,22 @@ _REF_TORQUE, _REF_TOTAL_POWER, _REF_SUPPLY, _REF_WORK, _REF_LAST_P = (
 )
 _S_SUM, _S_MIN, _S_MAX, _S_COUNT = col.SETTLE_SUM, col.SETTLE_MIN, col.SETTLE_MAX, col.SETTLE_COUNT
 
+#: The pose's functions the fold reads (``_angles``): cos, sin of theta1 and theta2, sin and
+#: cos of theta3, sin and cos of phi = theta2 + theta3.
+ANGLES = 8
+
 #: Columns of a run's deflection constants (``deflection_inputs``): scalar.payload_deflection's
 #: (P, l2, l3, le, E I2, E I3), then 1 with tube links, 0 without.
 DEFLECTION_WIDTH = 7
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _select(condition, a, b):
     """``a`` where ``condition``, else ``b`` (np.where of one value)."""
     return a if condition else b
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def available_torque(u_i, w, envelope, i, active):
     """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
     direction of u_i at its speed w (rad/s, y' = B^T v); ``envelope`` (3, 3) rows: limit,
@@ -77,7 +81,7 @@ def available_torque(u_i, w, envelope, i, active):
     return hi if u_i >= 0.0 else -lo
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _limits(acc, t, u, v, B, envelope, active, speed, tolerance):
     """The sample's drive speeds into their peaks, and the sample itself (t, u, v) if it
     is the run's first to break a drive limit (scalar.breaks_limits)."""
@@ -95,31 +99,31 @@ def _limits(acc, t, u, v, B, envelope, active, speed, tolerance):
             acc[_VIOLATION_V + i] = v[i]
 
 
-@njit(cache=True, error_model="numpy")
-def _angles(q):
-    """cos, sin of theta1 and theta2, sin and cos of phi = theta2 + theta3."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _angles(q, out):
+    """``ANGLES`` of the pose q into ``out`` (8,)."""
     phi = q[1] + q[2]
-    return np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.sin(phi), np.cos(phi)
+    out[0], out[1], out[2], out[3] = np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1])
+    out[4], out[5], out[6], out[7] = np.sin(q[2]), np.cos(q[2]), np.sin(phi), np.cos(phi)
 
 
-@njit(cache=True, error_model="numpy")
-def _tool(acc, settle, s, q, ref, lengths, deflect, windows):
-    """The tool error e = p(q) - p(q_ref) at sample s into the settling windows it falls
-    in, and with the payload's deflection d into the peaks of |d| and |e + d|."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _tool(acc, settle, s, tq, tr, lengths, deflect, windows):
+    """The tool error e = p(q) - p(q_ref) at sample s (``ANGLES`` of q and q_ref: tq, tr)
+    into the settling windows it falls in, and with the payload's deflection d into the
+    peaks of |d| and |e + d|."""
     l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _angles(q)
+    c1, s1, c2, s2, sp, cp = tq[0], tq[1], tq[2], tq[3], tq[6], tq[7]
     a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    r1, t1, r2, t2, tp, rp = _angles(ref)
-    b = _tool_offset(l1, l2, l3, r1, t1, r2, t2, tp, rp)
+    b = _tool_offset(l1, l2, l3, tr[0], tr[1], tr[2], tr[3], tr[6], tr[7])
     e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     error = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
     for k in range(windows.shape[0]):
         if windows[k, 0] <= s < windows[k, 1]:
-            w = settle[k]
-            w[_S_SUM] += error
-            w[_S_MIN] = min(w[_S_MIN], error)
-            w[_S_MAX] = max(w[_S_MAX], error)
-            w[_S_COUNT] += 1.0
+            settle[k, _S_SUM] += error
+            settle[k, _S_MIN] = min(settle[k, _S_MIN], error)
+            settle[k, _S_MAX] = max(settle[k, _S_MAX], error)
+            settle[k, _S_COUNT] += 1.0
     if deflect[6] == 0.0:  # no tube links: the total error is the servo's alone
         acc[_DEFLECTION] = -1.0
         acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], error)
@@ -132,13 +136,13 @@ def _tool(acc, settle, s, q, ref, lengths, deflect, windows):
     acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], math.sqrt(t0 * t0 + t1 * t1 + t2 * t2))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _motor(b_inv, x0, x1, x2, i):
     """Component i of B^-1 x."""
     return b_inv[i, 0] * x0 + b_inv[i, 1] * x1 + b_inv[i, 2] * x2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _inertial(acc, b_inv, a0, a1, a2):
     """M vdot of the ring's sample (its M) at acceleration a into |M vdot|^2 and the peak of
     |B^-1 M vdot| over the shoulder and elbow drives."""
@@ -149,11 +153,12 @@ def _inertial(acc, b_inv, a0, a1, a2):
         acc[_WAIST_INERTIAL] = max(acc[_WAIST_INERTIAL], abs(_motor(b_inv, x0, x1, x2, i)))
 
 
-@njit(cache=True, error_model="numpy")
-def _coupling(acc, s, period_s, q, v, coef, b_inv):
-    """The sample's C v and waist-rate torque, and M vdot of the sample before it (vdot
-    np.gradient's: one-sided after the first sample, central after later ones)."""
-    s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
+@njit(cache=True, inline="always", error_model="numpy")
+def _coupling(acc, s, period_s, tq, v, coef, b_inv):
+    """The sample's C v and waist-rate torque (``ANGLES`` of q: tq), and M vdot of the
+    sample before it (vdot np.gradient's: one-sided after the first sample, central after
+    later ones)."""
+    s2, c2, s3, c3 = tq[3], tq[2], tq[4], tq[5]
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
         coef, s2, c2, s3, c3, v[0], v[1], v[2], 0.0, 0.0, 0.0
     )
@@ -189,14 +194,14 @@ def _coupling(acc, s, period_s, q, v, coef, b_inv):
     acc[_RING_M], acc[_RING_M + 1], acc[_RING_M + 2], acc[_RING_M + 3] = m11, m22, m23, m33
 
 
-@njit(cache=True, error_model="numpy")
-def _reference(acc, ref, B, b_inv, envelope, coef, friction):
+@njit(cache=True, inline="always", error_model="numpy")
+def _reference(acc, ref, tr, B, b_inv, envelope, coef, friction):
     """Inverse dynamics of the arm along the reference at the sample (q_ref, v_ref, a_ref
-    in ``ref``): u = B^-1 (M a + C v + G + friction) into its peaks, motoring and supply
-    powers and positive work (the trapezoid rule)."""
+    in ``ref``, ``ANGLES`` of q_ref: tr): u = B^-1 (M a + C v + G + friction) into its
+    peaks, motoring and supply powers and positive work (the trapezoid rule)."""
     w1, w2, w3 = ref[3], ref[4], ref[5]
     f1, f2, f3 = _friction(friction, 0, w1), _friction(friction, 1, w2), _friction(friction, 2, w3)
-    s2, c2, s3, c3 = np.sin(ref[1]), np.cos(ref[1]), np.sin(ref[2]), np.cos(ref[2])
+    s2, c2, s3, c3 = tr[3], tr[2], tr[4], tr[5]
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(coef, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
     tau = _inverse(m11, m22, m23, m33, h1, h2, h3, ref[6], ref[7], ref[8])
     total = 0.0
@@ -212,21 +217,25 @@ def _reference(acc, ref, B, b_inv, envelope, coef, friction):
     return total
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def fold_log_sample(acc, settle, s, q, v, u, ref, run, structure):
     """Log sample s (at t = s * log period) of a run, held u, state q, v and reference row
     ``ref`` (q_ref, v_ref, a_ref), into its accumulators ``acc`` (WIDTH,) and settling
     windows ``settle`` (stops, SETTLE_WIDTH); ``run`` is its (B, B^-1, envelope rows,
     envelope active, speed limits, deflection constants, settling windows (stops, 2) as
-    [start, end) samples, log period s, lengths, within_limits' tolerance), ``structure``
-    the loop's (bodies, plant coefficients, friction, ...)."""
-    B, b_inv, envelope, active, speed, deflect, windows, period_s, lengths, tolerance = run
+    [start, end) samples, log period s, ``ANGLES`` of the reference at each log sample
+    (samples, 8), scratch (8,), lengths, within_limits' tolerance), ``structure`` the
+    loop's (bodies, plant coefficients, friction, ...)."""
+    B, b_inv, envelope, active, speed, deflect, windows, period_s, angles, tq = run[:10]
+    lengths, tolerance = run[10], run[11]
     coef, friction = structure[1], structure[2]
     t = s * period_s
     _limits(acc, t, u, v, B, envelope, active, speed, tolerance)
-    _tool(acc, settle, s, q, ref, lengths, deflect, windows)
-    _coupling(acc, s, period_s, q, v, coef, b_inv)
-    total = _reference(acc, ref, B, b_inv, envelope, coef, friction)
+    _angles(q, tq)
+    tr = angles[s]
+    _tool(acc, settle, s, tq, tr, lengths, deflect, windows)
+    _coupling(acc, s, period_s, tq, v, coef, b_inv)
+    total = _reference(acc, ref, tr, B, b_inv, envelope, coef, friction)
     if s > 0:
         dt = t - (s - 1) * period_s
         acc[_REF_WORK] += dt * (acc[_REF_LAST_P] + total) / 2.0
@@ -249,6 +258,16 @@ def close_log_summary(acc, period_s, b_inv):
         (acc[r + 1] - acc[r2 + 1]) / dx,
         (acc[r + 2] - acc[r2 + 2]) / dx,
     )
+
+
+def reference_angles(table: np.ndarray, log_every: int) -> np.ndarray:
+    """(trajectories, log samples, 8): ``ANGLES`` of q_ref at each log sample of the
+    engine's reference table (grid steps, trajectories, 9), shared by a trajectory's runs."""
+    q = np.swapaxes(table[::log_every, :, :3], 0, 1)
+    phi = q[..., 1] + q[..., 2]
+    parts = (np.cos(q[..., 0]), np.sin(q[..., 0]), np.cos(q[..., 1]), np.sin(q[..., 1]))
+    parts += (np.sin(q[..., 2]), np.cos(q[..., 2]), np.sin(phi), np.cos(phi))
+    return np.ascontiguousarray(np.stack(parts, -1))
 
 
 def deflection_inputs(runs) -> np.ndarray:

@@ -36,7 +36,13 @@ from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias, step_run
-from models.batch.log_summary import DEFLECTION_WIDTH, close_log_summary, fold_log_sample
+from models.batch.log_summary import (
+    ANGLES,
+    DEFLECTION_WIDTH,
+    close_log_summary,
+    fold_log_sample,
+    reference_angles,
+)
 from models.batch.log_summary import available_torque as _available
 from models.batch.reaction_kernel import WIDTH, sample_reactions
 from models.drive_limits import LIMIT_TOLERANCE
@@ -549,10 +555,10 @@ def _cycle(
 def _log_run(fold, plant, limits, r, j, summarised, B, envelope, active):
     """Run r's settling accumulators (row 0 when not ``summarised``) and its ``run`` of
     log_summary.fold_log_sample from the kernel's arguments (trajectory j's windows)."""
-    b_inv, deflect, windows, log_period_s, settle = fold
+    b_inv, deflect, windows, log_period_s, settle, angles = fold
     speed, lengths = plant[4][r], plant[5][r]
     run = (B, b_inv[r], envelope, active, speed, deflect[r], windows[j], log_period_s)
-    return settle[r if summarised else 0], (*run, lengths, limits[2])
+    return settle[r if summarised else 0], (*run, angles[j], np.empty(8), lengths, limits[2])
 
 
 def law_parameters(law: str, model, controller_settings) -> np.ndarray:
@@ -682,7 +688,7 @@ def run_chunk(
     out |= {"fail_step": np.zeros(n, np.int64), "fail_error_m": np.zeros(n)}
     # Without a summary a one-row dummy the kernel never writes.
     out["summary"] = summary_arrays.empty_accumulators(n if summary else 1)
-    fold = _fold_inputs(active, grid, n if summary else 1, windows, deflection)
+    fold = _fold_inputs(active, grid, n if summary else 1, windows, deflection, table)
     a, b, substeps = tableau
     closed_loop_kernel(
         law_code(law, controller_settings),
@@ -703,12 +709,13 @@ def run_chunk(
     )
 
 
-def _fold_inputs(active, grid, rows: int, windows, deflection) -> tuple:
+def _fold_inputs(active, grid, rows: int, windows, deflection, table) -> tuple:
     """The kernel's ``fold`` tuple for the runs of ``active``, with settling accumulators
     (rows, stops, SETTLE_WIDTH): ``windows`` (trajectories, stops, 2), each trajectory's
     settling windows in log samples (models/settling.window_bounds; None: none), and
     ``deflection`` (n, DEFLECTION_WIDTH), the runs' log_summary.deflection_inputs (None:
-    no tube links)."""
+    no tube links), and the reference's angles at the log's samples from ``table`` (none
+    without a summary)."""
     n = len(active.index)
     if windows is None:
         windows = np.zeros((int(np.max(active.reference, initial=0)) + 1, 0, 2), np.int64)
@@ -718,6 +725,9 @@ def _fold_inputs(active, grid, rows: int, windows, deflection) -> tuple:
         np.ascontiguousarray(windows, np.int64),
         float(grid.log_period_s),
         summary_arrays.empty_settling(rows, windows.shape[1]),
+        reference_angles(table, grid.log_every)
+        if rows == n
+        else np.zeros((len(windows), 1, ANGLES)),
     )
 
 
