@@ -43,6 +43,7 @@ _LOG_SPEED, _VIOLATION_T, _VIOLATION_U, _VIOLATION_V = (
     col.VIOLATION_V,
 )
 _DEFLECTION, _TOTAL_ERROR, _CV2, _MA2 = col.DEFLECTION, col.TOTAL_ERROR, col.CV2, col.MA2
+_TOOL_MAX, _TOOL_SUM2 = col.TOOL_MAX, col.TOOL_SUM2
 _WAIST_DELTA, _WAIST_INERTIAL = col.WAIST_DELTA, col.WAIST_INERTIAL
 _RING_M, _RING_V, _RING_V2, _LOG_COUNT = col.RING_M, col.RING_V, col.RING_V2, col.LOG_COUNT
 _REF_TORQUE, _REF_TOTAL_POWER, _REF_SUPPLY, _REF_WORK, _REF_LAST_P = (
@@ -108,16 +109,24 @@ def _angles(q, out):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def fold_tool_error(acc, error):
+    """The tool error (m) of a sample into its max and sum of squares (RunSummary's)."""
+    acc[_TOOL_MAX] = max(acc[_TOOL_MAX], error)
+    acc[_TOOL_SUM2] += error * error
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _tool(acc, settle, s, tq, tr, lengths, deflect, windows):
     """The tool error e = p(q) - p(q_ref) at sample s (``ANGLES`` of q and q_ref: tq, tr)
-    into the settling windows it falls in, and with the payload's deflection d into the
-    peaks of |d| and |e + d|."""
+    into its max and RMS sum, the settling windows it falls in, and with the payload's
+    deflection d into the peaks of |d| and |e + d|."""
     l1, l2, l3 = lengths[0], lengths[1], lengths[2]
     c1, s1, c2, s2, sp, cp = tq[0], tq[1], tq[2], tq[3], tq[6], tq[7]
     a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
     b = _tool_offset(l1, l2, l3, tr[0], tr[1], tr[2], tr[3], tr[6], tr[7])
     e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     error = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    fold_tool_error(acc, error)
     for k in range(windows.shape[0]):
         if windows[k, 0] <= s < windows[k, 1]:
             settle[k, _S_SUM] += error

@@ -41,6 +41,7 @@ from models.batch.log_summary import (
     DEFLECTION_WIDTH,
     close_log_summary,
     fold_log_sample,
+    fold_tool_error,
     reference_angles,
 )
 from models.batch.log_summary import available_torque as _available
@@ -345,13 +346,15 @@ def _peaks(u, v, B, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, structure):
+def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, structure, tool):
     """Fold the sample at t (s) (held u, state q, v, reference angles ref) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
-    log): u^2, the trapezoid of the motoring power, the tool error, the supply power, the
-    torque margin at the envelope's available torque, the within-limits flag and the
-    joints' reaction and bending peaks (``structure``: the run's packed bodies, plant
-    coefficients, friction and effort limits, and two (3,) scratch arrays)."""
+    log): u^2, the trapezoid of the motoring power, the tool error (when ``tool``: at a
+    log sample log_summary.fold_log_sample folds it, with the angles it shares), the
+    supply power, the torque margin at the envelope's available torque, the within-limits
+    flag and the joints' reaction and bending peaks (``structure``: the run's packed
+    bodies, plant coefficients, friction and effort limits, and two (3,) scratch
+    arrays)."""
     _fold_reactions(acc, u, v, B, q, structure)
     first = acc[_S_COUNT] == 0.0
     supply = 0.0
@@ -369,13 +372,14 @@ def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, st
             acc[_S_WITHIN] = 0.0
         supply += limit * abs(w)
     acc[_S_SUPPLY_MAX] = max(acc[_S_SUPPLY_MAX], supply)
-    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _trig(q)
-    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    c1, s1, c2, s2, sp, cp = _trig(ref)
-    error = _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
-    acc[_S_TOOL_MAX] = max(acc[_S_TOOL_MAX], error)
-    acc[_S_TOOL_SUM2] += error * error
+    if tool:
+        l1, l2, l3 = lengths[0], lengths[1], lengths[2]
+        c1, s1, c2, s2, sp, cp = _trig(q)
+        a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
+        c1, s1, c2, s2, sp, cp = _trig(ref)
+        fold_tool_error(
+            acc, _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
+        )
     acc[_S_LAST_T] = t
     acc[_S_COUNT] += 1.0
 
@@ -498,6 +502,7 @@ def _cycle(
     acc_r, tolerance, stop = acc[r] if summarised else acc[0], limits[2], limits[3]
     structure = (bodies[r], cr, fr, lim, work3[0], work3[1])
     settle_r, run_log = _log_run(fold, plant, limits, r, j, summarised, Br, er, active)
+    context = (Br, er, active, lengths_r, tolerance, structure, run_log)
     # The initialization event, log sample 0 and the watchdog at t = 0.
     _law(law, r, qr, vr, ref_j[0], pr, g, mr, period_s, u, work3)
     _saturate(u, vr, Br, er, active)
@@ -505,8 +510,7 @@ def _cycle(
         _record(log_q, log_v, log_u, log_memory, r, 0, qr, vr, u, mr)
     _peaks(u, vr, Br, peak)
     if summarised:
-        _summarise(acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[0], 0.0, tolerance, structure)
-        fold_log_sample(acc_r, settle_r, 0, qr, vr, u, ref_j[0], run_log, structure)
+        _fold_summary(acc_r, settle_r, 0, u, vr, qr, ref_j[0], 0.0, context)
     code, error = _watch(qr, vr, ref_j[nearest[0]], speed, lengths_r, watch_j[0], limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
@@ -535,12 +539,8 @@ def _cycle(
         if phase_c == 0 or phase_l == 0:
             _peaks(u, vr, Br, peak)
         if summarised and (phase_l == 0 or (at_control and phase_c == 0)):
-            t_n = n * step_s
-            _summarise(
-                acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[n], t_n, tolerance, structure
-            )
-            if phase_l == 0:
-                fold_log_sample(acc_r, settle_r, sample, qr, vr, u, ref_j[n], run_log, structure)
+            at = sample if phase_l == 0 else -1
+            _fold_summary(acc_r, settle_r, at, u, vr, qr, ref_j[n], n * step_s, context)
         if phase_w == 0:
             code, error = _watch(qr, vr, ref_j[nearest[n]], speed, lengths_r, watch_j[n], limits)
             if code != FINISHED:
@@ -549,6 +549,18 @@ def _cycle(
         if phase_l == 0 and stop and _saturated(u, vr, Br, er, active, tolerance):
             status[r], fail_step[r], fail_error[r] = SATURATED, n, 0.0
             return
+
+
+@njit(cache=True, error_model="numpy")
+def _fold_summary(acc, settle, s, u, v, q, ref, t, context):
+    """The sample at t (s) into the run's summary: ``_summarise``, and at log sample s (-1:
+    a controller sample between them) log_summary.fold_log_sample, which folds the tool
+    error there; ``context`` is the run's (B, envelope rows, envelope active, lengths,
+    tolerance, structure, the fold's inputs)."""
+    B, envelope, active, lengths, tolerance, structure, run_log = context
+    _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, structure, s < 0)
+    if s >= 0:
+        fold_log_sample(acc, settle, s, q, v, u, ref, run_log, structure)
 
 
 @njit(cache=True, error_model="numpy")
