@@ -348,9 +348,11 @@ def bench_fused_loop(batch_sizes=(96, 960), other_laws=96) -> dict:
             best = (max(best[0], cpu), max(best[1], wall))
         return best
 
-    # As evaluations run it: the structure metrics read the summary's reaction peaks, so
-    # no reaction series is built (EngineSettings.reaction_series).
-    fused, stepped = EngineSettings(reaction_series=False), EngineSettings(fused=False)
+    # As a study's cases run it: every metric reads the summary (its reaction peaks and
+    # what it folds at the log's samples), so no log and no reaction series are built
+    # (EngineSettings.log, EngineSettings.reaction_series).
+    fused = EngineSettings(reaction_series=False, log=False)
+    stepped = EngineSettings(fused=False)
     for law in LAWS:  # load (or compile, once per machine) the kernels before timing
         rate(1, law, fused)
     rows = [
@@ -376,7 +378,7 @@ def bench_fused_loop(batch_sizes=(96, 960), other_laws=96) -> dict:
     for name, n, (cpu, wall) in rows:
         print(f"| {name} | {n} | {cpu:.1f} | {wall:.1f} |")
     print(
-        f"compiled loop (as evaluations run it) over the stepped engine, {ev.controller}, "
+        f"compiled loop (as a study's cases run it) over the stepped engine, {ev.controller}, "
         f"{base} designs a call: "
         f"{rows[0][2][0] / today[0]:.1f}x per core; over the numpy engine: "
         f"{rows[0][2][0] / numpy[0]:.1f}x per core"
