@@ -61,9 +61,9 @@ ROWS = [
             f"{n['trallfa_bw_0-10kg_best_factor']:g}x "
             f"({n['trallfa_bw_0-10kg_best_settled_error_mm']:.2f} mm settled)"
         ),
-        "Each link-3 mass (re-balanced) gets its own max_bandwidth servo: the largest w, up to "
-        "the ceiling, keeping every drive within its limits for every payload of its range; "
-        "closed loop on the batch engine.",
+        "Each link-3 mass (re-balanced) gets its own max_bandwidth servo: the largest w, each "
+        "drive up to half its own first resonance, keeping every drive within its limits for "
+        "every payload of its range; closed loop, batch engine.",
     ),
     Row(
         "decoupled_waist",
@@ -121,9 +121,9 @@ ROWS = [
             f"{n['trallfa_sliding_mode_payload_10kg_tool_error_max_mm']:.3g} mm (PD "
             f"{n['trallfa_pd_gravity_table_payload_10kg_tool_error_max_mm']:.3g} mm)"
         ),
-        "Each law at its own max_bandwidth servo (ceiling 50 rad/s) within the drives; sliding "
-        "mode Slotine and Li's, with the model's feed-forward; plant errors in link 3, "
-        "friction and gripper; only settled runs within drive limits ranked.",
+        "Each law at its own max_bandwidth servo within the drives, each drive up to half its "
+        "own resonance; sliding mode Slotine and Li's, with feed-forward; plant errors in link "
+        "3, friction, gripper; only settled runs within limits ranked.",
     ),
     Row(
         "coordinated_motion",

@@ -5,8 +5,17 @@
 # and MRAC have no perfect-tracking counterpart, so this study runs the closed loop itself).
 #
 # The same evaluation as the default study: each design and controller at the fastest servo
-# its drives allow (max_bandwidth, ceiling 50 rad/s; for computed torque the bandwidth is its
-# error dynamics' w), so the controllers are compared each tuned within the same drives.
+# its drives allow (max_bandwidth; for computed torque the bandwidth is its error dynamics'
+# w), so the controllers are compared each tuned within the same drives.  Each drive's
+# ceiling is min(2 pi 500 Hz / 20, omega_R / 2), omega_R that DESIGN'S OWN first resonance of
+# the drive (models/resonance.py: the preset's oil-column stiffness in series with the tube's
+# bending, over the largest inertia the drive moves on the cycle with 10 kg), so a heavier
+# link or counterweight lowers its own ceiling and a heavier arm no longer gets a stiffer
+# servo for free.  Before (issue 18 section 5) every design was given one assumed 100 rad/s
+# resonance, a 50 rad/s ceiling.  r = 2: J. J. Craig, Introduction to Robotics: Mechanics
+# and Control, 3rd ed. (2005), section 9.9 "Unmodeled flexibility" (a joint servo's natural
+# frequency at or below half the lowest unmodelled structural resonance); the library
+# default is 3 (Slotine and Li 1991, section 7.3).
 # Objectives, each the worst case over the payload range 0-10 kg:
 #   coupling_index_max     inertial coupling of the drives (0: decoupled; the same under every
 #                          controller: it is the mechanics')
@@ -42,11 +51,9 @@ evaluation:
   controller: pd_gravity_table        # the baseline case's controller
   controller_settings:
     tuning: max_bandwidth
-    structural_resonance_rad_per_s: 100.0
-    # The ceiling (resonance / 2) and bracket (bisection_steps only) its results were made
-    # with; issue 18 section 5 moves it to each design's own resonance.
-    resonance_ratio: 2.0
-    bandwidth_tolerance: null
+    # no structural_resonance_rad_per_s: each design's own resonance (see the header)
+    resonance_ratio: 2.0              # Craig 2005, section 9.9 (header)
+    bandwidth_tolerance: 0.01         # the bracket refined to 1 % (before: null, the steps only)
     min_bandwidth_rad_per_s: 10.0
     bisection_steps: 4
     damping_ratio: 1.0

@@ -62,14 +62,49 @@ def as_actuation(design, actuation: str):
     return replace(design, elbow_actuation=actuation)
 
 
-#: The max_bandwidth ceiling (resonance / 2) and bracket (bisection_steps only) the claims'
-#: published numbers were computed with (heavy_third_link, rival_controllers); issue 18
-#: section 5 regenerates them under the new defaults (a third of each design's own
-#: resonance, the bracket refined to 1 %).
-PUBLISHED_CEILING_RULE = {"resonance_ratio": 2.0, "bandwidth_tolerance": None}
+def ceiling_problems(arms, p) -> list[tuple[str, str]]:
+    """(key, reason) for each of the max_bandwidth ceiling's parameters of ``p`` no run can
+    use: ``resonance_ratio`` r > 0, ``structural_resonance_rad_per_s`` (the override: one
+    resonance for every design, per arm label or one; None: each design's own) positive
+    and naming every arm of ``arms`` (label, design, task) when a mapping,
+    ``bandwidth_tolerance`` positive or None.  Each design's own resonance needs its
+    drives' stiffnesses (design/stiffness.missing_stiffness_keys): a drive without one is
+    refused here, before any run, naming the key."""
+    from design.settings import ControllerSettings
+    from design.stiffness import missing_stiffness_keys
+
+    out = []
+    if not p.resonance_ratio > 0:
+        out.append(("resonance_ratio", "must be positive"))
+    if p.bandwidth_tolerance is not None and not p.bandwidth_tolerance > 0:
+        out.append(("bandwidth_tolerance", "must be positive (or null: the steps only)"))
+    key, given = "structural_resonance_rad_per_s", p.structural_resonance_rad_per_s
+    for label, design, _ in arms:
+        if isinstance(given, dict) and label not in given:
+            out.append((key, f"names no value for the case {label!r} (null: its own)"))
+            continue
+        resonance = per_arm(given, label)
+        if resonance is not None and not resonance > 0:
+            out.append((key, f"{label}: must be positive (or null: the design's own)"))
+            continue
+        c = ControllerSettings(tuning="max_bandwidth", structural_resonance_rad_per_s=resonance)
+        missing = missing_stiffness_keys(design, c)
+        if missing:
+            why = f"{label}: null (each design's own resonance) needs {', '.join(missing)}"
+            out.append((key, why + " in the design, or give one resonance"))
+    return out
 
 
 def no_servo(ev) -> bool:
     """Whether an evaluation has no servo to show: a design max_bandwidth found none for
     (infeasible, its runs perfect tracking's) or one that could not be planned."""
     return ev.infeasibility is not None or (ev.failed and not ev.runs)
+
+
+def refuse(a, problems: list[tuple[str, str]]) -> None:
+    """ConfigError naming each (key, reason) of ``problems`` as the analysis ``a``'s
+    ``parameters.key``; nothing when there are none (called before any work)."""
+    from design.schema import ConfigError, Problem
+
+    if problems:
+        raise ConfigError([Problem(a.source, f"parameters.{k}", why) for k, why in problems])

@@ -37,9 +37,18 @@ parameters:
     trallfa: [0.0, 2.5, 5.0, 10.0]
     puma560: [0.0, 1.0, 2.5, 4.0]      # 2.5 kg: the PUMA 560's rated payload
   headline_payload_kg: {trallfa: 10.0, puma560: 2.5}
-  # ceiling = min(2 pi 500 Hz / 20 = 157 rad/s, resonance / 2): 50 rad/s on both (trallfa as
-  # the default study; the PUMA's first structural mode taken as the same 100 rad/s, ~16 Hz)
-  structural_resonance_rad_per_s: {trallfa: 100.0, puma560: 100.0}
+  # Each drive's ceiling = min(2 pi 500 Hz / 20 = 157 rad/s, omega_R,i / r), omega_R,i each
+  # design's OWN first resonance of drive i (models/resonance.py: its drive stiffness, from
+  # the preset, in series with the link's bending, over the largest inertia it moves on the
+  # task with the range's heaviest payload), so a heavier link 3 lowers its own ceiling.
+  # r = 2: J. J. Craig, Introduction to Robotics: Mechanics and Control, 3rd ed. (2005),
+  # section 9.9 "Unmodeled flexibility": keep a joint servo's natural frequency at or below
+  # half the lowest unmodelled structural resonance (the library default is 3, Slotine and
+  # Li 1991 section 7.3).  null: no one assumed resonance (before: 100 rad/s for every
+  # design and both presets, a 50 rad/s ceiling); a number here is that labelled override.
+  resonance_ratio: 2.0
+  structural_resonance_rad_per_s: null
+  bandwidth_tolerance: 0.01        # the search's bracket within 1 % (the library default)
   relative_payload_kg: {trallfa: 10.0, puma560: 2.5}
   relative_grid: 25
 quick:

@@ -19,16 +19,23 @@ parameters:
   payloads_kg:                  # per preset (the label is the design file's name)
     trallfa: [0.0, 2.5, 5.0, 10.0]
     puma560: [0.0, 1.0, 2.0, 4.0]
-  # max_bandwidth's ceiling: min(2 pi 500 Hz / 20, resonance / 2) = 50 rad/s on both.  trallfa:
-  # the default study's 100 rad/s.  puma560: ASSUMED the same; with none its ceiling would be
-  # the sampling rule's 157 rad/s, where the 4 kg case saturates a drive, and as w_min = 2 rad/s
-  # fails too (friction x1.5), the search (which takes feasibility to change once) finds nothing.
-  structural_resonance_rad_per_s: {trallfa: 100.0, puma560: 100.0}
+  # max_bandwidth's ceiling, per drive: min(2 pi 500 Hz / 20 = 157 rad/s, omega_R,i / r),
+  # omega_R,i the preset's OWN first resonance of drive i (models/resonance.py: the drive
+  # stiffness the preset gives, in series with the link's bending, over the largest inertia
+  # it moves on the cycle with the heaviest payload).  r = 2: J. J. Craig, Introduction to
+  # Robotics: Mechanics and Control, 3rd ed. (2005), section 9.9 "Unmodeled flexibility":
+  # a joint servo's natural frequency at or below half the lowest unmodelled structural
+  # resonance (the library default is 3, Slotine and Li 1991 section 7.3).  null: no one
+  # assumed resonance (before: 100 rad/s on both presets, a 50 rad/s ceiling for every
+  # drive); a number here is that labelled override, one resonance for every drive.
+  resonance_ratio: 2.0
+  structural_resonance_rad_per_s: null
+  bandwidth_tolerance: 0.01     # the search's bracket within 1 % (the library default)
   link3_mass_scales: [0.8, 1.2]     # plant errors: link-3 mass (its inertia scales with it)
   friction_scales: [0.5, 1.5]       # every drive's viscous and Coulomb friction
   gripper_mass_scales: [0.8, 1.2]
   inertia_errors: [-0.2, 0.2]       # belief errors of the model's link-3 inertia (beside)
-  sliding_room_fraction: 0.7071067811865476   # sliding mode beside: w = ceiling / sqrt 2
+  sliding_room_fraction: 0.7071067811865476   # sliding mode beside: each drive at ceiling / sqrt 2
   sliding_fractions: [0.02, 0.005]  # the old switching fractions ("before")
   adaptation_controllers: [pd_gravity_table, mrac]
   drake_check: [mrac]          # re-run on the Drake diagram at the heaviest payload

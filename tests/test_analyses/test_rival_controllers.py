@@ -17,27 +17,59 @@ pytestmark = pytest.mark.slow
 LAWS = ("pd_gravity_table", "computed_torque", "sliding_mode", "mrac")
 
 
+def own_ceilings(label: str, payloads_kg) -> tuple[tuple, tuple]:
+    """The preset's drives' first resonances on the quick study's cycle (its first two
+    set-points, 1 s dwells, decoupled waist) with the heaviest payload (models/resonance.py)
+    and, by hand, each drive's ceiling min(2 pi 500 Hz / 20, omega_R / 2) (rad/s)."""
+    from helpers.factories import preset
+
+    from design.loader import ROOT
+    from design.settings import EvaluationSettings
+    from design.task import load_task
+    from models.resonance import resonance
+    from models.trajectory import planned_cycle
+    from optimisation.analyses.common import short_task
+
+    name = {"trallfa": "machining_cell", "puma560": "machining_cell_puma560"}[label]
+    task = short_task(load_task(ROOT / "studies" / "tasks" / f"{name}.yaml"), 2, 1.0)
+    d = preset(label)
+    plan = planned_cycle(d, task, EvaluationSettings(schedule="decoupled_waist"))
+    omega = resonance(d, plan, payloads_kg).omega_rad_per_s
+    return omega, tuple(min(2 * np.pi * 500.0 / 20.0, w / 2.0) for w in omega)
+
+
 def test_rival_controllers(quick_analysis, tmp_path):
     r = quick_analysis("rival_controllers", tmp_path)
     assert r.failures == ()
+    assert r.resonance_ratio == 2.0 and r.resonance_override is None
     for label, heavy in (("trallfa", 10), ("puma560", 4)):
         arm = r.arm(label)
         variants = {v.variant: v for v in arm.variants}
+        # Each preset's own resonances set its drives' ceilings (no assumed 100 rad/s): a
+        # half of each drive's omega_R, each preset its own.
+        omega, hand = own_ceilings(label, arm.payloads_kg)
+        assert arm.resonance_rad_per_s == pytest.approx(omega, rel=1e-12)
+        assert arm.ceiling_rad_per_s == pytest.approx(hand, rel=1e-12)
         ceiling = arm.ceiling_rad_per_s
-        assert ceiling == pytest.approx(50.0, rel=1e-12)  # min(2 pi 500 / 20, 100 / 2)
+        assert r.numbers[f"{label}_bandwidth_ceiling_elbow_rad_per_s"] == ceiling[2]
         for c in LAWS:
             assert variants[c].law == c and not variants[c].failures
-            assert variants[c].bandwidth_rad_per_s <= ceiling * (1 + 1e-12)
+            assert variants[c].bandwidth_rad_per_s <= max(ceiling) * (1 + 1e-12)
+        # The PD servo's drives (Kp = M_y w_i^2) each at one share of their own ceiling.
+        share = np.array(variants["pd_gravity_table"].gains.bandwidth_rad_per_s) / ceiling
+        assert share == pytest.approx(share[0], rel=1e-9) and share[0] <= 1 + 1e-12
 
         def at(c, kg, name, arm=arm):
             return arm.row(c, kg)[name]
 
-        # An exact model: computed torque tracks best, sliding mode's feed-forward (the same
-        # model) next, both by far.
+        # An exact model: computed torque and sliding mode's feed-forward (the same model)
+        # track alike (within 10 %: under each preset's own, lower, ceilings either may be
+        # ahead on the quick cycle), both by far better than the other laws.
         err = {c: at(c, 0, "tool_error_max_mm") for c in LAWS}
         model_based = ("computed_torque", "sliding_mode")
-        assert err["computed_torque"] <= err["sliding_mode"]
-        assert err["sliding_mode"] < 0.2 * min(v for c, v in err.items() if c not in model_based)
+        assert err["computed_torque"] == pytest.approx(err["sliding_mode"], rel=0.1)
+        others = min(v for c, v in err.items() if c not in model_based)
+        assert max(err[c] for c in model_based) < 0.2 * others
         # Sliding mode without feed-forward (labelled): tuned within the drives, it never
         # leaves its boundary layer, where the bound rule is the PD servo, so at the same w
         # its numbers are PD's.
@@ -73,7 +105,8 @@ def test_rival_controllers(quick_analysis, tmp_path):
         mrac = at("mrac", heavy, "settled_error_max_mm")
         assert at("pd_mrac_gains", heavy, "settled_error_max_mm") <= 1.1 * mrac
         assert at("pd_mrac_gains", heavy, "within_drive_limits") == 1.0
-        assert max(arm.mrac_gains.bandwidth_rad_per_s[1:]) > ceiling  # shoulder, elbow
+        final = arm.mrac_gains.bandwidth_rad_per_s
+        assert any(final[j] > ceiling[j] for j in (1, 2))  # shoulder or elbow past its own
         # A belief error of the link-3 inertia matters most to the law that uses the model.
         assert variants["computed_torque"].belief_inertia_error_sensitivity > 1.0
     # The feed-forward law given room below the ceiling (a layer twice as thin): settled
@@ -109,6 +142,13 @@ def test_rival_controllers(quick_analysis, tmp_path):
         ({"friction_scales": [0.0]}, "parameters.friction_scales"),
         ({"sliding_room_fraction": 1.5}, "parameters.sliding_room_fraction"),
         ({"log_period_s": 0.0}, "parameters.log_period_s"),
+        ({"resonance_ratio": 0.0}, "parameters.resonance_ratio"),
+        ({"bandwidth_tolerance": -0.01}, "parameters.bandwidth_tolerance"),
+        (
+            {"structural_resonance_rad_per_s": {"trallfa": 100.0}},
+            "parameters.structural_resonance_rad_per_s",
+        ),
+        ({"structural_resonance_rad_per_s": -1.0}, "parameters.structural_resonance_rad_per_s"),
     ],
 )
 def test_bad_parameters_are_refused_before_any_work(tmp_path, override, key):

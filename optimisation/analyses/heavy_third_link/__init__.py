@@ -14,8 +14,11 @@ know.
 The test (``max_bandwidth``, bandwidth.py): with fixed gains a
 balanced link cannot change the payload's static torque, and with a fixed bandwidth the
 error falls as 1/Kp whether or not the drives can deliver the stiffer servo, so neither
-tests the mass.  Each design, per payload range 0..P, gets its own largest w (up to the
-ceiling) whose closed loop (batch engine) keeps every drive within its limits, and its
+tests the mass.  Each design, per payload range 0..P, gets its own largest w (each drive
+up to its ceiling, min(2 pi rate / 20, omega_R,i / ``resonance_ratio``) with omega_R,i
+the design's own first resonance of that drive, models/resonance.py; or one
+``structural_resonance_rad_per_s`` for every design, the labelled override) whose
+closed loop (batch engine) keeps every drive within its limits, and its
 closed-loop settled error with P at that servo is the headline, from feasible designs
 only.  The relative reading (relative.py): the payload's relative rise
 of each drive's inertia and of the coupling index, closed form.
@@ -62,8 +65,8 @@ import numpy as np
 from design.settings import ControllerSettings
 from design.space import get_field
 from optimisation.analyses import AnalysisDef, register
-from optimisation.analyses.common import per_arm
-from optimisation.analyses.heavy_third_link.bandwidth import bandwidth_sweep
+from optimisation.analyses.common import ceiling_problems, per_arm, refuse
+from optimisation.analyses.heavy_third_link.bandwidth import bandwidth_settings, bandwidth_sweep
 from optimisation.analyses.heavy_third_link.designs import fixed_gain_settings, heavy_design
 from optimisation.analyses.heavy_third_link.figures import figures
 from optimisation.analyses.heavy_third_link.numbers import (
@@ -89,12 +92,17 @@ from optimisation.analyses.heavy_third_link.verdict import verdict
 
 
 def arm_bandwidth(label, preset, task, p: Parameters) -> BandwidthSweep:
-    """The arm's max_bandwidth sweep (``Parameters``' bandwidth keys)."""
+    """The arm's max_bandwidth sweep (``Parameters``' bandwidth keys): each design's own
+    resonances set its ceilings, unless the study gives one resonance for every design."""
     factors = sorted({1.0, *(float(f) for f in p.bandwidth_factors)})
     payloads = per_arm(p.bandwidth_payloads_kg, label)
-    resonance = per_arm(p.structural_resonance_rad_per_s, label)
+    controller = bandwidth_settings(
+        per_arm(p.structural_resonance_rad_per_s, label),
+        resonance_ratio=p.resonance_ratio,
+        bandwidth_tolerance=p.bandwidth_tolerance,
+    )
     bal = p.balance_payload_kg
-    return bandwidth_sweep(label, preset, task, factors, payloads, resonance, bal)
+    return bandwidth_sweep(label, preset, task, factors, payloads, controller, bal)
 
 
 def compute_arm(label, preset, task, p: Parameters, factors, loop_factors) -> ArmResult:
@@ -140,7 +148,9 @@ def compute_arm(label, preset, task, p: Parameters, factors, loop_factors) -> Ar
 
 
 def compute(a, p: Parameters) -> Result:
-    """Every arm's sweep, closed-loop runs and headline numbers."""
+    """Every arm's sweep, closed-loop runs and headline numbers (the ceiling's parameters
+    checked first: common.ceiling_problems)."""
+    refuse(a, ceiling_problems(a.arms, p))
     factors = sorted(float(f) for f in p.mass_factors)
     if 1.0 not in factors:
         factors = sorted([*factors, 1.0])
@@ -148,7 +158,7 @@ def compute(a, p: Parameters) -> Result:
     arms = tuple(
         compute_arm(label, preset, task, p, factors, loop_factors) for label, preset, task in a.arms
     )
-    return Result(arms=arms, numbers=numbers(arms))
+    return Result(arms=arms, resonance_ratio=p.resonance_ratio, numbers=numbers(arms))
 
 
 register(

@@ -6,9 +6,14 @@ on a balanced link's mass; with a fixed bandwidth the error scales as 1/Kp = 1/(
 so a heavier link "wins" by being given stiffer gains, whether or not its drives can
 deliver them.  Here each design gets its own largest feasible w (optimisation/tuning.py:
 the closed loop within every drive's limits, without saturating, for every payload of
-the range it is tuned for), up to the ceiling min(2 pi rate / sampling_ratio, resonance /
-2).  A heavier link may allow a stiffer servo (more inertia to divide the payload by) or
-forbid one (its own torques use up the drives): the sweep measures which.
+the range it is tuned for), each drive up to its ceiling min(2 pi rate / sampling_ratio,
+omega_R,i / r), omega_R,i the design's own first resonance of that drive with the range's
+heaviest payload (models/resonance.py; or one resonance for every design, the labelled
+override).  So a heavier link lowers its own ceiling (more inertia on the same drive
+stiffness), and at the ceiling Kp = M_y w^2 is bounded by the drive's stiffness, not
+given free by the mass.  A heavier link may still allow a stiffer servo (more inertia to
+divide the payload by) or forbid one (its own torques use up the drives): the sweep
+measures which.
 
 Each payload range 0..P (the study's payloads up to P) is tuned separately, since a servo
 is tuned for the loads it must carry; the errors reported are those with payload P.
@@ -19,13 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from design.settings import (
-    ControllerSettings,
-    EvaluationSettings,
-    bandwidth_ceiling_rad_per_s,
-)
+from design.settings import ControllerSettings, EvaluationSettings
 from design.space import get_field
-from optimisation.analyses.common import PUBLISHED_CEILING_RULE
 from optimisation.analyses.common import no_servo as _no_servo
 from optimisation.analyses.heavy_third_link.designs import heavy_design
 from optimisation.analyses.heavy_third_link.result import BandwidthSweep
@@ -42,13 +42,21 @@ BANDWIDTH_METRICS = (
 )
 
 
-def bandwidth_settings(resonance_rad_per_s: float | None) -> ControllerSettings:
-    """The ``max_bandwidth`` servo settings (the rest the project's defaults: 500 Hz,
-    sampling ratio 20, w_min 2 rad/s, 6 bisection steps)."""
+def bandwidth_settings(
+    resonance_rad_per_s: float | None = None,
+    *,
+    resonance_ratio: float,
+    bandwidth_tolerance: float | None,
+) -> ControllerSettings:
+    """The ``max_bandwidth`` servo settings: each drive's ceiling a ``resonance_ratio``-th
+    of its own first resonance, or of ``resonance_rad_per_s`` for every design when given
+    (the override); the rest the project's defaults (500 Hz, sampling ratio 20, w_min
+    2 rad/s, 6 bisection steps)."""
     return ControllerSettings(
         tuning="max_bandwidth",
         structural_resonance_rad_per_s=resonance_rad_per_s,
-        **PUBLISHED_CEILING_RULE,
+        resonance_ratio=resonance_ratio,
+        bandwidth_tolerance=bandwidth_tolerance,
     )
 
 
@@ -58,36 +66,57 @@ def payload_ranges(payloads) -> dict[float, tuple[float, ...]]:
     return {p: tuple(q for q in ps if q <= p) for p in ps if p > 0}
 
 
-def design_gains(ev) -> tuple[float | None, list | None, list | None]:
-    """(w rad/s, Kp, Kd) of a tuned evaluation; Nones when no servo was feasible."""
+def design_gains(ev) -> tuple[list | None, list | None, list | None]:
+    """(each drive's w rad/s, Kp, Kd) of a tuned evaluation; Nones when no servo was
+    feasible."""
     if _no_servo(ev):
         return None, None, None
     model = ev.controller_model
-    # the fastest drive's w: every drive's under the analysis' one structural resonance
-    w = max(ev.settings.controller_settings.drive_bandwidths_rad_per_s())
+    w = list(ev.settings.controller_settings.drive_bandwidths_rad_per_s())
     return w, [float(k) for k in model.kp], [float(k) for k in model.kd]
+
+
+def design_ceiling(ev) -> dict:
+    """What the tuning search found a design's ceiling to be: each drive's ceiling and
+    first resonance (rad/s) and what set w (optimisation/tuning.Bandwidth); Nones when the
+    design was not planned (no search)."""
+    bw = ev.bandwidth
+    if bw is None:
+        return {"ceiling": None, "resonance": None, "limit": None}
+    omega = None if bw.resonance is None else list(bw.resonance.omega_rad_per_s)
+    return {"ceiling": list(bw.ceiling_rad_per_s), "resonance": omega, "limit": bw.limit or None}
 
 
 def range_series(label, m0, factors, top, evs) -> tuple[dict, list[dict]]:
     """One payload range's series (as ``BandwidthSweep.series[top]``) and CSV rows
     (``evs``: the tuned evaluations; one without runs has no servo, and its reason is the
     tuning search's)."""
-    keys = ("w", "kp", "kd", "reason", *BANDWIDTH_METRICS)
-    series: dict = {k: [] for k in keys}
+    keys = ("w", "w_drives", "ceiling", "resonance", "limit", "kp", "kd", "reason")
+    series: dict = {k: [] for k in (*keys, *BANDWIDTH_METRICS)}
     rows = []
     for f, ev in zip(factors, evs, strict=True):
-        w, kp, kd = design_gains(ev)
-        for k, v in (("w", w), ("kp", kp), ("kd", kd), ("reason", ev.reason)):
-            series[k].append(v)
+        wd, kp, kd = design_gains(ev)
+        w = None if wd is None else max(wd)  # the fastest drive's
+        values = {"w": w, "w_drives": wd, "kp": kp, "kd": kd, "reason": ev.reason}
+        values |= design_ceiling(ev)
+        for k in keys:
+            series[k].append(values[k])
         by_p = {row["payload_kg"]: row for row in per_payload_metrics(ev)} if ev.runs else {}
         at_top = by_p.get(top, {})
         for k in BANDWIDTH_METRICS:
             series[k].append(float(at_top.get(k, np.nan)))
         base = {"arm": label, "payload_range_top_kg": top, "mass_factor": f}
         base |= {"link3_mass_kg": m0 * f, "bandwidth_rad_per_s": w}
-        base |= {"feasible": w is not None, "reason": ev.reason}
+        base |= {"feasible": w is not None, "bandwidth_limit": values["limit"]}
+        base |= {"reason": ev.reason}
         for j, name in enumerate(("waist", "shoulder", "elbow")):
-            base[f"kp_{name}_N_m_per_rad"] = None if kp is None else kp[j]
+            for key, column in (
+                ("w_drives", f"bandwidth_{name}_rad_per_s"),
+                ("ceiling", f"ceiling_{name}_rad_per_s"),
+                ("resonance", f"resonance_{name}_rad_per_s"),
+                ("kp", f"kp_{name}_N_m_per_rad"),
+            ):
+                base[column] = None if values[key] is None else values[key][j]
         for p, row in by_p.items() if by_p else [(None, {})]:
             rows.append(base | {"payload_kg": p} | {k: row.get(k) for k in BANDWIDTH_METRICS})
     return series, rows
@@ -106,19 +135,19 @@ def tuned_range(designs, task, payloads, controller) -> list:
     return evaluate_designs(designs, task, settings)
 
 
-def bandwidth_sweep(label, preset, task, factors, payloads, resonance, bal_kg):
+def bandwidth_sweep(label, preset, task, factors, payloads, controller, bal_kg):
     """Every mass factor's max_bandwidth servo per payload range (``payload_ranges``,
-    ``tuned_range``) and its closed-loop metrics, as a ``BandwidthSweep``."""
+    ``tuned_range``; ``controller``: ``bandwidth_settings``) and its closed-loop metrics,
+    as a ``BandwidthSweep``."""
     m0 = get_field(preset, "link3.mass_kg")
     designs = [heavy_design(preset, f, balance_payload_kg=bal_kg) for f in factors]
-    controller = bandwidth_settings(resonance)
     series, rows = {}, []
     for top, ps in payload_ranges(payloads).items():
         evs = tuned_range(designs, task, ps, controller)
         series[top], r = range_series(label, m0, factors, top, evs)
         rows += r
-    ceiling = bandwidth_ceiling_rad_per_s(controller)
-    return BandwidthSweep(tuple(factors), ceiling, series, tuple(rows))
+    override = controller.structural_resonance_rad_per_s
+    return BandwidthSweep(tuple(factors), override, series, tuple(rows))
 
 
 def monotone(values, *, rising: bool) -> bool | None:
@@ -135,12 +164,16 @@ def bandwidth_numbers(label: str, sweep: BandwidthSweep, headline_kg: float) -> 
     """Per payload range and factor the chosen w, gains, feasibility and the errors at P
     (mm; None where infeasible); per range the heaviest feasible factor and whether w
     falls with mass; the headline range's feasible settled errors and their direction."""
-    n: dict = {f"{label}_bw_ceiling_rad_per_s": sweep.ceiling_rad_per_s}
+    n: dict = {f"{label}_bw_structural_resonance_override_rad_per_s": sweep.override_rad_per_s}
     for top, s in sweep.series.items():
         for i, f in enumerate(sweep.factors):
             tag = f"{label}_bw_0-{top:g}kg_{f:g}x"
             n[f"{tag}_feasible"] = s["w"][i] is not None
             n[f"{tag}_bandwidth_rad_per_s"] = s["w"][i]
+            n[f"{tag}_drive_bandwidths_rad_per_s"] = s["w_drives"][i]
+            n[f"{tag}_ceilings_rad_per_s"] = s["ceiling"][i]
+            n[f"{tag}_resonances_rad_per_s"] = s["resonance"][i]
+            n[f"{tag}_bandwidth_limit"] = s["limit"][i]
             n[f"{tag}_kp_N_m_per_rad"] = s["kp"][i]
             for k in BANDWIDTH_METRICS:
                 n[f"{tag}_{k}"] = sweep.value(top, k, i)

@@ -17,8 +17,9 @@ XLABEL = "link-3 mass (counterweight re-balanced) [kg]"
 
 
 def w_panel(ax, arm: ArmResult) -> None:
-    """The chosen w (rad/s) against link-3 mass, one line per payload range; an X on
-    the axis where no servo is feasible; the ceiling dashed."""
+    """The chosen w (rad/s; the fastest drive's) against link-3 mass, one line per payload
+    range; an X on the axis where no servo is feasible; dashed, that drive's ceiling (each
+    design's own: it falls as the heavier link lowers the resonance)."""
     bw = arm.bandwidth
     x = np.array([arm.link3_mass_kg * f for f in bw.factors])
     for k, (top, s) in enumerate(bw.series.items()):
@@ -26,7 +27,8 @@ def w_panel(ax, arm: ArmResult) -> None:
         ok = np.isfinite(w)
         ax.plot(x[ok], w[ok], "o-", color=f"C{k}", label=f"payloads 0-{top:g} kg")
         ax.plot(x[~ok], np.full((~ok).sum(), 1.25 / 1.2**k), "X", color=f"C{k}", ms=7)
-    ax.axhline(bw.ceiling_rad_per_s, color="0.4", ls="--", lw=0.8)
+        top_c = [np.nan if c is None else max(c) for c in s["ceiling"]]
+        ax.plot(x, top_c, "--", color=f"C{k}", lw=0.8)
     ax.axvline(arm.link3_mass_kg, color="0.5", ls=":", lw=1)
     ax.set(
         yscale="log",
@@ -74,8 +76,9 @@ def bandwidth_figure(r: Result):
     """bandwidth_vs_link3_mass.png: one row per arm, w and settled error side by side."""
     fig = arm_rows(r.arms, w_panel, error_panel, width_in=13.0, row_height_in=4.4)
     note = (
-        "max_bandwidth: per design and payload range the largest w (up to the dashed "
-        "ceiling) whose closed loop (batch engine, pd_gravity_table, payload unmodelled)\n"
+        "max_bandwidth: per design and payload range the largest w (the fastest drive's, "
+        "up to its dashed ceiling, omega_R / r of the design's own resonance) whose closed "
+        "loop (batch engine, pd_gravity_table, payload unmodelled)\n"
         "stays within every drive's limits without saturating.  X: no w >= 2 rad/s is "
         "feasible (one row per range).  Hollow: not settled at every stop.  Grey dotted: preset."
     )

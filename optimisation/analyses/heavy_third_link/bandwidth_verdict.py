@@ -12,20 +12,21 @@ if TYPE_CHECKING:
 #: The rules the max_bandwidth verdict holds under (its tuning, plant and drives).
 RULES = (
     "rules: pd_gravity_table servo whose model has no payload, tuning max_bandwidth "
-    "(per design and payload range the largest w <= min(2 pi 500 Hz / 20, resonance / 2) "
-    "= {ceil} whose closed loop, on the batch engine, keeps every drive within its torque "
-    "envelope and speed limit without saturating, for every payload of the range), nominal "
-    "plant (no plant errors), drives with Coulomb friction, torque-speed envelope and the "
-    "planner's 0.9 speed margin, counterweight re-balanced (c3 = 0 empty) at every mass"
+    "(per design and payload range the largest w, each drive's w_i <= min(2 pi 500 Hz / "
+    "20, omega_R,i / {ratio:g}), {ceil}, whose closed loop, on the batch engine, keeps "
+    "every drive within its torque envelope and speed limit without saturating, for every "
+    "payload of the range), nominal plant (no plant errors), drives with Coulomb friction, "
+    "torque-speed envelope and the planner's 0.9 speed margin, counterweight re-balanced "
+    "(c3 = 0 empty) at every mass"
 )
 
 
-def feasible_series(arm: ArmResult) -> list[tuple[float, float, float, bool]]:
-    """(factor, w rad/s, settled error mm, settled) of the headline range's feasible
-    designs, lightest first."""
+def feasible_series(arm: ArmResult) -> list[tuple[float, list, float, bool]]:
+    """(factor, each drive's w rad/s, settled error mm, settled) of the headline range's
+    feasible designs, lightest first."""
     sweep, p = arm.bandwidth, arm.headline_payload_kg
     out = []
-    for i, (f, w) in enumerate(zip(sweep.factors, sweep.series[p]["w"], strict=True)):
+    for i, (f, w) in enumerate(zip(sweep.factors, sweep.series[p]["w_drives"], strict=True)):
         if w is not None:
             e, s = sweep.value(p, "settled_error_max_mm", i), sweep.value(p, "settled", i)
             out.append((f, w, e, bool(s and s >= 1)))
@@ -57,11 +58,13 @@ def range_part(arm: ArmResult) -> str:
 
 def bandwidth_part(arm: ArmResult) -> str:
     """One arm's max_bandwidth sentence: per range the feasible and best links; for the
-    headline range w and settled error per feasible mass, and where no servo is."""
+    headline range each drive's w (waist/shoulder/elbow) and the settled error per
+    feasible mass, and where no servo is."""
     lbl, p = arm.label, arm.headline_payload_kg
     series = feasible_series(arm)
     pts = ", ".join(
-        f"{f:g}x: w {w:.1f} rad/s, {e:.1f} mm{'' if ok else ' (not settled)'}"
+        f"{f:g}x: w {'/'.join(f'{x:.1f}' for x in w)} rad/s, {e:.1f} mm"
+        + ("" if ok else " (not settled)")
         for f, w, e, ok in series
     )
     infeasible = [f for f in arm.bandwidth.factors if f not in {s[0] for s in series}]
@@ -86,10 +89,28 @@ def relative_part(arm: ArmResult) -> str:
     )
 
 
+def ceiling_text(r: Result) -> str:
+    """What sets the ceilings: each design's own resonances, with the preset's (1x)
+    ceilings for its headline range, or the one override for every design, labelled."""
+    parts = []
+    for arm in r.arms:
+        bw, p = arm.bandwidth, arm.headline_payload_kg
+        c = bw.ceilings(p, bw.factors.index(1.0))
+        at_1x = "none" if c is None else " / ".join(f"{x:.3g}" for x in c) + " rad/s"
+        if bw.override_rad_per_s is None:
+            how = "omega_R,i the design's own first resonance with the range's heaviest payload"
+        else:
+            how = f"omega_R,i an ASSUMED {bw.override_rad_per_s:g} rad/s for every design"
+        parts.append(
+            f"{arm.label}: {how}; at 1x with 0-{p:g} kg {at_1x} (waist / shoulder / elbow)"
+        )
+    return "; ".join(parts)
+
+
 def bandwidth_verdict(r: Result) -> str:
     """The max_bandwidth head, its rules, one part per arm, and the relative reading."""
     pays = [heavy_pays(arm) for arm in r.arms]
-    ceil = ", ".join(f"{arm.label} {arm.bandwidth.ceiling_rad_per_s:g} rad/s" for arm in r.arms)
+    ceil = ceiling_text(r)
     if all(pays):
         head = (
             "holds under max_bandwidth: a heavier, re-balanced link 3 lets the drives "
@@ -102,30 +123,34 @@ def bandwidth_verdict(r: Result) -> str:
             (best := arm.bandwidth.best(arm.headline_payload_kg)) is not None and best[0] < 1.0
             for arm in r.arms
         )
-        head = (
-            "fails under max_bandwidth on both presets: no link of twice the preset's mass "
-            "has a servo that keeps the drives within their limits for any payload range "
-            "swept; a heavier link lowers the settled error only while the drives still "
-            "hold the bandwidth ceiling (as 1/M at the ceiling's w), the mass at which "
-            "they stop holding it falls as the payload grows, and beyond it the largest "
-            "feasible w falls (or none exists) and the error rises"
-            + (
-                "; with the headline payload the best link is lighter than the preset's"
-                if lighter
-                else ""
-            )
+        heavy = any(
+            (f := arm.bandwidth.heaviest_feasible_factor(top)) is not None and f >= 2.0 - 1e-9
+            for arm in r.arms
+            for top in arm.bandwidth.series
         )
+        head = "fails under max_bandwidth on both presets: " + (
+            "with the headline payload no feasible link of twice the preset's mass or more "
+            "settles the payload closer than the preset's link"
+            if heavy
+            else "no link of twice the preset's mass has a servo that keeps the drives "
+            "within their limits for any payload range swept"
+        )
+        if lighter:
+            head += "; with the headline payload the best link is lighter than the preset's"
     rel = all(
         arm.relative_falls_with_mass("inertia_rise_elbow")
         and arm.relative_falls_with_mass("inertia_rise_shoulder")
         for arm in r.arms
     )
     rel_head = (
-        "the relative reading holds but buys no accuracy: the payload is a smaller relative "
-        "change of the arm's inertia and coupling as the link gets heavier"
+        "the relative reading holds"
+        + ("" if any(pays) else " but buys no accuracy")
+        + ": the payload is a smaller relative change of the arm's inertia and coupling as "
+        "the link gets heavier"
         if rel
         else "the relative reading does not hold on every arm"
     )
     parts = "; ".join(bandwidth_part(arm) for arm in r.arms)
     rparts = "; ".join(relative_part(arm) for arm in r.arms)
-    return f"{head} ({parts}); {rel_head} ({rparts}) [{RULES.format(ceil=ceil)}]"
+    rules = RULES.format(ratio=r.resonance_ratio, ceil=ceil)
+    return f"{head} ({parts}); {rel_head} ({rparts}) [{rules}]"

@@ -22,8 +22,13 @@ class Parameters:
     The ``max_bandwidth`` test: ``bandwidth_factors`` (the masses, multiples of the
     preset's; 1 is always added), ``bandwidth_payloads_kg`` (kg; each range 0..P tuned
     on its own), ``headline_payload_kg`` (the range whose settled error vs mass is the
-    headline), ``structural_resonance_rad_per_s`` (the servo's ceiling is half of it, or
-    2 pi 500 Hz / 20 if lower).  The relative reading:
+    headline), ``resonance_ratio`` r and ``structural_resonance_rad_per_s``: each drive's
+    ceiling is min(2 pi 500 Hz / 20, omega_R,i / r), omega_R,i each design's own first
+    resonance of drive i (models/resonance.py, with the range's heaviest payload) when the
+    override is None (the default), else that one resonance (rad/s; one, or per arm label,
+    None for an arm: its designs' own) for every design and drive; ``bandwidth_tolerance``:
+    the search's bracket (design/settings.ControllerSettings; None: its steps only).  The
+    relative reading:
     ``relative_payload_kg`` (kg) on the ``relative_grid`` x ``relative_grid`` workspace,
     over ``mass_factors``."""
 
@@ -40,21 +45,27 @@ class Parameters:
     bandwidth_factors: tuple[float, ...] = (0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5)
     bandwidth_payloads_kg: tuple[float, ...] | dict[str, tuple[float, ...]] = (0.0, 5.0, 10.0)
     headline_payload_kg: float | dict[str, float] = 10.0
-    structural_resonance_rad_per_s: float | dict[str, float] = 100.0
+    resonance_ratio: float = 3.0
+    structural_resonance_rad_per_s: float | dict[str, float | None] | None = None
+    bandwidth_tolerance: float | None = 0.01
     relative_payload_kg: float | dict[str, float] = 10.0
     relative_grid: int = 25
 
 
 @dataclass(frozen=True)
 class BandwidthSweep:
-    """One arm's max_bandwidth sweep: the mass factors, the ceiling (rad/s), and per
-    payload-range top P (kg) a series: ``w`` (rad/s, None: no feasible servo), ``kp``
-    and ``kd`` (per drive, N m/rad and N m s/rad; None), ``reason`` (the tuning
-    search's) and, at payload P, BANDWIDTH_METRICS (NaN where infeasible); the CSV rows
-    (every payload of every range)."""
+    """One arm's max_bandwidth sweep: the mass factors, the one resonance every design was
+    given (rad/s; None: each design's own), and per payload-range top P (kg) a series:
+    ``w`` (the fastest drive's, rad/s, None: no feasible servo), ``w_drives`` (each
+    drive's, rad/s; None), ``ceiling`` (each drive's ceiling, rad/s; None when not
+    planned), ``resonance`` (each drive's omega_R, rad/s; None), ``limit`` (what set w:
+    optimisation/tuning.Bandwidth.limit), ``kp`` and ``kd`` (per drive, N m/rad and
+    N m s/rad; None), ``reason`` (the tuning search's) and, at payload P,
+    BANDWIDTH_METRICS (NaN where infeasible); the CSV rows (every payload of every
+    range)."""
 
     factors: tuple[float, ...]
-    ceiling_rad_per_s: float
+    override_rad_per_s: float | None
     series: dict
     rows: tuple[dict, ...]
 
@@ -62,6 +73,11 @@ class BandwidthSweep:
         """Range ``top``'s ``key`` at factor index ``i``, None where NaN (infeasible)."""
         x = self.series[top][key][i]
         return None if x is None or not np.isfinite(x) else float(x)
+
+    def ceilings(self, top: float, i: int) -> tuple[float, float, float] | None:
+        """Each drive's ceiling (rad/s) of range ``top`` at factor index ``i`` (None: not
+        planned)."""
+        return self.series[top]["ceiling"][i]
 
     def feasible_factors(self, top: float) -> list[float]:
         """The factors with a feasible servo for range ``top``, lightest first."""
@@ -238,7 +254,9 @@ class ArmResult:
 
 @dataclass(frozen=True)
 class Result:
-    """Every arm's result, and findings.json's numbers (numbers.numbers of the arms)."""
+    """Every arm's result, the max_bandwidth ceiling's ``resonance_ratio`` r, and
+    findings.json's numbers (numbers.numbers of the arms)."""
 
     arms: tuple[ArmResult, ...]
+    resonance_ratio: float
     numbers: dict = field(default_factory=dict)

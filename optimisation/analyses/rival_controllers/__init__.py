@@ -11,8 +11,10 @@ on the batch engine (models/batch/; ``drake_check`` re-runs a subset on the Drak
 diagram), each with a model that knows no payload (model_payload "none").
 
 The rules (the review's): every law is tuned by ``max_bandwidth`` within the same drives
-(the largest w up to the ceiling min(2 pi rate / 20, resonance / 2) at which every drive
-stays within its limits for every payload and plant error; searched per controller);
+(the largest w, each drive up to its ceiling min(2 pi rate / 20, omega_R,i /
+``resonance_ratio``), omega_R,i the preset's own first resonance of drive i, or one
+``structural_resonance_rad_per_s`` for every drive, the labelled override; at which every
+drive stays within its limits for every payload and plant error; searched per controller);
 robustness is to errors of the simulated arm with the controller's model nominal
 (``evaluation.plant_errors``: link-3 mass and inertia, friction, gripper mass), the old
 belief error of the model's link-3 inertia beside it, labelled; sliding mode's switching
@@ -32,7 +34,8 @@ set-point).  ``compute`` gathers these into a ``Result``; ``figures`` and ``verd
 (figures.py, verdict.py) draw and judge from it.
 
 Parameters: controllers, payloads_kg (a list, or a mapping preset label -> list),
-structural_resonance_rad_per_s (per preset or one; sets the ceiling), link3_mass_scales,
+resonance_ratio, structural_resonance_rad_per_s (per preset or one; null: each preset's own
+resonances), bandwidth_tolerance (the ceiling and the search), link3_mass_scales,
 friction_scales, gripper_mass_scales (plant errors), inertia_errors (belief errors),
 sliding_room_fraction, sliding_fractions, adaptation_controllers, drake_check, schedule,
 setpoints (first n set-points, non-cyclic; 0: the whole cycle), dwell_s (every dwell this
@@ -48,7 +51,7 @@ import numpy as np
 from design.arm import JOINT_NAMES
 from models.controllers import CONTROLLERS
 from optimisation.analyses import AnalysisDef, register
-from optimisation.analyses.common import per_arm, short_task
+from optimisation.analyses.common import ceiling_problems, per_arm, refuse, short_task
 from optimisation.analyses.rival_controllers import runs as runs_
 from optimisation.analyses.rival_controllers.result import (
     ArmResult,
@@ -223,7 +226,7 @@ def variant_runs(design, task, s: Setup, p: Parameters) -> list[VariantRun]:
         c = s.controller("sliding_mode", tuning="max_bandwidth", sliding_feedforward=False)
         out.append(runs_.run_variant("sliding_mode_pd", "sliding_mode", c, design, task, s))
         if "pd_gravity_table" in p.controllers:  # the servo the room variants are built on
-            c = s.controller(bandwidth_rad_per_s=room * s.ceiling_rad_per_s)
+            c = s.controller(bandwidth_rad_per_s=tuple(room * c for c in s.ceiling_rad_per_s))
             out.append(runs_.run_variant("pd_room", "pd_gravity_table", c, design, task, s))
     mrac = next((v for v in out if v.variant == "mrac"), None)
     if mrac is not None and any(not r.failed for r in runs_.nominal_runs(mrac.ev)):
@@ -242,9 +245,12 @@ def arm_result(label, design, task, p: Parameters) -> ArmResult:
         schedule=p.schedule,
         payloads_kg=tuple(per_arm(p.payloads_kg, label)),
         resonance_rad_per_s=per_arm(p.structural_resonance_rad_per_s, label),
+        resonance_ratio=p.resonance_ratio,
+        bandwidth_tolerance=p.bandwidth_tolerance,
         errors=errors,
         log_period_s=p.log_period_s,
     )
+    s = runs_.with_ceilings(s, design, task)
     done = variant_runs(design, task, s, p)
     mrac = next((run for run in done if run.variant == "mrac"), None)
     heavy = max(s.payloads_kg)
@@ -252,6 +258,7 @@ def arm_result(label, design, task, p: Parameters) -> ArmResult:
         label=label,
         payloads_kg=s.payloads_kg,
         ceiling_rad_per_s=s.ceiling_rad_per_s,
+        resonance_rad_per_s=s.resonance.omega_rad_per_s,
         error_names=tuple(e.name for e in errors),
         variants=tuple(variant_result(v, design, task, s, p) for v in done),
         mrac_gains=None if mrac is None else mrac_gains_of(mrac),
@@ -276,7 +283,7 @@ def _problems(a, p: Parameters) -> list[tuple[str, str]]:
     for label, _, _ in a.arms:
         missing = [
             key
-            for key in ("payloads_kg", "structural_resonance_rad_per_s")
+            for key in ("payloads_kg",)
             if isinstance(getattr(p, key), dict) and label not in getattr(p, key)
         ]
         out += [(key, f"names no value for the case {label!r}") for key in missing]
@@ -285,9 +292,7 @@ def _problems(a, p: Parameters) -> list[tuple[str, str]]:
         payloads = per_arm(p.payloads_kg, label)
         if isinstance(payloads, tuple) and (not payloads or min(payloads) < 0):
             out.append(("payloads_kg", f"{label}: needs payloads >= 0 kg"))
-        resonance = per_arm(p.structural_resonance_rad_per_s, label)
-        if isinstance(resonance, float) and not resonance > 0:
-            out.append(("structural_resonance_rad_per_s", f"{label}: must be positive"))
+    out += ceiling_problems(a.arms, p)
     for key in ("link3_mass_scales", "friction_scales", "gripper_mass_scales"):
         if any(not k > 0 for k in getattr(p, key)):
             out.append((key, "factors must be positive"))
@@ -309,11 +314,7 @@ def _problems(a, p: Parameters) -> list[tuple[str, str]]:
 
 def check_parameters(a, p: Parameters) -> None:
     """ConfigError, before any work, naming each parameter of ``p`` no run can use."""
-    from design.schema import ConfigError, Problem
-
-    problems = [Problem(a.source, f"parameters.{k}", why) for k, why in _problems(a, p)]
-    if problems:
-        raise ConfigError(problems)
+    refuse(a, _problems(a, p))
 
 
 def compute(a, p: Parameters) -> Result:
@@ -329,6 +330,8 @@ def compute(a, p: Parameters) -> Result:
         arms.append(arm)
     result = Result(
         controllers=p.controllers,
+        resonance_ratio=p.resonance_ratio,
+        resonance_override=p.structural_resonance_rad_per_s,
         inertia_errors=p.inertia_errors,
         settle_s=p.settle_s,
         cycles=p.cycles,

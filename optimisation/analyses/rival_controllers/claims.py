@@ -187,14 +187,21 @@ def _mrac_preset(n, label) -> tuple[bool, bool, bool, str]:
     heavy = n[f"{label}_heavy_payload_kg"]
     same = _n(n, label, "pd_mrac_gains", f"payload_{heavy:g}kg_settled_error_max_mm")
     own = settled("mrac", heavy)
-    bw = max(_n(n, label, "mrac", f"final_bandwidth_{j}_rad_per_s") for j in ("shoulder", "elbow"))
+    # the drive (shoulder or elbow) whose final bandwidth is furthest past its own ceiling
+    past = {
+        j: _n(n, label, "mrac", f"final_bandwidth_{j}_rad_per_s")
+        / n[f"{label}_bandwidth_ceiling_{j}_rad_per_s"]
+        for j in ("shoulder", "elbow")
+    }
+    j = max(past, key=past.get)
+    bw = _n(n, label, "mrac", f"final_bandwidth_{j}_rad_per_s")
     text = (
         f"{label}: settled error {ratio:.2f} of PD's at {m:g} kg (the heaviest payload both "
         f"settled), {adapt:.2f} of the first cycle's in the second, at {heavy:g} kg "
         f"{own:.3g} mm ({_unsettled(n, label, 'mrac')}) against {same:.3g} mm for PD at "
-        f"MRAC's final gains ({_limits(n, label, 'pd_mrac_gains')}), whose bandwidth reaches "
-        f"{bw:.3g} rad/s against the {n[f'{label}_bandwidth_ceiling_rad_per_s']:.3g} "
-        "rad/s ceiling"
+        f"MRAC's final gains ({_limits(n, label, 'pd_mrac_gains')}), whose {j} bandwidth "
+        f"reaches {bw:.3g} rad/s against that drive's "
+        f"{n[f'{label}_bandwidth_ceiling_{j}_rad_per_s']:.3g} rad/s ceiling"
     )
     matches = same <= SAME_STIFFNESS * own
     return ratio < MRAC_BETTER, adapt < MRAC_LEARNS, matches, text

@@ -210,10 +210,14 @@ def arm_numbers(arm: ArmResult, r: Result) -> dict[str, float]:
     """One preset's numbers: every variant's, MRAC's gains, the Drake check."""
     label = arm.label
     n: dict[str, float] = {
-        f"{label}_bandwidth_ceiling_rad_per_s": arm.ceiling_rad_per_s,
+        # the fastest drive's ceiling, as a variant's w is the fastest drive's
+        f"{label}_bandwidth_ceiling_rad_per_s": max(arm.ceiling_rad_per_s),
         f"{label}_heavy_payload_kg": max(arm.payloads_kg),
         f"{label}_light_payload_kg": min(arm.payloads_kg),
     }
+    for j, joint in enumerate(JOINT_NAMES):
+        n[f"{label}_bandwidth_ceiling_{joint}_rad_per_s"] = arm.ceiling_rad_per_s[j]
+        n[f"{label}_resonance_{joint}_rad_per_s"] = arm.resonance_rad_per_s[j]
     for v in arm.variants:
         n.update(variant_numbers(arm, v, r))
         if v.variant == "mrac":

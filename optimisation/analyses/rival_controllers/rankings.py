@@ -11,8 +11,6 @@ MRAC's own final gains).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 #: The rankings: (what, payload "light" / "heavy" or None, number, unit).
@@ -27,8 +25,8 @@ CRITERIA = (
      "dwell_torque_rate_rms_N_m_per_s", "N m/s"),
 )  # fmt: skip
 RULES = (
-    "Rules: tuning max_bandwidth per controller (ceiling {ceilings} rad/s: "
-    "min(2 pi 500 Hz / 20, structural resonance 100 rad/s / 2)); plant errors link-3 mass "
+    "Rules: tuning max_bandwidth per controller (each drive's ceiling min(2 pi 500 Hz / 20, "
+    "omega_R / {ratio:g}), waist / shoulder / elbow, {ceilings}); plant errors link-3 mass "
     "and inertia x0.8/x1.2, friction x0.5/x1.5, gripper mass x0.8/x1.2 with the "
     "controllers' models nominal and without payload; drives as in the presets "
     "(torque-speed envelope, Coulomb friction, planning margin), a number counted only "
@@ -95,10 +93,6 @@ def _criterion_text(n, labels, controllers, what, payload, name, unit, left: dic
             )
             left.setdefault((label, v, why), set()).add(where)
     return f"{what}: " + ", ".join(parts)
-
-
-def _values(fn: Callable, labels, fmt: str = ".3g") -> str:
-    return " / ".join(f"{fn(lbl):{fmt}}" for lbl in labels)
 
 
 def finite(x) -> bool:

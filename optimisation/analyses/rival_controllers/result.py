@@ -16,19 +16,24 @@ from optimisation.analyses.rival_controllers.runs import Adaptation
 class Parameters:
     """``controllers``: laws of models/controllers.CONTROLLERS (each a max_bandwidth
     variant); ``payloads_kg``: per preset label, or one list (kg);
-    ``structural_resonance_rad_per_s``: per preset or one (rad/s; the ceiling is half of it
-    or 2 pi rate / 20, the smaller); ``*_scales``: plant-error factors; ``inertia_errors``:
-    belief errors of the model's link-3 inertia (beside); ``sliding_room_fraction``: the
-    sliding-mode variants beside run at this fraction of the ceiling (the bound rule's with
-    a layer 1 / fraction^2 thinner); ``sliding_fractions``:
-    the old switching fractions; ``adaptation_controllers``: laws run ``cycles`` times over;
-    ``drake_check``: laws re-run on Drake at the heaviest payload; ``schedule``,
-    ``setpoints`` (0: all), ``dwell_s`` (s; None: the task's), ``settle_s`` (s),
-    ``smoothing_s`` (s), ``cycles``, ``log_period_s`` (s)."""
+    ``resonance_ratio`` r and ``structural_resonance_rad_per_s``: each drive's ceiling is
+    min(2 pi rate / 20, omega_R,i / r), omega_R,i the preset's own first resonance of drive
+    i (models/resonance.py) when the override is None (the default), else that one
+    resonance (rad/s; one, or per preset, None for a preset: its own) for every drive;
+    ``bandwidth_tolerance``: the search's bracket (None: its steps only); ``*_scales``:
+    plant-error factors; ``inertia_errors``: belief errors of the model's link-3 inertia
+    (beside); ``sliding_room_fraction``: the sliding-mode variants beside run at this
+    fraction of the ceiling (the bound rule's with a layer 1 / fraction^2 thinner);
+    ``sliding_fractions``: the old switching fractions; ``adaptation_controllers``: laws
+    run ``cycles`` times over; ``drake_check``: laws re-run on Drake at the heaviest
+    payload; ``schedule``, ``setpoints`` (0: all), ``dwell_s`` (s; None: the task's),
+    ``settle_s`` (s), ``smoothing_s`` (s), ``cycles``, ``log_period_s`` (s)."""
 
     controllers: tuple[str, ...] = tuple(CONTROLLERS)
     payloads_kg: tuple[float, ...] | dict[str, tuple[float, ...]] = (0.0, 5.0, 10.0)
-    structural_resonance_rad_per_s: float | dict[str, float] = 100.0
+    resonance_ratio: float = 3.0
+    structural_resonance_rad_per_s: float | dict[str, float | None] | None = None
+    bandwidth_tolerance: float | None = 0.01
     link3_mass_scales: tuple[float, ...] = (0.8, 1.2)
     friction_scales: tuple[float, ...] = (0.5, 1.5)
     gripper_mass_scales: tuple[float, ...] = (0.8, 1.2)
@@ -149,13 +154,15 @@ class MracGains:
 
 @dataclass(frozen=True, kw_only=True)
 class ArmResult:
-    """One preset: its payloads (kg), the bandwidth ceiling (rad/s), the plant errors'
+    """One preset: its payloads (kg), each drive's bandwidth ceiling and the preset's own
+    first resonances it is computed from (rad/s; waist, shoulder, elbow), the plant errors'
     names, every variant's result, MRAC's adapted gains (None without MRAC) and the Drake
     re-runs at the heaviest payload (variant -> metric -> value)."""
 
     label: str
     payloads_kg: tuple[float, ...]
-    ceiling_rad_per_s: float
+    ceiling_rad_per_s: tuple[float, float, float]
+    resonance_rad_per_s: tuple[float, float, float]
     error_names: tuple[str, ...]
     variants: tuple[VariantResult, ...]
     mrac_gains: MracGains | None = None
@@ -176,6 +183,8 @@ class Result:
     findings.json numbers (numbers.numbers of the rest)."""
 
     controllers: tuple[str, ...]
+    resonance_ratio: float
+    resonance_override: float | dict | None
     inertia_errors: tuple[float, ...]
     settle_s: float
     cycles: int

@@ -9,7 +9,9 @@ A *variant* is a controller law with its tuning rule (``VARIANTS``):
   from the disturbance bound with the layer's balance condition, the default
   ``switching_torque_fraction: null``, models/controllers.switching_rule): ``max_bandwidth``,
   the largest w up to the ceiling that keeps every drive within its limits for every payload
-  and plant error (optimisation/tuning.py), searched per controller;
+  and plant error (optimisation/tuning.py), searched per controller; each drive's ceiling
+  min(2 pi rate / 20, omega_R,i / r), omega_R,i the preset's own first resonance of that
+  drive (models/resonance.py; or one resonance for every drive, the labelled override);
 * ``sliding_mode_room``: the disturbance-bound rule with its switching term given room:
   fixed bandwidth at ``sliding_room_fraction`` x the ceiling and ``layer_stiffness_ratio``
   1 / fraction^2, so the layer's switching spring U1 / phi reaches the ceiling's stiffness
@@ -45,10 +47,11 @@ from design.settings import (
     EvaluationSettings,
     PlantError,
     SimulationSettings,
-    bandwidth_ceiling_rad_per_s,
+    drive_ceilings_rad_per_s,
     settings_for,
 )
-from optimisation.analyses.common import PUBLISHED_CEILING_RULE
+from models.resonance import Resonance, resonance
+from models.trajectory import planned_cycle
 from optimisation.analyses.common import no_servo as _no_servo
 from optimisation.evaluation import Evaluation, evaluate
 from optimisation.metrics import METRICS
@@ -96,27 +99,32 @@ def plant_errors(link3: tuple, friction: tuple, gripper: tuple) -> tuple[PlantEr
 
 @dataclass(frozen=True, kw_only=True)
 class Setup:
-    """What every variant of one preset shares: schedule, payloads (kg), the resonance
-    that sets the ceiling (rad/s), plant errors, log period (s)."""
+    """What every variant of one preset shares: schedule, payloads (kg), the ceiling's rule
+    (``resonance_ratio`` r, and ``resonance_rad_per_s``: one resonance for every drive, the
+    override, or None: the design's own), the search's ``bandwidth_tolerance``, plant
+    errors, log period (s); and, from ``with_ceilings``, each drive's ceiling (rad/s) and
+    the design's resonances they come from."""
 
     schedule: str
     payloads_kg: tuple[float, ...]
     resonance_rad_per_s: float | None
+    resonance_ratio: float
+    bandwidth_tolerance: float | None
     errors: tuple[PlantError, ...]
     log_period_s: float
+    ceiling_rad_per_s: tuple[float, float, float] = (float("inf"),) * 3  # each drive's
+    resonance: Resonance | None = None
 
     def controller(self, law: str = "pd_gravity_table", **kw) -> ControllerSettings:
-        """``law``'s settings: model without payload, this ceiling, and ``kw``."""
+        """``law``'s settings: model without payload, this ceiling's rule, and ``kw``."""
+        rule = {"resonance_ratio": self.resonance_ratio}
+        rule |= {"bandwidth_tolerance": self.bandwidth_tolerance}
         return settings_for(
             law,
             model_payload="none",
             structural_resonance_rad_per_s=self.resonance_rad_per_s,
-            **PUBLISHED_CEILING_RULE | kw,
+            **rule | kw,
         )
-
-    @property
-    def ceiling_rad_per_s(self) -> float:
-        return bandwidth_ceiling_rad_per_s(self.controller())
 
     def settings(
         self, law: str, c: ControllerSettings, *, payloads=None, errors=None, engine="batch"
@@ -131,6 +139,18 @@ class Setup:
             simulation=SimulationSettings(log_period_s=self.log_period_s),
             plant_errors=self.errors if errors is None else errors,
         )
+
+
+def with_ceilings(s: Setup, design, task) -> Setup:
+    """``s`` with each drive's ceiling, min(2 pi rate / N, omega_R,i / r), as the tuning
+    search sets it (optimisation/tuning.py): omega_R,i the design's own first resonance of
+    drive i on the planned cycle with the heaviest payload (models/resonance.py), or the
+    override for every drive.  The variants at a fixed fraction of the ceiling, and a
+    max_bandwidth variant that finds no servo, run at these."""
+    settings = s.settings("pd_gravity_table", s.controller())
+    r = resonance(design, planned_cycle(design, task, settings), s.payloads_kg)
+    ceilings, _ = drive_ceilings_rad_per_s(settings.controller_settings, r.omega_rad_per_s)
+    return replace(s, ceiling_rad_per_s=ceilings, resonance=r)
 
 
 @dataclass(frozen=True)
@@ -158,7 +178,7 @@ def run_variant(
         tuned, reason = False, ev.reason
         fixed = replace(c, tuning="fixed_bandwidth", bandwidth_rad_per_s=s.ceiling_rad_per_s)
         ev = evaluate(design, task, s.settings(law, fixed))
-    # the fastest drive's w: every drive's under the analysis' one structural resonance
+    # the fastest drive's w (each drive's own: Gains.bandwidth_rad_per_s)
     w = max(ev.settings.controller_settings.drive_bandwidths_rad_per_s())
     if c.tuning == "fixed_gains":  # no single w: the gains' own per drive (numbers module)
         w = float("nan")
@@ -180,7 +200,7 @@ def sliding_beside(
     fractions (None: the disturbance-bound rule) and any other ``controller`` settings."""
     c = s.controller(
         "sliding_mode",
-        bandwidth_rad_per_s=room * s.ceiling_rad_per_s,
+        bandwidth_rad_per_s=tuple(room * c for c in s.ceiling_rad_per_s),
         switching_torque_fraction=None if fractions is None else tuple(fractions),
         **controller,
     )
