@@ -81,11 +81,11 @@ def _sliding_preset(n, label) -> tuple[str, str]:
     why = rankable(n, label, sm, None)
     layer = max(_n(n, label, sm, f"boundary_layer_{j}_rad") for j in ("shoulder", "elbow"))
     bound = max(_n(n, label, sm, f"disturbance_bound_{j}_N_m") for j in JOINT_NAMES)
-    w = _n(n, label, sm, "bandwidth_rad_per_s")
+    w = _n(n, label, sm, "bandwidth_rad_per_s")  # the fastest drive's
     tuning = (
-        f"tuned to {w:.3g} rad/s"
+        f"tuned to w up to {w:.3g} rad/s"
         if n.get(f"{label}_{sm}_tuned") == 1.0
-        else f"no w within the drives (run at the {w:.3g} rad/s ceiling)"
+        else f"no w within the drives (run at its ceilings, up to {w:.3g} rad/s)"
     )
     text = (
         f"{label}: {tuning}, disturbance bound up to {bound:.3g} N m, boundary layer up to "
@@ -111,7 +111,7 @@ def _beside(n, label, v) -> str:
     pd = _n(n, label, "pd_room", f"payload_{heavy:g}kg_settled_error_max_mm")
     change, pd_change = (_n(n, label, x, "plant_error_settled_change_mm") for x in (v, "pd_room"))
     return (
-        f"{label} {v} at {w:.3g} rad/s (U1 up to {u1:.3g} N m, outside its layer in "
+        f"{label} {v} at w up to {w:.3g} rad/s (U1 up to {u1:.3g} N m, outside its layer in "
         f"{100 * outside:.3g} % of the samples at {heavy:g} kg): {_unsettled(n, label, v)}, "
         f"{_limits(n, label, v)}, settled error {settled:.3g} mm (PD at the same w "
         f"{pd:.3g}) and dwell torque rate {rate:.3g} N m/s at {heavy:g} kg, plant errors "
@@ -129,7 +129,7 @@ def _without_feedforward(n, label) -> str:
         _n(n, label, v, f"payload_{m:g}kg_outside_layer_fraction") for m in _payloads(n, label)
     )
     return (
-        f"{label} at {_n(n, label, v, 'bandwidth_rad_per_s'):.3g} rad/s: disturbance "
+        f"{label} at w up to {_n(n, label, v, 'bandwidth_rad_per_s'):.3g} rad/s: disturbance "
         f"bound up to {bound:.3g} N m, outside its layer in {100 * outside:.3g} % of the "
         f"samples at most, settled error at {heavy:g} kg "
         f"{_n(n, label, v, f'payload_{heavy:g}kg_settled_error_max_mm'):.3g} mm, plant errors "

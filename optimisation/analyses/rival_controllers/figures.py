@@ -37,7 +37,8 @@ def draw_error_vs_payload(ax, arm) -> None:
         colour = COLOURS.get(v.variant)
         settled = [r["settled_error_max_mm"] for r in v.rows]
         w = v.bandwidth_rad_per_s
-        label = f"{v.variant} ({w:.3g} rad/s{'' if v.tuned else ', untuned'})"
+        # w: the fastest drive's (each drive at its own share of its own ceiling)
+        label = f"{v.variant} (w up to {w:.3g} rad/s{'' if v.tuned else ', untuned'})"
         if w != w:  # fixed gains: no single w
             label = f"{v.variant} (fixed gains)"
         ax.plot(arm.payloads_kg, settled, "-", color=colour, label=label)
