@@ -14,7 +14,7 @@ from typing import Any
 from design.arm import ArmDesign
 from design.loader import ROOT, design_from_mapping
 from design.schema import ConfigError, Problem, load_mapping, read_yaml
-from design.study import check_name, load_named_file
+from design.study import apply_overrides, check_name, load_named_file
 from design.task import Task, task_from_mapping
 
 
@@ -104,6 +104,12 @@ def analysis_from_mapping(data: Any, *, source: str, path: Path) -> Analysis:
     return Analysis(spec=spec, source=source, arms=tuple(arms))
 
 
-def load_analysis(path: str | Path) -> Analysis:
+def load_analysis(path: str | Path, *, overrides: dict | None = None) -> Analysis:
+    """Read an analysis study YAML file, with ``--override`` pairs set inside it as a
+    study file takes them (design/study.apply_overrides), and checked as the file's own
+    keys: a misspelt key is refused with the file and key path."""
     path = Path(path)
-    return analysis_from_mapping(read_yaml(path), source=str(path), path=path)
+    data = read_yaml(path)
+    if overrides:
+        data = apply_overrides(data, overrides, source=str(path))
+    return analysis_from_mapping(data, source=str(path), path=path)

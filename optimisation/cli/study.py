@@ -121,7 +121,11 @@ def run_analysis_study(args: argparse.Namespace) -> int:
     from design.analysis import load_analysis
     from optimisation.analyses import run_analysis
 
-    a = load_analysis(args.study)
+    unread = analysis_unread_options(args)
+    if unread:
+        reason = "an analysis study runs in this process in one pass and does not read it"
+        raise ConfigError([problem(option, "", f"{args.study}: {reason}") for option in unread])
+    a = load_analysis(args.study, overrides=parse_overrides(args.override))
     if args.out:
         a = dataclasses.replace(a, spec=dataclasses.replace(a.spec, out_dir=args.out))
     findings = run_analysis(a, quick=args.quick)
@@ -130,6 +134,18 @@ def run_analysis_study(args: argparse.Namespace) -> int:
         print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
     print(f"figures and findings.json in {a.out_dir}/")
     return 0
+
+
+def analysis_unread_options(args: argparse.Namespace) -> list[str]:
+    """The options given that an analysis study does not read (it runs its own grid in
+    this process, from scratch): refused rather than silently ignored."""
+    given = {
+        "--workers": args.workers != 1,
+        "--batch-size": args.batch_size is not None,
+        "--resume": args.resume,
+        "--dask": args.dask is not None,
+    }
+    return [option for option, set_ in given.items() if set_]
 
 
 class Terminated(BaseException):
