@@ -32,9 +32,12 @@ more until the bracket [lo, hi] is within ``bandwidth_tolerance`` (hi / lo <= 1.
 chosen alpha, the bracket's feasible end, is then within 1 % below the feasible edge, and so
 is every drive's w); the bracket is kept (``Bandwidth``).  A design infeasible at both ends
 can still have a feasible band inside (a slow servo lags into a limit, a stiff one
-overshoots into one): SCAN_POINTS log-spaced interior scales are tried for it, and the
-bisection then refines the band's upper edge.  So the search takes feasibility to change at
-most twice over [alpha_min, 1], and a band narrower than the scan's spacing can be missed.
+overshoots into one): its interior is scanned on log alpha, coarse to fine (SCAN_POINTS
+scales, then each level the midpoints, in one batch a level), until a scale is feasible or
+neighbouring scales are at most SCAN_SPACING apart, and the bisection then refines the
+band's upper edge.  So the search takes feasibility to change at most twice over
+[alpha_min, 1]: a band whose ends' ratio is at least SCAN_SPACING is found wherever it lies,
+a narrower one can be missed.
 
 Feasibility is models/drive_limits.within_limits, the ``within_drive_limits`` metric's
 test, on every run (a failed run is infeasible): any drive at or above the torque its
@@ -196,7 +199,7 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
             "resonance": res[i],
         }
         if found.alpha is None:
-            reason = _no_tuning_reason(w_min, ceiling, limits, found.searched)
+            reason = _no_tuning_reason(w_min, ceiling, limits, found.searched, floor)
             runs = {
                 "runs_at_min": tuple(kept.get((i, floor), ())),
                 "runs_at_ceiling": tuple(kept.get((i, 1.0), ())),
@@ -215,9 +218,9 @@ def _ceiling_limit(limits: tuple[str, str, str]) -> str:
     return "resonance" if "resonance" in limits else "sampling"
 
 
-def _no_tuning_reason(w_min: float, ceiling: Vector3, limits, searched: bool) -> str:
+def _no_tuning_reason(w_min: float, ceiling: Vector3, limits, searched: bool, floor) -> str:
     """Why a design has no servo: its lowest ceiling below w_min, or no scale within its
-    drives."""
+    drives (from the floor alpha_min ``floor`` to 1)."""
     j = min(range(3), key=lambda k: ceiling[k])
     if not searched:
         return (
@@ -228,7 +231,8 @@ def _no_tuning_reason(w_min: float, ceiling: Vector3, limits, searched: bool) ->
     return (
         f"no servo between every drive at w_min = {w_min:g} rad/s and every drive at its "
         f"ceiling ({shown} rad/s) keeps the drives within limits (tuning max_bandwidth; both "
-        f"ends and {SCAN_POINTS} interior scales tried)"
+        f"ends and {scan_scales(floor, 1.0)} interior scales, neighbours at most "
+        f"{SCAN_SPACING:g} apart, tried)"
     )
 
 
@@ -261,29 +265,53 @@ def _bisect(open_: list[int], probe: Probe, c, lo: list[float], hi: list[float])
                 hi[i] = a
 
 
-#: Interior scales tried, log-spaced, for a design infeasible at both ends: a slow servo
-#: can lag into a speed or torque limit and a stiff one overshoot into one, leaving a
-#: feasible band inside (trallfa's 1x link with 0-10 kg: infeasible at 2 and at 50 rad/s,
-#: feasible near 8-20 rad/s; docs/findings/heavy_third_link).
+#: The interior scan's first level: this many log-spaced interior scales for a design
+#: infeasible at both ends: a slow servo can lag into a speed or torque limit and a stiff one
+#: overshoot into one, leaving a feasible band inside (trallfa's 1x link with 0-10 kg:
+#: infeasible at 2 and at 50 rad/s, feasible near 8-20 rad/s;
+#: docs/findings/heavy_third_link).
 SCAN_POINTS = 4
+#: The interior scan's finest spacing, the largest ratio of neighbouring scales it leaves:
+#: a feasible band [a, b] with b / a >= SCAN_SPACING always holds one of its scales.
+SCAN_SPACING = 1.1
+
+
+def scan_levels(lo: float, hi: float) -> int:
+    """How many times the interior scan of [lo, hi] halves its first level's log spacing,
+    (hi / lo)^(1 / (SCAN_POINTS + 1)), for it to be at most SCAN_SPACING."""
+    intervals = math.log(hi / lo) / math.log(SCAN_SPACING) / (SCAN_POINTS + 1)
+    return math.ceil(math.log2(intervals)) if intervals > 1 else 0
+
+
+def scan_scales(lo: float, hi: float) -> int:
+    """How many interior scales the scan of [lo, hi] tries when it finds none feasible."""
+    return (SCAN_POINTS + 1) * 2 ** scan_levels(lo, hi) - 1
 
 
 def _scan_inside(both_fail, probe: Probe, bottom, lo, hi) -> None:
-    """For the designs infeasible at both ends of [lo[i], 1] (indices ``both_fail``), try
-    SCAN_POINTS log-spaced interior scales in one batch; where some are feasible, the
-    bracket becomes [highest feasible, next point above] (``lo``/``hi``, and ``bottom``
-    set), for the bisection to refine.  A feasible band narrower than the spacing,
-    (1 / alpha_min)^(1 / (SCAN_POINTS + 1)), can still be missed."""
-    if not both_fail:
-        return
+    """For the designs infeasible at both ends of [lo[i], hi[i]] (indices ``both_fail``),
+    scan the interior on log alpha, coarse to fine: first SCAN_POINTS log-spaced scales,
+    then at each level the midpoints of the last level's intervals, all designs' scales of a
+    level in one batch, until a design has a feasible scale or its spacing is at most
+    SCAN_SPACING (``scan_levels``).  Where a level finds one, the bracket becomes [highest
+    feasible, next scale above] (``lo``/``hi``, and ``bottom`` set), for the bisection to
+    refine.  So a feasible band is found wherever it lies if its scales' ratio is at least
+    SCAN_SPACING, and may be missed if narrower (a band at the top, say at 0.8-0.9 of the
+    ceiling, is found as one at the bottom)."""
+    top = {i: hi[i] for i in both_fail}
     floor = {i: lo[i] for i in both_fail}
-    ratio = {i: (hi[i] / floor[i]) ** (1.0 / (SCAN_POINTS + 1)) for i in both_fail}
-    pairs = [(i, floor[i] * ratio[i] ** k) for k in range(1, SCAN_POINTS + 1) for i in both_fail]
-    top = list(hi)
-    for (i, a), good in zip(pairs, probe(pairs, False)):
-        if good and (not bottom[i] or a > lo[i]):
-            bottom[i], lo[i] = True, a
-            hi[i] = min(a * ratio[i], top[i])
+    last = {i: scan_levels(floor[i], top[i]) for i in both_fail}
+    open_, level = list(both_fail), 0
+    while open_:
+        n = (SCAN_POINTS + 1) * 2**level  # intervals at this level; new scales: odd k
+        new = range(1, n) if level == 0 else range(1, n, 2)
+        pairs = [(i, floor[i] * (top[i] / floor[i]) ** (k / n)) for k in new for i in open_]
+        for (i, a), good in zip(pairs, probe(pairs, False)):
+            if good and (not bottom[i] or a > lo[i]):
+                bottom[i], lo[i] = True, a
+                hi[i] = min(a * (top[i] / floor[i]) ** (1 / n), top[i])
+        open_ = [i for i in open_ if not bottom[i] and level < last[i]]
+        level += 1
 
 
 def with_frequency(settings: ControllerSettings, w: float | Sequence[float]) -> ControllerSettings:

@@ -124,8 +124,14 @@ def test_bisection_brackets_a_known_threshold_with_one_batch_per_step(monkeypatc
     assert "no servo between every drive at w_min" in out[3].reason
     assert out[3].runs_at_min == (False,)  # its runs at w_min, kept for the grading
     # The ceiling for all four, w_min for the three infeasible there, the interior scan for
-    # the one infeasible at both (SCAN_POINTS scales), then the two open ones.
-    assert fake.calls == [4, 3, tuning.SCAN_POINTS, 2, 2, 2, 2, 2, 2]
+    # the one infeasible at both (SCAN_POINTS scales, then each finer level's midpoints),
+    # then the two open ones.
+    levels = tuning.scan_levels(w_min / ceiling, 1.0)
+    scan = [
+        tuning.SCAN_POINTS,
+        *((tuning.SCAN_POINTS + 1) * 2 ** (k - 1) for k in range(1, levels + 1)),
+    ]
+    assert fake.calls == [4, 3, *scan, 2, 2, 2, 2, 2, 2]
 
 
 def test_the_bracket_is_refined_to_the_tolerance(monkeypatch):
@@ -168,8 +174,13 @@ def test_a_design_whose_lowest_ceiling_is_below_w_min_has_no_servo(monkeypatch):
 def test_a_feasible_band_inside_infeasible_ends_is_found(monkeypatch):
     """Feasible only for 8 <= w <= 20 rad/s (too slow lags into a limit, too stiff overshoots
     into one): the scan finds the band and the bisection brackets its upper edge; a band
-    that no interior point reaches stays infeasible, with the reason."""
-    bands = [(8.0, 20.0), (3.0, 3.1)]
+    between two neighbouring scales of the scan's finest level stays infeasible, with the
+    reason."""
+    ceiling, w_min = 2 * math.pi * 500 / 20, 2.0
+    n = tuning.scan_scales(w_min / ceiling, 1.0) + 1  # the finest level's intervals
+    step = (ceiling / w_min) ** (1 / n)
+    between = (w_min * step**7 * 1.001, w_min * step**8 * 0.999)
+    bands = [(8.0, 20.0), between]
     _Fake(monkeypatch, lambda b, w: b[0] <= max(w) <= b[1])
     c = ControllerSettings(tuning="max_bandwidth", bisection_steps=6, **RIGID)
     cases = [tuning.TuningCase(b, None, c, ()) for b in bands]
@@ -180,6 +191,52 @@ def test_a_feasible_band_inside_infeasible_ends_is_found(monkeypatch):
     assert 8.0 <= _w(inside) <= 20.0 < _w(inside) * hi / lo
     assert hi / lo <= 1.01
     assert missed.bandwidth_rad_per_s is None and "interior" in missed.reason
+    assert f"{n - 1} interior scales, neighbours at most {tuning.SCAN_SPACING:g} apart" in (
+        missed.reason
+    )
+
+
+def _band_probe(band: tuple[float, float], calls: list[int]):
+    """A pure probe for ``search_scales``: feasible iff alpha is in ``band``; records each
+    batch's size in ``calls``."""
+
+    def probe(pairs, keep):
+        calls.append(len(pairs))
+        return [band[0] <= a <= band[1] for _, a in pairs]
+
+    return probe
+
+
+def test_the_scan_finds_a_narrow_band_near_the_top_that_four_scales_miss():
+    """Floor alpha_min = 0.1, feasible only at 0.80 <= alpha <= 0.88 (a stiffer drive's band
+    below its ceiling): four log-spaced scales of [0.1, 1] (0.158, 0.251, 0.398, 0.631)
+    miss it; the scan's finer levels find it and the bisection brackets its upper edge 0.88
+    within 1 %.  A design without a band costs its two ends and every scale of the finest
+    level, and each level is one batch."""
+    c = ControllerSettings(tuning="max_bandwidth")
+    calls: list[int] = []
+    (scale,) = tuning.search_scales([0.1], _band_probe((0.80, 0.88), calls), c)
+    lo, hi = scale.bracket
+    assert scale.alpha == lo and 0.80 <= lo <= 0.88 < hi and hi / lo <= 1.01
+    assert not any(0.80 <= 0.1 * 10 ** (k / 5) <= 0.88 for k in range(1, 5))  # the 4 miss it
+    calls.clear()
+    (none,) = tuning.search_scales([0.1], _band_probe((2.0, 3.0), calls), c)
+    levels, S = tuning.scan_levels(0.1, 1.0), tuning.SCAN_SPACING
+    assert none.alpha is None and (S ** (5 * 2 ** (levels - 1)) < 10 <= S ** (5 * 2**levels))
+    assert calls == [1, 1, 4, *(5 * 2 ** (k - 1) for k in range(1, levels + 1))]
+    assert sum(calls[2:]) == tuning.scan_scales(0.1, 1.0) == 5 * 2**levels - 1
+
+
+@pytest.mark.parametrize(
+    "start", [0.1, 0.13, 0.21, 0.37, 0.5, 0.66, 0.8, 0.85, 1.0 / tuning.SCAN_SPACING]
+)
+def test_a_band_as_wide_as_the_scan_spacing_is_found_wherever_it_lies(start):
+    """Feasible only on [a, S a], S = SCAN_SPACING: the finest level's neighbours are at
+    most S apart, so one of them is inside, wherever a lies in [alpha_min, 1 / S]."""
+    c = ControllerSettings(tuning="max_bandwidth")
+    band = (start, start * tuning.SCAN_SPACING)
+    (scale,) = tuning.search_scales([0.1], _band_probe(band, []), c)
+    assert scale.alpha is not None and band[0] <= scale.alpha <= band[1]
 
 
 def test_each_drives_ceiling_is_its_own_resonance_over_r_or_the_sampling_limit():
@@ -251,13 +308,37 @@ def _without_planning_margin(design):
     return replace(design, drives=design.drives.with_each(planning_speed_fraction=1.0))
 
 
-def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth_without_its_margin():
-    """Planned at exactly its speed limits, every closed loop overshoots the waist's."""
+def _fixed(w: float) -> EvaluationSettings:
+    """``_settings()`` at one fixed bandwidth ``w`` (rad/s) for every drive."""
+    s = _settings()
+    cs = replace(s.controller_settings, tuning="fixed_bandwidth", bandwidth_rad_per_s=w)
+    return replace(s, controller_settings=cs)
+
+
+def test_the_scan_finds_trallfas_soft_servo_band_without_its_margin():
+    """Planned at exactly its speed limits, trallfa's servo is within its drives only in a
+    narrow band just above w_min = 2 rad/s, so soft that it lags behind the plan instead of
+    overshooting it: the old scan's four scales (w 4.8, 11.5, 27.4, 65.6 rad/s) all miss it,
+    the finer levels find it.  Checked independently at fixed bandwidths: within the drives
+    at the chosen w, not at 2 nor at 3 rad/s."""
     design = _without_planning_margin(preset("trallfa"))
     ev = evaluate(design, TASK, _settings())
+    assert not ev.failed and ev.infeasibility is None, ev.reason
+    w = _w(ev.bandwidth)
+    assert 2.0 < w < 3.0 and ev.bandwidth.limit == "drive_limits"
+    for at, within in ((w, True), (2.0, False), (3.0, False)):
+        fixed = evaluate(design, TASK, _fixed(at))
+        assert all(within_limits(fixed.design, r) for r in fixed.runs) == within, at
+
+
+def test_trallfa_breaks_its_waist_speed_limit_from_3_rad_s_without_its_margin():
+    """Planned at exactly its speed limits, every closed loop from 3 rad/s up overshoots the
+    waist's (below it, the band the test above finds)."""
+    design = _without_planning_margin(preset("trallfa"))
+    ev = evaluate(design, TASK, _settings(min_bandwidth_rad_per_s=3.0))
     # Infeasible, not failed: graded and named, its runs perfect tracking's.
     assert not ev.failed and ev.infeasibility is not None
-    assert "no servo between every drive at w_min = 2 rad/s" in ev.reason
+    assert "no servo between every drive at w_min = 3 rad/s" in ev.reason
     assert all(r.fidelity == "perfect_tracking" for r in ev.runs) and len(ev.runs) == 2
     inf = ev.infeasibility
     assert (inf.limit, inf.drive) == ("speed", "waist")
@@ -278,17 +359,10 @@ def test_trallfa_breaks_its_waist_speed_limit_at_every_bandwidth_without_its_mar
     assert m["within_drive_limits"] == 0.0 and m["drive_limit_violation"] == inf.violation
     assert m["reference_peak_total_power_W"] > 0 and "coupling_index_max" in m
     # Independently: the closed loop at w_min and at the ceiling, each over the limit.
-    for w in (2.0, bandwidth_ceiling_rad_per_s(ev.settings.controller_settings)):
-        s = _settings()
-        s = replace(
-            s,
-            controller_settings=replace(
-                s.controller_settings, tuning="fixed_bandwidth", bandwidth_rad_per_s=w
-            ),
-        )
-        fixed = evaluate(design, TASK, s)
+    for w in (3.0, bandwidth_ceiling_rad_per_s(ev.settings.controller_settings)):
+        fixed = evaluate(design, TASK, _fixed(w))
         assert not all(within_limits(fixed.design, r) for r in fixed.runs)
-        if not fixed.failed:  # (at w_min the 10 kg run strays 1 m: a failed run)
+        if not fixed.failed:  # (a run that strays too far is a failed one)
             assert compute_metrics(fixed)["within_drive_limits"] == 0.0
 
 
