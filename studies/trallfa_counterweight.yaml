@@ -20,29 +20,34 @@
 # no limit cycle).
 #
 # Servo tuning max_bandwidth: for each design the fastest servo at which the closed loop
-# stays within its drives at every payload, found by a bisection on the batch engine
-# (optimisation/tuning.py); each drive's chosen bandwidth and gains are columns of cases.csv.
-# So designs are compared at the best servo their own hardware allows, not at a gain rule
-# that stiffens a heavier arm.  What sets w: each drive's ceiling min(2 pi 500 Hz / 20,
-# omega_R / 2) = 50 rad/s, with one assumed first resonance omega_R = 100 rad/s for every
-# drive of every design (16 Hz: the hydraulic oil column and the tubes together; the 120 x 6
-# mm link-2 tube alone, clamped at the shoulder with link 3 and a 30 kg counterweight at its
-# end, is near 37 Hz), and below it the drives' limits (bandwidth_limit); every drive runs at
-# the same share of its ceiling, so here at one w.
+# stays within its drives at every payload, found by a search on the batch engine
+# (optimisation/tuning.py); each drive's chosen bandwidth, ceiling, resonance and gains, and
+# the limit that set w (bandwidth_limit), are columns of cases.csv.
 #
-# That ceiling is the same for every design, so it still lets a heavier arm look more
-# accurate (the settled error is the payload's sag over M w^2).  Each design's own resonance
-# is modelled (models/resonance.py: each drive's oil column, the preset's
-# stiffness_N_m_per_rad, in series with its tube's bending, over the largest inertia it moves
-# on the cycle with 10 kg), and studies/trallfa_counterweight_resonance.yaml runs this box
-# with each drive's ceiling a third of its own resonance (Slotine and Li 1991, section 7.3)
-# and each drive its own w.  There, under the preset's assumed oil columns, the waist's
-# 16-25 rad/s resonance caps its w at 5.4-8.2 rad/s, the shoulder's and elbow's (31-55
-# rad/s) theirs at 10-18 rad/s; the drives' limits hold every design to at most half of
-# that, and no design settles within its dwells (settled errors 207-442 mm): that study
-# has no feasible design even with a servo per drive, so this one keeps the assumed
-# resonance and says so.  A stiffer drive (the oil columns are assumptions) is what that
-# study asks for.
+# What sets w: each design's own physics, not an assumption.  Each drive's ceiling is
+# min(2 pi 500 Hz / 20, omega_R,i / r) with omega_R,i that drive's own first resonance
+# sqrt(k / J) on this design (models/resonance.py: the preset's oil column,
+# stiffness_N_m_per_rad, in series with its link tube's bending, over the largest inertia the
+# drive moves on the cycle with 10 kg), and every drive runs at the same share alpha <= 1 of
+# its own ceiling, alpha as high as the drives' limits allow.  A heavier arm has the lower
+# resonances and so the slower servo: at the ceiling Kp_i = M_i w_i^2 <= J_i omega_R,i^2 / r^2
+# = k_i / r^2 (M_i, the model's inertia without payload, is at most J_i), a share of the
+# drive's own stiffness k_i whatever the arm's mass, so a heavier design gets no stiffer servo
+# for free.  No assumption that is the same for every design sets an objective: r is a rule
+# applied to each design's own resonances.
+#
+# r = 2: J. J. Craig, Introduction to Robotics: Mechanics and Control, 3rd ed. (2005), section
+# 9.9 "Unmodeled flexibility": the rule of thumb for a manipulator joint servo, closed-loop
+# natural frequency omega_n <= omega_res / 2.  (The library's default, r = 3, is Slotine and
+# Li's stricter third, 1991, section 7.3; studies/trallfa_counterweight_resonance.yaml runs
+# this box with it and finds no feasible design.)  Under the preset's oil columns the waist's
+# resonance is 16-25 rad/s, the shoulder's 31-55 and the elbow's 31-44, so the ceilings are
+# 8.1-12.3, 15.7-27.3 and 15.3-21.8 rad/s; most designs with a servo run at their ceilings
+# (bandwidth_limit resonance), the others at alpha 0.22-0.92 (drive_limits), and the settled
+# errors on the front are 24-35 mm (a stiffer drive, the oil columns being assumptions, is
+# what would buy accuracy).  A few designs with a servo do not settle in the dwells; a design
+# without one is infeasible, not failed: here every one is bound by the shoulder's torque
+# (binding_*, graded by drive_limit_violation).
 #
 # Pace fixed (evaluation.pace, the default): every design runs the same planned cycle, as the
 # machining cell's cycle time is a requirement, not a result; a design whose drives cannot
@@ -71,12 +76,14 @@ evaluation:
   controller: pd_gravity_table
   controller_settings:
     tuning: max_bandwidth
-    structural_resonance_rad_per_s: 100.0
-    resonance_ratio: 2.0            # the ceiling omega_R / 2 = 50 rad/s this study has used
-    # A servo slower than 10 rad/s would leave a 10 kg payload more than ~160 mm from its
-    # stop ((15/10)^2 x the 71 mm at 15 rad/s): not a machining servo, so the search starts
-    # there; bisection until the bracket is within 1 % (bandwidth_tolerance, the default).
-    min_bandwidth_rad_per_s: 10.0
+    # Each drive's ceiling is half of its own first resonance (Craig 2005, section 9.9); no
+    # resonance assumed for every design (structural_resonance_rad_per_s is not given).
+    resonance_ratio: 2.0
+    # The preset's oil columns put the waist's ceiling near 8-12 rad/s, so a 10 rad/s floor
+    # would leave some designs no servo at all: the floor is the project's default 2 rad/s,
+    # and the settled error says what a slow servo costs.  Bisection until the bracket is
+    # within 1 % (bandwidth_tolerance, the default).
+    min_bandwidth_rad_per_s: 2.0
     bisection_steps: 4
     damping_ratio: 1.0
     model_payload: none             # the controller's model carries no payload

@@ -21,6 +21,13 @@
 # NSGA-II is steered back towards designs it can pace.  The servo is then tuned
 # on each design's own plan, so the front shows what each pace costs in accuracy and power.
 #
+# The servo's ceiling is the default study's: each drive's own first resonance on this design
+# (models/resonance.py: the preset's oil column in series with its link's bending, over the
+# largest inertia it moves with 10 kg) over r = 2, the rule of thumb omega_n <= omega_res / 2
+# for a manipulator joint servo (J. J. Craig, Introduction to Robotics: Mechanics and Control,
+# 3rd ed., 2005, section 9.9), so a heavier arm gets the slower servo; no resonance is assumed
+# for every design.
+#
 # Objectives, each the worst case over the payload range 0-10 kg:
 #   coupling_index_max     inertial coupling of the drives (0: decoupled)
 #   settled_error_max_mm   the closed-loop tool error at the cycle's stops
@@ -48,12 +55,12 @@ evaluation:
   controller: pd_gravity_table
   controller_settings:
     tuning: max_bandwidth
-    structural_resonance_rad_per_s: 100.0
-    resonance_ratio: 2.0            # the default study's ceiling, omega_R / 2 = 50 rad/s
-    # A servo slower than 10 rad/s would leave a 10 kg payload more than ~160 mm from its
-    # stop ((15/10)^2 x the 71 mm at 15 rad/s): not a machining servo, so the search starts
-    # there; 4 bisections of [10, 50] rad/s leave a bracket of 5^(1/16) = 1.106.
-    min_bandwidth_rad_per_s: 10.0
+    # Each drive's ceiling is half of its own first resonance (Craig 2005, section 9.9), as
+    # in the default study; no resonance assumed for every design.
+    resonance_ratio: 2.0
+    # The default study's floor, 2 rad/s (the preset's waist ceiling is near 8-12 rad/s);
+    # bisection until the bracket is within 1 % (bandwidth_tolerance, the default).
+    min_bandwidth_rad_per_s: 2.0
     bisection_steps: 4
     damping_ratio: 1.0
     model_payload: none             # the controller's model carries no payload

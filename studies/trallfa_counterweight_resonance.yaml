@@ -1,8 +1,11 @@
-# The default study's box with each design's own resonance (no assumed one): how heavy
-# should the third link be, and where and how heavy its counterweight?  The paper's question
-# (Hou, DeSilva and Wright 1980, section 5), asked of the trallfa preset on the
-# machining-cell cycle with the decoupled-waist schedule,
-# in closed loop on the batch engine, every design with the best servo its own drives allow.
+# The default study's box (studies/trallfa_counterweight.yaml) under the strict resonance
+# rule: each drive's servo ceiling a third of its own first resonance (r = 3, the library's
+# default; Slotine and Li 1991, Applied Nonlinear Control, section 7.3), where the default
+# study uses half (r = 2; Craig 2005, section 9.9).  How heavy should the third link be, and
+# where and how heavy its counterweight?  The paper's question (Hou, DeSilva and Wright 1980,
+# section 5), asked of the trallfa preset on the machining-cell cycle with the decoupled-waist
+# schedule, in closed loop on the batch engine, every design with the best servo its own
+# drives allow.
 #
 # Objectives, each the worst case over the payload range 0-10 kg (the controller's model
 # carries none, so every payload is a load it does not know):
@@ -29,19 +32,21 @@
 # moves on the cycle with 10 kg (Slotine and Li 1991, section 7.3: a third of the lowest
 # unmodelled resonance); every drive at the same share alpha of its own ceiling, alpha as
 # high as the drives' limits allow.  A heavier arm has the lower resonances and so the slower
-# servo: at the resonance ceiling Kp_i = M_i w_i^2 is a share of the drive's own stiffness
-# whatever the arm's mass, so a heavier design gets no stiffer servo.  A
-# design-independent resonance (the 100 rad/s the default study assumes, which makes a
-# heavier arm look more accurate) is not given.
+# servo: at the ceiling Kp_i = M_i w_i^2 <= k_i / r^2, a share of the drive's own stiffness
+# whatever the arm's mass, so a heavier design gets no stiffer servo.  No resonance is
+# assumed for every design; the default study differs only in r.
 #
 # Under the preset's assumed oil columns the waist's resonance (16-25 rad/s) caps its w at
 # 5.4-8.2 rad/s and the shoulder's and elbow's (31-55 rad/s) theirs at 10-18 rad/s.  With
 # every drive at its ceiling no design stays within its drives, so the designs with a servo
-# run at alpha 0.29-0.50, within their drives but settling nowhere within the dwells; the others
-# (no alpha within the drives) are bound by the shoulder's torque or the waist's speed.  So
-# this study has no feasible design: its rows say, per design, each drive's resonance,
-# ceiling and w, the limit that set it, and for a design with no servo the binding drive,
-# payload and time (binding_*), graded (drive_limit_violation).
+# run at alpha 0.29-0.50, within their drives but settling nowhere within the dwells (settled
+# errors 207-442 mm); the others (no alpha within the drives) are bound by the shoulder's
+# torque or the waist's speed.  So this strict variant has no feasible design (0 of 221): its
+# rows say, per design, each drive's resonance, ceiling and w, the limit that set it, and for
+# a design with no servo the binding drive, payload and time (binding_*), graded
+# (drive_limit_violation).  At r = 2 most of the default study's designs with a servo run at
+# their ceilings and settle (121 of its 221 cases feasible); under r = 3 a stiffer drive (the
+# oil columns are assumptions) is what this box asks for.
 #
 # Pace fixed (evaluation.pace, the default): every design runs the same planned cycle, as the
 # machining cell's cycle time is a requirement, not a result; a design whose drives cannot
@@ -70,10 +75,11 @@ evaluation:
   controller: pd_gravity_table
   controller_settings:
     tuning: max_bandwidth
-    # The preset's oil columns put the waist's ceiling near 5-8 rad/s (the softest axis
-    # with the most inertia), below the 10 rad/s the default study starts at, so every
-    # drive's floor is the project's default 2 rad/s; the settled error says what a slow
-    # servo costs.  Bisection until the bracket is within 1 % (bandwidth_tolerance).
+    # resonance_ratio: the default 3 (Slotine and Li).  The preset's oil columns put the
+    # waist's ceiling near 5-8 rad/s (the softest axis with the most inertia), so every
+    # drive's floor is the project's default 2 rad/s, as in the default study; the settled
+    # error says what a slow servo costs.  Bisection until the bracket is within 1 %
+    # (bandwidth_tolerance).
     min_bandwidth_rad_per_s: 2.0
     bisection_steps: 4
     damping_ratio: 1.0

@@ -7,8 +7,10 @@ study's DesignSpace, nothing evaluated:
 - its balance: c3 (``link3_centroid_offset_m``, eqs. 13-15) and the payload its
   counterweight balances (design/mass_properties.balanced_payload_kg of its design);
 - its servo: each drive's w (``bandwidth_{drive}_rad_per_s``) and what set it: the row's
-  ``bandwidth_limit`` when cases.csv has one, else whether w sits at the tuning's ceiling
-  min(2 pi rate / N, resonance / resonance_ratio) (design/settings.bandwidth_ceiling_rad_per_s);
+  ``bandwidth_limit`` when cases.csv has one, else whether w sits at each drive's ceiling
+  min(2 pi rate / N, omega_R / r) (design/settings.drive_ceilings_rad_per_s), with what
+  omega_R is (each drive's own first resonance, or the study's one assumed for every
+  design) and the source of r (``RESONANCE_RULES``);
 - every variable bound it sits on (front_limits.py's rule, on the one design);
 - what keeps its nearest infeasible or failed neighbours (in variables scaled to their
   bounds) out, the nearest named and the ``NEIGHBOURS`` nearest counted by cause: its
@@ -28,17 +30,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from design.arm import JOINT_NAMES
 from optimisation.reporting.study_results import StudyResults, number_of
 from optimisation.reporting.units import display_unit, fmt, label_of, shown
 from optimisation.results.rows import BANDWIDTH_COLUMNS, CaseRow
 
 C3 = "link3_centroid_offset_m"
 LIMIT = "bandwidth_limit"  # a column of words (CaseRow.labels) where cases.csv has one
-#: What each recorded bandwidth limit means, in words.
+#: What each recorded bandwidth limit means, in words (``_limit_words`` adds the rule).
 LIMIT_WORDS = {
-    "resonance": "the first resonance over resonance_ratio (the tuning's ceiling)",
+    "resonance": "the resonance: every drive at its ceiling",
     "sampling": "the sampling rate (the tuning's ceiling, 2 pi rate / N)",
     "drive_limits": "the drives' torque and speed limits",
+}
+#: The sources of the resonance ratios r (w_i <= omega_R,i / r) the studies use.
+RESONANCE_RULES = {
+    2.0: "Craig 2005, Introduction to Robotics, section 9.9: omega_n <= omega_res / 2",
+    3.0: "Slotine and Li 1991, Applied Nonlinear Control, section 7.3: a third of the lowest "
+    "unmodelled resonance",
 }
 #: |c3| below this share of link 3's length is called balanced.
 BALANCED_SHARE = 0.01
@@ -110,21 +119,57 @@ def _word(row: CaseRow, column: str) -> str | None:
     return value if isinstance(value, str) and value else None
 
 
+def resonance_rule(controller) -> str:
+    """What omega_R and r of the tuning's ceiling are, in words: each drive's own first
+    resonance, or the study's one assumed for every design; r and its source
+    (``RESONANCE_RULES``)."""
+    r = controller.resonance_ratio
+    source = RESONANCE_RULES.get(r, "the study's own ratio")
+    given = controller.structural_resonance_rad_per_s
+    what = (
+        "its own first resonance (this design's stiffness over the inertia it moves)"
+        if given is None
+        else f"one resonance assumed for every design, {fmt(given)} rad/s"
+    )
+    return f"omega_R {what}, r = {r:g} ({source})"
+
+
+def _limit_words(limit: str, controller, row: CaseRow) -> str:
+    """A recorded bandwidth limit in words, with the ceiling's rule where the resonance
+    sets it, and the share alpha of each drive's ceiling where the drives' limits do."""
+    words = LIMIT_WORDS.get(limit, limit)
+    if controller.tuning != "max_bandwidth":
+        return words
+    ceiling = f"min(2 pi rate / N, omega_R / r), {resonance_rule(controller)}"
+    if limit == "resonance":
+        return f"{words} {ceiling}"
+    alpha = number_of(row, "bandwidth_scale")
+    if limit == "drive_limits" and math.isfinite(alpha):
+        return f"{words}, at {fmt(alpha)} of each drive's ceiling {ceiling}"
+    return words
+
+
 def _what_set(study, row: CaseRow, w: tuple[float, float, float]) -> str:
-    """What set w: the recorded limit, else the ceiling when every drive's w sits at it."""
+    """What set w: the recorded limit, else the ceiling when every drive's w sits at it
+    (each drive's recorded ceiling, else the study's one)."""
     from design.settings import bandwidth_ceiling_rad_per_s
 
+    controller = study.space.settings(_x(row, study), study.spec.evaluation).controller_settings
     limit = _word(row, LIMIT)
     if limit is not None:
-        return f"set by {LIMIT_WORDS.get(limit, limit)}"
-    controller = study.space.settings(_x(row, study), study.spec.evaluation).controller_settings
+        return f"set by {_limit_words(limit, controller, row)}"
     if controller.tuning != "max_bandwidth":
         return f"the study's (tuning {controller.tuning})"
-    ceiling = bandwidth_ceiling_rad_per_s(controller)
-    if min(w) >= ceiling * (1 - 1e-6):
-        rule = f"min(2 pi rate / N, resonance / {controller.resonance_ratio:g})"
-        return f"at the tuning's ceiling {rule} = {fmt(ceiling)} rad/s"
-    return f"below the tuning's ceiling of {fmt(ceiling)} rad/s: the drives' limits set it"
+    recorded = [number_of(row, f"bandwidth_ceiling_{j}_rad_per_s") for j in JOINT_NAMES]
+    if all(math.isfinite(x) for x in recorded):
+        ceilings = tuple(recorded)
+    else:
+        ceilings = (bandwidth_ceiling_rad_per_s(controller),) * 3
+    shown_ceiling = bandwidths_text(ceilings)
+    if all(x >= c * (1 - 1e-6) for x, c in zip(w, ceilings)):
+        rule = f"min(2 pi rate / N, omega_R / r), {resonance_rule(controller)}"
+        return f"at the tuning's ceiling {shown_ceiling}: {rule}"
+    return f"below the tuning's ceiling of {shown_ceiling}: the drives' limits set it"
 
 
 def bandwidths_text(w: tuple[float, float, float]) -> str:

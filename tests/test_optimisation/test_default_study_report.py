@@ -1,6 +1,7 @@
 """The default study's own report (`make study`) in a real browser: the recommendation at its
 top, the infeasible designs drawn, axis titles with their units, at most 2.5 MB, its load event
-within 2 s (issue 21's "done when", checked on the report it is about, not a smaller one)."""
+within 2 s (issue 21's "done when", checked on the report it is about, not a smaller one); and
+the servo it reports: each design's own resonance over r = 2 sets its ceiling (issue 18)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from helpers.browser import dump_dom, find_browser
 from test_optimisation.test_interactive_report import _load_ms, _results, _self_test
 
 from optimisation.metrics import METRICS
+from optimisation.reporting.recommendation import LIMIT_WORDS, recommend
 
 
 @pytest.fixture(scope="module")
@@ -79,3 +81,51 @@ def test_the_report_is_small_and_loads_quickly(default_study):
     page = out / "report.html"
     assert page.stat().st_size <= 2.5e6
     assert _load_ms(page) <= 2000
+
+
+@pytest.mark.slow
+def test_each_designs_own_resonance_sets_its_servo(default_study):
+    """No resonance the same for every design: every drive's ceiling is min(2 pi 500 / 20,
+    omega_R,i / 2) with omega_R,i its own recorded resonance (Craig's half), its w at most
+    that; a heavier arm has the lower waist resonance (each step up the grid's counterweight
+    or link-3 mass, the others held), so no stiffer servo; the knee's servo sentence names
+    the rule, its source and the limit that set its w."""
+    study, out, _ = default_study
+    cs = study.spec.evaluation.controller_settings
+    assert cs.structural_resonance_rad_per_s is None and cs.resonance_ratio == 2.0
+    res = _results(study, out)
+    rows = [r for r in res.cases if not r.failed]
+    sampling = 2 * math.pi * 500.0 / 20.0
+    tuned = 0
+    for row in rows:
+        w = row.bandwidths()
+        for k, drive in enumerate(("waist", "shoulder", "elbow")):
+            omega = row.number(f"resonance_{drive}_rad_per_s")
+            ceiling = row.number(f"bandwidth_ceiling_{drive}_rad_per_s")
+            assert ceiling == pytest.approx(min(sampling, omega / 2.0), rel=1e-12)
+            if w is not None:
+                assert w[k] <= ceiling * (1 + 1e-12)
+        tuned += w is not None
+    assert tuned > 0
+    grid = {
+        (
+            r.number("counterweight_mass_kg"),
+            r.number("counterweight_distance_m"),
+            r.number("link3_mass_kg"),
+        ): r.number("resonance_waist_rad_per_s")
+        for r in rows
+        if r.stage == "sweep"
+    }
+    levels = [sorted({key[i] for key in grid}) for i in range(3)]
+    for axis in (0, 2):  # the counterweight's mass, link 3's mass
+        for key in grid:
+            i = levels[axis].index(key[axis])
+            if i + 1 < len(levels[axis]):
+                up = list(key)
+                up[axis] = levels[axis][i + 1]
+                assert grid[tuple(up)] < grid[key], (key, axis)
+    rec = recommend(study, res)
+    assert "omega_R its own first resonance" in rec.servo and "r = 2 (Craig 2005" in rec.servo
+    knee_limit = res.knee_row.labels["bandwidth_limit"]
+    assert f"set by {LIMIT_WORDS[knee_limit]}" in rec.servo
+    assert "assumed" not in rec.servo

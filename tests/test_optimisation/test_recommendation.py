@@ -81,9 +81,9 @@ def test_the_recommendation_is_the_knee_against_the_baseline(smoke):
     assert summary.notes[0] == rec.line()
 
 
-def _max_bandwidth(study):
+def _max_bandwidth(study, **changes):
     ev = study.spec.evaluation
-    cs = dataclasses.replace(ev.controller_settings, tuning="max_bandwidth")
+    cs = dataclasses.replace(ev.controller_settings, tuning="max_bandwidth", **changes)
     spec = dataclasses.replace(
         study.spec, evaluation=dataclasses.replace(ev, controller_settings=cs)
     )
@@ -199,6 +199,30 @@ def test_a_recorded_bandwidth_limit_and_binding_drive_are_named(smoke):
         labels={"binding_drive": "shoulder", "binding_limit": "torque"},
     )
     assert _violations(res, failed) == "no feasible servo (binding: shoulder torque)"
+
+
+def test_the_servo_names_the_resonance_rule_its_ratio_and_source(smoke):
+    """What set w says whose resonance sets the ceiling (each design's own, or one assumed
+    for every design), r, and r's source: Craig's half for r = 2, Slotine and Li's third for
+    r = 3; and, where the drives' limits set it, the share alpha of each drive's ceiling."""
+    study, _, res, _ = smoke
+    knee = _Worded(**{f.name: getattr(res.knee_row, f.name) for f in dataclasses.fields(CaseRow)})
+    knee = _with(knee, bandwidth_scale=0.74)
+    at = dataclasses.replace(knee, labels={"bandwidth_limit": "resonance"})
+    below = dataclasses.replace(knee, labels={"bandwidth_limit": "drive_limits"})
+    own = _servo(_max_bandwidth(study, resonance_ratio=2.0), at, None)
+    assert "set by the resonance: every drive at its ceiling" in own
+    assert "every drive at its ceiling min(2 pi rate / N, omega_R / r)" in own
+    assert "omega_R its own first resonance" in own and "r = 2 (Craig 2005" in own
+    assert "section 9.9" in own and "assumed" not in own
+    strict = _servo(_max_bandwidth(study, resonance_ratio=3.0), below, None)
+    assert "set by the drives' torque and speed limits, at 0.740 of each drive's ceiling" in strict
+    assert "r = 3 (Slotine and Li 1991" in strict
+    assumed = _max_bandwidth(study, resonance_ratio=2.0, structural_resonance_rad_per_s=100.0)
+    text = _servo(assumed, at, None)
+    assert "omega_R one resonance assumed for every design, 100 rad/s, r = 2" in text
+    assert "own first resonance" not in text
+    assert "the study's own ratio" in _servo(_max_bandwidth(study, resonance_ratio=2.5), at, None)
 
 
 def test_tables_show_labels_with_units_and_stresses_in_MPa(smoke):
