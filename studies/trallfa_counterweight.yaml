@@ -31,10 +31,12 @@
 # drive moves on the cycle with 10 kg), and every drive runs at the same share alpha <= 1 of
 # its own ceiling, alpha as high as the drives' limits allow.  A heavier arm has the lower
 # resonances and so the slower servo: at the ceiling Kp_i = M_i w_i^2 <= J_i omega_R,i^2 / r^2
-# = k_i / r^2 (M_i, the model's inertia without payload, is at most J_i), a share of the
-# drive's own stiffness k_i whatever the arm's mass, so a heavier design gets no stiffer servo
-# for free.  No assumption that is the same for every design sets an objective: r is a rule
-# applied to each design's own resonances.
+# = k_i / r^2 (M_i, the model's inertia without payload, is at most J_i), bounded by the
+# axis's own stiffness k_i whatever the arm's mass, so a heavier design gets no stiffer servo
+# for free (Kp_i still rises with the arm's mass as the payload's share of J_i falls: across
+# this box's designs at their ceilings by 1.4-1.5x, where one assumed resonance gave 1.8-2.3x).
+# No assumption that is the same for every design sets an objective: r is a rule applied to
+# each design's own resonances.
 #
 # r = 2: J. J. Craig, Introduction to Robotics: Mechanics and Control, 3rd ed. (2005), section
 # 9.9 "Unmodeled flexibility": the rule of thumb for a manipulator joint servo, closed-loop

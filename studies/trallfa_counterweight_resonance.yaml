@@ -32,9 +32,9 @@
 # moves on the cycle with 10 kg (Slotine and Li 1991, section 7.3: a third of the lowest
 # unmodelled resonance); every drive at the same share alpha of its own ceiling, alpha as
 # high as the drives' limits allow.  A heavier arm has the lower resonances and so the slower
-# servo: at the ceiling Kp_i = M_i w_i^2 <= k_i / r^2, a share of the drive's own stiffness
-# whatever the arm's mass, so a heavier design gets no stiffer servo.  No resonance is
-# assumed for every design; the default study differs only in r.
+# servo: at the ceiling Kp_i = M_i w_i^2 <= k_i / r^2, bounded by the axis's own stiffness
+# whatever the arm's mass, so a heavier design gets no stiffer servo for free.  No resonance
+# is assumed for every design; the default study differs only in r.
 #
 # Under the preset's assumed oil columns the waist's resonance (16-25 rad/s) caps its w at
 # 5.4-8.2 rad/s and the shoulder's and elbow's (31-55 rad/s) theirs at 10-18 rad/s.  With
