@@ -22,20 +22,14 @@ import numpy as np
 from design.arm import ArmDesign
 from design.mass_properties import paper_parameters, stacked_parameters
 from design.settings import ControllerSettings
-from models import closed_form, paper
 from models import dynamics as dy
+from models import paper
 from models import plant as plants
 from models.controllers import ControllerModel, computed_torque_stiffness
-from models.kinematics import tool_position
-from models.reactions import ArmBodies, arm_reactions
+from models.reactions import ArmBodies
 from models.simulation import SimulationResult
 from models.timing import dynamics_call
 from models.trajectory import JointTrajectory
-
-#: Samples of the runs whose joint reactions one Newton-Euler pass computes together
-#: (``perfect_tracking_runs``): each sample carries its own row of body parameters, so this
-#: bounds the pass's arrays (a few hundred bytes a sample) for a large batch.
-REACTION_CHUNK_SAMPLES = 20_000
 
 
 def perfect_tracking_run(
@@ -70,75 +64,115 @@ def perfect_tracking_runs(
     runs: list[tuple[ArmDesign, JointTrajectory, float]], *, sample_period_s: float = 0.02
 ) -> list[SimulationResult]:
     """The SimulationResult of perfect tracking of each (design, trajectory, payload kg),
-    sampled every ``sample_period_s``: each trajectory sampled once, and the joint
-    reactions of many runs in one Newton-Euler pass (``REACTION_CHUNK_SAMPLES`` at a time)."""
+    sampled every ``sample_period_s``: each trajectory sampled once, and every run's
+    torques, tool point and joint reactions, with its peaks and RunSummary (what the
+    metrics read), in one compiled pass (models/batch/tracking.py)."""
+    if not runs:
+        return []
     samples: dict[int, tuple] = {}
     for _, trajectory, _ in runs:
         if id(trajectory) not in samples:
             samples[id(trajectory)] = _samples(trajectory, sample_period_s)
     states = [samples[id(trajectory)] for _, trajectory, _ in runs]
-    reactions = _reactions(runs, states)
-    tools: dict[tuple[int, int], np.ndarray] = {}  # one per design and trajectory
-    out = []
-    for (design, trajectory, payload_kg), (t, q, v, a), (forces, moments) in zip(
-        runs, states, reactions
-    ):
-        # Torques in a vectorised closed-form call (equal to Drake's inverse dynamics to
-        # 1e-9, tested).
-        tau = closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload_kg)
-        u = np.linalg.solve(plants.actuation_matrix(design.elbow_actuation), tau.T).T
-        key = (id(design), id(trajectory))
-        if key not in tools:
-            tools[key] = tool_position(design, q)
-        out.append(
-            SimulationResult(
-                t_s=t,
-                q_rad=q,
-                v_rad_per_s=v,
-                q_ref_rad=q,
-                v_ref_rad_per_s=v,
-                a_ref_rad_per_s2=a,
-                motor_torque_N_m=u,
-                joint_torque_N_m=tau,
-                tool_position_m=tools[key],
-                tool_reference_m=tools[key],
-                reaction_force_N=forces,
-                reaction_moment_N_m=moments,
-                payload_kg=payload_kg,
-                model_payload_kg=payload_kg,
-                controller="inverse_dynamics",
-                fidelity="perfect_tracking",
-            )
+    series = _tracked(runs, samples, states)
+    return [
+        SimulationResult(
+            t_s=t,
+            q_rad=q,
+            v_rad_per_s=v,
+            q_ref_rad=q,
+            v_ref_rad_per_s=v,
+            a_ref_rad_per_s2=a,
+            motor_torque_N_m=u,
+            joint_torque_N_m=tau,
+            tool_position_m=tool,
+            tool_reference_m=tool,
+            reaction_force_N=forces,
+            reaction_moment_N_m=moments,
+            payload_kg=payload_kg,
+            model_payload_kg=payload_kg,
+            controller="inverse_dynamics",
+            fidelity="perfect_tracking",
+            extras=extras,
         )
-    return out
+        for (_, _, payload_kg), (t, q, v, a), (tau, u, tool, forces, moments, extras) in zip(
+            runs, states, series
+        )
+    ]
 
 
 @dynamics_call
-def _reactions(runs, states) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Each run's joint reactions (forces N, moments N m; (n, 3, 3) each, as
-    ``joint_reactions``), from Newton-Euler passes over chunks of runs stacked along the
-    samples, each sample with its run's bodies (equal to Drake's reaction-force output to
-    1e-9, tested)."""
-    out: list[tuple[np.ndarray, np.ndarray]] = []
-    start = 0
-    while start < len(runs):
-        stop, rows = start, 0
-        while stop < len(runs) and (
-            stop == start or rows + len(states[stop][0]) <= REACTION_CHUNK_SAMPLES
-        ):
-            rows += len(states[stop][0])
-            stop += 1
-        chunk = states[start:stop]
-        counts = [len(t) for t, *_ in chunk]
-        bodies = ArmBodies.repeat(
-            [ArmBodies.of(design, payload_kg=m) for design, _, m in runs[start:stop]], counts
-        )
-        q, v, a = (np.concatenate([s[i] for s in chunk]) for i in (1, 2, 3))
-        forces, moments = arm_reactions(bodies, q, v, a)
-        edges = np.cumsum(counts)[:-1]
-        out += list(zip(np.split(forces, edges), np.split(moments, edges)))
-        start = stop
-    return out
+def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple]:
+    """Per run (joint torques, motor torques, tool point (n, 3) each, reaction forces and
+    moments (n, 3, 3) each, extras with its ``summary`` and ``controller_rate_peaks``),
+    from one call of the compiled pass over every run's samples (each trajectory's stacked
+    once)."""
+    from models.batch import tracking
+    from models.batch.peaks import COLUMNS, as_extras
+    from models.drive_limits import LIMIT_TOLERANCE
+    from models.drives import TorqueEnvelope
+    from models.run_summary import RunSummary, empty_accumulators
+
+    offset, first = 0, {}
+    for key, (t, *_) in samples.items():
+        first[key], offset = offset, offset + len(t)
+    stacked = [np.ascontiguousarray(np.concatenate(x)) for x in zip(*samples.values())]
+    stacked.append(tracking.trig(stacked[1]))
+    counts = np.array([len(t) for t, *_ in states])
+    rows = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    spans = np.stack([[first[id(tr)] for _, tr, _ in runs], counts, rows], 1).astype(np.int64)
+    envelope = TorqueEnvelope.stack([TorqueEnvelope.of(d) for d, _, _ in runs])
+    n, total = len(runs), int(counts.sum())
+    out = (
+        *(np.empty((total, 3)) for _ in range(3)),
+        *(np.empty((total, 3, 3)) for _ in range(2)),
+        np.zeros((n, COLUMNS)),
+        empty_accumulators(n),
+    )
+    tracking.tracking_kernel(
+        spans,
+        _plant(runs),
+        (_c(np.stack(_envelope_rows(envelope), 1)), bool(envelope.active)),
+        tuple(stacked),
+        out,
+        LIMIT_TOLERANCE,
+    )
+    edges = np.cumsum(counts)[:-1]
+    series = [np.split(x, edges) for x in out[:5]]
+    extras = [
+        {"summary": RunSummary.of_accumulators(acc), "controller_rate_peaks": as_extras(peak)}
+        for acc, peak in zip(out[6], out[5])
+    ]
+    return list(zip(*series, extras))
+
+
+def _envelope_rows(envelope) -> tuple:
+    """A stacked TorqueEnvelope's limit, corner and slope, (runs, 3) each."""
+    return envelope.torque_limit_N_m, envelope.corner_speed_rad_per_s, envelope.slope_per_rad_per_s
+
+
+def _plant(runs) -> tuple:
+    """The kernel's ``plant`` tuple for (design, trajectory, payload) runs
+    (models/batch/tracking.py's ``tracking_kernel``)."""
+    from models.batch.arm import ArmDynamics
+    from models.batch.kernel import packed
+    from models.batch.reaction_kernel import pack
+
+    arms = [(d, m) for d, _, m in runs]
+    coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
+    b = np.stack([plants.actuation_matrix(d.elbow_actuation) for d, _ in arms])
+    lengths = [
+        (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m,
+         d.waist.shoulder_height_m)
+        for d, _ in arms
+    ]  # fmt: skip
+    bodies = pack(ArmBodies.of_runs(arms))
+    return (coef, friction, _c(b), _c(np.linalg.inv(b)), _c(lengths), _c(bodies))
+
+
+def _c(x) -> np.ndarray:
+    """A C-contiguous float array, as the kernel reads it."""
+    return np.ascontiguousarray(x, float)
 
 
 def static_settled_pose(

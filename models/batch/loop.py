@@ -343,6 +343,25 @@ def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, st
     joints' reaction and bending peaks (``structure``: the run's packed bodies, plant
     coefficients, friction and effort limits, and two (3,) scratch arrays)."""
     _fold_reactions(acc, u, v, B, q, structure)
+    fold_series(acc, u, v, B, envelope, active, _tool_error(lengths, q, ref), t, tolerance)
+
+
+@njit(cache=True, error_model="numpy")
+def _tool_error(lengths, q, ref):
+    """|tool(q) - tool(ref)| (m) of a run with lengths (l1, l2, l3) (m)."""
+    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
+    c1, s1, c2, s2, sp, cp = _trig(q)
+    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
+    c1, s1, c2, s2, sp, cp = _trig(ref)
+    return _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
+
+
+@njit(cache=True, error_model="numpy")
+def fold_series(acc, u, v, B, envelope, active, error, t, tolerance):
+    """``_summarise`` but the reactions, the sample's tool ``error`` (m) given: its u^2,
+    motoring power, tool error, supply power, torque margin and within-limits flag into
+    ``acc`` (perfect tracking's kernel, models/batch/tracking.py, folds its own reactions
+    with ``fold_reaction_peaks``, its tool error 0)."""
     first = acc[_S_COUNT] == 0.0
     supply = 0.0
     for i in range(3):
@@ -359,11 +378,6 @@ def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, st
             acc[_S_WITHIN] = 0.0
         supply += limit * abs(w)
     acc[_S_SUPPLY_MAX] = max(acc[_S_SUPPLY_MAX], supply)
-    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _trig(q)
-    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    c1, s1, c2, s2, sp, cp = _trig(ref)
-    error = _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
     acc[_S_TOOL_MAX] = max(acc[_S_TOOL_MAX], error)
     acc[_S_TOOL_SUM2] += error * error
     acc[_S_LAST_T] = t
@@ -398,7 +412,14 @@ def _fold_reactions(acc, u, v, B, q, structure):
     |F|, |M| per joint and the bending moments at the roots of links 2 and 3
     (run_summary.bending_moments)."""
     bodies, coef, friction, limit, tau, vdot = structure
-    out = sample_reactions(bodies, coef, friction, B, limit, q, v, u, tau, vdot)
+    fold_reaction_peaks(acc, sample_reactions(bodies, coef, friction, B, limit, q, v, u, tau, vdot))
+
+
+@njit(cache=True, error_model="numpy")
+def fold_reaction_peaks(acc, out):
+    """A sample's joint reactions ``out`` ((force, moment) triples per joint, as
+    reactions.reactions_at gives them) into ``acc``'s peaks of |F|, |M| and the root
+    bending moments."""
     for j in range(3):
         f, m = out[j]
         force = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
@@ -417,11 +438,7 @@ def _watch(q, v, ref, speed_limit, lengths, watched, limits):
     finite = True
     for i in range(3):
         finite = finite and math.isfinite(q[i]) and math.isfinite(v[i])
-    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _trig(q)
-    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    c1, s1, c2, s2, sp, cp = _trig(ref)
-    error = _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
+    error = _tool_error(lengths, q, ref)
     s = speed_limit
     code = _watchdog_status(
         finite, v[0], v[1], v[2], s[0], s[1], s[2], error, watched, limits[0], limits[1]

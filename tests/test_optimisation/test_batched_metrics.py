@@ -133,17 +133,14 @@ def test_rest_poses_solved_together_are_each_set_points(controller):
         assert np.max(np.abs(q - ref)) > 1e-6  # the payload moved it off the set-point
 
 
-@pytest.mark.parametrize("chunk", [700, 20_000])
-def test_perfect_tracking_runs_stacked_are_each_run(monkeypatch, chunk):
-    """perfect_tracking_runs stacks the runs of several designs, trajectories and payloads
-    along the samples (in chunks of at most ``chunk`` samples, a run never split): each
-    run equals its perfect_tracking_run alone, and its reactions the one-design
-    Newton-Euler pass (joint_reactions) to 1e-12."""
+def test_perfect_tracking_runs_stacked_are_each_run():
+    """perfect_tracking_runs passes the runs of several designs, trajectories and payloads
+    to one compiled call: each run equals its perfect_tracking_run alone, and its
+    reactions the one-design Newton-Euler pass (joint_reactions) to 1e-12."""
     from models import perfect_tracking as pt
     from models.reactions import joint_reactions
     from models.trajectory import planned_cycle
 
-    monkeypatch.setattr(pt, "REACTION_CHUNK_SAMPLES", chunk)
     task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
     settings = EvaluationSettings(fidelity="perfect_tracking")
     designs = _designs("trallfa", 3, seed=11)

@@ -1,0 +1,109 @@
+"""Perfect tracking's per-sample arithmetic compiled: one numba pass over every run's samples.
+
+A perfect-tracking run (models/perfect_tracking.py) follows its reference exactly, so each
+sample's joint torques are the true arm's inverse dynamics there and its motor torques
+u = B^-1 tau.  This kernel computes, for a batch of runs (each with its own design and
+payload, reading its trajectory's samples), at every sample:
+
+* the joint torques M a + C v + G + friction through models/batch/scalar.py's
+  ``mass_and_bias`` and ``inverse`` (the closed form with the drives, as the batch
+  engine's ``ArmDynamics``; equal to models/closed_form.py to 1e-9), and u = B^-1 tau;
+* the tool point (scalar.py's ``tool_offset``, as models/kinematics.tool_position);
+* the joint reactions, models/reactions.py's ``reactions_at`` at the reference's
+  acceleration;
+* the run's peaks (models/batch/peaks.py's columns, loop.py's ``_peaks``) and its
+  RunSummary accumulators (models/run_summary.py's columns, loop.py's ``fold_series`` and
+  ``fold_reaction_peaks``), the very folds of the compiled closed loop, so the metrics
+  read them as they read a closed loop's, not its series.
+
+Every formula is one of those modules'; this one only walks the samples.  Compiled on
+first use and cached beside this file.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from models.batch import scalar
+from models.batch.kernel import _friction, _mass_and_bias
+from models.batch.loop import _peaks, fold_reaction_peaks, fold_series
+from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
+from models.reactions import reactions_at
+
+_inverse = njit(cache=True, inline="always", error_model="numpy")(scalar.inverse)
+_tool_offset = njit(cache=True, inline="always", error_model="numpy")(scalar.tool_offset)
+
+#: Columns of a run's geometry (``tracking_kernel``'s ``lengths``): l1, l2, l3 and the
+#: shoulder height h (m).
+L1, L2, L3, HEIGHT, LENGTHS = 0, 1, 2, 3, 4
+
+
+#: Columns of the samples' trigonometry (``trig``): cos and sin of theta1, sin and cos of
+#: theta2 and theta3, and sin and cos of phi = theta2 + theta3.
+C1, S1, S2, C2, S3, C3, SP, CP, TRIG = 0, 1, 2, 3, 4, 5, 6, 7, 8
+
+
+def trig(q: np.ndarray) -> np.ndarray:
+    """The trigonometry (n, TRIG) of poses q (n, 3) (rad), which every run of a trajectory
+    shares."""
+    phi = q[:, 1] + q[:, 2]
+    columns = (np.cos(q[:, 0]), np.sin(q[:, 0]), np.sin(q[:, 1]), np.cos(q[:, 1]))
+    columns += (np.sin(q[:, 2]), np.cos(q[:, 2]), np.sin(phi), np.cos(phi))
+    return np.ascontiguousarray(np.stack(columns, 1))
+
+
+@njit(cache=True, error_model="numpy")
+def tracking_kernel(
+    spans, plant, envelope, samples, out, tolerance
+):  # long: one sample's quantities, in order
+    """Every run's samples: run r reads samples spans[r, 0] to spans[r, 0] + spans[r, 1]
+    of ``samples`` = (t (N,), q, v, a (N, 3), their ``trig`` (N, TRIG)) and writes its
+    rows spans[r, 2] onward of ``out`` = (tau, u, tool (M, 3), forces, moments (M, 3, 3),
+    peaks (runs, peaks.COLUMNS), accumulators (runs, run_summary.WIDTH), the latter two
+    at their initial values).  ``plant`` = (coef (runs, 12), friction (runs, 9) as
+    models/batch/kernel.packed gives them, B, B^-1 (runs, 3, 3), lengths (runs,
+    LENGTHS), packed bodies (runs, reaction_kernel.WIDTH)); ``envelope`` = (limit /
+    corner / slope rows (runs, 3, 3), whether any is active); ``tolerance`` within_limits'
+    (models/drive_limits.LIMIT_TOLERANCE).  The tool error is 0: the run is its
+    reference."""
+    coef, friction, B, B_inv, lengths, bodies = plant
+    env, active = envelope
+    t, _, v, a, tr = samples
+    tau, u, tool, forces, moments, peaks, acc = out
+    for r in range(spans.shape[0]):
+        cr, fr, Br, Bi, lr, p = coef[r], friction[r], B[r], B_inv[r], lengths[r], bodies[r]
+        body = (_body(p, 0), _body(p, _BODY), _body(p, 2 * _BODY))
+        g = (p[_G], p[_G + 1], p[_G + 2])
+        for k in range(spans[r, 1]):
+            s, o = spans[r, 0] + k, spans[r, 2] + k
+            vs, acs, x = v[s], a[s], tr[s]
+            c1, s1, s2, c2, s3, c3 = x[C1], x[S1], x[S2], x[C2], x[S3], x[C3]
+            w1, w2, w3 = vs[0], vs[1], vs[2]
+            f1, f2, f3 = _friction(fr, 0, w1), _friction(fr, 1, w2), _friction(fr, 2, w3)
+            m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
+                cr, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3
+            )
+            t1, t2, t3 = _inverse(m11, m22, m23, m33, h1, h2, h3, acs[0], acs[1], acs[2])
+            tau[o, 0], tau[o, 1], tau[o, 2] = t1, t2, t3
+            for i in range(3):
+                u[o, i] = Bi[i, 0] * t1 + Bi[i, 1] * t2 + Bi[i, 2] * t3
+            x0, y0, z0 = _tool_offset(lr[L1], lr[L2], lr[L3], c1, s1, c2, s2, x[SP], x[CP])
+            tool[o, 0], tool[o, 1], tool[o, 2] = x0, y0, lr[HEIGHT] + z0
+            joints = reactions_at(
+                body,
+                p[_L1],
+                p[_L2],
+                g,
+                (c1, s1, c2, s2, c3, s3),
+                (w1, w2, w3),
+                (acs[0], acs[1], acs[2]),
+            )
+            for j in range(3):
+                f, m = joints[j]
+                for i in range(3):
+                    forces[o, j, i] = f[i]
+                    moments[o, j, i] = m[i]
+            _peaks(u[o], vs, Br, peaks[r])
+            fold_series(acc[r], u[o], vs, Br, env[r], active, 0.0, t[s], tolerance)
+            fold_reaction_peaks(acc[r], joints)

@@ -1,0 +1,114 @@
+"""Perfect tracking compiled (models/batch/tracking.py): every run's torques, tool point,
+reactions, peaks and RunSummary from one numba pass equal the numpy closed forms run on
+the run's own series (closed_form.inverse_dynamics, reactions.joint_reactions,
+kinematics.tool_position, RunSummary.of_log, peaks.fold) to 1e-9, and every metric of a
+batch equals the one each design gets from its series alone (its runs without the
+compiled pass's summary and peaks: the log path), on both presets, every law, a plant
+error's arm and a design the drive-limited pace cannot time."""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+
+import numpy as np
+import pytest
+from test_optimisation.test_batched_metrics import HEAVY, PRESETS, _designs
+
+from design.loader import ROOT
+from design.settings import EvaluationSettings
+from design.space import set_field, with_plant_error
+from design.task import load_task
+from models import closed_form
+from models.batch import peaks
+from models.kinematics import tool_position
+from models.perfect_tracking import perfect_tracking_runs
+from models.plant import actuation_matrix
+from models.reactions import joint_reactions
+from models.run_summary import RunSummary
+from models.trajectory import planned_cycle
+from optimisation.evaluation import Evaluation, evaluate_designs
+from optimisation.metrics.registry import compute_metrics, compute_metrics_batch
+
+LAWS = ("pd_gravity_table", "computed_torque", "sliding_mode", "mrac")
+
+
+def _close(actual, expected, name: str, rel: float = 1e-9) -> None:
+    """Equal to ``rel`` of the largest |expected| (exact zeros stay exact)."""
+    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
+    scale = float(np.abs(expected).max(initial=0.0))
+    np.testing.assert_allclose(actual, expected, rtol=0, atol=rel * scale, err_msg=name)
+
+
+def _logged(run):
+    """The run as the log path reads it: its series only (no compiled summary or peaks)."""
+    return replace(run, extras={"plant_error": run.extras.get("plant_error", "")})
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_compiled_runs_equal_the_numpy_closed_forms(preset):
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    designs = _designs(preset, 2, seed=21)
+    designs.append(with_plant_error(designs[0], HEAVY))  # the erring arm, its own drives
+    runs = [
+        (d, planned_cycle(d, task, EvaluationSettings()), m) for d in designs for m in (0.0, 6.0)
+    ]
+    for (design, _, payload), run in zip(runs, perfect_tracking_runs(runs)):
+        q, v, a = run.q_rad, run.v_rad_per_s, run.a_ref_rad_per_s2
+        tau = closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload)
+        b = actuation_matrix(design.elbow_actuation)
+        _close(run.joint_torque_N_m, tau, "tau")
+        _close(run.motor_torque_N_m, np.linalg.solve(b, tau.T).T, "u")
+        _close(run.tool_position_m, tool_position(design, q), "tool")
+        forces, moments = joint_reactions(design, q, v, a, payload_kg=payload)
+        _close(run.reaction_force_N, forces, "forces")
+        _close(run.reaction_moment_N_m, moments, "moments")
+        logged = RunSummary.of_log(design, _logged(run))
+        for f in fields(RunSummary):
+            _close(getattr(run.extras["summary"], f.name), getattr(logged, f.name), f.name)
+        folded = peaks.fold(np.zeros(peaks.COLUMNS), run.motor_torque_N_m, v, b).max(0)
+        for key, value in peaks.as_extras(folded).items():
+            _close(run.extras["controller_rate_peaks"][key], value, key)
+
+
+def _per_design_path(ev: Evaluation) -> dict:
+    """The evaluation's metrics from its runs' series alone (the log path)."""
+    alone = replace(ev, runs=tuple(_logged(r) for r in ev.runs), cache={})
+    return compute_metrics(alone)
+
+
+def _assert_metrics_equal(batch: dict, alone: dict) -> None:
+    assert batch.keys() == alone.keys()
+    for name, value in alone.items():
+        assert batch[name] == pytest.approx(value, rel=1e-9, abs=1e-12), name
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("controller", LAWS)
+def test_a_batchs_metrics_equal_each_designs_from_its_series(preset, controller):
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    settings = EvaluationSettings(
+        controller=controller,
+        fidelity="perfect_tracking",
+        payloads_kg=(0.0, 5.0),
+        plant_errors=(HEAVY,),
+        workspace_grid=7,
+    )
+    evs = evaluate_designs(_designs(preset, 2, seed=23), task, settings)
+    for ev, batch in zip(evs, compute_metrics_batch(evs)):
+        assert "rms_torque_waist_N_m" in batch and "peak_reaction_force_elbow_N" in batch
+        _assert_metrics_equal(batch, _per_design_path(ev))
+
+
+def test_a_pace_infeasible_design_beside_a_timed_one():
+    """At pace drive_limited a design whose shoulder cannot hold the arm has no plan (no
+    runs): the batch's metrics are each design's all the same."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", pace="drive_limited", payloads_kg=(0.0, 10.0)
+    )
+    base = _designs("trallfa", 1, seed=25)[0]
+    weak = set_field(base, "drives.shoulder.torque_limit_N_m", 50.0)
+    evs = evaluate_designs([base, weak], task, settings)
+    assert evs[0].runs and not evs[1].runs and evs[1].infeasibility is not None
+    for ev, batch in zip(evs, compute_metrics_batch(evs)):
+        _assert_metrics_equal(batch, _per_design_path(ev))
