@@ -24,7 +24,6 @@ from design.mass_properties import paper_parameters, stacked_parameters
 from design.settings import ControllerSettings
 from models import dynamics as dy
 from models import paper
-from models import plant as plants
 from models.controllers import ControllerModel, computed_torque_stiffness
 from models.reactions import ArmBodies
 from models.simulation import SimulationResult
@@ -110,7 +109,6 @@ def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple
     from models.batch import tracking
     from models.batch.peaks import COLUMNS, as_extras
     from models.drive_limits import LIMIT_TOLERANCE
-    from models.drives import TorqueEnvelope
     from models.run_summary import RunSummary, empty_accumulators
 
     offset, first = 0, {}
@@ -121,7 +119,6 @@ def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple
     counts = np.array([len(t) for t, *_ in states])
     rows = np.concatenate([[0], np.cumsum(counts)[:-1]])
     spans = np.stack([[first[id(tr)] for _, tr, _ in runs], counts, rows], 1).astype(np.int64)
-    envelope = TorqueEnvelope.stack([TorqueEnvelope.of(d) for d, _, _ in runs])
     n, total = len(runs), int(counts.sum())
     out = (
         *(np.empty((total, 3)) for _ in range(3)),
@@ -129,14 +126,8 @@ def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple
         np.zeros((n, COLUMNS)),
         empty_accumulators(n),
     )
-    tracking.tracking_kernel(
-        spans,
-        _plant(runs),
-        (_c(np.stack(_envelope_rows(envelope), 1)), bool(envelope.active)),
-        tuple(stacked),
-        out,
-        LIMIT_TOLERANCE,
-    )
+    plant, envelope = _plant(runs)
+    tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE)
     edges = np.cumsum(counts)[:-1]
     series = [np.split(x, edges) for x in out[:5]]
     extras = [
@@ -146,28 +137,33 @@ def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple
     return list(zip(*series, extras))
 
 
-def _envelope_rows(envelope) -> tuple:
-    """A stacked TorqueEnvelope's limit, corner and slope, (runs, 3) each."""
-    return envelope.torque_limit_N_m, envelope.corner_speed_rad_per_s, envelope.slope_per_rad_per_s
-
-
-def _plant(runs) -> tuple:
-    """The kernel's ``plant`` tuple for (design, trajectory, payload) runs
-    (models/batch/tracking.py's ``tracking_kernel``)."""
+def _plant(runs) -> tuple[tuple, tuple]:
+    """The kernel's ``plant`` and ``envelope`` tuples for (design, trajectory, payload)
+    runs (models/batch/tracking.py's ``tracking_kernel``): what depends on the design alone
+    built once per design object."""
     from models.batch.arm import ArmDynamics
     from models.batch.kernel import packed
     from models.batch.reaction_kernel import pack
+    from models.drives import TorqueEnvelope
 
     arms = [(d, m) for d, _, m in runs]
-    coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
-    b = np.stack([plants.actuation_matrix(d.elbow_actuation) for d, _ in arms])
-    lengths = [
-        (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m,
-         d.waist.shoulder_height_m)
-        for d, _ in arms
+    designs = {id(d): d for d, _ in arms}
+    which = [list(designs).index(id(d)) for d, _ in arms]  # each run's design
+    envelopes = [TorqueEnvelope.of(d) for d in designs.values()]
+    own = [
+        (
+            e.B,
+            np.linalg.inv(e.B),
+            (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m,
+             d.waist.shoulder_height_m),
+            (e.torque_limit_N_m, e.corner_speed_rad_per_s, e.slope_per_rad_per_s),
+        )
+        for d, e in zip(designs.values(), envelopes)
     ]  # fmt: skip
-    bodies = pack(ArmBodies.of_runs(arms))
-    return (coef, friction, _c(b), _c(np.linalg.inv(b)), _c(lengths), _c(bodies))
+    b, b_inv, lengths, rows = (_c(np.array(x)[which]) for x in zip(*own))
+    coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
+    bodies = _c(pack(ArmBodies.of_runs(arms)))
+    return (coef, friction, b, b_inv, lengths, bodies), (rows, any(e.active for e in envelopes))
 
 
 def _c(x) -> np.ndarray:

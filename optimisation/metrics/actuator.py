@@ -82,12 +82,17 @@ def controller_rate_peak(run: SimulationResult, key: str, logged):
     return logged() if peaks is None else peaks[key]
 
 
+def _peak_torque(run: SimulationResult) -> np.ndarray:
+    """max |u| per drive (3,) at every controller sample (N m)."""
+    return controller_rate_peak(
+        run, "motor_torque_N_m", lambda: np.abs(run.motor_torque_N_m).max(0)
+    )
+
+
 _per_joint(
     "peak_torque",
     "N_m",
-    lambda ev, r: controller_rate_peak(
-        r, "motor_torque_N_m", lambda: np.abs(r.motor_torque_N_m).max(0)
-    ),
+    lambda ev, r: _peak_torque(r),
     "max |u| of the {0} drive, at every controller sample (N m).",
 )
 _per_joint(
@@ -234,6 +239,8 @@ def reference_motor_torques(ev: Evaluation, run) -> np.ndarray:
 def reference_peak_total_power_W(ev: Evaluation, run) -> float:
     """The peak total power of inverse dynamics along the reference (perfect tracking), W:
     the closed-loop figure's model-based counterpart."""
+    if run.fidelity == "perfect_tracking":  # the run is the reference: its own peak
+        return peak_total_power_W(ev, run)
     b = actuation_matrix(ev.run_design(run).elbow_actuation)
     p = reference_motor_torques(ev, run) * (run.v_ref_rad_per_s @ b)
     return float(np.maximum(p, 0.0).sum(1).max())
@@ -243,12 +250,16 @@ def reference_peak_total_power_W(ev: Evaluation, run) -> float:
 def reference_peak_supply_power_W(ev: Evaluation, run) -> float:
     """peak_supply_power_W along the reference motion instead of the run's (W): max over
     the cycle of sum_i L_i |y_ref,i'|, constant supply pressure."""
+    if run.fidelity == "perfect_tracking":  # the run is the reference: its own peak
+        return peak_supply_power_W(ev, run)
     return float(supply_power_W(ev, run, run.v_ref_rad_per_s).max())
 
 
 @run_metric("reference_energy_per_cycle_J", unit="J")
 def reference_energy_per_cycle_J(ev: Evaluation, run) -> float:
     """Positive work per cycle of inverse dynamics along the reference (J)."""
+    if run.fidelity == "perfect_tracking":  # the run is the reference: its own work
+        return energy_per_cycle_J(ev, run)
     b = actuation_matrix(ev.run_design(run).elbow_actuation)
     p = reference_motor_torques(ev, run) * (run.v_ref_rad_per_s @ b)
     return float(_integral(np.maximum(p, 0.0), run.t_s).sum())
@@ -257,6 +268,10 @@ def reference_energy_per_cycle_J(ev: Evaluation, run) -> float:
 _per_joint(
     "reference_peak_torque",
     "N_m",
-    lambda ev, r: np.abs(reference_motor_torques(ev, r)).max(0),
+    lambda ev, r: (
+        _peak_torque(r)  # a perfect-tracking run is the reference: its own peak
+        if r.fidelity == "perfect_tracking"
+        else np.abs(reference_motor_torques(ev, r)).max(0)
+    ),
     "max |u| of the {0} drive from inverse dynamics of the reference (N m).",
 )
