@@ -49,14 +49,52 @@ def actuated_inertia(design, poses: np.ndarray, payload_kg: float) -> np.ndarray
 
 def actuated_inertia_of(designs: list, poses: np.ndarray, payloads_kg) -> np.ndarray:
     """M_y = B^-1 M(q) B^-T of several designs, design i carrying ``payloads_kg[i]`` at its
-    poses[i]: poses (r, n, 3) give (r, n, 3, 3); kg m^2.
+    poses[i]: poses (r, n, 3) give (r, n, 3, 3); kg m^2 (``actuated_inertias_of``)."""
+    return actuated_inertias_of(designs, poses, payloads_kg)[0]
 
-    M from the closed form with the drives (models/closed_form.py, equal to the Drake
-    plant to 1e-9), every design's poses in one vectorised call.
+
+def actuated_inertias_of(designs: list, poses: np.ndarray, payloads_kg) -> tuple:
+    """(M_y, M_y^-1) of several designs as ``actuated_inertia_of``: (r, n, 3, 3) each, kg
+    m^2 and 1 / kg m^2.
+
+    M, with the drives' reflected inertia, is the closed form's block-diagonal mass terms
+    (models/batch/scalar.py's ``mass_and_bias``, as models/batch/arm.ArmDynamics; equal to
+    the Drake plant to 1e-9), every design's poses in one vectorised call; M_y^-1 = B^T
+    M^-1 B, M^-1 by scalar.py's block-diagonal ``solve`` of the unit vectors.
     """
-    b_inv = np.stack([np.linalg.inv(actuation_matrix(d.elbow_actuation)) for d in designs])
-    m = closed_form.mass_matrices(designs, poses, payloads_kg=payloads_kg)
-    return b_inv[:, None] @ m @ np.swapaxes(b_inv, -1, -2)[:, None]
+    from models.batch import scalar
+    from models.batch.arm import ArmDynamics
+
+    poses = np.asarray(poses, float)
+    arms = [ArmDynamics.of(d, payload_kg=m) for d, m in zip(designs, payloads_kg)]
+    c = tuple(x[:, None] for x in ArmDynamics.stack(arms).coefficients())
+    t2, t3 = poses[..., 1], poses[..., 2]
+    trig = (np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3))
+    m = scalar.mass_and_bias(c, *trig, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)[:4]
+    inverse = [scalar.solve(*m, *unit) for unit in np.eye(3)]  # the columns of M^-1
+    b = np.stack([actuation_matrix(d.elbow_actuation) for d in designs])
+    b_inv = np.linalg.inv(b)
+    m_y = np.einsum("rij,rnjk,rlk->rnil", b_inv, _block(m, t2.shape), b_inv, optimize=True)
+    column = [[inverse[k][j] for k in range(3)] for j in range(3)]  # M^-1[j][k]
+    m_inv = _full(column, t2.shape)
+    return m_y, np.einsum("rji,rnjk,rkl->rnil", b, m_inv, b, optimize=True)
+
+
+def _block(m: tuple, shape: tuple) -> np.ndarray:
+    """The symmetric block-diagonal M (waist | shoulder, elbow), (*shape, 3, 3), from its
+    terms (M11, M22, M23, M33)."""
+    m11, m22, m23, m33 = m
+    return _full([[m11, 0.0, 0.0], [0.0, m22, m23], [0.0, m23, m33]], shape)
+
+
+def _full(entries: list, shape: tuple) -> np.ndarray:
+    """A (*shape, 3, 3) array from its 3 x 3 entries (each an array broadcasting to
+    ``shape``, or a float)."""
+    out = np.empty((*shape, 3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[..., i, j] = entries[i][j]
+    return out
 
 
 def actuated_inertias(ev: Evaluation, run) -> np.ndarray:
@@ -74,8 +112,7 @@ def workspace_inertias(pairs) -> tuple[np.ndarray, np.ndarray]:
     def compute(pairs):
         arms = [ev.run_design(run) for ev, run in pairs]
         poses = np.stack([workspace_poses(ev, run) for ev, run in pairs])
-        m = actuated_inertia_of(arms, poses, [run.payload_kg for _, run in pairs])
-        return m, np.linalg.inv(m)
+        return actuated_inertias_of(arms, poses, [run.payload_kg for _, run in pairs])
 
     if len(pairs) == 1:
         ev, run = pairs[0]

@@ -112,3 +112,24 @@ def test_a_pace_infeasible_design_beside_a_timed_one():
     assert evs[0].runs and not evs[1].runs and evs[1].infeasibility is not None
     for ev, batch in zip(evs, compute_metrics_batch(evs)):
         _assert_metrics_equal(batch, _per_design_path(ev))
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("elbow", ["relative", "parallelogram"])
+def test_the_workspace_inertias_equal_the_closed_forms(preset, elbow):
+    """coupling.actuated_inertias_of (the batch closed form's block-diagonal mass terms,
+    M_y^-1 = B^T M^-1 B) equals B^-1 M B^-T of models/closed_form.py's mass matrices and
+    its numpy inverse to 1e-9, keeping M_y's exact zeros (the waist's decoupling)."""
+    from optimisation.metrics.coupling import actuated_inertias_of, workspace_grid
+
+    designs = [replace(d, elbow_actuation=elbow) for d in _designs(preset, 3, seed=27)]
+    payloads = [0.0, 4.0, 9.0]
+    poses = np.stack([workspace_grid(d, 9) for d in designs])
+    m = closed_form.mass_matrices(designs, poses, payloads_kg=payloads)
+    b_inv = np.stack([np.linalg.inv(actuation_matrix(d.elbow_actuation)) for d in designs])
+    expected = b_inv[:, None] @ m @ np.swapaxes(b_inv, -1, -2)[:, None]
+    m_y, m_y_inv = actuated_inertias_of(designs, poses, payloads)
+    _close(m_y, expected, "M_y")
+    _close(m_y_inv, np.linalg.inv(expected), "M_y^-1")
+    np.testing.assert_array_equal(m_y == 0.0, expected == 0.0)
+    assert np.abs(expected[..., 1, 2]).max() > 0.0  # shoulder and elbow coupled
