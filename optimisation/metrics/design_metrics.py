@@ -4,19 +4,15 @@ plant error's) and reported as the worst of them (``arm_metric``)."""
 
 from __future__ import annotations
 
-from dataclasses import fields
-
 import numpy as np
+from numba import njit, vectorize
 
 from design.arm import ArmDesign
 from design.mass_properties import (
-    PaperParameters,
     composite_third_link,
-    paper_parameters,
-    stacked_parameters,
     total_moving_mass_kg,
 )
-from models import paper
+from models.batch import scalar
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import arm_metric, batched_arm_metric
@@ -47,44 +43,82 @@ def static_motor_torques_N_m(design: ArmDesign, q) -> tuple[np.ndarray, np.ndarr
     of m kg at the tool point (N m and N m/kg).
 
     u = B^-1 G(q) (tau = B u; the parallelogram's shoulder motor holds T2s - T3s).
-    G is the paper's gravity table (T1s, T2s, T3s), Fig. 5 / section 4(a), with the
-    gripper on and no payload for u0.  A payload m at the tool distance l3 adds m to m3 and
-    m l3 to m3 c3, so T2s and T3s are affine in m with slope
-    Gp = g (0, l2 cos theta2 + l3 sin phi, l3 sin phi).
+    G is the gravity table (T1s, T2s, T3s), Fig. 5 / section 4(a), with the gripper on and
+    no payload for u0: the closed form's G (models/batch/scalar.py's ``mass_and_bias`` at
+    rest, ArmDynamics' coefficients; equal to models/paper.py's static torques to 1e-9).
+    A payload m at the tool distance l3 adds m to m3 and m l3 to m3 c3, so T2s and T3s are
+    affine in m with slope Gp = g (0, l2 cos theta2 + l3 sin phi, l3 sin phi): the same G
+    with g_c2 = g l2 and g_sp = g l3 (``_static_arrays``).
     """
     q = np.asarray(q, float)
-    u0, up = _StaticModel([design])(q.reshape(1, -1, 3))
+    flat = q.reshape(-1, 3)
+    coef, slope, b_inv = _static_arrays([design])
+    u0, up = np.empty_like(flat), np.empty_like(flat)
+    _static_kernel(coef[0], slope[0], b_inv[0], _c(flat), u0, up)
     return u0.reshape(q.shape), up.reshape(q.shape)
 
 
-class _StaticModel:
-    """static_motor_torques_N_m of a batch of designs, their paper parameters computed once
-    and stacked: called with poses (n_designs, ..., 3), design i's at row i."""
+def _static_arrays(designs: list[ArmDesign]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per design the closed form's coefficients at no payload (n, 12), the payload's
+    (the same with only g_c2 = g l2 and g_sp = g l3 per kg, the rest 0) and B^-1 (n, 3, 3),
+    as the compiled static torques read them."""
+    from models.batch.arm import ArmDynamics
 
-    def __init__(self, designs: list[ArmDesign]):
-        self.p = stacked_parameters([paper_parameters(d, payload_kg=0.0) for d in designs])
-        self.l3 = np.array([d.gripper.tool_distance_m for d in designs])
-        self.b_inv_t = np.stack(
-            [np.linalg.inv(actuation_matrix(d.elbow_actuation)).T for d in designs]
-        )
-
-    def __call__(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        extra = (1,) * (q.ndim - 2)  # the parameters broadcast over the pose axes
-        p = PaperParameters(
-            **{f.name: _column(getattr(self.p, f.name), extra) for f in fields(self.p)}
-        )
-        l3, b_inv_t = _column(self.l3, extra), self.b_inv_t.reshape(-1, *extra[1:], 3, 3)
-        t2, s_phi = q[..., 1], np.sin(q[..., 1] + q[..., 2])
-        gp = p.g[..., None] * np.stack(
-            [np.zeros_like(t2), p.l2 * np.cos(t2) + l3 * s_phi, l3 * s_phi], -1
-        )
-        # Row vectors times each design's B^-T: tau B^-T = (B^-1 tau)^T.
-        return paper.static_torque(p, q) @ b_inv_t, gp @ b_inv_t
+    coef = np.array([ArmDynamics.of(d, payload_kg=0.0).coefficients() for d in designs], float)
+    slope = np.zeros_like(coef)
+    g = np.array([d.gravity_m_per_s2 for d in designs])
+    slope[:, _G_C2] = g * np.array([d.link2.length_m for d in designs])
+    slope[:, _G_SP] = g * np.array([d.gripper.tool_distance_m for d in designs])
+    b_inv = np.stack([np.linalg.inv(actuation_matrix(d.elbow_actuation)) for d in designs])
+    return _c(coef), _c(slope), _c(b_inv)
 
 
-def _column(values: np.ndarray, extra: tuple[int, ...]) -> np.ndarray:
-    """Per-design values (n,) shaped to broadcast over the pose axes: (n, *extra)."""
-    return values.reshape(-1, *extra)
+def _c(x) -> np.ndarray:
+    return np.ascontiguousarray(x, float)
+
+
+#: The columns of the gravity coefficients g_c2, g_sp in models/batch/scalar.py's
+#: ``COEFFICIENTS``.
+_G_C2, _G_SP = scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")
+
+_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
+
+
+@njit(cache=True, error_model="numpy")
+def _static_pair(c, cp, bi, s2, c2, s3, c3, u0, up):
+    """u0 = B^-1 G and up = B^-1 Gp (3,) into u0, up at the pose given by its sines and
+    cosines: G is mass_and_bias' bias at rest, with the design's coefficients c and the
+    payload's per kg cp."""
+    g = _mass_and_bias(c, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    gp = _mass_and_bias(cp, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for i in range(3):
+        u0[i] = bi[i, 0] * g[4] + bi[i, 1] * g[5] + bi[i, 2] * g[6]
+        up[i] = bi[i, 0] * gp[4] + bi[i, 1] * gp[5] + bi[i, 2] * gp[6]
+
+
+@njit(cache=True, error_model="numpy")
+def _static_kernel(c, cp, bi, q, u0, up):
+    """``static_motor_torques_N_m`` of one design at poses q (n, 3) into u0, up (n, 3)."""
+    for k in range(q.shape[0]):
+        t2, t3 = q[k, 1], q[k, 2]
+        _static_pair(c, cp, bi, np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3), u0[k], up[k])
+
+
+def _payload_limit(u0, up, limit):
+    """payload_limit_kg of one pose and drive (the formula, once: numba compiles it into the
+    capacity search and into payload_limit_kg's ufunc)."""
+    mag = abs(up)
+    if abs(u0) <= limit:  # held at m = 0
+        if mag > 0.0:
+            return (limit - (1.0 if up > 0.0 else -1.0) * u0) / mag
+        return np.inf
+    if mag > 0.0:
+        return (limit - abs(u0)) / mag
+    return -np.inf
+
+
+_limit = njit(cache=True, inline="always", error_model="numpy")(_payload_limit)
+_limit_ufunc = vectorize(["float64(float64, float64, float64)"], cache=True)(_payload_limit)
 
 
 def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.ndarray:
@@ -97,23 +131,8 @@ def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.nd
     brings the drive back to its limit (removed from the tool where the payload loads
     the drive further, added where it unloads it); -inf where no payload can (up = 0).
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        held = np.abs(u0) <= limit
-        mag = np.abs(up)
-        up_to = np.where(mag > 0, (limit - np.sign(up) * u0) / mag, np.inf)
-        over = np.where(mag > 0, (limit - np.abs(u0)) / mag, -np.inf)
-    return np.where(held, up_to, over)
-
-
-def _box_grid(lo: np.ndarray, hi: np.ndarray, n: int) -> np.ndarray:
-    """n x n poses (theta1 = 0, theta2, theta3) spanning each box [lo, hi]: lo and hi
-    (..., 2) give poses (..., n^2, 3); rad."""
-    a = np.moveaxis(np.linspace(lo[..., 0], hi[..., 0], n), 0, -1)  # (..., n)
-    b = np.moveaxis(np.linspace(lo[..., 1], hi[..., 1], n), 0, -1)
-    shape = (*a.shape[:-1], n, n)
-    a, b = np.broadcast_to(a[..., :, None], shape), np.broadcast_to(b[..., None, :], shape)
-    flat = (*a.shape[:-2], n * n)
-    return np.stack([np.zeros(flat), a.reshape(flat), b.reshape(flat)], -1)
+    with np.errstate(divide="ignore", invalid="ignore"):  # the compiled branches: flags only
+        return _limit_ufunc(np.asarray(u0, float), np.asarray(up, float), np.asarray(limit, float))
 
 
 def payload_capacity(
@@ -129,8 +148,8 @@ def payload_capacities(
     designs: list[ArmDesign], *, grid: int = CAPACITY_GRID, levels: int = ZOOM_LEVELS
 ) -> tuple[np.ndarray, np.ndarray]:
     """(capacity in kg (n,), the worst pose (theta1, theta2, theta3) (n, 3) in rad) of each
-    design, all designs and drives as stacked arrays; see payload_capacity_kg.  theta1
-    changes no static torque, so it is 0.
+    design, compiled (``_capacity_kernel``); see payload_capacity_kg.  theta1 changes no
+    static torque, so it is 0.
 
     Each drive's payload limit is smooth in the pose wherever that drive is loaded, so
     its minimum over the box is an interior stationary point, a point of an edge or a
@@ -144,32 +163,58 @@ def payload_capacities(
     lo = np.array([[d.shoulder.position_min_rad, d.elbow.position_min_rad] for d in drives])
     hi = np.array([[d.shoulder.position_max_rad, d.elbow.position_max_rad] for d in drives])
     limits = np.array([[dr.torque_limit_N_m for dr in d.as_tuple()] for d in drives])
-    model, rows = _StaticModel(designs), np.arange(len(designs))
-    poses = _box_grid(lo, hi, grid)  # (n, grid^2, 3)
-    m = payload_limit_kg(*model(poses), limits[:, None, :])
-    k = np.argmin(m, axis=1)  # (n, 3): each drive's worst grid pose
-    value = m[rows[:, None], k, np.arange(3)]  # (n, drive)
-    pose = poses[rows[:, None], k]  # (n, drive, 3)
-    step = np.repeat(((hi - lo) / (grid - 1))[:, None, :], 3, axis=1)  # (n, drive, 2)
-    refine = np.isfinite(value)
-    lo3, hi3 = lo[:, None, :], hi[:, None, :]
-    for _ in range(levels if refine.any() else 0):
-        near = _box_grid(
-            np.maximum(lo3, pose[..., 1:] - 2 * step), np.minimum(hi3, pose[..., 1:] + 2 * step), 11
-        )  # (n, drive, 121, 3)
-        mj = np.diagonal(payload_limit_kg(*model(near), limits[:, None, None, :]), 0, 1, 3)
-        k = np.argmin(mj, axis=1)  # mj (n, 121, drive): each drive's worst pose of its grid
-        found = np.take_along_axis(mj, k[:, None, :], 1)[:, 0]
-        better = refine & (found < value)
-        value = np.where(better, found, value)
-        pose = np.where(better[..., None], near[rows[:, None], np.arange(3), k], pose)
-        step = 0.4 * step
-    best, worst = np.full(len(designs), np.inf), poses[:, 0].copy()
-    for j in range(3):  # the first of equal drives, as a loop over the drives would
-        lower = value[:, j] < best
-        best = np.where(lower, value[:, j], best)
-        worst = np.where(lower[:, None], pose[:, j], worst)
-    return best, worst
+    value, pose = np.empty(len(designs)), np.zeros((len(designs), 3))
+    arrays = (*_static_arrays(designs), _c(lo), _c(hi), _c(limits))
+    _capacity_kernel(*arrays, int(grid), int(levels), value, pose)
+    return value, pose
+
+
+@njit(cache=True, error_model="numpy")
+def _worst_on_grid(c, cp, bi, limit, a, b, best, at, only):
+    """Lower each drive's ``best`` (3,) payload limit, and its pose ``at`` (3, 2), by the
+    grid a x b (theta2 x theta3, the first of equals in a-major order); ``only`` >= 0:
+    that drive alone."""
+    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    u0, up = np.empty(3), np.empty(3)
+    for i in range(a.size):
+        for k in range(b.size):
+            _static_pair(c, cp, bi, sa[i], ca[i], sb[k], cb[k], u0, up)
+            for j in range(3):
+                if only >= 0 and j != only:
+                    continue
+                m = _limit(u0[j], up[j], limit[j])
+                if m < best[j]:
+                    best[j], at[j, 0], at[j, 1] = m, a[i], b[k]
+
+
+@njit(cache=True, error_model="numpy")
+def _capacity_kernel(coef, slope, b_inv, lo, hi, limits, grid, levels, value, pose):
+    """payload_capacities' search, design by design: each drive's worst pose on the grid x
+    grid box, then ``levels`` zooms of 11 x 11 about it; the capacity the least of the
+    drives' (the first of equals), into value (n,) and pose (n, 3)."""
+    for n in range(coef.shape[0]):
+        c, cp, bi, limit = coef[n], slope[n], b_inv[n], limits[n]
+        a, b = np.linspace(lo[n, 0], hi[n, 0], grid), np.linspace(lo[n, 1], hi[n, 1], grid)
+        best, at = np.full(3, np.inf), np.empty((3, 2))
+        at[:, 0], at[:, 1] = a[0], b[0]
+        _worst_on_grid(c, cp, bi, limit, a, b, best, at, -1)
+        for j in range(3):
+            if not np.isfinite(best[j]):
+                continue
+            s0, s1 = (hi[n, 0] - lo[n, 0]) / (grid - 1), (hi[n, 1] - lo[n, 1]) / (grid - 1)
+            for _ in range(levels):
+                near_a = np.linspace(
+                    max(lo[n, 0], at[j, 0] - 2 * s0), min(hi[n, 0], at[j, 0] + 2 * s0), 11
+                )
+                near_b = np.linspace(
+                    max(lo[n, 1], at[j, 1] - 2 * s1), min(hi[n, 1], at[j, 1] + 2 * s1), 11
+                )
+                _worst_on_grid(c, cp, bi, limit, near_a, near_b, best, at, j)
+                s0, s1 = 0.4 * s0, 0.4 * s1
+        value[n], pose[n, 1], pose[n, 2] = np.inf, a[0], b[0]
+        for j in range(3):  # the first of equal drives
+            if best[j] < value[n]:
+                value[n], pose[n, 1], pose[n, 2] = best[j], at[j, 0], at[j, 1]
 
 
 @batched_arm_metric("payload_capacity_kg", unit="kg", worst="min")

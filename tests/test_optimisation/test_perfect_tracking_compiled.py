@@ -133,3 +133,30 @@ def test_the_workspace_inertias_equal_the_closed_forms(preset, elbow):
     _close(m_y_inv, np.linalg.inv(expected), "M_y^-1")
     np.testing.assert_array_equal(m_y == 0.0, expected == 0.0)
     assert np.abs(expected[..., 1, 2]).max() > 0.0  # shoulder and elbow coupled
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_the_compiled_capacity_is_the_paper_static_torques_minimum(preset):
+    """payload_capacities (compiled) is, per design, the payload limit of models/paper.py's
+    static torques at the pose it reports (to 1e-9), and no grid pose of the box holds
+    less (the 61 x 61 grid of the paper's torques, in numpy)."""
+    from design.mass_properties import paper_parameters
+    from models import paper
+    from optimisation.metrics.design_metrics import payload_capacities, payload_limit_kg
+
+    designs = _designs(preset, 3, seed=29)
+    designs.append(replace(designs[0], elbow_actuation="parallelogram"))
+    values, poses = payload_capacities(designs)
+    for design, value, pose in zip(designs, values, poses):
+        d = design.drives
+        a = np.linspace(d.shoulder.position_min_rad, d.shoulder.position_max_rad, 61)
+        b = np.linspace(d.elbow.position_min_rad, d.elbow.position_max_rad, 61)
+        grid = np.stack([np.zeros(61 * 61), *(x.ravel() for x in np.meshgrid(a, b))], -1)
+        q = np.concatenate([pose[None], grid])
+        b_inv_t = np.linalg.inv(actuation_matrix(design.elbow_actuation)).T
+        u0 = paper.static_torque(paper_parameters(design, payload_kg=0.0), q) @ b_inv_t
+        u1 = paper.static_torque(paper_parameters(design, payload_kg=1.0), q) @ b_inv_t
+        limits = np.array([x.torque_limit_N_m for x in d.as_tuple()])
+        m = payload_limit_kg(u0, u1 - u0, limits).min(axis=1)
+        assert value == pytest.approx(m[0], rel=1e-9)
+        assert value <= m[1:].min() * (1 + 1e-9)
