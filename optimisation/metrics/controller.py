@@ -4,8 +4,10 @@ the ones ``tuning: max_bandwidth`` chose) and what its gravity table costs."""
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from design.arm import JOINT_NAMES
+from models.batch import scalar
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import design_metric
 from optimisation.results.rows import BANDWIDTH_COLUMNS
@@ -17,23 +19,49 @@ def gravity_table_error(ev: Evaluation) -> float | None:
     table at the centres of its cells and of their edges (where bilinear interpolation
     errs most), against the closed-form static torques of the same model (N m): what the
     table's resolution costs; None for a law that does not read its table."""
-    from design.mass_properties import paper_parameters
     from design.settings import uses_gravity_table
-    from models import paper
+    from models.batch.arm import ArmDynamics
     from models.controllers import model_payload_kg
 
     if ev.trajectory is None or not uses_gravity_table(ev.settings.controller_settings):
         return None
     model = ev.controller_model
-    p = paper_parameters(
-        model.design, payload_kg=model_payload_kg(ev.design, ev.settings.controller_settings)
-    )
+    payload = model_payload_kg(ev.design, ev.settings.controller_settings)
+    coef = np.array(ArmDynamics.of(model.design, payload_kg=payload).coefficients(), float)
     db = model.gravity
     g2 = np.concatenate([db.theta2_rad, 0.5 * (db.theta2_rad[1:] + db.theta2_rad[:-1])])
     g3 = np.concatenate([db.theta3_rad, 0.5 * (db.theta3_rad[1:] + db.theta3_rad[:-1])])
-    a, b = np.meshgrid(g2, g3, indexing="ij")
-    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
-    return float(np.abs(db(q) - paper.static_torque(p, q))[:, 1:].max())
+    table = tuple(np.ascontiguousarray(x, float) for x in (db.theta2_rad, db.theta3_rad))
+    table += tuple(np.ascontiguousarray(x, float) for x in (db.t2s_N_m, db.t3s_N_m))
+    return float(_table_error(*table, coef, g2, g3))
+
+
+_bilinear = njit(cache=True, inline="always", error_model="numpy")(scalar.bilinear)
+_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
+
+
+@njit(cache=True, error_model="numpy")
+def _table_error(n2, n3, t2s, t3s, coef, a, b):
+    """max over the poses a x b (theta2, theta3; rad) of |T2s, T3s looked up - G| (N m):
+    the table (nodes n2, n3, values t2s, t3s) read as models/gravity_table.py's
+    ``GravityTable`` reads it (the cell below by searchsorted, scalar.py's bilinear
+    blend), G the closed form at rest (scalar.py's ``mass_and_bias``, coefficients
+    ``coef``)."""
+    i_of = np.minimum(np.maximum(np.searchsorted(n2, a) - 1, 0), n2.size - 2)
+    k_of = np.minimum(np.maximum(np.searchsorted(n3, b) - 1, 0), n3.size - 2)
+    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    worst = 0.0
+    for x in range(a.size):
+        i = i_of[x]
+        u = (a[x] - n2[i]) / (n2[i + 1] - n2[i])
+        for y in range(b.size):
+            k = k_of[y]
+            w = (b[y] - n3[k]) / (n3[k + 1] - n3[k])
+            t2 = _bilinear(u, w, t2s[i, k], t2s[i + 1, k], t2s[i, k + 1], t2s[i + 1, k + 1])
+            t3 = _bilinear(u, w, t3s[i, k], t3s[i + 1, k], t3s[i, k + 1], t3s[i + 1, k + 1])
+            g = _mass_and_bias(coef, sa[x], ca[x], sb[y], cb[y], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            worst = max(worst, abs(t2 - g[5]), abs(t3 - g[6]))
+    return worst
 
 
 def bandwidth(ev: Evaluation, j: int) -> float | None:

@@ -160,3 +160,26 @@ def test_the_compiled_capacity_is_the_paper_static_torques_minimum(preset):
         m = payload_limit_kg(u0, u1 - u0, limits).min(axis=1)
         assert value == pytest.approx(m[0], rel=1e-9)
         assert value <= m[1:].min() * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_the_compiled_table_error_is_the_lookup_against_the_paper(preset):
+    """gravity_table_error_max_N_m (compiled) equals the controller's GravityTable looked up
+    in numpy against models/paper.py's static torques of its believed design, at the
+    table's nodes and the centres of its cells and edges, to 1e-9."""
+    from design.mass_properties import paper_parameters
+    from models import paper
+    from models.controllers import model_payload_kg
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    settings = EvaluationSettings(fidelity="perfect_tracking", payloads_kg=(0.0, 5.0))
+    for ev in evaluate_designs(_designs(preset, 2, seed=31), task, settings):
+        db, cs = ev.controller_model.gravity, ev.settings.controller_settings
+        p = paper_parameters(ev.controller_model.design, payload_kg=model_payload_kg(ev.design, cs))
+        axes = [np.concatenate([x, 0.5 * (x[1:] + x[:-1])]) for x in (db.theta2_rad, db.theta3_rad)]
+        a, b = np.meshgrid(*axes, indexing="ij")
+        q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+        expected = np.abs(db(q) - paper.static_torque(p, q))[:, 1:].max()
+        got = compute_metrics(ev, ["gravity_table_error_max_N_m"])["gravity_table_error_max_N_m"]
+        assert got == pytest.approx(expected, rel=1e-9)
+        assert expected > 1e-3  # the table's interpolation errs: a real figure
