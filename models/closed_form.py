@@ -55,23 +55,6 @@ def _with_rotors(m: np.ndarray, reflected: np.ndarray) -> np.ndarray:
 
 
 @dynamics_call
-def motion_terms(
-    designs: list[ArmDesign], q, velocities, *, payloads_kg, counts
-) -> tuple[list[np.ndarray], np.ndarray]:
-    """([C(q, v) v for each v of ``velocities``], M(q) with the drives' reflected inertia)
-    of several designs' runs concatenated along the samples: design i, carrying
-    ``payloads_kg[i]``, at the next ``counts[i]`` rows of q and of each v (n, 3); N m and
-    kg m^2, (n, 3) and (n, 3, 3).  One vectorised call for all the runs of a batch."""
-    params = stacked_parameters(
-        [paper_parameters(d, payload_kg=m) for d, m in zip(designs, payloads_kg)]
-    )
-    rows = type(params)(**{k: np.repeat(x, counts) for k, x in vars(params).items()})
-    reflected = np.repeat(np.stack([reflected_inertia_kg_m2(d) for d in designs]), counts, 0)
-    m = _with_rotors(paper.mass_matrix(rows, q), reflected)
-    return [paper.bias(rows, q, v) for v in velocities], m
-
-
-@dynamics_call
 def bias(design: ArmDesign, q, v, *, payload_kg: float) -> np.ndarray:
     """C(q, v) v, (..., 3); N m."""
     return paper.bias(paper_parameters(design, payload_kg=payload_kg), q, v)

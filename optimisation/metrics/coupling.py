@@ -13,9 +13,10 @@ the drive-limited pace could not plan gets them too (``planless``).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from design.arm import JOINT_NAMES
-from models import closed_form
+from models.batch import scalar
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import (
@@ -47,6 +48,9 @@ def actuated_inertia(design, poses: np.ndarray, payload_kg: float) -> np.ndarray
     return actuated_inertia_of([design], np.asarray(poses)[None], [payload_kg])[0]
 
 
+_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
+
+
 def actuated_inertia_of(designs: list, poses: np.ndarray, payloads_kg) -> np.ndarray:
     """M_y = B^-1 M(q) B^-T of several designs, design i carrying ``payloads_kg[i]`` at its
     poses[i]: poses (r, n, 3) give (r, n, 3, 3); kg m^2 (``actuated_inertias_of``)."""
@@ -62,7 +66,6 @@ def actuated_inertias_of(designs: list, poses: np.ndarray, payloads_kg) -> tuple
     the Drake plant to 1e-9), every design's poses in one vectorised call; M_y^-1 = B^T
     M^-1 B, M^-1 by scalar.py's block-diagonal ``solve`` of the unit vectors.
     """
-    from models.batch import scalar
     from models.batch.arm import ArmDynamics
 
     poses = np.asarray(poses, float)
@@ -221,24 +224,57 @@ def run_motions(pairs) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
 
     def stacked(pairs):
         runs = [run for _, run in pairs]
-        q, v = (np.concatenate([getattr(r, k) for r in runs]) for k in ("q_rad", "v_rad_per_s"))
-        still = v.copy()
-        still[:, 0] = 0.0
+        q, v = (_c(np.concatenate([getattr(r, k) for r in runs])) for k in ("q_rad", "v_rad_per_s"))
         counts = [len(r.t_s) for r in runs]
-        (cv, cv_still), m = closed_form.motion_terms(
-            [ev.run_design(run) for ev, run in pairs],
-            q,
-            (v, still),
-            payloads_kg=[r.payload_kg for r in runs],
-            counts=counts,
-        )
+        out = (np.empty_like(q), np.empty_like(q), np.empty((len(q), 3, 3)))
+        run_of = np.repeat(np.arange(len(runs)), counts)
+        _motion_kernel(_inertial_coefficients(pairs), run_of, q, v, *out)
         edges = np.cumsum(counts)[:-1]
-        return list(zip(*(np.split(x, edges) for x in (cv, cv_still, m))))
+        return list(zip(*(np.split(x, edges) for x in out)))
 
     if len(pairs) == 1:
         ev, run = pairs[0]
         return ev.cached(("run_motions", *ev.run_key(run)), lambda: compute(pairs))
     return batch_cached("run_motions", pairs, compute)
+
+
+def _inertial_coefficients(pairs) -> np.ndarray:
+    """Per (evaluation, run) the closed form's coefficients (runs, 12) of the arm it
+    simulated carrying its payload (models/batch/arm.ArmDynamics), gravity's zeroed: its
+    bias at rest-free friction is then C(q, v) v alone."""
+    from models.batch.arm import ArmDynamics
+
+    arms = [ArmDynamics.of(ev.run_design(run), payload_kg=run.payload_kg) for ev, run in pairs]
+    coef = np.array([a.coefficients() for a in arms], float)
+    coef[:, [scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")]] = 0.0
+    return _c(coef)
+
+
+def _c(x) -> np.ndarray:
+    return np.ascontiguousarray(x, float)
+
+
+@njit(cache=True, error_model="numpy")
+def _motion_kernel(coef, run_of, q, v, cv, cv_still, m):
+    """Sample s of run run_of[s] (q, v (N, 3)): C(q, v) v into cv, C(q, v') v' (v' = v with
+    theta1' = 0) into cv_still, both (N, 3), and M(q) with the drives' reflected inertia
+    into m (N, 3, 3): models/batch/scalar.py's ``mass_and_bias`` without gravity (``coef``,
+    ``_inertial_coefficients``) or friction."""
+    for s in range(q.shape[0]):
+        c = coef[run_of[s]]
+        s2, c2, s3, c3 = np.sin(q[s, 1]), np.cos(q[s, 1]), np.sin(q[s, 2]), np.cos(q[s, 2])
+        w1, w2, w3 = v[s, 0], v[s, 1], v[s, 2]
+        m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
+            c, s2, c2, s3, c3, w1, w2, w3, 0.0, 0.0, 0.0
+        )
+        g = _mass_and_bias(c, s2, c2, s3, c3, 0.0, w2, w3, 0.0, 0.0, 0.0)
+        cv[s, 0], cv[s, 1], cv[s, 2] = h1, h2, h3
+        cv_still[s, 0], cv_still[s, 1], cv_still[s, 2] = g[4], g[5], g[6]
+        for i in range(3):
+            for j in range(3):
+                m[s, i, j] = 0.0
+        m[s, 0, 0], m[s, 1, 1], m[s, 2, 2] = m11, m22, m33
+        m[s, 1, 2], m[s, 2, 1] = m23, m23
 
 
 def arm_accelerations(run) -> np.ndarray:

@@ -183,3 +183,27 @@ def test_the_compiled_table_error_is_the_lookup_against_the_paper(preset):
         got = compute_metrics(ev, ["gravity_table_error_max_N_m"])["gravity_table_error_max_N_m"]
         assert got == pytest.approx(expected, rel=1e-9)
         assert expected > 1e-3  # the table's interpolation errs: a real figure
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_the_compiled_motion_terms_equal_the_closed_forms(preset):
+    """coupling.run_motions (one compiled pass over every run's samples) equals, per run,
+    models/closed_form.py's C(q, v) v, C(q, v') v' (v' = v, theta1' = 0) and M(q) of the arm
+    it simulated carrying its payload, to 1e-9; a still waist's difference is exactly 0."""
+    from optimisation.metrics.coupling import run_motions
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", payloads_kg=(0.0, 5.0), plant_errors=(HEAVY,)
+    )
+    evs = evaluate_designs(_designs(preset, 2, seed=33), task, settings)
+    pairs = [(ev, run) for ev in evs for run in ev.finished_runs]
+    for (ev, run), (cv, cv_still, m) in zip(pairs, run_motions(pairs)):
+        arm, q, v = ev.run_design(run), run.q_rad, run.v_rad_per_s
+        still = v.copy()
+        still[:, 0] = 0.0
+        _close(cv, closed_form.bias(arm, q, v, payload_kg=run.payload_kg), "C v")
+        _close(cv_still, closed_form.bias(arm, q, still, payload_kg=run.payload_kg), "C v'")
+        _close(m, closed_form.mass_matrix(arm, q, payload_kg=run.payload_kg), "M")
+        at_rest = v[:, 0] == 0.0
+        assert at_rest.any() and np.all(cv[at_rest] == cv_still[at_rest])
