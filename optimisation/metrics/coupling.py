@@ -49,6 +49,7 @@ def actuated_inertia(design, poses: np.ndarray, payload_kg: float) -> np.ndarray
 
 
 _mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
+_solve = njit(cache=True, inline="always", error_model="numpy")(scalar.solve)
 
 
 def actuated_inertia_of(designs: list, poses: np.ndarray, payloads_kg) -> np.ndarray:
@@ -63,41 +64,61 @@ def actuated_inertias_of(designs: list, poses: np.ndarray, payloads_kg) -> tuple
 
     M, with the drives' reflected inertia, is the closed form's block-diagonal mass terms
     (models/batch/scalar.py's ``mass_and_bias``, as models/batch/arm.ArmDynamics; equal to
-    the Drake plant to 1e-9), every design's poses in one vectorised call; M_y^-1 = B^T
+    the Drake plant to 1e-9), every design's poses in one compiled pass; M_y^-1 = B^T
     M^-1 B, M^-1 by scalar.py's block-diagonal ``solve`` of the unit vectors.
     """
     from models.batch.arm import ArmDynamics
 
-    poses = np.asarray(poses, float)
+    poses = _c(poses)
     arms = [ArmDynamics.of(d, payload_kg=m) for d, m in zip(designs, payloads_kg)]
-    c = tuple(x[:, None] for x in ArmDynamics.stack(arms).coefficients())
-    t2, t3 = poses[..., 1], poses[..., 2]
-    trig = (np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3))
-    m = scalar.mass_and_bias(c, *trig, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)[:4]
-    inverse = [scalar.solve(*m, *unit) for unit in np.eye(3)]  # the columns of M^-1
+    coef = _c([a.coefficients() for a in arms])
     b = np.stack([actuation_matrix(d.elbow_actuation) for d in designs])
-    b_inv = np.linalg.inv(b)
-    m_y = np.einsum("rij,rnjk,rlk->rnil", b_inv, _block(m, t2.shape), b_inv, optimize=True)
-    column = [[inverse[k][j] for k in range(3)] for j in range(3)]  # M^-1[j][k]
-    m_inv = _full(column, t2.shape)
-    return m_y, np.einsum("rji,rnjk,rkl->rnil", b, m_inv, b, optimize=True)
+    out = (np.empty((*poses.shape, 3)), np.empty((*poses.shape, 3)))
+    _workspace_kernel(coef, _c(np.linalg.inv(b)), _c(np.swapaxes(b, -1, -2)), poses, *out)
+    return out
 
 
-def _block(m: tuple, shape: tuple) -> np.ndarray:
-    """The symmetric block-diagonal M (waist | shoulder, elbow), (*shape, 3, 3), from its
-    terms (M11, M22, M23, M33)."""
-    m11, m22, m23, m33 = m
-    return _full([[m11, 0.0, 0.0], [0.0, m22, m23], [0.0, m23, m33]], shape)
-
-
-def _full(entries: list, shape: tuple) -> np.ndarray:
-    """A (*shape, 3, 3) array from its 3 x 3 entries (each an array broadcasting to
-    ``shape``, or a float)."""
-    out = np.empty((*shape, 3, 3))
+@njit(cache=True, error_model="numpy")
+def _block_into(m11, m22, m23, m33, out):
+    """The symmetric block-diagonal M (waist | shoulder, elbow) from its terms into out
+    (3, 3)."""
     for i in range(3):
         for j in range(3):
-            out[..., i, j] = entries[i][j]
-    return out
+            out[i, j] = 0.0
+    out[0, 0], out[1, 1], out[2, 2] = m11, m22, m33
+    out[1, 2], out[2, 1] = m23, m23
+
+
+@njit(cache=True, error_model="numpy")
+def _sandwich(left, x, lx, out):
+    """left x left^T (3, 3) into out: (left x) into the scratch lx first, then times
+    left^T."""
+    for i in range(3):
+        for k in range(3):
+            lx[i, k] = left[i, 0] * x[0, k] + left[i, 1] * x[1, k] + left[i, 2] * x[2, k]
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = lx[i, 0] * left[k, 0] + lx[i, 1] * left[k, 1] + lx[i, 2] * left[k, 2]
+
+
+@njit(cache=True, error_model="numpy")
+def _workspace_kernel(coef, b_inv, b_t, poses, m_y, m_y_inv):
+    """At pose k of run r (poses (r, n, 3)): M_y = B^-1 M B^-T into m_y[r, k] and M_y^-1
+    = B^T M^-1 B into m_y_inv[r, k], M the closed form's at rest (``coef`` (r, 12))."""
+    m, m_inv, scratch = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    for r in range(poses.shape[0]):
+        c = coef[r]
+        for k in range(poses.shape[1]):
+            t2, t3 = poses[r, k, 1], poses[r, k, 2]
+            s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
+            t = _mass_and_bias(c, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            _block_into(t[0], t[1], t[2], t[3], m)
+            for j in range(3):  # column j of M^-1: M^-1 e_j
+                e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0)
+                x = _solve(t[0], t[1], t[2], t[3], e[0], e[1], e[2])
+                m_inv[0, j], m_inv[1, j], m_inv[2, j] = x[0], x[1], x[2]
+            _sandwich(b_inv[r], m, scratch, m_y[r, k])
+            _sandwich(b_t[r], m_inv, scratch, m_y_inv[r, k])
 
 
 def actuated_inertias(ev: Evaluation, run) -> np.ndarray:
@@ -270,11 +291,7 @@ def _motion_kernel(coef, run_of, q, v, cv, cv_still, m):
         g = _mass_and_bias(c, s2, c2, s3, c3, 0.0, w2, w3, 0.0, 0.0, 0.0)
         cv[s, 0], cv[s, 1], cv[s, 2] = h1, h2, h3
         cv_still[s, 0], cv_still[s, 1], cv_still[s, 2] = g[4], g[5], g[6]
-        for i in range(3):
-            for j in range(3):
-                m[s, i, j] = 0.0
-        m[s, 0, 0], m[s, 1, 1], m[s, 2, 2] = m11, m22, m33
-        m[s, 1, 2], m[s, 2, 1] = m23, m23
+        _block_into(m11, m22, m23, m33, m[s])
 
 
 def arm_accelerations(run) -> np.ndarray:
