@@ -8,6 +8,8 @@ from numba import njit
 
 from design.arm import JOINT_NAMES
 from models.batch import scalar
+from models.batch.gravity import GravityTables
+from models.batch.loop import _gravity, _gravity_arrays
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import design_metric
 from optimisation.results.rows import BANDWIDTH_COLUMNS
@@ -31,36 +33,29 @@ def gravity_table_error(ev: Evaluation) -> float | None:
     db = model.gravity
     g2 = np.concatenate([db.theta2_rad, 0.5 * (db.theta2_rad[1:] + db.theta2_rad[:-1])])
     g3 = np.concatenate([db.theta3_rad, 0.5 * (db.theta3_rad[1:] + db.theta3_rad[:-1])])
-    table = tuple(np.ascontiguousarray(x, float) for x in (db.theta2_rad, db.theta3_rad))
-    table += tuple(np.ascontiguousarray(x, float) for x in (db.t2s_N_m, db.t3s_N_m))
-    return float(_table_error(*table, coef, g2, g3))
+    table = _gravity_arrays(GravityTables.stack([db]))
+    return float(_table_error(table, coef, g2, g3))
 
 
-_bilinear = njit(cache=True, inline="always", error_model="numpy")(scalar.bilinear)
 _mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
 
 
 @njit(cache=True, error_model="numpy")
-def _table_error(n2, n3, t2s, t3s, coef, a, b):
+def _table_error(table, coef, a, b):
     """max over the poses a x b (theta2, theta3; rad) of |T2s, T3s looked up - G| (N m):
-    the table (nodes n2, n3, values t2s, t3s) read as models/gravity_table.py's
-    ``GravityTable`` reads it (the cell below by searchsorted, scalar.py's bilinear
-    blend), G the closed form at rest (scalar.py's ``mass_and_bias``, coefficients
-    ``coef``)."""
-    i_of = np.minimum(np.maximum(np.searchsorted(n2, a) - 1, 0), n2.size - 2)
-    k_of = np.minimum(np.maximum(np.searchsorted(n3, b) - 1, 0), n3.size - 2)
+    the table looked up as the compiled closed loop looks it up (models/batch/loop.py's
+    ``_gravity``, GravityTable.at's cell and scalar.py's bilinear blend), G the closed
+    form at rest (scalar.py's ``mass_and_bias``, coefficients ``coef``)."""
     sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    q, looked_up = np.zeros(3), np.empty(3)
     worst = 0.0
     for x in range(a.size):
-        i = i_of[x]
-        u = (a[x] - n2[i]) / (n2[i + 1] - n2[i])
+        q[1] = a[x]
         for y in range(b.size):
-            k = k_of[y]
-            w = (b[y] - n3[k]) / (n3[k + 1] - n3[k])
-            t2 = _bilinear(u, w, t2s[i, k], t2s[i + 1, k], t2s[i, k + 1], t2s[i + 1, k + 1])
-            t3 = _bilinear(u, w, t3s[i, k], t3s[i + 1, k], t3s[i, k + 1], t3s[i + 1, k + 1])
+            q[2] = b[y]
+            _gravity(table, 0, q, looked_up)
             g = _mass_and_bias(coef, sa[x], ca[x], sb[y], cb[y], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            worst = max(worst, abs(t2 - g[5]), abs(t3 - g[6]))
+            worst = max(worst, abs(looked_up[1] - g[5]), abs(looked_up[2] - g[6]))
     return worst
 
 
