@@ -207,6 +207,8 @@ def static_settled_poses(
     finite-difference Jacobian, each set-point stopping at its own convergence; raises
     RuntimeError if one does not converge.
     """
+    if controller != "computed_torque":
+        return _pd_rest_poses(model, q_ref=q_ref, payload_kg=payload_kg)
     design, k = model.design, len(q_ref)
     # Each Newton step evaluates the residual at q and at q +- h e_i (the central-difference
     # Jacobian) in one call: 7 blocks of k rows, block j offset by OFFSETS[j].
@@ -223,17 +225,12 @@ def static_settled_poses(
 
     def residual(q):  # (7 k, 3): each row its set-point's, with that row's payload
         g_true = paper.static_torque(true_params, q)  # the closed form: equal to Drake's
-        if controller == "computed_torque":
-            tau = np.empty_like(q)
-            for i, qi in enumerate(q):
-                dy.set_state(model.arm, model.context, qi)
-                m = dy.mass_matrix(model.arm, model.context)
-                tau[i] = m @ (stiffness @ (q_ref[i] - qi)) + dy.static_torque(
-                    model.arm, model.context
-                )
-            return (tau - g_true) @ model.B_inv.T
-        u = model.kp * ((q_ref - q) @ model.B) + model.gravity(q) @ model.B_inv.T
-        return u - g_true @ model.B_inv.T
+        tau = np.empty_like(q)
+        for i, qi in enumerate(q):
+            dy.set_state(model.arm, model.context, qi)
+            m = dy.mass_matrix(model.arm, model.context)
+            tau[i] = m @ (stiffness @ (q_ref[i] - qi)) + dy.static_torque(model.arm, model.context)
+        return (tau - g_true) @ model.B_inv.T
 
     q, tol = q_ref[:k].copy(), 1e-9 * (1.0 + np.max(np.abs(model.kp)))
     for _ in range(30):
@@ -246,3 +243,25 @@ def static_settled_poses(
         step = np.linalg.solve(jac[moving], r[moving][..., None])[..., 0]
         q[moving] = q[moving] - step
     raise RuntimeError("static balance did not converge")
+
+
+def _pd_rest_poses(model: ControllerModel, *, q_ref, payload_kg) -> np.ndarray:
+    """``static_settled_poses`` of the PD-type laws (the servo's law Kp B^T (q_ref - q) +
+    B^-1 G_db(q)), compiled: models/batch/tracking.py's ``rest_poses_kernel``, the true
+    arm (``model.design``) carrying each row's payload."""
+    from models.batch import tracking
+    from models.batch.arm import ArmDynamics
+    from models.batch.gravity import GravityTables
+    from models.batch.loop import _gravity_arrays
+
+    payloads = [float(m) for m in payload_kg]
+    arms = {m: ArmDynamics.of(model.design, payload_kg=m).coefficients() for m in set(payloads)}
+    coef = _c([arms[m] for m in payloads])
+    q_ref = _c(q_ref)
+    q = np.empty_like(q_ref)
+    tol = 1e-9 * (1.0 + np.max(np.abs(model.kp)))
+    table = _gravity_arrays(GravityTables.stack([model.gravity]))
+    gains = (_c(model.kp), _c(model.B), _c(model.B_inv))
+    if not tracking.rest_poses_kernel(coef, table, *gains, q_ref, 1e-7, tol, q):
+        raise RuntimeError("static balance did not converge")
+    return q

@@ -27,7 +27,7 @@ from numba import njit
 
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias
-from models.batch.loop import _peaks, fold_reaction_peaks, fold_series
+from models.batch.loop import _gravity, _peaks, fold_reaction_peaks, fold_series
 from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
 from models.reactions import reactions_at
 
@@ -107,3 +107,56 @@ def tracking_kernel(
             _peaks(u[o], vs, Br, peaks[r])
             fold_series(acc[r], u[o], vs, Br, env[r], active, 0.0, t[s], tolerance)
             fold_reaction_peaks(acc[r], joints)
+
+
+#: Newton iterations of the rest-pose solve (``rest_poses_kernel``) before it gives up.
+REST_ITERATIONS = 30
+
+
+@njit(cache=True, error_model="numpy")
+def _rest_residual(coef, table, kp, B, B_inv, q_ref, q, looked_up, out):
+    """r(q) = Kp B^T (q_ref - q) + B^-1 G_db(q) - B^-1 G_true(q) (N m, motor torques) into
+    ``out``: G_db the gravity table looked up as the closed loop does (loop.py's
+    ``_gravity``), G_true the true arm's closed form at rest (``coef``, scalar.py's
+    ``mass_and_bias``)."""
+    s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
+    g = _mass_and_bias(coef, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _gravity(table, 0, q, looked_up)
+    for i in range(3):
+        e = (q_ref[0] - q[0]) * B[0, i] + (q_ref[1] - q[1]) * B[1, i] + (q_ref[2] - q[2]) * B[2, i]
+        db = looked_up[0] * B_inv[i, 0] + looked_up[1] * B_inv[i, 1] + looked_up[2] * B_inv[i, 2]
+        true = g[4] * B_inv[i, 0] + g[5] * B_inv[i, 1] + g[6] * B_inv[i, 2]
+        out[i] = (kp[i] * e + db) - true
+
+
+@njit(cache=True, error_model="numpy")
+def rest_poses_kernel(coef, table, kp, B, B_inv, q_ref, h, tol, q):
+    """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3): Newton on
+    ``_rest_residual`` (the true arm's coefficients coef[s], the model's gravity ``table``,
+    gains kp (3,), B and B^-1) from q_ref, with the central-difference Jacobian of step h
+    (rad), until max |r| < tol (N m); False if a set-point takes over REST_ITERATIONS."""
+    r, plus, minus, x, looked_up = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    jac = np.empty((3, 3))
+    converged = True
+    for s in range(q_ref.shape[0]):
+        qs, c = q[s], coef[s]
+        qs[:] = q_ref[s]
+        done = False
+        for _ in range(REST_ITERATIONS):
+            _rest_residual(c, table, kp, B, B_inv, q_ref[s], qs, looked_up, r)
+            if max(abs(r[0]), abs(r[1]), abs(r[2])) < tol:
+                done = True
+                break
+            for j in range(3):
+                x[:] = qs
+                x[j] = qs[j] + h
+                _rest_residual(c, table, kp, B, B_inv, q_ref[s], x, looked_up, plus)
+                x[j] = qs[j] + -h
+                _rest_residual(c, table, kp, B, B_inv, q_ref[s], x, looked_up, minus)
+                for i in range(3):
+                    jac[i, j] = (plus[i] - minus[i]) / (2 * h)
+            step = np.linalg.solve(jac, r)
+            for i in range(3):
+                qs[i] = qs[i] - step[i]
+        converged = converged and done
+    return converged

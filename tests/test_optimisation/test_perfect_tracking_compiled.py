@@ -207,3 +207,30 @@ def test_the_compiled_motion_terms_equal_the_closed_forms(preset):
         _close(m, closed_form.mass_matrix(arm, q, payload_kg=run.payload_kg), "M")
         at_rest = v[:, 0] == 0.0
         assert at_rest.any() and np.all(cv[at_rest] == cv_still[at_rest])
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("controller", ["pd_gravity_table", "mrac"])
+def test_the_compiled_rest_poses_balance_the_paper_gravity(preset, controller):
+    """static_settled_poses of a PD-type law (compiled Newton) returns poses where the
+    law's static torque, Kp B^T (q_ref - q) + B^-1 G_db(q) with the table looked up in
+    numpy, balances B^-1 G_true(q) of models/paper.py, to the solve's tolerance; the
+    payload moved them off their set-points."""
+    from design.mass_properties import paper_parameters
+    from models import paper
+    from models.perfect_tracking import static_settled_poses
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    settings = EvaluationSettings(controller=controller, fidelity="perfect_tracking")
+    ev = evaluate_designs(_designs(preset, 1, seed=35), task, settings)[0]
+    model = ev.controller_model
+    stops = np.array([s.q for s in ev.trajectory.stops])
+    q_ref, payloads = np.concatenate([stops, stops]), np.repeat([3.0, 11.0], len(stops))
+    cs = ev.settings.controller_settings
+    q = static_settled_poses(model, cs, controller, q_ref=q_ref, payload_kg=payloads)
+    for qi, ref, m in zip(q, q_ref, payloads):
+        g_true = paper.static_torque(paper_parameters(model.design, payload_kg=m), qi[None])[0]
+        law = model.kp * ((ref - qi) @ model.B) + model.gravity(qi[None])[0] @ model.B_inv.T
+        residual = law - g_true @ model.B_inv.T
+        assert np.abs(residual).max() <= 1e-8 * (1.0 + np.abs(model.kp).max())
+        assert np.abs(qi - ref).max() > 1e-6
