@@ -45,6 +45,15 @@ def perfect_tracking_run(
     )[0]
 
 
+def _same_samples(trajectory: JointTrajectory) -> tuple:
+    """What a trajectory's samples are a function of: its start, its windows (a profile's
+    compare by value; a paced window, its own time scaling, by identity), its duration and
+    its map to the joints.  Designs whose cycles plan alike (a study varying masses only)
+    share one sampling."""
+    start, to_joint = trajectory.q_start, trajectory.to_joint
+    return (start.tobytes(), to_joint.tobytes(), trajectory.windows, trajectory.duration_s)
+
+
 def _samples(trajectory: JointTrajectory, sample_period_s: float):
     """(t, q, v, a) of a perfect-tracking run of ``trajectory``, read-only (the runs of one
     trajectory share them)."""
@@ -63,16 +72,16 @@ def perfect_tracking_runs(
     runs: list[tuple[ArmDesign, JointTrajectory, float]], *, sample_period_s: float = 0.02
 ) -> list[SimulationResult]:
     """The SimulationResult of perfect tracking of each (design, trajectory, payload kg),
-    sampled every ``sample_period_s``: each trajectory sampled once, and every run's
+    sampled every ``sample_period_s``: each distinct trajectory sampled once, and every run's
     torques, tool point and joint reactions, with its peaks and RunSummary (what the
     metrics read), in one compiled pass (models/batch/tracking.py)."""
     if not runs:
         return []
-    samples: dict[int, tuple] = {}
+    samples: dict[tuple, tuple] = {}
     for _, trajectory, _ in runs:
-        if id(trajectory) not in samples:
-            samples[id(trajectory)] = _samples(trajectory, sample_period_s)
-    states = [samples[id(trajectory)] for _, trajectory, _ in runs]
+        if _same_samples(trajectory) not in samples:
+            samples[_same_samples(trajectory)] = _samples(trajectory, sample_period_s)
+    states = [samples[_same_samples(trajectory)] for _, trajectory, _ in runs]
     series = _tracked(runs, samples, states)
     return [
         SimulationResult(
@@ -101,7 +110,7 @@ def perfect_tracking_runs(
 
 
 @dynamics_call
-def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple]:
+def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tuple]:
     """Per run (joint torques, motor torques, tool point (n, 3) each, reaction forces and
     moments (n, 3, 3) each, extras with its ``summary`` and ``controller_rate_peaks``),
     from one call of the compiled pass over every run's samples (each trajectory's stacked
@@ -118,7 +127,8 @@ def _tracked(runs, samples: dict[int, tuple], states: list[tuple]) -> list[tuple
     stacked.append(tracking.trig(stacked[1]))
     counts = np.array([len(t) for t, *_ in states])
     rows = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    spans = np.stack([[first[id(tr)] for _, tr, _ in runs], counts, rows], 1).astype(np.int64)
+    spans = [[first[_same_samples(tr)] for _, tr, _ in runs], counts, rows]
+    spans = np.stack(spans, 1).astype(np.int64)
     n, total = len(runs), int(counts.sum())
     out = (
         *(np.empty((total, 3)) for _ in range(3)),

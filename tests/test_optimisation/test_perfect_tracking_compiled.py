@@ -234,3 +234,21 @@ def test_the_compiled_rest_poses_balance_the_paper_gravity(preset, controller):
         residual = law - g_true @ model.B_inv.T
         assert np.abs(residual).max() <= 1e-8 * (1.0 + np.abs(model.kp).max())
         assert np.abs(qi - ref).max() > 1e-6
+
+
+def test_designs_planned_alike_share_one_sampling():
+    """Two designs differing only in link 3's mass plan the same cycle (two objects): their
+    runs share one sampling of it, and each run equals the one it gets alone."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    light, heavy = (
+        set_field(_designs("trallfa", 1, seed=37)[0], "link3.mass_kg", m) for m in (6.0, 14.0)
+    )
+    plans = [planned_cycle(d, task, EvaluationSettings()) for d in (light, heavy)]
+    assert plans[0] is not plans[1]
+    runs = [(light, plans[0], 2.0), (heavy, plans[1], 2.0)]
+    together = perfect_tracking_runs(runs)
+    assert together[0].q_rad is together[1].q_rad  # one sampling
+    for run, alone in zip(together, (perfect_tracking_runs([r])[0] for r in runs)):
+        np.testing.assert_array_equal(run.q_rad, alone.q_rad)
+        np.testing.assert_array_equal(run.motor_torque_N_m, alone.motor_torque_N_m)
+    assert not np.array_equal(together[0].motor_torque_N_m, together[1].motor_torque_N_m)
