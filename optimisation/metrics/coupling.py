@@ -13,9 +13,10 @@ the drive-limited pace could not plan gets them too (``planless``).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from design.arm import JOINT_NAMES
-from models import closed_form
+from models.batch import scalar
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import (
@@ -47,16 +48,77 @@ def actuated_inertia(design, poses: np.ndarray, payload_kg: float) -> np.ndarray
     return actuated_inertia_of([design], np.asarray(poses)[None], [payload_kg])[0]
 
 
+_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
+_solve = njit(cache=True, inline="always", error_model="numpy")(scalar.solve)
+
+
 def actuated_inertia_of(designs: list, poses: np.ndarray, payloads_kg) -> np.ndarray:
     """M_y = B^-1 M(q) B^-T of several designs, design i carrying ``payloads_kg[i]`` at its
-    poses[i]: poses (r, n, 3) give (r, n, 3, 3); kg m^2.
+    poses[i]: poses (r, n, 3) give (r, n, 3, 3); kg m^2 (``actuated_inertias_of``)."""
+    return actuated_inertias_of(designs, poses, payloads_kg)[0]
 
-    M from the closed form with the drives (models/closed_form.py, equal to the Drake
-    plant to 1e-9), every design's poses in one vectorised call.
+
+def actuated_inertias_of(designs: list, poses: np.ndarray, payloads_kg) -> tuple:
+    """(M_y, M_y^-1) of several designs as ``actuated_inertia_of``: (r, n, 3, 3) each, kg
+    m^2 and 1 / kg m^2.
+
+    M, with the drives' reflected inertia, is the closed form's block-diagonal mass terms
+    (models/batch/scalar.py's ``mass_and_bias``, as models/batch/arm.ArmDynamics; equal to
+    the Drake plant to 1e-9), every design's poses in one compiled pass; M_y^-1 = B^T
+    M^-1 B, M^-1 by scalar.py's block-diagonal ``solve`` of the unit vectors.
     """
-    b_inv = np.stack([np.linalg.inv(actuation_matrix(d.elbow_actuation)) for d in designs])
-    m = closed_form.mass_matrices(designs, poses, payloads_kg=payloads_kg)
-    return b_inv[:, None] @ m @ np.swapaxes(b_inv, -1, -2)[:, None]
+    from models.batch.arm import ArmDynamics
+
+    poses = _c(poses)
+    arms = [ArmDynamics.of(d, payload_kg=m) for d, m in zip(designs, payloads_kg)]
+    coef = _c([a.coefficients() for a in arms])
+    b = np.stack([actuation_matrix(d.elbow_actuation) for d in designs])
+    out = (np.empty((*poses.shape, 3)), np.empty((*poses.shape, 3)))
+    _workspace_kernel(coef, _c(np.linalg.inv(b)), _c(np.swapaxes(b, -1, -2)), poses, *out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _block_into(m11, m22, m23, m33, out):
+    """The symmetric block-diagonal M (waist | shoulder, elbow) from its terms into out
+    (3, 3)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    out[0, 0], out[1, 1], out[2, 2] = m11, m22, m33
+    out[1, 2], out[2, 1] = m23, m23
+
+
+@njit(cache=True, error_model="numpy")
+def _sandwich(left, x, lx, out):
+    """left x left^T (3, 3) into out: (left x) into the scratch lx first, then times
+    left^T."""
+    for i in range(3):
+        for k in range(3):
+            lx[i, k] = left[i, 0] * x[0, k] + left[i, 1] * x[1, k] + left[i, 2] * x[2, k]
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = lx[i, 0] * left[k, 0] + lx[i, 1] * left[k, 1] + lx[i, 2] * left[k, 2]
+
+
+@njit(cache=True, error_model="numpy")
+def _workspace_kernel(coef, b_inv, b_t, poses, m_y, m_y_inv):
+    """At pose k of run r (poses (r, n, 3)): M_y = B^-1 M B^-T into m_y[r, k] and M_y^-1
+    = B^T M^-1 B into m_y_inv[r, k], M the closed form's at rest (``coef`` (r, 12))."""
+    m, m_inv, scratch = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    for r in range(poses.shape[0]):
+        c = coef[r]
+        for k in range(poses.shape[1]):
+            t2, t3 = poses[r, k, 1], poses[r, k, 2]
+            s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
+            t = _mass_and_bias(c, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            _block_into(t[0], t[1], t[2], t[3], m)
+            for j in range(3):  # column j of M^-1: M^-1 e_j
+                e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0)
+                x = _solve(t[0], t[1], t[2], t[3], e[0], e[1], e[2])
+                m_inv[0, j], m_inv[1, j], m_inv[2, j] = x[0], x[1], x[2]
+            _sandwich(b_inv[r], m, scratch, m_y[r, k])
+            _sandwich(b_t[r], m_inv, scratch, m_y_inv[r, k])
 
 
 def actuated_inertias(ev: Evaluation, run) -> np.ndarray:
@@ -74,8 +136,7 @@ def workspace_inertias(pairs) -> tuple[np.ndarray, np.ndarray]:
     def compute(pairs):
         arms = [ev.run_design(run) for ev, run in pairs]
         poses = np.stack([workspace_poses(ev, run) for ev, run in pairs])
-        m = actuated_inertia_of(arms, poses, [run.payload_kg for _, run in pairs])
-        return m, np.linalg.inv(m)
+        return actuated_inertias_of(arms, poses, [run.payload_kg for _, run in pairs])
 
     if len(pairs) == 1:
         ev, run = pairs[0]
@@ -184,24 +245,53 @@ def run_motions(pairs) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
 
     def stacked(pairs):
         runs = [run for _, run in pairs]
-        q, v = (np.concatenate([getattr(r, k) for r in runs]) for k in ("q_rad", "v_rad_per_s"))
-        still = v.copy()
-        still[:, 0] = 0.0
+        q, v = (_c(np.concatenate([getattr(r, k) for r in runs])) for k in ("q_rad", "v_rad_per_s"))
         counts = [len(r.t_s) for r in runs]
-        (cv, cv_still), m = closed_form.motion_terms(
-            [ev.run_design(run) for ev, run in pairs],
-            q,
-            (v, still),
-            payloads_kg=[r.payload_kg for r in runs],
-            counts=counts,
-        )
+        out = (np.empty_like(q), np.empty_like(q), np.empty((len(q), 3, 3)))
+        run_of = np.repeat(np.arange(len(runs)), counts)
+        _motion_kernel(_inertial_coefficients(pairs), run_of, q, v, *out)
         edges = np.cumsum(counts)[:-1]
-        return list(zip(*(np.split(x, edges) for x in (cv, cv_still, m))))
+        return list(zip(*(np.split(x, edges) for x in out)))
 
     if len(pairs) == 1:
         ev, run = pairs[0]
         return ev.cached(("run_motions", *ev.run_key(run)), lambda: compute(pairs))
     return batch_cached("run_motions", pairs, compute)
+
+
+def _inertial_coefficients(pairs) -> np.ndarray:
+    """Per (evaluation, run) the closed form's coefficients (runs, 12) of the arm it
+    simulated carrying its payload (models/batch/arm.ArmDynamics), gravity's zeroed: its
+    bias at rest-free friction is then C(q, v) v alone."""
+    from models.batch.arm import ArmDynamics
+
+    arms = [ArmDynamics.of(ev.run_design(run), payload_kg=run.payload_kg) for ev, run in pairs]
+    coef = np.array([a.coefficients() for a in arms], float)
+    coef[:, [scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")]] = 0.0
+    return _c(coef)
+
+
+def _c(x) -> np.ndarray:
+    return np.ascontiguousarray(x, float)
+
+
+@njit(cache=True, error_model="numpy")
+def _motion_kernel(coef, run_of, q, v, cv, cv_still, m):
+    """Sample s of run run_of[s] (q, v (N, 3)): C(q, v) v into cv, C(q, v') v' (v' = v with
+    theta1' = 0) into cv_still, both (N, 3), and M(q) with the drives' reflected inertia
+    into m (N, 3, 3): models/batch/scalar.py's ``mass_and_bias`` without gravity (``coef``,
+    ``_inertial_coefficients``) or friction."""
+    for s in range(q.shape[0]):
+        c = coef[run_of[s]]
+        s2, c2, s3, c3 = np.sin(q[s, 1]), np.cos(q[s, 1]), np.sin(q[s, 2]), np.cos(q[s, 2])
+        w1, w2, w3 = v[s, 0], v[s, 1], v[s, 2]
+        m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
+            c, s2, c2, s3, c3, w1, w2, w3, 0.0, 0.0, 0.0
+        )
+        g = _mass_and_bias(c, s2, c2, s3, c3, 0.0, w2, w3, 0.0, 0.0, 0.0)
+        cv[s, 0], cv[s, 1], cv[s, 2] = h1, h2, h3
+        cv_still[s, 0], cv_still[s, 1], cv_still[s, 2] = g[4], g[5], g[6]
+        _block_into(m11, m22, m23, m33, m[s])
 
 
 def arm_accelerations(run) -> np.ndarray:
