@@ -83,7 +83,7 @@ _solve = njit(cache=True, inline="always", error_model="numpy")(scalar.solve)
 _scalar_friction = njit(cache=True, inline="always", error_model="numpy")(scalar.friction)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _friction(f, j, w):
     """D w + tau_c tanh(w / v_s) of joint j (ArmDynamics.friction); without Coulomb
     friction (tau_c = 0, most designs) the tanh, a quarter of a step's cost, is skipped:
@@ -94,15 +94,26 @@ def _friction(f, j, w):
     return _scalar_friction(f[j], coulomb, np.tanh(w / f[6 + j]), w)
 
 
-@njit(cache=True, error_model="numpy")
-def _accelerations(c, f, q, v, tau, out):
-    """vdot = M^-1 (tau - C v - G - friction) of one run into ``out`` (3,): ArmDynamics'
-    ``forward_dynamics`` through the same scalar functions."""
-    s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
-    w1, w2, w3 = v[0], v[1], v[2]
+@njit(cache=True, inline="always", error_model="numpy")
+def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
+    """(vdot, friction) of one run at the elbow-side angles q2, q3 (rad), rates w (rad/s)
+    and joint torques t (N m), as scalars: vdot = M^-1 (t - C v - G - friction), ArmDynamics'
+    ``forward_dynamics`` through the same scalar functions, and the friction torques it
+    used (N m), which the energy meter reads at the same rates.  Scalars, not arrays, so the
+    compiled step keeps the stage state in registers (no array views to count)."""
+    s2, c2, s3, c3 = np.sin(q2), np.cos(q2), np.sin(q3), np.cos(q3)
     f1, f2, f3 = _friction(f, 0, w1), _friction(f, 1, w2), _friction(f, 2, w3)
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
-    out[0], out[1], out[2] = _solve(m11, m22, m23, m33, tau[0] - h1, tau[1] - h2, tau[2] - h3)
+    vdot = _solve(m11, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
+    return vdot, (f1, f2, f3)
+
+
+@njit(cache=True, error_model="numpy")
+def _accelerations(c, f, q, v, tau, out):
+    """vdot = M^-1 (tau - C v - G - friction) of one run into ``out`` (3,): ``_rates`` on
+    arrays."""
+    vdot, _ = _rates(c, f, q[1], q[2], v[0], v[1], v[2], tau[0], tau[1], tau[2])
+    out[0], out[1], out[2] = vdot
 
 
 @njit(cache=True, error_model="numpy")
@@ -120,40 +131,42 @@ def integrate_kernel(coef, friction, q, v, tau, h, a, b, substeps, work):
         )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def step_run(c, f, q, v, t, h, a, b, substeps, metered, work, scratch):
     """One run over ``h`` (s) under the held joint torque ``t``: ``substeps`` steps of the
     tableau (a, b), in place on q, v (3,) and, when ``metered``, ``work`` (2,);
-    ``scratch`` (3, stages >= 2, 3) holds the stages' rates and the stage state."""
+    ``scratch`` (3, stages >= 2, 3) holds the stages' rates (q' = the stage's v, v') and
+    friction torques.  Indexed element by element (no views: each would count a
+    reference in the step's hot loop)."""
     stages = b.shape[0]
-    kq, kv = scratch[0], scratch[1]
-    qi, vi = scratch[2, 0], scratch[2, 1]
+    t1, t2, t3 = t[0], t[1], t[2]
     dt = h / substeps
     for _ in range(substeps):
         for i in range(stages):
-            for k in range(3):
-                vi[k] = v[k]
-                qi[k] = q[k]
+            q2, q3 = q[1], q[2]
+            w1, w2, w3 = v[0], v[1], v[2]
             for j in range(i):
                 if a[i, j] != 0.0:
-                    for k in range(3):
-                        vi[k] = vi[k] + (a[i, j] * dt) * kv[j, k]
-                        qi[k] = qi[k] + (a[i, j] * dt) * kq[j, k]
-            _accelerations(c, f, qi, vi, t, kv[i])
-            for k in range(3):
-                kq[i, k] = vi[k]
+                    weight = a[i, j] * dt
+                    w1 = w1 + weight * scratch[1, j, 0]
+                    w2 = w2 + weight * scratch[1, j, 1]
+                    w3 = w3 + weight * scratch[1, j, 2]
+                    q2 = q2 + weight * scratch[0, j, 1]
+                    q3 = q3 + weight * scratch[0, j, 2]
+            (d1, d2, d3), (f1, f2, f3) = _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3)
+            scratch[0, i, 0], scratch[0, i, 1], scratch[0, i, 2] = w1, w2, w3
+            scratch[1, i, 0], scratch[1, i, 1], scratch[1, i, 2] = d1, d2, d3
+            scratch[2, i, 0], scratch[2, i, 1], scratch[2, i, 2] = f1, f2, f3
         for j in range(stages):
             if b[j] != 0.0:
+                weight = b[j] * dt
+                w1, w2, w3 = scratch[0, j, 0], scratch[0, j, 1], scratch[0, j, 2]
                 if metered:
-                    w = kq[j]
-                    power = t[0] * w[0] + t[1] * w[1] + t[2] * w[2]
-                    loss = (
-                        w[0] * _friction(f, 0, w[0])
-                        + w[1] * _friction(f, 1, w[1])
-                        + w[2] * _friction(f, 2, w[2])
-                    )
-                    work[0] = work[0] + (b[j] * dt) * power
-                    work[1] = work[1] + (b[j] * dt) * loss
+                    # The friction at the stage's rates is the one its right-hand side used.
+                    power = t1 * w1 + t2 * w2 + t3 * w3
+                    loss = w1 * scratch[2, j, 0] + w2 * scratch[2, j, 1] + w3 * scratch[2, j, 2]
+                    work[0] = work[0] + weight * power
+                    work[1] = work[1] + weight * loss
                 for k in range(3):
-                    q[k] = q[k] + (b[j] * dt) * kq[j, k]
-                    v[k] = v[k] + (b[j] * dt) * kv[j, k]
+                    q[k] = q[k] + weight * scratch[0, j, k]
+                    v[k] = v[k] + weight * scratch[1, j, k]

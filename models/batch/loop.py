@@ -117,7 +117,7 @@ _below_envelope = njit(cache=True, inline="always", error_model="numpy")(scalar.
 _watchdog_status = njit(cache=True, inline="always", error_model="numpy")(scalar.watchdog_status)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cell(angle, origin, step, size):
     """GravityTables._cell for one angle: floor((angle - origin) / step) clamped to
     [0, size - 2], a NaN angle in cell 0."""
@@ -129,7 +129,7 @@ def _cell(angle, origin, step, size):
     return int(cell)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _gravity(g, r, q, out):
     """GravityTables.at for run r at pose q: (0, T2s, T3s) into ``out`` (N m); ``g`` is
     (nodes2, nodes3, torques, table, size, origin, step)."""
@@ -151,7 +151,7 @@ def _gravity(g, r, q, out):
         )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _saturate(u, v, B, envelope, active):
     """TorqueEnvelope.saturate of one run in place on u (scalar.envelope_bounds at the
     drives' speeds y' = B^T v); ``envelope`` (3, 3) rows: limit, corner speed, slope."""
@@ -167,7 +167,7 @@ def _saturate(u, v, B, envelope, active):
             u[i] = hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _actuated(p, x, x_ref, i):
     """Component i of B^T (x_ref - x): an error in actuated coordinates (B in p)."""
     return (
@@ -177,23 +177,23 @@ def _actuated(p, x, x_ref, i):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _to_motor(p, x, i):
     """Component i of B^-1 x (B^-1 in p)."""
     return p[_B_INV + 3 * i] * x[0] + p[_B_INV + 3 * i + 1] * x[1] + p[_B_INV + 3 * i + 2] * x[2]
 
 
 @njit(cache=True, error_model="numpy")
-def _computed_torque(p, q, v, ref, u, work):
+def _computed_torque(p, q, v, q_ref, v_ref, a_ref, u, work):
     """computed_torque's motor torque: B^-1 (inverse dynamics of the believed model at
     the commanded acceleration), into u; ``work`` (3, 3) is scratch."""
     a, tau, a_y = work[0], work[1], work[2]
     z = p[_LAW + 3]
     for i in range(3):  # the PD per drive, on the actuated errors (models/controllers.py)
-        e, ed = _actuated(p, q, ref, i), _actuated(p, v, ref[3:6], i)
+        e, ed = _actuated(p, q, q_ref, i), _actuated(p, v, v_ref, i)
         a_y[i] = _ct_acceleration(0.0, e, ed, p[_LAW + i], z)
     for i in range(3):
-        a[i] = ref[6 + i] + _to_joint(p, a_y, i)
+        a[i] = a_ref[i] + _to_joint(p, a_y, i)
     _model_inverse(p, _LAW + 4, q, v, a, v, tau)
     for i in range(3):
         u[i] = _to_motor(p, tau, i)
@@ -218,41 +218,43 @@ def _model_inverse(p, at, q, v, a, vf, tau):
 
 
 @njit(cache=True, error_model="numpy")
-def _slotine_li(p, q, v, ref, u, work):
+def _slotine_li(p, q, v, q_ref, v_ref, a_ref, u, work):
     """sliding_mode with the model's feed-forward (models/controllers._slotine_li): u = B^-1
     tau^(q, q_r', q_r''; friction at q_ref') - U1 sat(S / (C phi)), into u; ``work`` (3, 3)
     is scratch."""
     v_r, a_r, tau = work[0], work[1], work[2]
     for i in range(3):  # C e_y and C e_y' per drive, into tau and u as scratch
-        tau[i] = p[_LAW + i] * _actuated(p, q, ref, i)
-        u[i] = p[_LAW + i] * _actuated(p, v, ref[3:6], i)
+        tau[i] = p[_LAW + i] * _actuated(p, q, q_ref, i)
+        u[i] = p[_LAW + i] * _actuated(p, v, v_ref, i)
     for i in range(3):  # q_r' = q_ref' + B^-T C e_y, q_r'' = q_ref'' + B^-T C e_y'
-        v_r[i] = ref[3 + i] + _to_joint(p, tau, i)
-        a_r[i] = ref[6 + i] + _to_joint(p, u, i)
-    _model_inverse(p, _LAW + 12, q, v_r, a_r, ref[3:6], tau)
+        v_r[i] = v_ref[i] + _to_joint(p, tau, i)
+        a_r[i] = a_ref[i] + _to_joint(p, u, i)
+    _model_inverse(p, _LAW + 12, q, v_r, a_r, v_ref, tau)
     for i in range(3):
-        e = _actuated(p, q, ref, i)
-        ed = _actuated(p, v, ref[3:6], i)
+        e = _actuated(p, q, q_ref, i)
+        ed = _actuated(p, v, v_ref, i)
         sat = _unit_clip(_sliding_layer_ratio(e, -ed, p[_LAW + i], p[_LAW + 9 + i]))
         u[i] = _slotine_li_torque(sat, p[_LAW + 3 + i], _to_motor(p, tau, i))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
-    """The law's motor torque for run r at state (q, v) and reference ``ref`` (9,) into u,
-    and its memory after the forward-Euler step over ``period_s`` (sample_law); ``p`` is
-    the run's law parameters (``law_parameters``), ``work`` (3, 3) scratch."""
+    """The law's motor torque for run r at state (q, v) and reference ``ref`` (q_ref,
+    v_ref, a_ref: (3,) each) into u, and its memory after the forward-Euler step over
+    ``period_s`` (sample_law); ``p`` is the run's law parameters (``law_parameters``),
+    ``work`` ((3, 3), (3,)) scratch."""
+    q_ref, v_ref, a_ref = ref
+    work3, grav = work
     if law == 1:
-        _computed_torque(p, q, v, ref, u, work)
+        _computed_torque(p, q, v, q_ref, v_ref, a_ref, u, work3)
         return
     if law == SLIDING_FEEDFORWARD:
-        _slotine_li(p, q, v, ref, u, work)
+        _slotine_li(p, q, v, q_ref, v_ref, a_ref, u, work3)
         return
-    grav = work[2]
     _gravity(g, r, q, grav)
     for i in range(3):
-        e = _actuated(p, q, ref, i)
-        ed = _actuated(p, v, ref[3:6], i)
+        e = _actuated(p, q, q_ref, i)
+        ed = _actuated(p, v, v_ref, i)
         ff = _to_motor(p, grav, i)
         kp, kd = p[_KP + i], p[_KD + i]
         if law == 0:
@@ -264,7 +266,7 @@ def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
             signs = (_unit_clip(x_region), _unit_clip(x_e), _unit_clip(x_w))
             u[i] = _sliding_torque(signs[0], signs[1], signs[2], e, -ed, u1, u2, kp, kd, ff)
         else:
-            _mrac(p, memory, i, e, ed, _actuated(p, _ZERO3, ref[6:9], i), ff, period_s, u)
+            _mrac(p, memory, i, e, ed, _actuated(p, _ZERO3, a_ref, i), ff, period_s, u)
 
 
 @njit(cache=True, error_model="numpy")
@@ -288,13 +290,13 @@ def _mrac(p, memory, i, e, ed, a_y, ff, period_s, u):
         memory[j] = min(max(x, lo), hi) if x == x else x
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _unit_clip(x):
     """x clipped to [-1, 1], a NaN kept."""
     return _clip(x, 1.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _clip(x, limit):
     """x clipped to [-limit, limit], a NaN kept (np.clip's)."""
     if x < -limit:
@@ -315,7 +317,7 @@ def _record(log_q, log_v, log_u, log_memory, r, sample, q, v, u, memory):
         log_memory[r, sample, i] = memory[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _peaks(u, v, B, out):
     """Fold the sample (held u, joint rates v) into the run's peaks ``out`` (PEAK_COLUMNS,)."""
     total = 0.0
@@ -436,6 +438,24 @@ def _trig(q):
     return np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.sin(phi), np.cos(phi)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _take(ref_j, k, out):
+    """Row k of a trajectory's reference table into ``out``: (q_ref, v_ref, a_ref), (3,)
+    each."""
+    q_ref, v_ref, a_ref = out
+    for i in range(3):
+        q_ref[i] = ref_j[k, i]
+        v_ref[i] = ref_j[k, 3 + i]
+        a_ref[i] = ref_j[k, 6 + i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _angles(ref_j, k, out):
+    """The reference angles of row k of a trajectory's reference table into ``out`` (3,)."""
+    for i in range(3):
+        out[i] = ref_j[k, i]
+
+
 @njit(cache=True, error_model="numpy")
 def closed_loop_kernel(
     law, plant, params, g, envelope, schedule, tableau, state, out
@@ -457,7 +477,10 @@ def closed_loop_kernel(
     accumulators (n, WIDTH) (models/run_summary.py) or with one row none.
     """
     scratch = np.empty((3, max(tableau[1].shape[0], 2), 3))
-    buffers = (scratch, np.empty(3), np.empty(3), np.empty((3, 3)))
+    # The reference rows go into buffers, element by element: a view per step would
+    # count a reference on the table's memory in the hot loop.
+    rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(3)
+    buffers = (scratch, np.empty(3), np.empty(3), (np.empty((3, 3)), np.empty(3)), rows)
     for r in range(state[0].shape[0]):
         _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers)
 
@@ -474,7 +497,8 @@ def _cycle(
     (control_every, log_every, watch_every), (step_s, period_s), limits, at_control = schedule[6:]
     a, b, substeps, metered = tableau
     log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error, acc = out
-    scratch, u, tau, work3 = buffers
+    scratch, u, tau, work, (ref_k, ref_q) = buffers
+    work3 = work[0]
     summarised = acc.shape[0] == state[0].shape[0]
     logged = log_q.shape[0] == state[0].shape[0]
     j = trajectory[r]
@@ -492,14 +516,16 @@ def _cycle(
     acc_r, tolerance, stop = acc[r] if summarised else acc[0], limits[2], limits[3]
     structure = (bodies[r], cr, fr, lim, work3[0], work3[1])
     # The initialization event, log sample 0 and the watchdog at t = 0.
-    _law(law, r, qr, vr, ref_j[0], pr, g, mr, period_s, u, work3)
+    _take(ref_j, 0, ref_k)
+    _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
     _saturate(u, vr, Br, er, active)
     if logged:
         _record(log_q, log_v, log_u, log_memory, r, 0, qr, vr, u, mr)
     _peaks(u, vr, Br, peak)
     if summarised:
-        _summarise(acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[0], 0.0, tolerance, structure)
-    code, error = _watch(qr, vr, ref_j[nearest[0]], speed, lengths_r, watch_j[0], limits)
+        _summarise(acc_r, u, vr, Br, er, active, lengths_r, qr, ref_k[0], 0.0, tolerance, structure)
+    _angles(ref_j, nearest[0], ref_q)
+    code, error = _watch(qr, vr, ref_q, speed, lengths_r, watch_j[0], limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
     if code != FINISHED:
@@ -508,7 +534,8 @@ def _cycle(
     phase_c = phase_l = phase_w = sample = 0  # k modulo each period; k // log_every
     for k in range(last + 1):
         if phase_c == 0:
-            _law(law, r, qr, vr, ref_j[k], pr, g, mr, period_s, u, work3)
+            _take(ref_j, k, ref_k)
+            _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
             _saturate(u, vr, Br, er, active)
         for i in range(3):
             tau[i] = _clip(Br[i, 0] * u[0] + Br[i, 1] * u[1] + Br[i, 2] * u[2], lim[i])
@@ -528,11 +555,13 @@ def _cycle(
             _peaks(u, vr, Br, peak)
         if summarised and (phase_l == 0 or (at_control and phase_c == 0)):
             t_n = n * step_s
+            _angles(ref_j, n, ref_q)
             _summarise(
-                acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[n], t_n, tolerance, structure
+                acc_r, u, vr, Br, er, active, lengths_r, qr, ref_q, t_n, tolerance, structure
             )
         if phase_w == 0:
-            code, error = _watch(qr, vr, ref_j[nearest[n]], speed, lengths_r, watch_j[n], limits)
+            _angles(ref_j, nearest[n], ref_q)
+            code, error = _watch(qr, vr, ref_q, speed, lengths_r, watch_j[n], limits)
             if code != FINISHED:
                 status[r], fail_step[r], fail_error[r] = code, n, error
                 return
