@@ -101,7 +101,13 @@ def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
     ``forward_dynamics`` through the same scalar functions, and the friction torques it
     used (N m), which the energy meter reads at the same rates.  Scalars, not arrays, so the
     compiled step keeps the stage state in registers (no array views to count)."""
-    s2, c2, s3, c3 = np.sin(q2), np.cos(q2), np.sin(q3), np.cos(q3)
+    return _rates_at(c, f, np.sin(q2), np.cos(q2), np.sin(q3), np.cos(q3), w1, w2, w3, t1, t2, t3)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
+    """``_rates`` given the sines and cosines of theta2 and theta3 (a sample whose pose's
+    are already known)."""
     f1, f2, f3 = _friction(f, 0, w1), _friction(f, 1, w2), _friction(f, 2, w3)
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
     vdot = _solve(m11, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)

@@ -34,7 +34,7 @@ from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias, step_run
-from models.batch.reaction_kernel import WIDTH, sample_reactions
+from models.batch.reaction_kernel import WIDTH, reactions_of_pose
 from models.drive_limits import LIMIT_TOLERANCE
 
 #: The laws the kernel runs, by models/controllers.py's name, and their codes in it.
@@ -337,14 +337,15 @@ def _peaks(u, v, B, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, structure):
-    """Fold the sample at t (s) (held u, state q, v, reference angles ref) into the run's
+def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
+    """Fold the sample at t (s) (held u, joint rates v, tool error in m) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
     log): u^2, the trapezoid of the motoring power, the tool error, the supply power, the
     torque margin at the envelope's available torque, the within-limits flag and the
     joints' reaction and bending peaks (``structure``: the run's packed bodies, plant
-    coefficients, friction and effort limits, and two (3,) scratch arrays)."""
-    _fold_reactions(acc, u, v, B, q, structure)
+    coefficients, friction and effort limits, a (3,) scratch array and the sample's
+    ``_pose``)."""
+    _fold_reactions(acc, u, v, B, structure)
     first = acc[_S_COUNT] == 0.0
     supply = 0.0
     for i in range(3):
@@ -361,11 +362,6 @@ def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, st
             acc[_S_WITHIN] = 0.0
         supply += limit * abs(w)
     acc[_S_SUPPLY_MAX] = max(acc[_S_SUPPLY_MAX], supply)
-    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _trig(q)
-    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    c1, s1, c2, s2, sp, cp = _trig(ref)
-    error = _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
     acc[_S_TOOL_MAX] = max(acc[_S_TOOL_MAX], error)
     acc[_S_TOOL_SUM2] += error * error
     acc[_S_LAST_T] = t
@@ -395,12 +391,13 @@ def _saturated(u, v, B, envelope, active, tolerance):
 
 
 @njit(cache=True, error_model="numpy")
-def _fold_reactions(acc, u, v, B, q, structure):
-    """The sample's joint reactions (reaction_kernel.sample_reactions) into the peaks of
-    |F|, |M| per joint and the bending moments at the roots of links 2 and 3
-    (run_summary.bending_moments)."""
-    bodies, coef, friction, limit, tau, vdot = structure
-    out = sample_reactions(bodies, coef, friction, B, limit, q, v, u, tau, vdot)
+def _fold_reactions(acc, u, v, B, structure):
+    """The sample's joint reactions (reaction_kernel.sample_reactions, at the pose's
+    sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the
+    bending moments at the roots of links 2 and 3 (run_summary.bending_moments)."""
+    bodies, coef, friction, limit, tau, pose = structure
+    trig = (pose[0], pose[1], pose[2], pose[3], pose[4], pose[5])
+    out = reactions_of_pose(bodies, coef, friction, B, limit, trig, v, u, tau)
     for j in range(3):
         f, m = out[j]
         force = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
@@ -413,17 +410,12 @@ def _fold_reactions(acc, u, v, B, q, structure):
 
 
 @njit(cache=True, error_model="numpy")
-def _watch(q, v, ref, speed_limit, lengths, watched, limits):
-    """watchdog.failures for one run: (status, tool error in m), scalar.watchdog_status;
-    ``limits`` is (max_speed_factor, max_tool_error_m)."""
+def _watch(q, v, error, speed_limit, watched, limits):
+    """watchdog.failures for one run with its tool error (m): (status, the error),
+    scalar.watchdog_status; ``limits`` is (max_speed_factor, max_tool_error_m)."""
     finite = True
     for i in range(3):
         finite = finite and math.isfinite(q[i]) and math.isfinite(v[i])
-    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _trig(q)
-    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    c1, s1, c2, s2, sp, cp = _trig(ref)
-    error = _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
     s = speed_limit
     code = _watchdog_status(
         finite, v[0], v[1], v[2], s[0], s[1], s[2], error, watched, limits[0], limits[1]
@@ -431,11 +423,49 @@ def _watch(q, v, ref, speed_limit, lengths, watched, limits):
     return code, error
 
 
-@njit(cache=True, error_model="numpy")
-def _trig(q):
-    """cos, sin of theta1 and theta2, sin and cos of phi = theta2 + theta3."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _pose(q, out):
+    """The sines and cosines a sample's tests read of the pose q, each taken once: cos,
+    sin of theta1, theta2 and theta3, then sin, cos of phi = theta2 + theta3, into
+    ``out`` (8,)."""
     phi = q[1] + q[2]
-    return np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.sin(phi), np.cos(phi)
+    out[0], out[1], out[2], out[3] = np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1])
+    out[4], out[5], out[6], out[7] = np.cos(q[2]), np.sin(q[2]), np.sin(phi), np.cos(phi)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tool_error(lengths, pose, ref_j, k):
+    """The distance (m) of the tool at the ``_pose`` from the tool at the reference angles
+    of row k of the trajectory's table (models/kinematics.py's tool point)."""
+    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
+    a = _tool_offset(l1, l2, l3, pose[0], pose[1], pose[2], pose[3], pose[6], pose[7])
+    q1, q2, q3 = ref_j[k, 0], ref_j[k, 1], ref_j[k, 2]
+    phi = q2 + q3
+    c1, s1, c2, s2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
+    sp, cp = np.sin(phi), np.cos(phi)
+    return _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sample_tests(r, k, at, summarise, watch, runs, limits):
+    """The summary (``summarise``) and the watchdog (``watch``) of run r at step k and
+    time ``at`` (s), sharing the pose's sines and cosines and, when the watchdog's
+    reference row is the summary's, the tool error: (status, tool error in m).
+    ``runs``: the run's (u, v, q, B, envelope row, envelope active, lengths,
+    accumulators, reference table, watched flags, nearest rows, speed limits,
+    structure)."""
+    u, v, q, B, er, active, lengths, acc, ref_j, watched, nearest, speed, structure = runs
+    pose = structure[5]
+    _pose(q, pose)
+    row = k if summarise else nearest[k]
+    error = _tool_error(lengths, pose, ref_j, row)
+    if summarise:
+        _summarise(acc, u, v, B, er, active, error, at, limits[2], structure)
+    if not watch:
+        return FINISHED, error
+    if nearest[k] != row:
+        error = _tool_error(lengths, pose, ref_j, nearest[k])
+    return _watch(q, v, error, speed, watched[k], limits)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -447,13 +477,6 @@ def _take(ref_j, k, out):
         q_ref[i] = ref_j[k, i]
         v_ref[i] = ref_j[k, 3 + i]
         a_ref[i] = ref_j[k, 6 + i]
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _angles(ref_j, k, out):
-    """The reference angles of row k of a trajectory's reference table into ``out`` (3,)."""
-    for i in range(3):
-        out[i] = ref_j[k, i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -477,9 +500,9 @@ def closed_loop_kernel(
     accumulators (n, WIDTH) (models/run_summary.py) or with one row none.
     """
     scratch = np.empty((3, max(tableau[1].shape[0], 2), 3))
-    # The reference rows go into buffers, element by element: a view per step would
-    # count a reference on the table's memory in the hot loop.
-    rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(3)
+    # The reference rows go into buffers, element by element (a view per step would
+    # count a reference on the table's memory in the hot loop), and a sample's pose.
+    rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(8)
     buffers = (scratch, np.empty(3), np.empty(3), (np.empty((3, 3)), np.empty(3)), rows)
     for r in range(state[0].shape[0]):
         _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers)
@@ -497,7 +520,7 @@ def _cycle(
     (control_every, log_every, watch_every), (step_s, period_s), limits, at_control = schedule[6:]
     a, b, substeps, metered = tableau
     log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error, acc = out
-    scratch, u, tau, work, (ref_k, ref_q) = buffers
+    scratch, u, tau, work, (ref_k, pose) = buffers
     work3 = work[0]
     summarised = acc.shape[0] == state[0].shape[0]
     logged = log_q.shape[0] == state[0].shape[0]
@@ -514,7 +537,8 @@ def _cycle(
     cr, fr, lim, speed, lengths_r = coef[r], friction[r], joint_limit[r], speed_limit[r], lengths[r]
     active, last, duration = envelope[1], last_step[r], duration_s[r]
     acc_r, tolerance, stop = acc[r] if summarised else acc[0], limits[2], limits[3]
-    structure = (bodies[r], cr, fr, lim, work3[0], work3[1])
+    structure = (bodies[r], cr, fr, lim, work3[0], pose)
+    runs = (u, vr, qr, Br, er, active, lengths_r, acc_r, ref_j, watch_j, nearest, speed, structure)
     # The initialization event, log sample 0 and the watchdog at t = 0.
     _take(ref_j, 0, ref_k)
     _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
@@ -522,10 +546,7 @@ def _cycle(
     if logged:
         _record(log_q, log_v, log_u, log_memory, r, 0, qr, vr, u, mr)
     _peaks(u, vr, Br, peak)
-    if summarised:
-        _summarise(acc_r, u, vr, Br, er, active, lengths_r, qr, ref_k[0], 0.0, tolerance, structure)
-    _angles(ref_j, nearest[0], ref_q)
-    code, error = _watch(qr, vr, ref_q, speed, lengths_r, watch_j[0], limits)
+    code, error = _sample_tests(r, 0, 0.0, summarised, True, runs, limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
     if code != FINISHED:
@@ -553,15 +574,9 @@ def _cycle(
                 _record(log_q, log_v, log_u, log_memory, r, sample, qr, vr, u, mr)
         if phase_c == 0 or phase_l == 0:
             _peaks(u, vr, Br, peak)
-        if summarised and (phase_l == 0 or (at_control and phase_c == 0)):
-            t_n = n * step_s
-            _angles(ref_j, n, ref_q)
-            _summarise(
-                acc_r, u, vr, Br, er, active, lengths_r, qr, ref_q, t_n, tolerance, structure
-            )
-        if phase_w == 0:
-            _angles(ref_j, nearest[n], ref_q)
-            code, error = _watch(qr, vr, ref_q, speed, lengths_r, watch_j[n], limits)
+        due = summarised and (phase_l == 0 or (at_control and phase_c == 0))
+        if due or phase_w == 0:
+            code, error = _sample_tests(r, n, n * step_s, due, phase_w == 0, runs, limits)
             if code != FINISHED:
                 status[r], fail_step[r], fail_error[r] = code, n, error
                 return

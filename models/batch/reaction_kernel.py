@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from models.batch.kernel import _accelerations
+from models.batch.kernel import _rates_at
 from models.reactions import ArmBodies, reactions_at
 
 #: Columns of a run's packed bodies (``pack``): per body its mass, first moment (3) and
@@ -42,16 +42,25 @@ def _body(p, o):
 
 
 @njit(cache=True, error_model="numpy")
-def sample_reactions(p, coef, friction, B, limit, q, v, u, tau, vdot):
+def sample_reactions(p, coef, friction, B, limit, q, v, u, tau):
     """The joint reactions of one sample (state q, v, held motor torque u) of a run with
     packed bodies p (WIDTH,), plant ``coef``, ``friction``, B (3, 3) and effort limits
-    (3,): ((force, moment) per joint), triples in the child's frame; tau and vdot (3,)
-    are scratch."""
+    (3,): ((force, moment) per joint), triples in the child's frame; tau (3,) is
+    scratch."""
+    trig = (np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.cos(q[2]), np.sin(q[2]))
+    return reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau)
+
+
+@njit(cache=True, error_model="numpy")
+def reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau):
+    """``sample_reactions`` given the pose's (cos, sin) of theta1, theta2, theta3
+    (``trig``), which the compiled loop's sample has already taken; tau (3,) is
+    scratch."""
     for i in range(3):
         t = B[i, 0] * u[0] + B[i, 1] * u[1] + B[i, 2] * u[2]
         tau[i] = min(max(t, -limit[i]), limit[i])
-    _accelerations(coef, friction, q, v, tau, vdot)
-    trig = (np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.cos(q[2]), np.sin(q[2]))
+    c2, s2, c3, s3 = trig[2], trig[3], trig[4], trig[5]
+    vdot, _ = _rates_at(coef, friction, s2, c2, s3, c3, v[0], v[1], v[2], tau[0], tau[1], tau[2])
     return reactions_at(
         (_body(p, 0), _body(p, _BODY), _body(p, 2 * _BODY)),
         p[_L1],
@@ -59,7 +68,7 @@ def sample_reactions(p, coef, friction, B, limit, q, v, u, tau, vdot):
         (p[_G], p[_G + 1], p[_G + 2]),
         trig,
         (v[0], v[1], v[2]),
-        (vdot[0], vdot[1], vdot[2]),
+        vdot,
     )
 
 
@@ -70,11 +79,10 @@ def reactions_kernel(bodies, coef, friction, B, limit, run_of, q, v, u, forces, 
     WIDTH), the plant's ``coef`` and ``friction`` (models/batch/kernel.packed), B (runs, 3,
     3) and the effort limits (runs, 3)."""
     tau = np.empty(3)
-    vdot = np.empty(3)
     for s in range(q.shape[0]):
         r = run_of[s]
         out = sample_reactions(
-            bodies[r], coef[r], friction[r], B[r], limit[r], q[s], v[s], u[s], tau, vdot
+            bodies[r], coef[r], friction[r], B[r], limit[r], q[s], v[s], u[s], tau
         )
         for j in range(3):
             f, m = out[j]
