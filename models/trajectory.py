@@ -99,17 +99,31 @@ class Window:
             sd = d * (30 * u**2 - 60 * u**3 + 30 * u**4) / T
             sdd = d * (60 * u - 180 * u**2 + 120 * u**3) / T**2
             return self.q0 + s, sd, sdd
-        a = self.a_max
-        disc = max(a * a * T * T - 4.0 * a * abs(d), 0.0)
-        v = (a * T - np.sqrt(disc)) / 2.0
-        ta = v / a
-        up = tau < ta
-        down = tau > T - ta
-        s = np.where(up, 0.5 * a * tau**2, 0.5 * a * ta**2 + v * (tau - ta))
-        s = np.where(down, abs(d) - 0.5 * a * (T - tau) ** 2, s)
-        sd = np.where(up, a * tau, np.where(down, a * (T - tau), v))
-        sdd = np.where(up, a, np.where(down, -a, 0.0))
-        return self.q0 + sign * s, sign * sd, sign * sdd
+        return _trapezoid(tau, self.q0, sign, self.a_max, T, *_trapezoid_constants(self))
+
+
+def _trapezoid_constants(w: Window) -> tuple:
+    """A trapezoid window's scalars, as its ``sample`` computes them: the cruise speed v,
+    the acceleration phase's length ta, the deceleration's start T - ta (s), a / 2, the
+    acceleration phase's distance a ta^2 / 2 and |D|."""
+    a, T, d = w.a_max, w.duration, w.distance
+    disc = max(a * a * T * T - 4.0 * a * abs(d), 0.0)
+    v = (a * T - np.sqrt(disc)) / 2.0
+    ta = v / a
+    return v, ta, T - ta, 0.5 * a, 0.5 * a * ta**2, abs(d)
+
+
+def _trapezoid(tau, q0, sign, a, T, v, ta, t_down, half_a, s_a, distance) -> tuple:
+    """Position, velocity and acceleration of trapezoid windows at their clocks ``tau``
+    (s, clipped to [0, T]), from ``_trapezoid_constants``: one window's (scalars) or one
+    value per sample (arrays, many windows at once), the same arithmetic either way."""
+    up = tau < ta
+    down = tau > t_down
+    s = np.where(up, half_a * tau**2, s_a + v * (tau - ta))
+    s = np.where(down, distance - half_a * (T - tau) ** 2, s)
+    sd = np.where(up, a * tau, np.where(down, a * (T - tau), v))
+    sdd = np.where(up, a, np.where(down, -a, 0.0))
+    return q0 + sign * s, sign * sd, sign * sdd
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,6 +221,73 @@ class JointTrajectory:
             a[after[inside], w.joint] = as_[inside]
         m = self.to_joint.T
         return q @ m, v @ m, a @ m
+
+
+def sample_table(trajectories, t) -> np.ndarray:
+    """Each trajectory's ``sample`` at the same sorted times ``t`` (s), stacked:
+    (trajectories, len(t), 9) of q, v, a.  The trapezoid windows of every trajectory are
+    evaluated in one numpy pass (each window's own arithmetic, so every value is the one
+    ``sample`` gives); a trajectory with other windows samples by itself."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    out = np.empty((len(trajectories), t.size, 9))
+    batched = []
+    for i, trajectory in enumerate(trajectories):
+        if _trapezoids(trajectory) and bool(np.all(t[1:] >= t[:-1])):
+            batched.append(i)
+        else:
+            out[i] = np.hstack(trajectory.sample(t))
+    windows = [w for i in batched for w in trajectories[i].windows]
+    # Each window's samples: its times in [t0, t0 + T], then, when there is one, the
+    # first time past its end, whose position holds from there on (its clock is clipped).
+    lo = np.searchsorted(t, [w.t0 for w in windows], "left")
+    hi = np.searchsorted(t, [w.t0 + w.duration for w in windows], "right")
+    stop = np.minimum(hi + 1, t.size)
+    values = _trapezoid_samples(windows, t, lo, stop)
+    start = np.concatenate([[0], np.cumsum(stop - lo)[:-1]]).astype(int)
+    at = 0
+    for i in batched:
+        trajectory = trajectories[i]
+        k = slice(at, at + len(trajectory.windows))
+        at = k.stop
+        spans = zip(trajectory.windows, lo[k], hi[k], start[k])
+        for c, x in enumerate(_assembled(trajectory, t.size, spans, values)):
+            out[i, :, 3 * c : 3 * c + 3] = x
+    return out
+
+
+def _trapezoids(trajectory: JointTrajectory) -> bool:
+    """Whether every window of the trajectory is a trapezoid ``Window``."""
+    return all(isinstance(w, Window) and w.profile == "trapezoid" for w in trajectory.windows)
+
+
+def _trapezoid_samples(windows: list[Window], t, lo, stop) -> tuple:
+    """(q, v, a) of each window at its times t[lo:stop], concatenated window by window."""
+    counts = stop - lo
+    if not counts.sum():
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    index = np.concatenate([np.arange(a, b) for a, b in zip(lo, stop)])
+    constants = np.array([_trapezoid_constants(w) for w in windows], float).T
+    scalars = np.array([(w.t0, w.q0, np.sign(w.distance), w.a_max, w.duration) for w in windows])
+    t0, q0, sign, a, T = (np.repeat(x, counts) for x in scalars.T)
+    tau = np.clip(t[index] - t0, 0.0, T)
+    return _trapezoid(tau, q0, sign, a, T, *(np.repeat(x, counts) for x in constants))
+
+
+def _assembled(trajectory: JointTrajectory, n: int, spans, values) -> tuple:
+    """``sample``'s (q, v, a) at n times from its windows' samples: ``spans`` (window, lo,
+    hi, start) say where each window's samples are in ``values`` and in time."""
+    q = np.tile(np.linalg.solve(trajectory.to_joint, trajectory.q_start), (n, 1))
+    v = np.zeros_like(q)
+    a = np.zeros_like(q)
+    for w, lo, hi, start in spans:  # in order: a later window overwrites an earlier one
+        inside = slice(start, start + hi - lo)
+        q[lo:hi, w.joint] = values[0][inside]
+        v[lo:hi, w.joint] = values[1][inside]
+        a[lo:hi, w.joint] = values[2][inside]
+        if hi < n:
+            q[hi:, w.joint] = values[0][inside.stop]
+    m = trajectory.to_joint.T
+    return q @ m, v @ m, a @ m
 
 
 def _move(

@@ -64,7 +64,7 @@ from models.drives import TorqueEnvelope
 from models.plant import _joint_effort_limits, actuation_matrix
 from models.simulation import SimulationResult
 from models.timing import dynamics_time
-from models.trajectory import JointTrajectory
+from models.trajectory import JointTrajectory, sample_table
 
 
 @dataclass(frozen=True, eq=False)
@@ -379,9 +379,9 @@ def _reference_table(runs: list[Run], grid: Grid) -> tuple[np.ndarray, np.ndarra
             unique.append(r.trajectory)
     last = max(grid.last_step(t.duration_s) for t in unique)
     times = np.arange(last + grid.control_every + 1) * grid.step_s
-    table = np.empty((times.size, len(unique), 9))
-    for i, t in enumerate(unique):
-        table[:, i, :] = np.hstack(t.sample(times))
+    # Laid out as the compiled loop reads it, each trajectory's rows contiguous, and
+    # indexed (steps, trajectories, 9) as the stepped loop reads it: no transposed copy.
+    table = sample_table(unique, times).transpose(1, 0, 2)
     return np.array([index[id(r.trajectory)] for r in runs]), table
 
 

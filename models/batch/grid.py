@@ -49,4 +49,10 @@ class Grid:
     def nearest_control(self, k: int) -> int:
         """The grid index of the controller sample nearest step k: the reference sample
         models/simulation.py's watchdog compares with (ReferenceSource.nearest)."""
-        return round(k * self.step_s / self.control_period_s) * self.control_every
+        return int(self.nearest_controls(np.asarray(k)))
+
+    def nearest_controls(self, k: np.ndarray) -> np.ndarray:
+        """``nearest_control`` of every step in ``k`` (int array): numpy's rounding is
+        Python's, half to even."""
+        nearest = np.round(k * self.step_s / self.control_period_s).astype(np.int64)
+        return nearest * self.control_every

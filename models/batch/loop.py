@@ -641,7 +641,7 @@ def _schedule(active, grid, settings, table, watched, at_control: bool, stop: bo
     accumulators fold every controller sample, not only the log's; ``stop``: a run stops
     at the first log sample that fails within_limits' torque test."""
     rows = table.shape[0]
-    nearest = np.array([grid.nearest_control(k) for k in range(rows)], np.int64)
+    nearest = grid.nearest_controls(np.arange(rows))
     # A run walks its trajectory's rows in order: each trajectory's rows contiguous, so
     # the walk streams through memory instead of striding over every trajectory's row.
     return (

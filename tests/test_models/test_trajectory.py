@@ -112,3 +112,32 @@ def test_a_step_reference_is_the_set_points_held_and_dwells_when_the_trapezoid_d
             in_dwell |= (t >= s.t_arrive_s) & (t <= s.t_leave_s)
         np.testing.assert_array_equal(watched, in_dwell)
         assert trap.tool_watched(t).all()
+
+
+def test_sample_table_is_each_trajectorys_sample_bit_for_bit():
+    """The batch engine's reference table (every trapezoid window of every trajectory in
+    one numpy pass, a window's position past its end taken once) holds exactly what each
+    trajectory's own ``sample`` gives, at grid times and at unsorted or repeated ones
+    (which sample one by one), for every schedule and profile, parallelogram elbow too."""
+    from design.loader import ROOT
+    from design.task import load_task
+    from models.trajectory import sample_table
+
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    base = preset("trallfa")
+    designs = (base, replace(base, elbow_actuation="parallelogram"))
+    trajectories = [
+        plan(d, task, schedule=s, profile=p)
+        for d in designs
+        for s in SCHEDULES
+        for p in ("trapezoid", "quintic", "step")
+    ]
+    end = max(t.duration_s for t in trajectories)
+    grid = np.arange(int(end / 0.002) + 8) * 0.002
+    rng = np.random.default_rng(0)
+    for times in (grid, np.sort(rng.uniform(-1.0, end + 1.0, 500)), rng.uniform(0, end, 50)):
+        table = sample_table(trajectories, times)
+        for i, trajectory in enumerate(trajectories):
+            expected = np.hstack(trajectory.sample(times))
+            assert np.array_equal(table[i], expected)
+            assert np.array_equal(np.signbit(table[i]), np.signbit(expected))
