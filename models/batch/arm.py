@@ -173,9 +173,10 @@ def stack_fields(cls, items: Sequence):
     """One ``cls`` (a dataclass of floats: ``ArmDynamics``, design.PaperParameters) whose
     every field is the (n,) float array of the ``items``' values, for closed forms that
     are elementwise in their coefficients."""
+    # np.array of the list: the values of np.stack, without its per-item checks.
     return cls(
         **{
-            f.name: np.stack([np.asarray(getattr(i, f.name), float) for i in items])
+            f.name: np.array([getattr(i, f.name) for i in items], float)
             for f in dataclasses.fields(cls)
         }
     )

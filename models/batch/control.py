@@ -41,7 +41,7 @@ class BatchedControllerModel:
         """One run per model (a design's model repeats for each of its payload cases)."""
 
         def arrays(name: str) -> np.ndarray:
-            return np.stack([np.asarray(getattr(m, name), float) for m in models])
+            return np.array([getattr(m, name) for m in models], float)  # np.stack's values
 
         return cls(
             gravity=GravityTables.stack([m.gravity for m in models]),
