@@ -26,7 +26,7 @@ Registry ``CONTROLLERS``: name -> law factory.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -117,33 +117,37 @@ def build_controller_model(
     B_inv = np.linalg.inv(B)
     dy.set_state(arm, context, q_nominal)
     m_y = np.diag(B_inv @ dy.mass_matrix(arm, context) @ B_inv.T).copy()
-    kp, kd = servo_gains(m_y, settings)
     drives = design.drives.as_tuple()
     limits = np.array([d.torque_limit_N_m for d in drives])
     accel = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
     dynamics = ArmDynamics.of(believed, payload_kg=payload)
+    untuned = ControllerModel(
+        arm, context, design, gravity, B, B_inv, limits, m_y, *(None,) * 2, dynamics, accel,
+        *(None,) * 3,
+    )  # fmt: skip
+    return retuned(untuned, settings)
+
+
+def retuned(model: ControllerModel, settings: ControllerSettings) -> ControllerModel:
+    """``model`` with the gains, bandwidths and (sliding mode) switching that ``settings``
+    tune on its nominal inertia and drive limits: what ``build_controller_model`` gives
+    for the same design and trajectory under settings that differ from the model's only
+    in their bandwidths (the bandwidth search's candidates share the rest)."""
+    m_y, limits = model.nominal_inertia_kg_m2, model.torque_limit_N_m
+    kp, kd = servo_gains(m_y, settings)
     w = np.array(settings.drive_bandwidths_rad_per_s(), float)
     switching, layer = (
         switching_rule(limits, kp, kd, m_y, settings)
         if isinstance(settings, SlidingModeSettings)
         else (np.zeros((2, 3)), np.zeros(3))  # only sliding mode switches
     )
-    return ControllerModel(
-        arm,
-        context,
-        design,
-        gravity,
-        B,
-        B_inv,
-        limits,
-        m_y,
-        kp,
-        kd,
-        dynamics,
-        accel,
-        w,
-        switching,
-        layer,
+    return replace(
+        model,
+        kp=kp,
+        kd=kd,
+        bandwidth_rad_per_s=w,
+        switching_torque_N_m=switching,
+        boundary_layer_rad=layer,
     )
 
 

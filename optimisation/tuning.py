@@ -178,10 +178,11 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
     ceilings = [_ceilings(c, case.design, r) for case, r in zip(cases, res)]
     floors = [w_min / min(ceil) for ceil, _ in ceilings]
     kept: dict[tuple[int, float], list] = {}
+    reuse = _reuse()  # the rounds simulate the same designs and trajectories
 
     def probe(pairs: list[tuple[int, float]], keep: bool) -> list[bool]:
         ws = [tuple(a * x for x in ceilings[i][0]) for i, a in pairs]
-        runs = _simulate([cases[i] for i, _ in pairs], ws, settings)
+        runs = _simulate([cases[i] for i, _ in pairs], ws, settings, reuse=reuse)
         if keep:
             kept.update(zip(pairs, runs))
         return [_verdict(r) for r in runs]
@@ -324,11 +325,23 @@ def _verdict(runs) -> bool:
     return all(within_limits(d, r) for d, r in runs)
 
 
+def _reuse():
+    """What the search's simulate_batch calls share (models/batch/engine.Reuse): every
+    round runs the same design, trajectory and payload objects, only the gains change."""
+    from models.batch.engine import Reuse
+
+    return Reuse()
+
+
 def _simulate(
-    cases: Sequence[TuningCase], frequencies: Sequence[Vector3], settings: EvaluationSettings
+    cases: Sequence[TuningCase],
+    frequencies: Sequence[Vector3],
+    settings: EvaluationSettings,
+    reuse=None,
 ) -> list[list[tuple[ArmDesign, object]]]:
     """For each (case, w) pair, its runs tuned at w (rad/s per drive) as (simulated design,
-    result): one simulate_batch call."""
+    result): one simulate_batch call (sharing ``reuse``, models/batch/engine.Reuse, with
+    the search's other calls)."""
     from models.batch.engine import EngineSettings, Run, simulate_batch
 
     if not frequencies:
@@ -351,6 +364,7 @@ def _simulate(
         # The verdict reads no reactions; a run that saturates a drive at a log sample
         # fails within_limits there, so it stops there.
         engine=EngineSettings(reaction_series=False, stop_at_saturation=True),
+        reuse=reuse,
     )
     out: list[list] = [[] for _ in frequencies]
     for k, run, result in zip(owner, runs, results):

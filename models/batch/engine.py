@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -56,6 +56,7 @@ from models.controllers import (
     ControllerModel,
     LawSpec,
     build_controller_model,
+    retuned,
     sample_law,
 )
 from models.drives import TorqueEnvelope
@@ -119,6 +120,25 @@ class EngineSettings:
     stop_at_saturation: bool = False
 
 
+@dataclass(eq=False)
+class Reuse:
+    """What repeated ``simulate_batch`` calls on the same design, trajectory and payload
+    objects share, the bandwidth search's rounds (only the gains change): each
+    trajectory's reference samples, each run's closed form, envelope and bodies, and each
+    controller model's belief (its gravity table, nominal inertia and closed form;
+    controllers.retuned gives a round's gains).  Keyed by the objects' identities: it
+    holds the objects, so no other object takes an identity while it lives."""
+
+    entries: dict = field(default_factory=dict)
+
+    def get(self, kind: str, objects: tuple, extra, build: Callable[[], object]):
+        """The value of ``kind`` for ``objects`` and the hashable ``extra``, built once."""
+        key = (kind, tuple(id(o) for o in objects), extra)
+        if key not in self.entries:
+            self.entries[key] = (objects, build())
+        return self.entries[key][1]
+
+
 def simulate_batch(
     runs: Sequence[Run],
     *,
@@ -126,13 +146,14 @@ def simulate_batch(
     controller_settings: ControllerSettings | None = None,
     settings: SimulationSettings | None = None,
     engine: EngineSettings | None = None,
+    reuse: Reuse | None = None,
 ) -> list[SimulationResult]:
     """Every run under ``controller`` as ``simulate`` runs it; one result per run, in order.
 
     Unknown controllers raise KeyError and a continuous controller (rate_Hz None)
     ValueError; a diverging run is a failed result with its reason.  Controller models are
     built once per (design, trajectory) object pair: pass a design's payload cases with
-    the same two objects.
+    the same two objects.  ``reuse`` carries what another call on the same objects built.
     """
     controller_settings = law_settings(controller, controller_settings)
     settings = settings or SimulationSettings()
@@ -144,11 +165,8 @@ def simulate_batch(
     for r in runs:
         key = r.model_key()
         if key not in models:
-            models[key] = build_controller_model(
-                r.model_design or r.design,
-                law_settings(controller, r.controller_settings or controller_settings),
-                q_nominal=r.trajectory.q_start,
-            )
+            own = law_settings(controller, r.controller_settings or controller_settings)
+            models[key] = _controller_model(r, own, reuse)
     models_s = (time.perf_counter() - t0) / max(len(runs), 1)
     results: list[SimulationResult] = []
     for start in range(0, len(runs), engine.chunk_runs):
@@ -162,9 +180,29 @@ def simulate_batch(
             settings=settings,
             engine=engine,
             grid=grid,
+            reuse=reuse,
         )
         results += _simulate_chunk(context, models_s)
     return results
+
+
+def _controller_model(run: Run, settings: ControllerSettings, reuse: Reuse | None):
+    """The run's controller model under ``settings``; with ``reuse``, its belief built
+    once for every bandwidth (the settings' other fields its key)."""
+    design = run.model_design or run.design
+
+    def build(s: ControllerSettings) -> ControllerModel:
+        return build_controller_model(design, s, q_nominal=run.trajectory.q_start)
+
+    try:
+        rest = replace(settings, bandwidth_rad_per_s=1.0)
+        hash(rest)
+    except TypeError:  # settings with an unhashable field: no key
+        rest = None
+    if reuse is None or rest is None:
+        return build(settings)
+    belief = reuse.get("belief", (design, run.trajectory), rest, lambda: build(rest))
+    return retuned(belief, settings)
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,6 +217,7 @@ class _Chunk:
     settings: SimulationSettings
     engine: EngineSettings
     grid: Grid
+    reuse: Reuse | None = None
 
 
 #: The per-run arrays of ``_Active``, taken together when it is compacted.
@@ -243,7 +282,7 @@ def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
     """One chunk: set up, step to its last run's end, assemble the results."""
     wall0 = time.perf_counter()
     grid, n = chunk.grid, len(chunk.runs)
-    trajectories, table = _reference_table(chunk.runs, grid)
+    trajectories, table = _reference_table(chunk.runs, grid, chunk.reuse)
     active = _initial_set(chunk, trajectories)
     last = int(active.last_step.max())
     log = ChunkLog.empty(n, last // grid.log_every + 1, active.memory.shape[1])
@@ -315,7 +354,7 @@ def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome) -> None:
         watched=_watched(chunk.runs, active.reference, table.shape[0], grid),
         log=log,
         summary=chunk.engine.summary,
-        bodies=_bodies(chunk.runs) if chunk.engine.summary else None,
+        bodies=_bodies(chunk.runs, chunk.reuse) if chunk.engine.summary else None,
         stop_at_saturation=chunk.engine.stop_at_saturation,
     )
     if "summary" in out:
@@ -336,12 +375,28 @@ def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome) -> None:
         outcome.n_log[r] = k // grid.log_every + 1
 
 
-def _bodies(runs: list[Run]) -> np.ndarray:
+def _bodies(runs: list[Run], reuse: Reuse | None = None) -> np.ndarray:
     """Each run's bodies carrying its payload, packed (models/batch/reaction_kernel.py)."""
     from models.batch.reaction_kernel import pack
     from models.reactions import ArmBodies
 
-    return pack(ArmBodies.of_runs([(r.design, r.payload_kg) for r in runs]))
+    if reuse is None:
+        return pack(ArmBodies.of_runs([(r.design, r.payload_kg) for r in runs]))
+
+    def row(r: Run) -> np.ndarray:
+        return reuse.get(
+            "bodies",
+            (r.design,),
+            r.payload_kg,
+            lambda: pack([ArmBodies.of(r.design, payload_kg=r.payload_kg)])[0],
+        )
+
+    return np.array([row(r) for r in runs])
+
+
+def _reused(reuse: Reuse | None, kind: str, objects: tuple, extra, build: Callable[[], object]):
+    """``build()``, or with ``reuse`` the value another call built (``Reuse.get``)."""
+    return build() if reuse is None else reuse.get(kind, objects, extra, build)
 
 
 def _watched(runs: list[Run], trajectories: np.ndarray, rows: int, grid: Grid) -> np.ndarray:
@@ -367,10 +422,13 @@ def _with_stages(result: SimulationResult, stages: dict, n: int, engine: EngineS
     return replace(result, wall_time_s=sum(stages.values()), extras=extras)
 
 
-def _reference_table(runs: list[Run], grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+def _reference_table(
+    runs: list[Run], grid: Grid, reuse: Reuse | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Each run's trajectory index and the table (steps, trajectories, 9) of (q_ref,
     v_ref, a_ref) at k * step_s, as ReferenceSource samples it, past the last run's end
-    by a controller period (the watchdog's nearest sample may round up)."""
+    by a controller period (the watchdog's nearest sample may round up); with ``reuse``,
+    each trajectory's samples taken once for a grid and length."""
     index: dict[int, int] = {}
     unique: list[JointTrajectory] = []
     for r in runs:
@@ -381,8 +439,14 @@ def _reference_table(runs: list[Run], grid: Grid) -> tuple[np.ndarray, np.ndarra
     times = np.arange(last + grid.control_every + 1) * grid.step_s
     # Laid out as the compiled loop reads it, each trajectory's rows contiguous, and
     # indexed (steps, trajectories, 9) as the stepped loop reads it: no transposed copy.
-    table = sample_table(unique, times).transpose(1, 0, 2)
-    return np.array([index[id(r.trajectory)] for r in runs]), table
+    if reuse is None:
+        table = sample_table(unique, times)
+    else:
+        table = np.empty((len(unique), times.size, 9))
+        for i, t in enumerate(unique):
+            extra = (grid.step_s, times.size)
+            table[i] = reuse.get("reference", (t,), extra, lambda t=t: sample_table([t], times)[0])
+    return np.array([index[id(r.trajectory)] for r in runs]), table.transpose(1, 0, 2)
 
 
 def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _Active:
@@ -414,10 +478,26 @@ def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _Active:
         last_step=np.array([chunk.grid.last_step(r.trajectory.duration_s) for r in runs]),
         duration_s=np.array([r.trajectory.duration_s for r in runs]),
         peaks=np.zeros((n, peaks.COLUMNS)),
-        plant=ArmDynamics.stack([ArmDynamics.of(r.design, payload_kg=r.payload_kg) for r in runs]),
-        envelope=TorqueEnvelope.stack([TorqueEnvelope.of(d) for d in designs]),
+        plant=ArmDynamics.stack([_plant(r, chunk.reuse) for r in runs]),
+        envelope=TorqueEnvelope.stack([_envelope(d, chunk.reuse) for d in designs]),
         model=model,
         spec=spec,
+    )
+
+
+def _envelope(design: ArmDesign, reuse: Reuse | None) -> TorqueEnvelope:
+    """The design's drives' torque-speed envelopes."""
+    return _reused(reuse, "envelope", (design,), None, lambda: TorqueEnvelope.of(design))
+
+
+def _plant(run: Run, reuse: Reuse | None) -> ArmDynamics:
+    """The closed form of the run's design carrying its payload."""
+    return _reused(
+        reuse,
+        "plant",
+        (run.design,),
+        run.payload_kg,
+        lambda: ArmDynamics.of(run.design, payload_kg=run.payload_kg),
     )
 
 

@@ -81,7 +81,7 @@ class _Fake:
     def __init__(self, monkeypatch, feasible):
         self.calls = []
 
-        def simulate(cases, frequencies, settings):
+        def simulate(cases, frequencies, settings, reuse=None):
             self.calls.append(len(frequencies))
             return [[feasible(c.design, w)] for c, w in zip(cases, frequencies)]
 
