@@ -28,7 +28,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from models import run_summary as summary_arrays
 from models.batch import peaks as columns
@@ -115,6 +117,42 @@ _distance = njit(cache=True, inline="always", error_model="numpy")(scalar.distan
 _envelope_bounds = njit(cache=True, inline="always", error_model="numpy")(scalar.envelope_bounds)
 _below_envelope = njit(cache=True, inline="always", error_model="numpy")(scalar.below_envelope)
 _watchdog_status = njit(cache=True, inline="always", error_model="numpy")(scalar.watchdog_status)
+
+
+@intrinsic
+def _borrowed(typingctx, array):
+    """The array without its memory's reference count (a null meminfo): the view the
+    kernel's hot loop works on, each binding of which in an inlined helper would
+    otherwise count a reference with an atomic add (NRT_incref), the loop's largest
+    cost.  Safe only while the array it borrows from is alive: the kernel's arguments
+    and buffers are, for the whole call."""
+
+    def codegen(context, builder, signature, args):
+        source = context.make_array(signature.args[0])(context, builder, value=args[0])
+        view = context.make_array(signature.return_type)(context, builder)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(view, name, getattr(source, name))
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    if not isinstance(array, types.Array):
+        return None
+    return array(array), codegen
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _borrowed_tables(g):
+    """The gravity tables' arrays (``_gravity``'s ``g``), each ``_borrowed``."""
+    return (
+        _borrowed(g[0]),
+        _borrowed(g[1]),
+        _borrowed(g[2]),
+        _borrowed(g[3]),
+        _borrowed(g[4]),
+        _borrowed(g[5]),
+        _borrowed(g[6]),
+    )
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -519,25 +557,28 @@ def _cycle(
     reference, trajectory, watched, nearest, last_step, duration_s = schedule[:6]
     (control_every, log_every, watch_every), (step_s, period_s), limits, at_control = schedule[6:]
     a, b, substeps, metered = tableau
+    a, b, g, nearest = _borrowed(a), _borrowed(b), _borrowed_tables(g), _borrowed(nearest)
     log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error, acc = out
+    log_q, log_v, log_u = _borrowed(log_q), _borrowed(log_v), _borrowed(log_u)
+    log_memory = _borrowed(log_memory)
     scratch, u, tau, work, (ref_k, pose) = buffers
+    scratch, u, tau, pose = _borrowed(scratch), _borrowed(u), _borrowed(tau), _borrowed(pose)
+    work = (_borrowed(work[0]), _borrowed(work[1]))
+    ref_k = (_borrowed(ref_k[0]), _borrowed(ref_k[1]), _borrowed(ref_k[2]))
     work3 = work[0]
     summarised = acc.shape[0] == state[0].shape[0]
     logged = log_q.shape[0] == state[0].shape[0]
     j = trajectory[r]
-    qr, vr, wr, mr = state[0][r], state[1][r], state[2][r], state[3][r]
-    Br, pr, er, peak, ref_j, watch_j = (
-        B[r],
-        params[r],
-        envelope[0][r],
-        peaks[r],
-        reference[j],
-        watched[j],
-    )
-    cr, fr, lim, speed, lengths_r = coef[r], friction[r], joint_limit[r], speed_limit[r], lengths[r]
+    qr, vr = _borrowed(state[0][r]), _borrowed(state[1][r])
+    wr, mr = _borrowed(state[2][r]), _borrowed(state[3][r])
+    Br, pr, er = _borrowed(B[r]), _borrowed(params[r]), _borrowed(envelope[0][r])
+    peak, ref_j, watch_j = _borrowed(peaks[r]), _borrowed(reference[j]), _borrowed(watched[j])
+    cr, fr, lim = _borrowed(coef[r]), _borrowed(friction[r]), _borrowed(joint_limit[r])
+    speed, lengths_r = _borrowed(speed_limit[r]), _borrowed(lengths[r])
     active, last, duration = envelope[1], last_step[r], duration_s[r]
-    acc_r, tolerance, stop = acc[r] if summarised else acc[0], limits[2], limits[3]
-    structure = (bodies[r], cr, fr, lim, work3[0], pose)
+    acc_r = _borrowed(acc[r] if summarised else acc[0])
+    tolerance, stop = limits[2], limits[3]
+    structure = (_borrowed(bodies[r]), cr, fr, lim, work3[0], pose)
     runs = (u, vr, qr, Br, er, active, lengths_r, acc_r, ref_j, watch_j, nearest, speed, structure)
     # The initialization event, log sample 0 and the watchdog at t = 0.
     _take(ref_j, 0, ref_k)
