@@ -15,10 +15,22 @@ def tool_position(design: ArmDesign, q) -> np.ndarray:
     r = l1 + l2 cos theta2 + l3 sin phi and height z = h + l2 sin theta2 - l3 cos phi
     (phi = theta2 + theta3, from the downward vertical); theta1 turns that plane.
     """
+    return tool_points(tool_lengths(design), q)
+
+
+def tool_lengths(design: ArmDesign) -> tuple[float, float, float, float]:
+    """(l1, l2, l3, h) of ``tool_position``: shoulder offset, link 2, the tool's distance
+    along link 3 and the shoulder's height (m)."""
+    l1, l2 = design.waist.shoulder_offset_m, design.link2.length_m
+    return l1, l2, design.gripper.tool_distance_m, design.waist.shoulder_height_m
+
+
+def tool_points(lengths, q) -> np.ndarray:
+    """``tool_position`` from the ``tool_lengths`` (l1, l2, l3, h): floats, or arrays
+    broadcasting against q[..., 0] (many designs' logs in one pass), m."""
     q = np.asarray(q, dtype=float)
     t1, t2, phi = q[..., 0], q[..., 1], q[..., 1] + q[..., 2]
-    l1, l2 = design.waist.shoulder_offset_m, design.link2.length_m
-    l3, h = design.gripper.tool_distance_m, design.waist.shoulder_height_m
+    l1, l2, l3, h = lengths
     trig = (np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2), np.sin(phi), np.cos(phi))
     x, y, z = scalar.tool_offset(l1, l2, l3, *trig)  # models/batch/scalar.py: written once
     return np.stack([x, y, h + z], -1)

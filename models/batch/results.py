@@ -108,14 +108,17 @@ def assemble_results(
     else:
         reactions = [(np.zeros((0, 3, 3)), np.zeros((0, 3, 3)))] * len(chunk.runs)
     energy_end = plant.mechanical_energy(outcome.x_end[:, :3], outcome.x_end[:, 3:])
-    out, tools = [], {}  # a design's payload cases share their reference's tool points
+    positions = _tool_positions(chunk.runs, log.q)
+    out, tools = [], {}  # a design's payload cases share their reference and its tool points
     for r, run in enumerate(chunk.runs):
         n = int(counts[r])
-        reference = table[np.arange(n) * grid.log_every, trajectories[r]]
         key = (id(run.design), int(trajectories[r]), n)
         if key not in tools:
-            tools[key] = kinematics.tool_position(run.design, reference[:, :3])
-            tools[key].flags.writeable = False  # shared between results
+            reference = table[np.arange(n) * grid.log_every, trajectories[r]]
+            tools[key] = reference, kinematics.tool_position(run.design, reference[:, :3])
+            for shared in tools[key]:
+                shared.flags.writeable = False
+        reference, tool_reference = tools[key]
         extras = {
             "actuator_work_J": float(outcome.work[r, 0]),
             "friction_loss_J": float(outcome.work[r, 1]),
@@ -134,7 +137,8 @@ def assemble_results(
                 reference,
                 reactions[r],
                 B=initial.B[r],
-                tool_reference=tools[key],
+                tool=positions[r, :n],
+                tool_reference=tool_reference,
                 t_s=np.arange(n) * grid.log_period_s,
                 controller=chunk.controller,
                 model_payload=model_payload_kg(
@@ -182,14 +186,21 @@ def _reactions(runs, logs, counts, initial) -> list[tuple[np.ndarray, np.ndarray
     return list(zip(np.split(forces, edges), np.split(moments, edges)))
 
 
+def _tool_positions(runs, q) -> np.ndarray:
+    """The tool points (runs, samples, 3) (m) of every run's logged angles q (runs,
+    samples, 3), one numpy pass (kinematics.tool_points with each run's lengths)."""
+    lengths = np.array([kinematics.tool_lengths(r.design) for r in runs], float).reshape(-1, 4)
+    return kinematics.tool_points(tuple(lengths.T[:, :, None]), q)
+
+
 def _result(
-    run, logs, reference, reactions, *, B, tool_reference, t_s, controller, model_payload, reason,
-    extras,
+    run, logs, reference, reactions, *, B, tool, tool_reference, t_s, controller, model_payload,
+    reason, extras,
 ):  # fmt: skip
-    """A run's ``SimulationResult`` from its logs (q, v, u), reference samples (n, 9) and
-    their tool points (n, 3), joint reactions (forces, moments) and actuation matrix B
-    (joint torque = B u)."""
-    design, payload = run.design, run.payload_kg
+    """A run's ``SimulationResult`` from its logs (q, v, u) and their tool points (n, 3),
+    reference samples (n, 9) and their tool points (n, 3), joint reactions (forces,
+    moments) and actuation matrix B (joint torque = B u)."""
+    payload = run.payload_kg
     q, v, u = logs
     u_joint = u @ B.T
     forces, moments = reactions
@@ -202,7 +213,7 @@ def _result(
         a_ref_rad_per_s2=reference[:, 6:],
         motor_torque_N_m=u,
         joint_torque_N_m=u_joint,
-        tool_position_m=kinematics.tool_position(design, q),
+        tool_position_m=tool,
         tool_reference_m=tool_reference,
         reaction_force_N=forces,
         reaction_moment_N_m=moments,
