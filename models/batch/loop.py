@@ -374,7 +374,7 @@ def _peaks(u, v, B, out):
     out[PEAK_NET_POWER] = max(out[PEAK_NET_POWER], net)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
     """Fold the sample at t (s) (held u, joint rates v, tool error in m) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
@@ -406,7 +406,7 @@ def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
     acc[_S_COUNT] += 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _available(u_i, w, envelope, i, active):
     """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
     direction of u_i at its speed w (rad/s, y' = B^T v)."""
@@ -428,7 +428,7 @@ def _saturated(u, v, B, envelope, active, tolerance):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _fold_reactions(acc, u, v, B, structure):
     """The sample's joint reactions (reaction_kernel.sample_reactions, at the pose's
     sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the

@@ -51,7 +51,7 @@ def sample_reactions(p, coef, friction, B, limit, q, v, u, tau):
     return reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau):
     """``sample_reactions`` given the pose's (cos, sin) of theta1, theta2, theta3
     (``trig``), which the compiled loop's sample has already taken; tau (3,) is
