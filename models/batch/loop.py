@@ -158,8 +158,14 @@ def _borrowed_tables(g):
 @njit(cache=True, inline="always", error_model="numpy")
 def _cell(angle, origin, step, size):
     """GravityTables._cell for one angle: floor((angle - origin) / step) clamped to
-    [0, size - 2], a NaN angle in cell 0."""
-    cell = (angle - origin) // step
+    [0, size - 2], a NaN angle in cell 0.  The rounded quotient's floor is the exact one
+    that ``//`` gives (by fmod, several times slower) unless the quotient lies within
+    rounding of a whole number, where ``//`` decides."""
+    x = angle - origin
+    quotient = x / step
+    cell = np.floor(quotient)
+    if not 1e-9 < quotient - cell < 1.0 - 1e-9:  # NaN too
+        cell = x // step
     if not cell >= 0.0:  # below the grid, or NaN (numpy's fmax sends NaN to 0)
         cell = 0.0
     if cell > size - 2:
