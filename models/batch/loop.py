@@ -28,13 +28,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias, step_run
-from models.batch.reaction_kernel import WIDTH, sample_reactions
+from models.batch.reaction_kernel import WIDTH, reactions_of_pose
 from models.drive_limits import LIMIT_TOLERANCE
 
 #: The laws the kernel runs, by models/controllers.py's name, and their codes in it.
@@ -117,11 +119,53 @@ _below_envelope = njit(cache=True, inline="always", error_model="numpy")(scalar.
 _watchdog_status = njit(cache=True, inline="always", error_model="numpy")(scalar.watchdog_status)
 
 
-@njit(cache=True, error_model="numpy")
+@intrinsic
+def _borrowed(typingctx, array):
+    """The array without its memory's reference count (a null meminfo): the view the
+    kernel's hot loop works on, each binding of which in an inlined helper would
+    otherwise count a reference with an atomic add (NRT_incref), the loop's largest
+    cost.  Safe only while the array it borrows from is alive: the kernel's arguments
+    and buffers are, for the whole call."""
+
+    def codegen(context, builder, signature, args):
+        source = context.make_array(signature.args[0])(context, builder, value=args[0])
+        view = context.make_array(signature.return_type)(context, builder)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(view, name, getattr(source, name))
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    if not isinstance(array, types.Array):
+        return None
+    return array(array), codegen
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _borrowed_tables(g):
+    """The gravity tables' arrays (``_gravity``'s ``g``), each ``_borrowed``."""
+    return (
+        _borrowed(g[0]),
+        _borrowed(g[1]),
+        _borrowed(g[2]),
+        _borrowed(g[3]),
+        _borrowed(g[4]),
+        _borrowed(g[5]),
+        _borrowed(g[6]),
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _cell(angle, origin, step, size):
     """GravityTables._cell for one angle: floor((angle - origin) / step) clamped to
-    [0, size - 2], a NaN angle in cell 0."""
-    cell = (angle - origin) // step
+    [0, size - 2], a NaN angle in cell 0.  The rounded quotient's floor is the exact one
+    that ``//`` gives (by fmod, several times slower) unless the quotient lies within
+    rounding of a whole number, where ``//`` decides."""
+    x = angle - origin
+    quotient = x / step
+    cell = np.floor(quotient)
+    if not 1e-9 < quotient - cell < 1.0 - 1e-9:  # NaN too
+        cell = x // step
     if not cell >= 0.0:  # below the grid, or NaN (numpy's fmax sends NaN to 0)
         cell = 0.0
     if cell > size - 2:
@@ -129,7 +173,7 @@ def _cell(angle, origin, step, size):
     return int(cell)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _gravity(g, r, q, out):
     """GravityTables.at for run r at pose q: (0, T2s, T3s) into ``out`` (N m); ``g`` is
     (nodes2, nodes3, torques, table, size, origin, step)."""
@@ -151,7 +195,7 @@ def _gravity(g, r, q, out):
         )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _saturate(u, v, B, envelope, active):
     """TorqueEnvelope.saturate of one run in place on u (scalar.envelope_bounds at the
     drives' speeds y' = B^T v); ``envelope`` (3, 3) rows: limit, corner speed, slope."""
@@ -167,7 +211,7 @@ def _saturate(u, v, B, envelope, active):
             u[i] = hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _actuated(p, x, x_ref, i):
     """Component i of B^T (x_ref - x): an error in actuated coordinates (B in p)."""
     return (
@@ -177,23 +221,23 @@ def _actuated(p, x, x_ref, i):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _to_motor(p, x, i):
     """Component i of B^-1 x (B^-1 in p)."""
     return p[_B_INV + 3 * i] * x[0] + p[_B_INV + 3 * i + 1] * x[1] + p[_B_INV + 3 * i + 2] * x[2]
 
 
 @njit(cache=True, error_model="numpy")
-def _computed_torque(p, q, v, ref, u, work):
+def _computed_torque(p, q, v, q_ref, v_ref, a_ref, u, work):
     """computed_torque's motor torque: B^-1 (inverse dynamics of the believed model at
     the commanded acceleration), into u; ``work`` (3, 3) is scratch."""
     a, tau, a_y = work[0], work[1], work[2]
     z = p[_LAW + 3]
     for i in range(3):  # the PD per drive, on the actuated errors (models/controllers.py)
-        e, ed = _actuated(p, q, ref, i), _actuated(p, v, ref[3:6], i)
+        e, ed = _actuated(p, q, q_ref, i), _actuated(p, v, v_ref, i)
         a_y[i] = _ct_acceleration(0.0, e, ed, p[_LAW + i], z)
     for i in range(3):
-        a[i] = ref[6 + i] + _to_joint(p, a_y, i)
+        a[i] = a_ref[i] + _to_joint(p, a_y, i)
     _model_inverse(p, _LAW + 4, q, v, a, v, tau)
     for i in range(3):
         u[i] = _to_motor(p, tau, i)
@@ -218,41 +262,43 @@ def _model_inverse(p, at, q, v, a, vf, tau):
 
 
 @njit(cache=True, error_model="numpy")
-def _slotine_li(p, q, v, ref, u, work):
+def _slotine_li(p, q, v, q_ref, v_ref, a_ref, u, work):
     """sliding_mode with the model's feed-forward (models/controllers._slotine_li): u = B^-1
     tau^(q, q_r', q_r''; friction at q_ref') - U1 sat(S / (C phi)), into u; ``work`` (3, 3)
     is scratch."""
     v_r, a_r, tau = work[0], work[1], work[2]
     for i in range(3):  # C e_y and C e_y' per drive, into tau and u as scratch
-        tau[i] = p[_LAW + i] * _actuated(p, q, ref, i)
-        u[i] = p[_LAW + i] * _actuated(p, v, ref[3:6], i)
+        tau[i] = p[_LAW + i] * _actuated(p, q, q_ref, i)
+        u[i] = p[_LAW + i] * _actuated(p, v, v_ref, i)
     for i in range(3):  # q_r' = q_ref' + B^-T C e_y, q_r'' = q_ref'' + B^-T C e_y'
-        v_r[i] = ref[3 + i] + _to_joint(p, tau, i)
-        a_r[i] = ref[6 + i] + _to_joint(p, u, i)
-    _model_inverse(p, _LAW + 12, q, v_r, a_r, ref[3:6], tau)
+        v_r[i] = v_ref[i] + _to_joint(p, tau, i)
+        a_r[i] = a_ref[i] + _to_joint(p, u, i)
+    _model_inverse(p, _LAW + 12, q, v_r, a_r, v_ref, tau)
     for i in range(3):
-        e = _actuated(p, q, ref, i)
-        ed = _actuated(p, v, ref[3:6], i)
+        e = _actuated(p, q, q_ref, i)
+        ed = _actuated(p, v, v_ref, i)
         sat = _unit_clip(_sliding_layer_ratio(e, -ed, p[_LAW + i], p[_LAW + 9 + i]))
         u[i] = _slotine_li_torque(sat, p[_LAW + 3 + i], _to_motor(p, tau, i))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
-    """The law's motor torque for run r at state (q, v) and reference ``ref`` (9,) into u,
-    and its memory after the forward-Euler step over ``period_s`` (sample_law); ``p`` is
-    the run's law parameters (``law_parameters``), ``work`` (3, 3) scratch."""
+    """The law's motor torque for run r at state (q, v) and reference ``ref`` (q_ref,
+    v_ref, a_ref: (3,) each) into u, and its memory after the forward-Euler step over
+    ``period_s`` (sample_law); ``p`` is the run's law parameters (``law_parameters``),
+    ``work`` ((3, 3), (3,)) scratch."""
+    q_ref, v_ref, a_ref = ref
+    work3, grav = work
     if law == 1:
-        _computed_torque(p, q, v, ref, u, work)
+        _computed_torque(p, q, v, q_ref, v_ref, a_ref, u, work3)
         return
     if law == SLIDING_FEEDFORWARD:
-        _slotine_li(p, q, v, ref, u, work)
+        _slotine_li(p, q, v, q_ref, v_ref, a_ref, u, work3)
         return
-    grav = work[2]
     _gravity(g, r, q, grav)
     for i in range(3):
-        e = _actuated(p, q, ref, i)
-        ed = _actuated(p, v, ref[3:6], i)
+        e = _actuated(p, q, q_ref, i)
+        ed = _actuated(p, v, v_ref, i)
         ff = _to_motor(p, grav, i)
         kp, kd = p[_KP + i], p[_KD + i]
         if law == 0:
@@ -264,7 +310,7 @@ def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
             signs = (_unit_clip(x_region), _unit_clip(x_e), _unit_clip(x_w))
             u[i] = _sliding_torque(signs[0], signs[1], signs[2], e, -ed, u1, u2, kp, kd, ff)
         else:
-            _mrac(p, memory, i, e, ed, _actuated(p, _ZERO3, ref[6:9], i), ff, period_s, u)
+            _mrac(p, memory, i, e, ed, _actuated(p, _ZERO3, a_ref, i), ff, period_s, u)
 
 
 @njit(cache=True, error_model="numpy")
@@ -288,13 +334,13 @@ def _mrac(p, memory, i, e, ed, a_y, ff, period_s, u):
         memory[j] = min(max(x, lo), hi) if x == x else x
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _unit_clip(x):
     """x clipped to [-1, 1], a NaN kept."""
     return _clip(x, 1.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _clip(x, limit):
     """x clipped to [-limit, limit], a NaN kept (np.clip's)."""
     if x < -limit:
@@ -315,7 +361,7 @@ def _record(log_q, log_v, log_u, log_memory, r, sample, q, v, u, memory):
         log_memory[r, sample, i] = memory[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _peaks(u, v, B, out):
     """Fold the sample (held u, joint rates v) into the run's peaks ``out`` (PEAK_COLUMNS,)."""
     total = 0.0
@@ -334,29 +380,20 @@ def _peaks(u, v, B, out):
     out[PEAK_NET_POWER] = max(out[PEAK_NET_POWER], net)
 
 
-@njit(cache=True, error_model="numpy")
-def _summarise(acc, u, v, B, envelope, active, lengths, q, ref, t, tolerance, structure):
-    """Fold the sample at t (s) (held u, state q, v, reference angles ref) into the run's
+@njit(cache=True, inline="always", error_model="numpy")
+def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
+    """Fold the sample at t (s) (held u, joint rates v, tool error in m) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
     log): u^2, the trapezoid of the motoring power, the tool error, the supply power, the
     torque margin at the envelope's available torque, the within-limits flag and the
     joints' reaction and bending peaks (``structure``: the run's packed bodies, plant
-    coefficients, friction and effort limits, and two (3,) scratch arrays)."""
-    _fold_reactions(acc, u, v, B, q, structure)
-    fold_series(acc, u, v, B, envelope, active, _tool_error(lengths, q, ref), t, tolerance)
+    coefficients, friction and effort limits, a (3,) scratch array and the sample's
+    ``_pose``)."""
+    _fold_reactions(acc, u, v, B, structure)
+    fold_series(acc, u, v, B, envelope, active, error, t, tolerance)
 
 
-@njit(cache=True, error_model="numpy")
-def _tool_error(lengths, q, ref):
-    """|tool(q) - tool(ref)| (m) of a run with lengths (l1, l2, l3) (m)."""
-    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    c1, s1, c2, s2, sp, cp = _trig(q)
-    a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
-    c1, s1, c2, s2, sp, cp = _trig(ref)
-    return _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
-
-
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def fold_series(acc, u, v, B, envelope, active, error, t, tolerance):
     """``_summarise`` but the reactions, the sample's tool ``error`` (m) given: its u^2,
     motoring power, tool error, supply power, torque margin and within-limits flag into
@@ -384,7 +421,7 @@ def fold_series(acc, u, v, B, envelope, active, error, t, tolerance):
     acc[_S_COUNT] += 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _available(u_i, w, envelope, i, active):
     """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
     direction of u_i at its speed w (rad/s, y' = B^T v)."""
@@ -406,16 +443,17 @@ def _saturated(u, v, B, envelope, active, tolerance):
     return False
 
 
-@njit(cache=True, error_model="numpy")
-def _fold_reactions(acc, u, v, B, q, structure):
-    """The sample's joint reactions (reaction_kernel.sample_reactions) into the peaks of
-    |F|, |M| per joint and the bending moments at the roots of links 2 and 3
-    (run_summary.bending_moments)."""
-    bodies, coef, friction, limit, tau, vdot = structure
-    fold_reaction_peaks(acc, sample_reactions(bodies, coef, friction, B, limit, q, v, u, tau, vdot))
+@njit(cache=True, inline="always", error_model="numpy")
+def _fold_reactions(acc, u, v, B, structure):
+    """The sample's joint reactions (reaction_kernel.sample_reactions, at the pose's
+    sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the
+    bending moments at the roots of links 2 and 3 (run_summary.bending_moments)."""
+    bodies, coef, friction, limit, tau, pose = structure
+    trig = (pose[0], pose[1], pose[2], pose[3], pose[4], pose[5])
+    fold_reaction_peaks(acc, reactions_of_pose(bodies, coef, friction, B, limit, trig, v, u, tau))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def fold_reaction_peaks(acc, out):
     """A sample's joint reactions ``out`` ((force, moment) triples per joint, as
     reactions.reactions_at gives them) into ``acc``'s peaks of |F|, |M| and the root
@@ -432,13 +470,12 @@ def fold_reaction_peaks(acc, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _watch(q, v, ref, speed_limit, lengths, watched, limits):
-    """watchdog.failures for one run: (status, tool error in m), scalar.watchdog_status;
-    ``limits`` is (max_speed_factor, max_tool_error_m)."""
+def _watch(q, v, error, speed_limit, watched, limits):
+    """watchdog.failures for one run with its tool error (m): (status, the error),
+    scalar.watchdog_status; ``limits`` is (max_speed_factor, max_tool_error_m)."""
     finite = True
     for i in range(3):
         finite = finite and math.isfinite(q[i]) and math.isfinite(v[i])
-    error = _tool_error(lengths, q, ref)
     s = speed_limit
     code = _watchdog_status(
         finite, v[0], v[1], v[2], s[0], s[1], s[2], error, watched, limits[0], limits[1]
@@ -446,11 +483,60 @@ def _watch(q, v, ref, speed_limit, lengths, watched, limits):
     return code, error
 
 
-@njit(cache=True, error_model="numpy")
-def _trig(q):
-    """cos, sin of theta1 and theta2, sin and cos of phi = theta2 + theta3."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _pose(q, out):
+    """The sines and cosines a sample's tests read of the pose q, each taken once: cos,
+    sin of theta1, theta2 and theta3, then sin, cos of phi = theta2 + theta3, into
+    ``out`` (8,)."""
     phi = q[1] + q[2]
-    return np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.sin(phi), np.cos(phi)
+    out[0], out[1], out[2], out[3] = np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1])
+    out[4], out[5], out[6], out[7] = np.cos(q[2]), np.sin(q[2]), np.sin(phi), np.cos(phi)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tool_error(lengths, pose, ref_j, k):
+    """The distance (m) of the tool at the ``_pose`` from the tool at the reference angles
+    of row k of the trajectory's table (models/kinematics.py's tool point)."""
+    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
+    a = _tool_offset(l1, l2, l3, pose[0], pose[1], pose[2], pose[3], pose[6], pose[7])
+    q1, q2, q3 = ref_j[k, 0], ref_j[k, 1], ref_j[k, 2]
+    phi = q2 + q3
+    c1, s1, c2, s2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
+    sp, cp = np.sin(phi), np.cos(phi)
+    return _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sample_tests(r, k, at, summarise, watch, runs, limits):
+    """The summary (``summarise``) and the watchdog (``watch``) of run r at step k and
+    time ``at`` (s), sharing the pose's sines and cosines and, when the watchdog's
+    reference row is the summary's, the tool error: (status, tool error in m).
+    ``runs``: the run's (u, v, q, B, envelope row, envelope active, lengths,
+    accumulators, reference table, watched flags, nearest rows, speed limits,
+    structure)."""
+    u, v, q, B, er, active, lengths, acc, ref_j, watched, nearest, speed, structure = runs
+    pose = structure[5]
+    _pose(q, pose)
+    row = k if summarise else nearest[k]
+    error = _tool_error(lengths, pose, ref_j, row)
+    if summarise:
+        _summarise(acc, u, v, B, er, active, error, at, limits[2], structure)
+    if not watch:
+        return FINISHED, error
+    if nearest[k] != row:
+        error = _tool_error(lengths, pose, ref_j, nearest[k])
+    return _watch(q, v, error, speed, watched[k], limits)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _take(ref_j, k, out):
+    """Row k of a trajectory's reference table into ``out``: (q_ref, v_ref, a_ref), (3,)
+    each."""
+    q_ref, v_ref, a_ref = out
+    for i in range(3):
+        q_ref[i] = ref_j[k, i]
+        v_ref[i] = ref_j[k, 3 + i]
+        a_ref[i] = ref_j[k, 6 + i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -474,7 +560,10 @@ def closed_loop_kernel(
     accumulators (n, WIDTH) (models/run_summary.py) or with one row none.
     """
     scratch = np.empty((3, max(tableau[1].shape[0], 2), 3))
-    buffers = (scratch, np.empty(3), np.empty(3), np.empty((3, 3)))
+    # The reference rows go into buffers, element by element (a view per step would
+    # count a reference on the table's memory in the hot loop), and a sample's pose.
+    rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(8)
+    buffers = (scratch, np.empty(3), np.empty(3), (np.empty((3, 3)), np.empty(3)), rows)
     for r in range(state[0].shape[0]):
         _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers)
 
@@ -490,33 +579,37 @@ def _cycle(
     reference, trajectory, watched, nearest, last_step, duration_s = schedule[:6]
     (control_every, log_every, watch_every), (step_s, period_s), limits, at_control = schedule[6:]
     a, b, substeps, metered = tableau
+    a, b, g, nearest = _borrowed(a), _borrowed(b), _borrowed_tables(g), _borrowed(nearest)
     log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error, acc = out
-    scratch, u, tau, work3 = buffers
+    log_q, log_v, log_u = _borrowed(log_q), _borrowed(log_v), _borrowed(log_u)
+    log_memory = _borrowed(log_memory)
+    scratch, u, tau, work, (ref_k, pose) = buffers
+    scratch, u, tau, pose = _borrowed(scratch), _borrowed(u), _borrowed(tau), _borrowed(pose)
+    work = (_borrowed(work[0]), _borrowed(work[1]))
+    ref_k = (_borrowed(ref_k[0]), _borrowed(ref_k[1]), _borrowed(ref_k[2]))
+    work3 = work[0]
     summarised = acc.shape[0] == state[0].shape[0]
     logged = log_q.shape[0] == state[0].shape[0]
     j = trajectory[r]
-    qr, vr, wr, mr = state[0][r], state[1][r], state[2][r], state[3][r]
-    Br, pr, er, peak, ref_j, watch_j = (
-        B[r],
-        params[r],
-        envelope[0][r],
-        peaks[r],
-        reference[j],
-        watched[j],
-    )
-    cr, fr, lim, speed, lengths_r = coef[r], friction[r], joint_limit[r], speed_limit[r], lengths[r]
+    qr, vr = _borrowed(state[0][r]), _borrowed(state[1][r])
+    wr, mr = _borrowed(state[2][r]), _borrowed(state[3][r])
+    Br, pr, er = _borrowed(B[r]), _borrowed(params[r]), _borrowed(envelope[0][r])
+    peak, ref_j, watch_j = _borrowed(peaks[r]), _borrowed(reference[j]), _borrowed(watched[j])
+    cr, fr, lim = _borrowed(coef[r]), _borrowed(friction[r]), _borrowed(joint_limit[r])
+    speed, lengths_r = _borrowed(speed_limit[r]), _borrowed(lengths[r])
     active, last, duration = envelope[1], last_step[r], duration_s[r]
-    acc_r, tolerance, stop = acc[r] if summarised else acc[0], limits[2], limits[3]
-    structure = (bodies[r], cr, fr, lim, work3[0], work3[1])
+    acc_r = _borrowed(acc[r] if summarised else acc[0])
+    tolerance, stop = limits[2], limits[3]
+    structure = (_borrowed(bodies[r]), cr, fr, lim, work3[0], pose)
+    runs = (u, vr, qr, Br, er, active, lengths_r, acc_r, ref_j, watch_j, nearest, speed, structure)
     # The initialization event, log sample 0 and the watchdog at t = 0.
-    _law(law, r, qr, vr, ref_j[0], pr, g, mr, period_s, u, work3)
+    _take(ref_j, 0, ref_k)
+    _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
     _saturate(u, vr, Br, er, active)
     if logged:
         _record(log_q, log_v, log_u, log_memory, r, 0, qr, vr, u, mr)
     _peaks(u, vr, Br, peak)
-    if summarised:
-        _summarise(acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[0], 0.0, tolerance, structure)
-    code, error = _watch(qr, vr, ref_j[nearest[0]], speed, lengths_r, watch_j[0], limits)
+    code, error = _sample_tests(r, 0, 0.0, summarised, True, runs, limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
     if code != FINISHED:
@@ -525,7 +618,8 @@ def _cycle(
     phase_c = phase_l = phase_w = sample = 0  # k modulo each period; k // log_every
     for k in range(last + 1):
         if phase_c == 0:
-            _law(law, r, qr, vr, ref_j[k], pr, g, mr, period_s, u, work3)
+            _take(ref_j, k, ref_k)
+            _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
             _saturate(u, vr, Br, er, active)
         for i in range(3):
             tau[i] = _clip(Br[i, 0] * u[0] + Br[i, 1] * u[1] + Br[i, 2] * u[2], lim[i])
@@ -543,13 +637,9 @@ def _cycle(
                 _record(log_q, log_v, log_u, log_memory, r, sample, qr, vr, u, mr)
         if phase_c == 0 or phase_l == 0:
             _peaks(u, vr, Br, peak)
-        if summarised and (phase_l == 0 or (at_control and phase_c == 0)):
-            t_n = n * step_s
-            _summarise(
-                acc_r, u, vr, Br, er, active, lengths_r, qr, ref_j[n], t_n, tolerance, structure
-            )
-        if phase_w == 0:
-            code, error = _watch(qr, vr, ref_j[nearest[n]], speed, lengths_r, watch_j[n], limits)
+        due = summarised and (phase_l == 0 or (at_control and phase_c == 0))
+        if due or phase_w == 0:
+            code, error = _sample_tests(r, n, n * step_s, due, phase_w == 0, runs, limits)
             if code != FINISHED:
                 status[r], fail_step[r], fail_error[r] = code, n, error
                 return
@@ -614,7 +704,7 @@ def _schedule(active, grid, settings, table, watched, at_control: bool, stop: bo
     accumulators fold every controller sample, not only the log's; ``stop``: a run stops
     at the first log sample that fails within_limits' torque test."""
     rows = table.shape[0]
-    nearest = np.array([grid.nearest_control(k) for k in range(rows)], np.int64)
+    nearest = grid.nearest_controls(np.arange(rows))
     # A run walks its trajectory's rows in order: each trajectory's rows contiguous, so
     # the walk streams through memory instead of striding over every trajectory's row.
     return (
