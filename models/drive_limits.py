@@ -49,7 +49,6 @@ def _summary(run: SimulationResult):
     """The compiled loop's running summary of ``run`` when it folded the log's samples
     (models/run_summary.RunSummary), else None: the log is read."""
     found = run.extras.get("summary")
-    found = run.extras.get("summary")
     return found if found is not None and found.log is not None else None
 
 

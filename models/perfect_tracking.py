@@ -22,20 +22,13 @@ import numpy as np
 from design.arm import ArmDesign
 from design.mass_properties import paper_parameters, stacked_parameters
 from design.settings import ControllerSettings
-from models import closed_form, paper
 from models import dynamics as dy
-from models import plant as plants
+from models import paper
 from models.controllers import ControllerModel, computed_torque_stiffness
-from models.kinematics import tool_position
-from models.reactions import ArmBodies, arm_reactions
+from models.reactions import ArmBodies
 from models.simulation import SimulationResult
 from models.timing import dynamics_call
 from models.trajectory import JointTrajectory
-
-#: Samples of the runs whose joint reactions one Newton-Euler pass computes together
-#: (``perfect_tracking_runs``): each sample carries its own row of body parameters, so this
-#: bounds the pass's arrays (a few hundred bytes a sample) for a large batch.
-REACTION_CHUNK_SAMPLES = 20_000
 
 
 def perfect_tracking_run(
@@ -50,6 +43,15 @@ def perfect_tracking_run(
     return perfect_tracking_runs(
         [(design, trajectory, payload_kg)], sample_period_s=sample_period_s
     )[0]
+
+
+def _same_samples(trajectory: JointTrajectory) -> tuple:
+    """What a trajectory's samples are a function of: its start, its windows (a profile's
+    compare by value; a paced window, its own time scaling, by identity), its duration and
+    its map to the joints.  Designs whose cycles plan alike (a study varying masses only)
+    share one sampling."""
+    start, to_joint = trajectory.q_start, trajectory.to_joint
+    return (start.tobytes(), to_joint.tobytes(), trajectory.windows, trajectory.duration_s)
 
 
 def _samples(trajectory: JointTrajectory, sample_period_s: float):
@@ -70,75 +72,113 @@ def perfect_tracking_runs(
     runs: list[tuple[ArmDesign, JointTrajectory, float]], *, sample_period_s: float = 0.02
 ) -> list[SimulationResult]:
     """The SimulationResult of perfect tracking of each (design, trajectory, payload kg),
-    sampled every ``sample_period_s``: each trajectory sampled once, and the joint
-    reactions of many runs in one Newton-Euler pass (``REACTION_CHUNK_SAMPLES`` at a time)."""
-    samples: dict[int, tuple] = {}
+    sampled every ``sample_period_s``: each distinct trajectory sampled once, and every run's
+    torques, tool point and joint reactions, with its peaks and RunSummary (what the
+    metrics read), in one compiled pass (models/batch/tracking.py)."""
+    if not runs:
+        return []
+    samples: dict[tuple, tuple] = {}
     for _, trajectory, _ in runs:
-        if id(trajectory) not in samples:
-            samples[id(trajectory)] = _samples(trajectory, sample_period_s)
-    states = [samples[id(trajectory)] for _, trajectory, _ in runs]
-    reactions = _reactions(runs, states)
-    tools: dict[tuple[int, int], np.ndarray] = {}  # one per design and trajectory
-    out = []
-    for (design, trajectory, payload_kg), (t, q, v, a), (forces, moments) in zip(
-        runs, states, reactions
-    ):
-        # Torques in a vectorised closed-form call (equal to Drake's inverse dynamics to
-        # 1e-9, tested).
-        tau = closed_form.inverse_dynamics(design, q, v, a, payload_kg=payload_kg)
-        u = np.linalg.solve(plants.actuation_matrix(design.elbow_actuation), tau.T).T
-        key = (id(design), id(trajectory))
-        if key not in tools:
-            tools[key] = tool_position(design, q)
-        out.append(
-            SimulationResult(
-                t_s=t,
-                q_rad=q,
-                v_rad_per_s=v,
-                q_ref_rad=q,
-                v_ref_rad_per_s=v,
-                a_ref_rad_per_s2=a,
-                motor_torque_N_m=u,
-                joint_torque_N_m=tau,
-                tool_position_m=tools[key],
-                tool_reference_m=tools[key],
-                reaction_force_N=forces,
-                reaction_moment_N_m=moments,
-                payload_kg=payload_kg,
-                model_payload_kg=payload_kg,
-                controller="inverse_dynamics",
-                fidelity="perfect_tracking",
-            )
+        if _same_samples(trajectory) not in samples:
+            samples[_same_samples(trajectory)] = _samples(trajectory, sample_period_s)
+    states = [samples[_same_samples(trajectory)] for _, trajectory, _ in runs]
+    series = _tracked(runs, samples, states)
+    return [
+        SimulationResult(
+            t_s=t,
+            q_rad=q,
+            v_rad_per_s=v,
+            q_ref_rad=q,
+            v_ref_rad_per_s=v,
+            a_ref_rad_per_s2=a,
+            motor_torque_N_m=u,
+            joint_torque_N_m=tau,
+            tool_position_m=tool,
+            tool_reference_m=tool,
+            reaction_force_N=forces,
+            reaction_moment_N_m=moments,
+            payload_kg=payload_kg,
+            model_payload_kg=payload_kg,
+            controller="inverse_dynamics",
+            fidelity="perfect_tracking",
+            extras=extras,
         )
-    return out
+        for (_, _, payload_kg), (t, q, v, a), (tau, u, tool, forces, moments, extras) in zip(
+            runs, states, series
+        )
+    ]
 
 
 @dynamics_call
-def _reactions(runs, states) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Each run's joint reactions (forces N, moments N m; (n, 3, 3) each, as
-    ``joint_reactions``), from Newton-Euler passes over chunks of runs stacked along the
-    samples, each sample with its run's bodies (equal to Drake's reaction-force output to
-    1e-9, tested)."""
-    out: list[tuple[np.ndarray, np.ndarray]] = []
-    start = 0
-    while start < len(runs):
-        stop, rows = start, 0
-        while stop < len(runs) and (
-            stop == start or rows + len(states[stop][0]) <= REACTION_CHUNK_SAMPLES
-        ):
-            rows += len(states[stop][0])
-            stop += 1
-        chunk = states[start:stop]
-        counts = [len(t) for t, *_ in chunk]
-        bodies = ArmBodies.repeat(
-            [ArmBodies.of(design, payload_kg=m) for design, _, m in runs[start:stop]], counts
+def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tuple]:
+    """Per run (joint torques, motor torques, tool point (n, 3) each, reaction forces and
+    moments (n, 3, 3) each, extras with its ``summary`` and ``controller_rate_peaks``),
+    from one call of the compiled pass over every run's samples (each trajectory's stacked
+    once)."""
+    from models.batch import tracking
+    from models.batch.peaks import COLUMNS, as_extras
+    from models.drive_limits import LIMIT_TOLERANCE
+    from models.run_summary import RunSummary, empty_accumulators
+
+    offset, first = 0, {}
+    for key, (t, *_) in samples.items():
+        first[key], offset = offset, offset + len(t)
+    stacked = [np.ascontiguousarray(np.concatenate(x)) for x in zip(*samples.values())]
+    stacked.append(tracking.trig(stacked[1]))
+    counts = np.array([len(t) for t, *_ in states])
+    rows = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    spans = [[first[_same_samples(tr)] for _, tr, _ in runs], counts, rows]
+    spans = np.stack(spans, 1).astype(np.int64)
+    n, total = len(runs), int(counts.sum())
+    out = (
+        *(np.empty((total, 3)) for _ in range(3)),
+        *(np.empty((total, 3, 3)) for _ in range(2)),
+        np.zeros((n, COLUMNS)),
+        empty_accumulators(n),
+    )
+    plant, envelope = _plant(runs)
+    tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE)
+    edges = np.cumsum(counts)[:-1]
+    series = [np.split(x, edges) for x in out[:5]]
+    extras = [
+        {"summary": RunSummary.of_accumulators(acc), "controller_rate_peaks": as_extras(peak)}
+        for acc, peak in zip(out[6], out[5])
+    ]
+    return list(zip(*series, extras))
+
+
+def _plant(runs) -> tuple[tuple, tuple]:
+    """The kernel's ``plant`` and ``envelope`` tuples for (design, trajectory, payload)
+    runs (models/batch/tracking.py's ``tracking_kernel``): what depends on the design alone
+    built once per design object."""
+    from models.batch.arm import ArmDynamics
+    from models.batch.kernel import packed
+    from models.batch.reaction_kernel import pack
+    from models.drives import TorqueEnvelope
+
+    arms = [(d, m) for d, _, m in runs]
+    designs = {id(d): d for d, _ in arms}
+    which = [list(designs).index(id(d)) for d, _ in arms]  # each run's design
+    envelopes = [TorqueEnvelope.of(d) for d in designs.values()]
+    own = [
+        (
+            e.B,
+            np.linalg.inv(e.B),
+            (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m,
+             d.waist.shoulder_height_m),
+            (e.torque_limit_N_m, e.corner_speed_rad_per_s, e.slope_per_rad_per_s),
         )
-        q, v, a = (np.concatenate([s[i] for s in chunk]) for i in (1, 2, 3))
-        forces, moments = arm_reactions(bodies, q, v, a)
-        edges = np.cumsum(counts)[:-1]
-        out += list(zip(np.split(forces, edges), np.split(moments, edges)))
-        start = stop
-    return out
+        for d, e in zip(designs.values(), envelopes)
+    ]  # fmt: skip
+    b, b_inv, lengths, rows = (_c(np.array(x)[which]) for x in zip(*own))
+    coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
+    bodies = _c(pack(ArmBodies.of_runs(arms)))
+    return (coef, friction, b, b_inv, lengths, bodies), (rows, any(e.active for e in envelopes))
+
+
+def _c(x) -> np.ndarray:
+    """A C-contiguous float array, as the kernel reads it."""
+    return np.ascontiguousarray(x, float)
 
 
 def static_settled_pose(
@@ -177,6 +217,8 @@ def static_settled_poses(
     finite-difference Jacobian, each set-point stopping at its own convergence; raises
     RuntimeError if one does not converge.
     """
+    if controller != "computed_torque":
+        return _pd_rest_poses(model, q_ref=q_ref, payload_kg=payload_kg)
     design, k = model.design, len(q_ref)
     # Each Newton step evaluates the residual at q and at q +- h e_i (the central-difference
     # Jacobian) in one call: 7 blocks of k rows, block j offset by OFFSETS[j].
@@ -193,17 +235,12 @@ def static_settled_poses(
 
     def residual(q):  # (7 k, 3): each row its set-point's, with that row's payload
         g_true = paper.static_torque(true_params, q)  # the closed form: equal to Drake's
-        if controller == "computed_torque":
-            tau = np.empty_like(q)
-            for i, qi in enumerate(q):
-                dy.set_state(model.arm, model.context, qi)
-                m = dy.mass_matrix(model.arm, model.context)
-                tau[i] = m @ (stiffness @ (q_ref[i] - qi)) + dy.static_torque(
-                    model.arm, model.context
-                )
-            return (tau - g_true) @ model.B_inv.T
-        u = model.kp * ((q_ref - q) @ model.B) + model.gravity(q) @ model.B_inv.T
-        return u - g_true @ model.B_inv.T
+        tau = np.empty_like(q)
+        for i, qi in enumerate(q):
+            dy.set_state(model.arm, model.context, qi)
+            m = dy.mass_matrix(model.arm, model.context)
+            tau[i] = m @ (stiffness @ (q_ref[i] - qi)) + dy.static_torque(model.arm, model.context)
+        return (tau - g_true) @ model.B_inv.T
 
     q, tol = q_ref[:k].copy(), 1e-9 * (1.0 + np.max(np.abs(model.kp)))
     for _ in range(30):
@@ -216,3 +253,25 @@ def static_settled_poses(
         step = np.linalg.solve(jac[moving], r[moving][..., None])[..., 0]
         q[moving] = q[moving] - step
     raise RuntimeError("static balance did not converge")
+
+
+def _pd_rest_poses(model: ControllerModel, *, q_ref, payload_kg) -> np.ndarray:
+    """``static_settled_poses`` of the PD-type laws (the servo's law Kp B^T (q_ref - q) +
+    B^-1 G_db(q)), compiled: models/batch/tracking.py's ``rest_poses_kernel``, the true
+    arm (``model.design``) carrying each row's payload."""
+    from models.batch import tracking
+    from models.batch.arm import ArmDynamics
+    from models.batch.gravity import GravityTables
+    from models.batch.loop import _gravity_arrays
+
+    payloads = [float(m) for m in payload_kg]
+    arms = {m: ArmDynamics.of(model.design, payload_kg=m).coefficients() for m in set(payloads)}
+    coef = _c([arms[m] for m in payloads])
+    q_ref = _c(q_ref)
+    q = np.empty_like(q_ref)
+    tol = 1e-9 * (1.0 + np.max(np.abs(model.kp)))
+    table = _gravity_arrays(GravityTables.stack([model.gravity]))
+    gains = (_c(model.kp), _c(model.B), _c(model.B_inv))
+    if not tracking.rest_poses_kernel(coef, table, *gains, q_ref, 1e-7, tol, q):
+        raise RuntimeError("static balance did not converge")
+    return q

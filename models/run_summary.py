@@ -142,7 +142,9 @@ class RunSummary:
     @classmethod
     def of_accumulators(cls, row: np.ndarray, settling: np.ndarray | None = None) -> RunSummary:
         """From a run's accumulators (WIDTH,) (models/batch/loop.py's) and its settling
-        windows' (stops, SETTLE_WIDTH)."""
+        windows' (stops, SETTLE_WIDTH); without them (None: perfect tracking's kernel,
+        models/batch/tracking.py, which folds no log samples and keeps its log) no
+        ``log``, so the metrics read the log."""
         n = int(row[COUNT])
         return cls(
             samples=n,
@@ -156,7 +158,7 @@ class RunSummary:
             peak_reaction_force_N=row[FORCE : FORCE + 3].copy(),
             peak_reaction_moment_N_m=row[MOMENT : MOMENT + 3].copy(),
             peak_bending_moment_N_m=row[BENDING : BENDING + 2].copy(),
-            log=LogSummary.of_accumulators(row, settling),
+            log=None if settling is None else LogSummary.of_accumulators(row, settling),
         )
 
 
@@ -188,9 +190,9 @@ class LogSummary:
     settling_spread_m: np.ndarray
 
     @classmethod
-    def of_accumulators(cls, row: np.ndarray, settling: np.ndarray | None) -> LogSummary:
+    def of_accumulators(cls, row: np.ndarray, settling: np.ndarray) -> LogSummary:
         """From a run's accumulators (WIDTH,) and settling windows (stops, SETTLE_WIDTH)."""
-        window = np.zeros((0, SETTLE_WIDTH)) if settling is None else settling
+        window = settling
         count = window[:, SETTLE_COUNT]
         violation = None
         if row[VIOLATION_T] >= 0.0:

@@ -10,7 +10,10 @@ what the metrics otherwise read of the log, each from the same per-sample formul
   u and v: models/drive_limits.first_violation recomputes its verdict from them);
 * the payload's deflection of the tool (scalar.payload_deflection) and the total error
   |e + d| (optimisation/metrics/structure.py);
-* the tool error over each set-point's settling window (sum, min, max, count);
+* the tool error over each set-point's settling window (sum, min, max, count), the error
+  from the pose's sines and cosines the loop took for the sample (its ``_pose``) and the
+  reference's taken once per trajectory (``reference_angles``), and returned to the
+  loop's summary and watchdog;
 * the coupling along the motion (optimisation/metrics/coupling.py): |C v|^2, the waist
   rate's torque B^-1 (C v - C v'), and M vdot with vdot numpy's ``np.gradient`` of the
   samples' v (second-order central differences inside, one-sided at the ends: a ring of
@@ -43,7 +46,6 @@ _LOG_SPEED, _VIOLATION_T, _VIOLATION_U, _VIOLATION_V = (
     col.VIOLATION_V,
 )
 _DEFLECTION, _TOTAL_ERROR, _CV2, _MA2 = col.DEFLECTION, col.TOTAL_ERROR, col.CV2, col.MA2
-_TOOL_MAX, _TOOL_SUM2 = col.TOOL_MAX, col.TOOL_SUM2
 _WAIST_DELTA, _WAIST_INERTIAL = col.WAIST_DELTA, col.WAIST_INERTIAL
 _RING_M, _RING_V, _RING_V2, _LOG_COUNT = col.RING_M, col.RING_V, col.RING_V2, col.LOG_COUNT
 _REF_TORQUE, _REF_TOTAL_POWER, _REF_SUPPLY, _REF_WORK, _REF_LAST_P = (
@@ -55,8 +57,9 @@ _REF_TORQUE, _REF_TOTAL_POWER, _REF_SUPPLY, _REF_WORK, _REF_LAST_P = (
 )
 _S_SUM, _S_MIN, _S_MAX, _S_COUNT = col.SETTLE_SUM, col.SETTLE_MIN, col.SETTLE_MAX, col.SETTLE_COUNT
 
-#: The pose's functions the fold reads (``_angles``): cos, sin of theta1 and theta2, sin and
-#: cos of theta3, sin and cos of phi = theta2 + theta3.
+#: The pose's functions the fold reads, in the order of the loop's ``_pose`` (which takes
+#: them once per sample for every test): cos, sin of theta1, theta2 and theta3, then sin,
+#: cos of phi = theta2 + theta3.
 ANGLES = 8
 
 #: Columns of a run's deflection constants (``deflection_inputs``): scalar.payload_deflection's
@@ -101,32 +104,17 @@ def _limits(acc, t, u, v, B, envelope, active, speed, tolerance):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _angles(q, out):
-    """``ANGLES`` of the pose q into ``out`` (8,)."""
-    phi = q[1] + q[2]
-    out[0], out[1], out[2], out[3] = np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1])
-    out[4], out[5], out[6], out[7] = np.sin(q[2]), np.cos(q[2]), np.sin(phi), np.cos(phi)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def fold_tool_error(acc, error):
-    """The tool error (m) of a sample into its max and sum of squares (RunSummary's)."""
-    acc[_TOOL_MAX] = max(acc[_TOOL_MAX], error)
-    acc[_TOOL_SUM2] += error * error
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _tool(acc, settle, s, tq, tr, lengths, deflect, windows):
     """The tool error e = p(q) - p(q_ref) at sample s (``ANGLES`` of q and q_ref: tq, tr)
-    into its max and RMS sum, the settling windows it falls in, and with the payload's
-    deflection d into the peaks of |d| and |e + d|."""
+    into the settling windows it falls in, and with the payload's deflection d into the
+    peaks of |d| and |e + d|: returns |e| (m), which the loop's summary folds into its max
+    and RMS sum as at every other sample."""
     l1, l2, l3 = lengths[0], lengths[1], lengths[2]
     c1, s1, c2, s2, sp, cp = tq[0], tq[1], tq[2], tq[3], tq[6], tq[7]
     a = _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp)
     b = _tool_offset(l1, l2, l3, tr[0], tr[1], tr[2], tr[3], tr[6], tr[7])
     e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     error = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    fold_tool_error(acc, error)
     for k in range(windows.shape[0]):
         if windows[k, 0] <= s < windows[k, 1]:
             settle[k, _S_SUM] += error
@@ -136,13 +124,14 @@ def _tool(acc, settle, s, tq, tr, lengths, deflect, windows):
     if deflect[6] == 0.0:  # no tube links: the total error is the servo's alone
         acc[_DEFLECTION] = -1.0
         acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], error)
-        return
+        return error
     c = deflect
     d = _deflection(c[0], c[1], c[2], c[3], c[4], c[5], c1, s1, c2, s2, sp, cp)
     size = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     t0, t1, t2 = e0 + d[0], e1 + d[1], e2 + d[2]
     acc[_DEFLECTION] = max(acc[_DEFLECTION], size)
     acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], math.sqrt(t0 * t0 + t1 * t1 + t2 * t2))
+    return error
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -167,7 +156,7 @@ def _coupling(acc, s, period_s, tq, v, coef, b_inv):
     """The sample's C v and waist-rate torque (``ANGLES`` of q: tq), and M vdot of the
     sample before it (vdot np.gradient's: one-sided after the first sample, central after
     later ones)."""
-    s2, c2, s3, c3 = tq[3], tq[2], tq[4], tq[5]
+    s2, c2, s3, c3 = tq[3], tq[2], tq[5], tq[4]
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
         coef, s2, c2, s3, c3, v[0], v[1], v[2], 0.0, 0.0, 0.0
     )
@@ -204,15 +193,16 @@ def _coupling(acc, s, period_s, tq, v, coef, b_inv):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _reference(acc, ref, tr, B, b_inv, envelope, coef, friction):
+def _reference(acc, ref, k, tr, B, b_inv, envelope, coef, friction):
     """Inverse dynamics of the arm along the reference at the sample (q_ref, v_ref, a_ref
-    in ``ref``, ``ANGLES`` of q_ref: tr): u = B^-1 (M a + C v + G + friction) into its
-    peaks, motoring and supply powers and positive work (the trapezoid rule)."""
-    w1, w2, w3 = ref[3], ref[4], ref[5]
+    in row k of the trajectory's table ``ref``, ``ANGLES`` of q_ref: tr): u = B^-1 (M a +
+    C v + G + friction) into its peaks, motoring and supply powers and positive work (the
+    trapezoid rule)."""
+    w1, w2, w3 = ref[k, 3], ref[k, 4], ref[k, 5]
     f1, f2, f3 = _friction(friction, 0, w1), _friction(friction, 1, w2), _friction(friction, 2, w3)
-    s2, c2, s3, c3 = tr[3], tr[2], tr[4], tr[5]
+    s2, c2, s3, c3 = tr[3], tr[2], tr[5], tr[4]
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(coef, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
-    tau = _inverse(m11, m22, m23, m33, h1, h2, h3, ref[6], ref[7], ref[8])
+    tau = _inverse(m11, m22, m23, m33, h1, h2, h3, ref[k, 6], ref[k, 7], ref[k, 8])
     total = 0.0
     supply = 0.0
     for i in range(3):
@@ -227,29 +217,31 @@ def _reference(acc, ref, tr, B, b_inv, envelope, coef, friction):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def fold_log_sample(acc, settle, s, q, v, u, ref, run, structure):
-    """Log sample s (at t = s * log period) of a run, held u, state q, v and reference row
-    ``ref`` (q_ref, v_ref, a_ref), into its accumulators ``acc`` (WIDTH,) and settling
-    windows ``settle`` (stops, SETTLE_WIDTH); ``run`` is its (B, B^-1, envelope rows,
+def fold_log_sample(acc, settle, s, k, pose, v, u, ref, run, structure):
+    """Log sample s (at t = s * log period, grid step k) of a run, held u, joint rates v,
+    the ``ANGLES`` of its pose q (the loop's ``_pose``) and the trajectory's reference
+    table ``ref`` (rows of q_ref, v_ref, a_ref), into its accumulators ``acc`` (WIDTH,) and
+    settling windows ``settle`` (stops, SETTLE_WIDTH): returns the sample's tool error (m),
+    which the loop's summary and watchdog read.  ``run`` is its (B, B^-1, envelope rows,
     envelope active, speed limits, deflection constants, settling windows (stops, 2) as
     [start, end) samples, log period s, ``ANGLES`` of the reference at each log sample
-    (samples, 8), scratch (8,), lengths, within_limits' tolerance), ``structure`` the
-    loop's (bodies, plant coefficients, friction, ...)."""
-    B, b_inv, envelope, active, speed, deflect, windows, period_s, angles, tq = run[:10]
-    lengths, tolerance = run[10], run[11]
+    (samples, 8), lengths, within_limits' tolerance), ``structure`` the loop's (bodies,
+    plant coefficients, friction, ...)."""
+    B, b_inv, envelope, active, speed, deflect, windows, period_s, angles = run[:9]
+    lengths, tolerance = run[9], run[10]
     coef, friction = structure[1], structure[2]
     t = s * period_s
     _limits(acc, t, u, v, B, envelope, active, speed, tolerance)
-    _angles(q, tq)
     tr = angles[s]
-    _tool(acc, settle, s, tq, tr, lengths, deflect, windows)
-    _coupling(acc, s, period_s, tq, v, coef, b_inv)
-    total = _reference(acc, ref, tr, B, b_inv, envelope, coef, friction)
+    error = _tool(acc, settle, s, pose, tr, lengths, deflect, windows)
+    _coupling(acc, s, period_s, pose, v, coef, b_inv)
+    total = _reference(acc, ref, k, tr, B, b_inv, envelope, coef, friction)
     if s > 0:
         dt = t - (s - 1) * period_s
         acc[_REF_WORK] += dt * (acc[_REF_LAST_P] + total) / 2.0
     acc[_REF_LAST_P] = total
     acc[_LOG_COUNT] += 1.0
+    return error
 
 
 @njit(cache=True, error_model="numpy")
@@ -275,7 +267,7 @@ def reference_angles(table: np.ndarray, log_every: int) -> np.ndarray:
     q = np.swapaxes(table[::log_every, :, :3], 0, 1)
     phi = q[..., 1] + q[..., 2]
     parts = (np.cos(q[..., 0]), np.sin(q[..., 0]), np.cos(q[..., 1]), np.sin(q[..., 1]))
-    parts += (np.sin(q[..., 2]), np.cos(q[..., 2]), np.sin(phi), np.cos(phi))
+    parts += (np.cos(q[..., 2]), np.sin(q[..., 2]), np.sin(phi), np.cos(phi))
     return np.ascontiguousarray(np.stack(parts, -1))
 
 

@@ -4,8 +4,12 @@ the ones ``tuning: max_bandwidth`` chose) and what its gravity table costs."""
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from design.arm import JOINT_NAMES
+from models.batch import scalar
+from models.batch.gravity import GravityTables
+from models.batch.loop import _gravity, _gravity_arrays
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import design_metric
 from optimisation.results.rows import BANDWIDTH_COLUMNS
@@ -17,23 +21,42 @@ def gravity_table_error(ev: Evaluation) -> float | None:
     table at the centres of its cells and of their edges (where bilinear interpolation
     errs most), against the closed-form static torques of the same model (N m): what the
     table's resolution costs; None for a law that does not read its table."""
-    from design.mass_properties import paper_parameters
     from design.settings import uses_gravity_table
-    from models import paper
+    from models.batch.arm import ArmDynamics
     from models.controllers import model_payload_kg
 
     if ev.trajectory is None or not uses_gravity_table(ev.settings.controller_settings):
         return None
     model = ev.controller_model
-    p = paper_parameters(
-        model.design, payload_kg=model_payload_kg(ev.design, ev.settings.controller_settings)
-    )
+    payload = model_payload_kg(ev.design, ev.settings.controller_settings)
+    coef = np.array(ArmDynamics.of(model.design, payload_kg=payload).coefficients(), float)
     db = model.gravity
     g2 = np.concatenate([db.theta2_rad, 0.5 * (db.theta2_rad[1:] + db.theta2_rad[:-1])])
     g3 = np.concatenate([db.theta3_rad, 0.5 * (db.theta3_rad[1:] + db.theta3_rad[:-1])])
-    a, b = np.meshgrid(g2, g3, indexing="ij")
-    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
-    return float(np.abs(db(q) - paper.static_torque(p, q))[:, 1:].max())
+    table = _gravity_arrays(GravityTables.stack([db]))
+    return float(_table_error(table, coef, g2, g3))
+
+
+_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
+
+
+@njit(cache=True, error_model="numpy")
+def _table_error(table, coef, a, b):
+    """max over the poses a x b (theta2, theta3; rad) of |T2s, T3s looked up - G| (N m):
+    the table looked up as the compiled closed loop looks it up (models/batch/loop.py's
+    ``_gravity``, GravityTable.at's cell and scalar.py's bilinear blend), G the closed
+    form at rest (scalar.py's ``mass_and_bias``, coefficients ``coef``)."""
+    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+    q, looked_up = np.zeros(3), np.empty(3)
+    worst = 0.0
+    for x in range(a.size):
+        q[1] = a[x]
+        for y in range(b.size):
+            q[2] = b[y]
+            _gravity(table, 0, q, looked_up)
+            g = _mass_and_bias(coef, sa[x], ca[x], sb[y], cb[y], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            worst = max(worst, abs(looked_up[1] - g[5]), abs(looked_up[2] - g[6]))
+    return worst
 
 
 def bandwidth(ev: Evaluation, j: int) -> float | None:
