@@ -27,7 +27,10 @@ from models.plant import actuation_matrix, build_arm_plant
 from models.simulation import SimulationSettings, simulate
 from models.trajectory import plan, setpoint_joints
 
-PAYLOADS = (0.0, 5.0, 10.0)
+#: The payload cases paired with Drake: none, and the heaviest (where sliding mode's worst
+#: agreements quoted below were measured).  An intermediate payload runs the same code as
+#: the heaviest, and would cost a third more Drake closed loops.
+PAYLOADS = (0.0, 10.0)
 #: Two stops per preset (the smoke study's for trallfa; the PUMA cell's first two).
 STOPS = {
     "trallfa": ((1.45, -0.35, 0.85), (0.9, 0.9, 0.8)),
@@ -194,8 +197,8 @@ def test_the_grid_holds_every_event_time():
 # --- whole runs against simulate -----------------------------------------------------------
 
 
-#: `make test-fast` pairs the default law only: each law's pairing is 12 Drake closed loops
-#: (some 15 s); the other three are left to `make test` (marked slow).
+#: `make test-fast` pairs the default law only: each law's pairing is 8 Drake closed loops
+#: (some 5 s of CPU); the other three are left to `make test` (marked slow).
 PAIRED_LAWS = [
     pytest.param(c, marks=() if c == "pd_gravity_table" else pytest.mark.slow, id=c)
     for c in CONTROLLERS
