@@ -71,8 +71,7 @@ WEIGHTS = {
         "test_derivation_script_confirms_the_corrected_forms": 65.0,
     },
     "test_optimisation/test_degenerate_report.py": {
-        "test_every_plot_draws_a_degenerate_set": 20.0,
-        "test_the_report_is_written_for_a_degenerate_set": 8.0,
+        "test_every_plot_draws_a_degenerate_set": 4.0,  # its set's report, drawn once
     },
     "test_models/test_batch_engine.py": {
         "test_the_engine_agrees_with_simulate": 7.0,
@@ -119,10 +118,6 @@ OWN_UNITS = {
         "test_fuzz_a_leaf_of_a_study_with_every_newer_setting",
         "test_fuzz_a_leaf_of_an_analysis_study",
         "test_fuzz_a_leaf_of_the_smoke_study",
-    ),
-    "test_optimisation/test_degenerate_report.py": (
-        "test_every_plot_draws_a_degenerate_set",
-        "test_the_report_is_written_for_a_degenerate_set",
     ),
     "test_optimisation/test_init.py": ("test_init_study_runs_as_written_with_a_feasible_design",),
     "test_optimisation/test_results_integrity.py": (

@@ -11,7 +11,6 @@ from PIL import Image
 
 from design.study import load_study
 from optimisation.reporting.study_html import build_report
-from optimisation.reporting.study_plots import write_plots
 from optimisation.search.fronts import hypervolume_history, pareto_rows
 
 
@@ -74,13 +73,28 @@ def _sets(study) -> dict:
     }
 
 
-#: The sets `make test-fast` draws (none, no front, a whole front): each set draws all seven
-#: plots twice (some 5 s), so the other sets are left to `make test` (marked slow).
+#: The sets `make test-fast` draws (none, no front, a whole front): each set's report draws
+#: all seven plots (some 4 s), so the other sets are left to `make test` (marked slow).
 FAST = ("no case, no baseline", "no feasible case", "all on the front")
 NAMES = [
     pytest.param(name, marks=() if name in FAST else pytest.mark.slow, id=name)
     for name in _sets(load_study(SMOKE))
 ]
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def report(request, study, tmp_path_factory):
+    """(set name, front, folder, report path) of one set's report, built once for both
+    tests below: build_report draws every plot into the folder (write_plots_of, what
+    `armopt run` and `armopt report` call), then inlines them."""
+    name = request.param
+    rows = _sets(study)[name]
+    front = pareto_rows(study, rows)
+    out = tmp_path_factory.mktemp("degenerate")
+    path = build_report(
+        study, out, rows=rows, front=front, history=hypervolume_history(study, rows)
+    )
+    return name, front, out, path
 
 
 def _check_png(path):
@@ -90,35 +104,27 @@ def _check_png(path):
         assert im.format == "PNG" and min(im.size) > 200, (path.name, im.size)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_every_plot_draws_a_degenerate_set(study, tmp_path, name):
-    rows = _sets(study)[name]
-    front = pareto_rows(study, rows)
-    plots = write_plots(
-        study, tmp_path, rows=rows, front=front, history=hypervolume_history(study, rows)
-    )
+def test_every_plot_draws_a_degenerate_set(report):
+    _, _, out, _ = report
+    plots = sorted(out.glob("*.png"))
     # three pairs, parallel coordinates, scatter matrix, hypervolume, feasibility map
-    assert len(plots) == 7
-    for _, path in plots:
+    assert len(plots) == 7, [p.name for p in plots]
+    for path in plots:
         _check_png(path)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_the_report_is_written_for_a_degenerate_set(study, tmp_path, name):
-    rows = _sets(study)[name]
-    front = pareto_rows(study, rows)
-    history = hypervolume_history(study, rows)
-    path = build_report(study, tmp_path, rows=rows, front=front, history=history)
+def test_the_report_is_written_for_a_degenerate_set(report):
+    _, front, out, path = report
     text = path.read_text(encoding="utf-8")
     assert text.rstrip().endswith("</html>")
     images = re.findall(r'<img [^>]*src="data:image/png;base64,', text)
-    assert len(images) == 7  # every plot of write_plots, inlined
+    assert len(images) == 7  # every plot drawn, inlined
     if front:
         table = re.search(r'<table id="pareto">.*?<tbody>(.*?)</tbody>', text, re.DOTALL)
         assert table.group(1).count("<tr") == len(front)
     else:
         assert "there is no Pareto front" in text
-    assert not list(tmp_path.glob(".*.tmp"))
+    assert not list(out.glob(".*.tmp"))
 
 
 def test_the_degenerate_fronts_are_what_the_rows_say(study):
