@@ -176,6 +176,9 @@ def kept_cases(out: Path) -> int:
 def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True) -> StudySummary:
     """pareto.csv, hypervolume.csv and the plots and report the study asks for, from
     cases.csv (``report=False``: neither plots nor report)."""
+    # Read first: a verification.csv armopt did not write is refused before any file here
+    # is rewritten (and before the plots' seconds of work).
+    verification = read_verification(study, out)
     rows = read_cases(out)
     header = read_header(out) if rows else columns(study)
     front = pareto_rows(study, rows)
@@ -213,7 +216,7 @@ def finish(study: Study, out: Path, *, seconds: float = 0.0, report: bool = True
         write_plots_of(results, out, history)
     cases = searched(rows)
     return StudySummary(
-        verification=read_verification(study, out),
+        verification=verification,
         cases=len(cases),
         failed=sum(r.failed for r in cases),
         feasible=sum(r.feasible for r in cases),

@@ -30,6 +30,13 @@ def _refused(result, *texts: str) -> None:
         assert text in result.err, (text, result.err)
 
 
+def _refused_by_report(folder, text: str) -> None:
+    """`armopt report` refuses the folder before any work: no file of it rewritten."""
+    written = {p.name: p.stat().st_mtime_ns for p in folder.iterdir() if p.is_file()}
+    _refused(run_cli("report", folder), text)
+    assert {p.name: p.stat().st_mtime_ns for p in folder.iterdir() if p.is_file()} == written
+
+
 def _resume(folder):
     return run_cli("run", SMOKE, "--out", folder, "--resume", "--quiet")
 
@@ -101,13 +108,13 @@ def test_a_verification_file_armopt_did_not_write_is_refused(folder, smoke_run, 
     header = ",".join(verification_columns(study))
     path = folder / "verification.csv"
     path.write_text(f"{header}\n{_verification_line()}\n{line}\n", encoding="utf-8")
-    _refused(run_cli("report", folder), f"{path}: {expected}")
+    _refused_by_report(folder, f"{path}: {expected}")
 
 
 def test_a_verification_file_with_another_header_is_refused(folder):
     path = folder / "verification.csv"
     path.write_text("what,is,this\n1,2,3\n", encoding="utf-8")
-    _refused(run_cli("report", folder), f"{path}: line 1: is not the header")
+    _refused_by_report(folder, f"{path}: line 1: is not the header")
 
 
 def test_a_verification_file_armopt_wrote_is_read(folder, smoke_run):
