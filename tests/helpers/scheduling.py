@@ -13,100 +13,113 @@ and one worker building a session fixture that the other builds again.  So this 
 * sends each test in ``SHARED`` with another module's unit, so that both run on one worker
   and a session fixture they share (``default_study_run``) is built once.
 
-The weights only order the units; no test is timed.  They are rough seconds per test
-(each parameter) on this 2-core machine, a module fixture's cost on its first test.
+The weights only order the units; no test is timed.  They are rough CPU seconds per test
+(each parameter), a module fixture's cost on its first test; with both workers busy on a
+2-core machine a single-process test's wall time is about its CPU time.
 """
 
 from __future__ import annotations
 
-#: Seconds per test (each parameter), roughly, for the tests whose units are long, by
-#: module under tests/.
+#: CPU seconds per test (each parameter), roughly: the worker's and its child processes',
+#: measured with the suite on both workers; for the tests whose units are long, by module
+#: under tests/.
 WEIGHTS = {
     "test_optimisation/test_default_study_report.py": {
-        "test_the_recommendation_is_at_the_top_and_in_the_summary": 640.0,
-        "test_infeasible_designs_are_drawn_and_axes_carry_units": 25.0,
-        "test_the_report_is_small_and_loads_quickly": 25.0,
+        # The default study (`make study`: two pool workers) and the browser.
+        "test_the_recommendation_is_at_the_top_and_in_the_summary": 155.0,
+        "test_infeasible_designs_are_drawn_and_axes_carry_units": 1.5,
+        "test_the_report_is_small_and_loads_quickly": 3.0,
     },
     "test_optimisation/test_front_limits.py": {
-        "test_the_shipped_default_studys_limits_are_its_fronts": 5.0,
-        "test_the_default_studys_box_limits_the_proxys_front": 62.0,
+        "test_the_shipped_default_studys_limits_are_its_fronts": 0.5,
+        "test_the_default_studys_box_limits_the_proxys_front": 5.0,
     },
     "test_optimisation/test_init.py": {
-        "test_init_study_runs_as_written_with_a_feasible_design": 200.0,
+        "test_init_study_runs_as_written_with_a_feasible_design": 37.0,  # trallfa 53, puma 20
     },
     "test_analyses/test_coordinated_motion.py": {
-        "test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain": 170.0,
+        "test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain": 28.0,
     },
     "test_analyses/test_gravity_database.py": {
-        "test_gravity_table_converges_to_exact_compensation": 165.0,
+        "test_gravity_table_converges_to_exact_compensation": 34.0,
     },
     "test_analyses/test_decoupled_waist.py": {
-        "test_decoupling_needs_the_smallest_supply_on_the_nominal_drives": 150.0,
+        "test_decoupling_needs_the_smallest_supply_on_the_nominal_drives": 28.0,
     },
     "test_analyses/test_model_reduction.py": {
-        "test_reduced_models_are_exact_only_where_the_paper_says": 97.0,
+        "test_reduced_models_are_exact_only_where_the_paper_says": 28.0,
     },
     "test_analyses/test_heavy_third_link.py": {
-        "test_heavy_third_link_forbids_a_stiffer_servo": 44.0,
+        "test_heavy_third_link_forbids_a_stiffer_servo": 6.0,
     },
     "test_analyses/test_rival_controllers.py": {
-        "test_rival_controllers": 39.0,
+        "test_rival_controllers": 6.5,
     },
     "test_optimisation/test_run_memory.py": {
-        "test_the_memory_estimate_covers_a_measured_run": 93.0,
+        "test_the_memory_estimate_covers_a_measured_run": 20.0,
     },
     "test_optimisation/test_results_integrity.py": {
-        "test_ctrl_c_says_how_to_resume_and_resume_completes": 91.0,
-        "test_a_torn_last_line_is_cut_and_report_ignores_it": 25.0,
-        "test_a_folder_in_use_is_refused_naming_the_holder": 18.0,
-        "test_dask_scheduler_that_does_not_answer_writes_nothing": 14.0,
+        "test_ctrl_c_says_how_to_resume_and_resume_completes": 17.0,
+        "test_a_torn_last_line_is_cut_and_report_ignores_it": 7.0,
+        "test_a_folder_in_use_is_refused_naming_the_holder": 7.5,
+        "test_dask_scheduler_that_does_not_answer_writes_nothing": 10.0,  # waits, wall not CPU
     },
     "test_design/test_study_fuzz.py": {
-        "test_fuzz_a_leaf_of_the_smoke_study": 37.0,
-        "test_fuzz_a_leaf_of_an_analysis_study": 62.0,
-        "test_fuzz_a_leaf_of_a_study_with_every_newer_setting": 69.0,
-        "test_fuzz_a_leaf_of_a_sobol_indices_study": 49.0,
+        "test_fuzz_a_leaf_of_the_smoke_study": 11.0,
+        "test_fuzz_a_leaf_of_an_analysis_study": 14.0,
+        "test_fuzz_a_leaf_of_a_study_with_every_newer_setting": 15.0,
+        "test_fuzz_a_leaf_of_a_sobol_indices_study": 12.0,
     },
     "test_docs/test_errata.py": {
-        "test_derivation_script_confirms_the_corrected_forms": 65.0,
+        "test_derivation_script_confirms_the_corrected_forms": 18.0,
     },
     "test_optimisation/test_degenerate_report.py": {
-        "test_every_plot_draws_a_degenerate_set": 4.0,  # its set's report, drawn once
+        "test_every_plot_draws_a_degenerate_set": 3.5,  # its set's report, drawn once
     },
     "test_models/test_batch_engine.py": {
-        "test_the_engine_agrees_with_simulate": 7.0,
+        "test_the_engine_agrees_with_simulate": 1.4,  # a law's 8 Drake runs on its first
     },
     "test_models/test_batch_loop.py": {
-        "test_whole_runs_equal_the_stepped_engine": 10.0,
+        "test_whole_runs_equal_the_stepped_engine": 0.7,
     },
     "test_models/test_closed_loop.py": {
-        "test_computed_torque_with_the_exact_model_tracks_exactly": 12.0,
+        "test_computed_torque_with_the_exact_model_tracks_exactly": 6.5,
     },
     "test_optimisation/test_batch_study.py": {
-        "test_the_front_is_verified_on_drake": 40.0,
-        "test_rows_are_identical_whatever_the_batch_size_and_workers": 17.0,
+        "test_the_front_is_verified_on_drake": 7.0,
+        "test_no_verification_for_drake_perfect_tracking_or_none": 6.5,
+        "test_evaluate_runs_on_the_batch_engine_when_asked": 4.0,
+        "test_rows_are_identical_whatever_the_batch_size_and_workers": 4.0,
     },
     "test_optimisation/test_report.py": {
-        "test_armopt_report_rebuilds_without_evaluating": 35.0,
-        "test_browser_shows_the_report_and_its_plots": 28.0,
+        "test_armopt_report_rebuilds_without_evaluating": 6.5,
+        "test_browser_shows_the_report_and_its_plots": 1.5,
     },
     "test_optimisation/test_run_tables.py": {
-        "test_timeseries_holds_every_run_sample_for_sample": 55.0,
+        "test_timeseries_holds_every_run_sample_for_sample": 6.0,
     },
     "test_optimisation/test_resume_messages.py": {
-        "test_a_new_description_does_not_block_a_resume": 38.0,
+        "test_a_new_description_does_not_block_a_resume": 6.0,
     },
     "test_optimisation/test_sobol_indices.py": {
-        "test_a_small_real_study_writes_its_indices": 18.0,
+        "test_a_small_real_study_writes_its_indices": 11.0,
     },
     "test_optimisation/test_tampering.py": {
-        "test_a_verification_file_armopt_wrote_is_read": 17.0,
+        "test_a_verification_file_armopt_wrote_is_read": 7.0,
     },
     "test_optimisation/test_cli.py": {
-        "test_evaluate_writes_metrics_plots_and_animation": 16.0,
+        "test_evaluate_writes_metrics_plots_and_animation": 4.5,
+    },
+    "test_optimisation/test_sensitivity_fd.py": {
+        "test_the_study_writes_the_status_and_error_columns": 6.5,
+    },
+    "test_optimisation/test_interactive_report.py": {
+        "test_the_tight_fixture_has_infeasible_and_failed_cases": 6.5,
     },
     "test_optimisation/test_study.py": {
-        "test_nsga2_reaches_the_grid_front_with_fewer_evaluations": 14.0,
+        "test_nsga2_reaches_the_grid_front_with_fewer_evaluations": 5.0,
+        "test_killed_run_resumes_to_the_uninterrupted_result": 5.0,
+        "test_dask_local_cluster_gives_the_same_rows": 5.0,
     },
 }
 DEFAULT_WEIGHT = 0.5
