@@ -17,7 +17,9 @@ the log and the watchdog at the step's end), with
   within_limits' torque test at the log's samples, which stops a run the same way;
 * running peaks at every controller sample (and every log sample): |u|, the motoring power
   max(u y', 0) per drive and summed, and |y'|, where the 10 ms log under-reads them;
-* the time series only when log arrays with the runs' rows are given.
+* the time series only when log arrays with the runs' rows are given; with a summary,
+  what the metrics would read of them folded at the log's samples instead
+  (models/batch/log_summary.py), so that a study's runs need none.
 
 The run's arrays are the engine's (``_Active``); ``run_chunk`` packs them and unpacks the
 outcome.  Compiled on first use and cached beside this file.
@@ -36,6 +38,17 @@ from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias, step_run
+from models.batch.log_summary import (
+    ANGLES,
+    DEFLECTION_WIDTH,
+    _envelope_bounds,
+    _inverse,
+    _tool_offset,
+    close_log_summary,
+    fold_log_sample,
+    reference_angles,
+)
+from models.batch.log_summary import available_torque as _available
 from models.batch.reaction_kernel import WIDTH, reactions_of_pose
 from models.drive_limits import LIMIT_TOLERANCE
 
@@ -99,7 +112,6 @@ _pd = njit(cache=True, inline="always", error_model="numpy")(scalar.pd)
 _ct_acceleration = njit(cache=True, inline="always", error_model="numpy")(
     scalar.computed_torque_acceleration
 )
-_inverse = njit(cache=True, inline="always", error_model="numpy")(scalar.inverse)
 _sliding_ratios = njit(cache=True, inline="always", error_model="numpy")(scalar.sliding_ratios)
 _sliding_torque = njit(cache=True, inline="always", error_model="numpy")(scalar.sliding_torque)
 _sliding_layer_ratio = njit(cache=True, inline="always", error_model="numpy")(
@@ -112,9 +124,7 @@ _mrac_torque = njit(cache=True, inline="always", error_model="numpy")(scalar.mra
 _mrac_rates = njit(cache=True, inline="always", error_model="numpy")(scalar.mrac_rates)
 _ZERO3 = np.zeros(3)
 _bilinear = njit(cache=True, inline="always", error_model="numpy")(scalar.bilinear)
-_tool_offset = njit(cache=True, inline="always", error_model="numpy")(scalar.tool_offset)
 _distance = njit(cache=True, inline="always", error_model="numpy")(scalar.distance)
-_envelope_bounds = njit(cache=True, inline="always", error_model="numpy")(scalar.envelope_bounds)
 _below_envelope = njit(cache=True, inline="always", error_model="numpy")(scalar.below_envelope)
 _watchdog_status = njit(cache=True, inline="always", error_model="numpy")(scalar.watchdog_status)
 
@@ -421,17 +431,6 @@ def fold_series(acc, u, v, B, envelope, active, error, t, tolerance):
     acc[_S_COUNT] += 1.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _available(u_i, w, envelope, i, active):
-    """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
-    direction of u_i at its speed w (rad/s, y' = B^T v)."""
-    limit = envelope[0, i]
-    lo, hi = -limit, limit
-    if active:
-        lo, hi = _envelope_bounds(limit, envelope[1, i], envelope[2, i], w, max, min)
-    return hi if u_i >= 0.0 else -lo
-
-
 @njit(cache=True, error_model="numpy")
 def _saturated(u, v, B, envelope, active, tolerance):
     """Whether a drive of the sample (held u, joint rates v) fails within_limits' torque
@@ -507,18 +506,23 @@ def _tool_error(lengths, pose, ref_j, k):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _sample_tests(r, k, at, summarise, watch, runs, limits):
+def _sample_tests(r, k, at, s, summarise, watch, runs, logs, limits):
     """The summary (``summarise``) and the watchdog (``watch``) of run r at step k and
     time ``at`` (s), sharing the pose's sines and cosines and, when the watchdog's
-    reference row is the summary's, the tool error: (status, tool error in m).
+    reference row is the summary's, the tool error: (status, tool error in m).  At the
+    log's sample s (-1: not one, or no summary) log_summary.fold_log_sample folds the
+    sample too and gives the tool error, from the reference's angles taken once.
     ``runs``: the run's (u, v, q, B, envelope row, envelope active, lengths,
     accumulators, reference table, watched flags, nearest rows, speed limits,
-    structure)."""
+    structure); ``logs``: its settling accumulators and fold_log_sample's ``run``."""
     u, v, q, B, er, active, lengths, acc, ref_j, watched, nearest, speed, structure = runs
     pose = structure[5]
     _pose(q, pose)
     row = k if summarise else nearest[k]
-    error = _tool_error(lengths, pose, ref_j, row)
+    if s >= 0:
+        error = fold_log_sample(acc, logs[0], s, k, pose, v, u, ref_j, logs[1], structure)
+    else:
+        error = _tool_error(lengths, pose, ref_j, row)
     if summarise:
         _summarise(acc, u, v, B, er, active, error, at, limits[2], structure)
     if not watch:
@@ -541,7 +545,7 @@ def _take(ref_j, k, out):
 
 @njit(cache=True, error_model="numpy")
 def closed_loop_kernel(
-    law, plant, params, g, envelope, schedule, tableau, state, out
+    law, plant, params, g, envelope, schedule, tableau, state, out, fold
 ):  # long: one loop, the events in order
     """Every run of the chunk through its cycle (the module's docstring gives the order).
 
@@ -557,20 +561,28 @@ def closed_loop_kernel(
     to the end, in place;
     out: (log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error,
     summary), the logs (n, samples, 3 or m) or with no rows to log nothing, the
-    accumulators (n, WIDTH) (models/run_summary.py) or with one row none.
+    accumulators (n, WIDTH) (models/run_summary.py) or with one row none;
+    fold: what the summary folds at the log's samples needs (models/batch/log_summary.py):
+    (B^-1 (n, 3, 3), deflection constants (n, DEFLECTION_WIDTH), settling windows
+    (trajectories, stops, 2), the log period (s), the windows' accumulators (n, stops,
+    SETTLE_WIDTH), the reference's ``ANGLES`` at the log's samples (trajectories, samples,
+    ANGLES)).
     """
     scratch = np.empty((3, max(tableau[1].shape[0], 2), 3))
     # The reference rows go into buffers, element by element (a view per step would
     # count a reference on the table's memory in the hot loop), and a sample's pose.
     rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(8)
     buffers = (scratch, np.empty(3), np.empty(3), (np.empty((3, 3)), np.empty(3)), rows)
+    summarised = out[8].shape[0] == state[0].shape[0]
     for r in range(state[0].shape[0]):
-        _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers)
+        _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers)
+        if summarised:
+            close_log_summary(out[8][r], fold[3], fold[0][r])
 
 
 @njit(cache=True, error_model="numpy")
 def _cycle(
-    r, law, plant, params, g, envelope, schedule, tableau, state, out, buffers
+    r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers
 ):  # long: one run's events in order
     """Run r through its cycle (``closed_loop_kernel``'s arguments; ``buffers`` its
     scratch).  Each run's rows are taken once, and the events fall by counters (the step
@@ -602,6 +614,7 @@ def _cycle(
     tolerance, stop = limits[2], limits[3]
     structure = (_borrowed(bodies[r]), cr, fr, lim, work3[0], pose)
     runs = (u, vr, qr, Br, er, active, lengths_r, acc_r, ref_j, watch_j, nearest, speed, structure)
+    logs = _log_run(fold, plant, limits, r, j, summarised, Br, er, active)
     # The initialization event, log sample 0 and the watchdog at t = 0.
     _take(ref_j, 0, ref_k)
     _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
@@ -609,7 +622,8 @@ def _cycle(
     if logged:
         _record(log_q, log_v, log_u, log_memory, r, 0, qr, vr, u, mr)
     _peaks(u, vr, Br, peak)
-    code, error = _sample_tests(r, 0, 0.0, summarised, True, runs, limits)
+    s = 0 if summarised else -1  # the log's sample the summary folds, or none
+    code, error = _sample_tests(r, 0, 0.0, s, summarised, True, runs, logs, limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
     if code != FINISHED:
@@ -639,13 +653,27 @@ def _cycle(
             _peaks(u, vr, Br, peak)
         due = summarised and (phase_l == 0 or (at_control and phase_c == 0))
         if due or phase_w == 0:
-            code, error = _sample_tests(r, n, n * step_s, due, phase_w == 0, runs, limits)
+            s = sample if summarised and phase_l == 0 else -1
+            code, error = _sample_tests(r, n, n * step_s, s, due, phase_w == 0, runs, logs, limits)
             if code != FINISHED:
                 status[r], fail_step[r], fail_error[r] = code, n, error
                 return
         if phase_l == 0 and stop and _saturated(u, vr, Br, er, active, tolerance):
             status[r], fail_step[r], fail_error[r] = SATURATED, n, 0.0
             return
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _log_run(fold, plant, limits, r, j, summarised, B, envelope, active):
+    """Run r's settling accumulators (row 0 when not ``summarised``) and its ``run`` of
+    log_summary.fold_log_sample from the kernel's arguments (trajectory j's windows and
+    reference angles), each ``_borrowed`` as the loop's other rows are."""
+    b_inv, deflect, windows, log_period_s, settle, angles = fold
+    speed, lengths = _borrowed(plant[4][r]), _borrowed(plant[5][r])
+    b_inv_r, deflect_r = _borrowed(b_inv[r]), _borrowed(deflect[r])
+    windows_j, angles_j = _borrowed(windows[j]), _borrowed(angles[j])
+    run = (B, b_inv_r, envelope, active, speed, deflect_r, windows_j, log_period_s, angles_j)
+    return _borrowed(settle[r if summarised else 0]), (*run, lengths, limits[2])
 
 
 def law_parameters(law: str, model, controller_settings) -> np.ndarray:
@@ -740,7 +768,9 @@ def run_chunk(
     summary: str | None = None,
     bodies=None,
     stop_at_saturation: bool = False,
-) -> dict:
+    windows=None,
+    deflection=None,
+) -> dict:  # long: each of the kernel's inputs named
     """The engine's ``_Active`` set ``active`` (every run at rest, before any event)
     through its cycle under ``law`` (a ``LAWS`` name, with the call's
     ``controller_settings``), on the engine's ``grid`` and reference ``table`` (rows,
@@ -752,6 +782,8 @@ def run_chunk(
     structural peaks need ``bodies``, each run's packed ArmBodies (reaction_kernel.pack).
     ``stop_at_saturation`` stops a run (status ``SATURATED``) at its first log sample where
     a drive fails within_limits' torque test, which that run then fails anyway.
+    ``windows``, ``deflection``: the summary's log-sample inputs (``_fold_inputs``); its
+    windows' accumulators are returned as ``settling``.
 
     Returns the end states q, v (n, 3), ``work`` (n, 2) (J), ``memory`` (n, m), ``peaks``
     (n, PEAK_COLUMNS), ``status`` (n,) (``FINISHED`` or the failed test), ``fail_step``
@@ -771,6 +803,7 @@ def run_chunk(
     out |= {"fail_step": np.zeros(n, np.int64), "fail_error_m": np.zeros(n)}
     # Without a summary a one-row dummy the kernel never writes.
     out["summary"] = summary_arrays.empty_accumulators(n if summary else 1)
+    fold = _fold_inputs(active, grid, n if summary else 1, windows, deflection, table)
     a, b, substeps = tableau
     closed_loop_kernel(
         law_code(law, controller_settings),
@@ -782,9 +815,34 @@ def run_chunk(
         (a, b, int(substeps), bool(settings.meter_energy)),
         state,
         (*logs, *out.values()),
+        fold,
     )
+    if summary:
+        out["settling"] = fold[4]
     return dict(zip(("q", "v", "work", "memory"), state)) | (
         out if summary else {k: x for k, x in out.items() if k != "summary"}
+    )
+
+
+def _fold_inputs(active, grid, rows: int, windows, deflection, table) -> tuple:
+    """The kernel's ``fold`` tuple for the runs of ``active``, with settling accumulators
+    (rows, stops, SETTLE_WIDTH): ``windows`` (trajectories, stops, 2), each trajectory's
+    settling windows in log samples (models/settling.window_bounds; None: none), and
+    ``deflection`` (n, DEFLECTION_WIDTH), the runs' log_summary.deflection_inputs (None:
+    no tube links), and the reference's angles at the log's samples from ``table`` (none
+    without a summary)."""
+    n = len(active.index)
+    if windows is None:
+        windows = np.zeros((int(np.max(active.reference, initial=0)) + 1, 0, 2), np.int64)
+    return (
+        _c(np.linalg.inv(active.B)),
+        _c(np.zeros((n, DEFLECTION_WIDTH)) if deflection is None else deflection),
+        np.ascontiguousarray(windows, np.int64),
+        float(grid.log_period_s),
+        summary_arrays.empty_settling(rows, windows.shape[1]),
+        reference_angles(table, grid.log_every)
+        if rows == n
+        else np.zeros((len(windows), 1, ANGLES)),
     )
 
 
