@@ -119,10 +119,14 @@ class Baseline:
 class Verification:
     """After a search at ``closed_loop`` on the batch engine, which designs to run again
     on the Drake engine (the reference physics): the Pareto ``front``, only its ``knee``,
-    or ``none``; and the relative difference of an objective above which the report says
-    the engines disagree."""
+    or ``none``; with ``front``, at most ``max_designs`` of it (None: all), spread along it
+    (optimisation/search/verification.spread_indices: the knee, each objective's best,
+    then the design farthest from those chosen), so a long front's check costs a bounded
+    number of Drake runs; and the relative difference of an objective above which the
+    report says the engines disagree."""
 
     designs: Literal["front", "knee", "none"] = "front"
+    max_designs: int | None = None
     tolerance: float = 0.01
 
 
@@ -570,6 +574,10 @@ def _check_space(spec: StudyFile, base: ArmDesign, source: str) -> tuple[ArmDesi
     if not spec.verification.tolerance > 0:
         reason = f"must be positive (got {spec.verification.tolerance!r})"
         problems.append(Problem(source, "verification.tolerance", reason))
+    cap = spec.verification.max_designs
+    if cap is not None and cap < 1:
+        reason = f"must be a whole number of at least 1, or null for the whole front (got {cap!r})"
+        problems.append(Problem(source, "verification.max_designs", reason))
     return design, problems
 
 

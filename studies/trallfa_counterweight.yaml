@@ -56,7 +56,12 @@
 # make it fails the drive limits.  studies/trallfa_counterweight_pace.yaml asks the other
 # question: how fast each design's own drives could run the cycle.
 #
-# After the search, the front's designs are run again on the Drake engine (verification.csv).
+# Search: the 125-case grid, then NSGA-II for 20 generations of 32 (640 cases), seeded.
+# After the search, 10 of the front's designs are run again on the Drake engine, the
+# reference physics (verification.csv): the knee, each objective's best and the designs
+# farthest from those, spread along the front (verification.max_designs).  A front of
+# 100-200 designs verified whole would cost 5-10 minutes of Drake for a check whose answer
+# (agreement to about 1e-9) does not change along the front.
 name: trallfa_counterweight
 description: >-
   Counterweight mass and distance and third-link mass for the trallfa arm on the
@@ -103,8 +108,8 @@ constraints:
   - {metric: within_drive_limits, min: 1.0}
   - {metric: settled, min: 1.0}
 sampler: {kind: grid, seed: 0}       # 5 x 5 x 5 = 125 cases
-optimiser: {kind: nsga2, population: 32, generations: 3, seed: 4}   # 96 cases, 32 a batch
+optimiser: {kind: nsga2, population: 32, generations: 20, seed: 4}   # 640 cases, 32 a batch
 # The reference on every plot: the preset as it is, which carries no counterweight.
 baseline: {label: no counterweight, overrides: {counterweight.mass_kg: 0.0}}
-verification: {designs: front, tolerance: 0.01}
+verification: {designs: front, max_designs: 10, tolerance: 0.01}
 outputs: {plots: true, report: true, animation: true}

@@ -17,13 +17,15 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from design import ConfigError, Problem
 from design.study import Study
 from optimisation.results.files import write_csv
 from optimisation.results.rows import CaseRow, format_cell
 from optimisation.search.cases import Case, objective_matrix
 from optimisation.search.executors import Executor, Progress
-from optimisation.search.pareto import knee_index
+from optimisation.search.pareto import knee_index, normalise
 
 VERIFICATION_NAME = "verification.csv"
 #: The engine the front is verified on.
@@ -39,11 +41,38 @@ def needs_verification(study: Study) -> bool:
 
 
 def verified_rows(study: Study, front: list[CaseRow]) -> list[CaseRow]:
-    """The front's rows to verify: all of them, or only the knee."""
-    if not front or study.spec.verification.designs == "front":
+    """The front's rows to verify: all of them, at most ``max_designs`` of them spread
+    along it (``spread_indices``, in the front's order), or only the knee."""
+    v = study.spec.verification
+    whole = v.max_designs is None or len(front) <= v.max_designs
+    if not front or (v.designs == "front" and whole):
         return list(front)
     f, _ = objective_matrix(study, front)
-    return [front[knee_index(f)]]
+    if v.designs == "knee":
+        return [front[knee_index(f)]]
+    return [front[i] for i in sorted(spread_indices(f, v.max_designs))]
+
+
+def spread_indices(front: np.ndarray, count: int) -> list[int]:
+    """``count`` indices of the front's points (n x objectives, minimised) spread along it:
+    the knee first, then each objective's best (the front's ends), then greedily the point
+    farthest, in objectives normalised to the front's range, from every point chosen (the
+    farthest-point rule, a maximin design), the first of equals.  Deterministic, and the
+    whole front when count >= n."""
+    f = np.asarray(front, float)
+    z = normalise(f, f.min(0), f.max(0))
+    chosen = [knee_index(f)]
+    for j in range(f.shape[1]):
+        best = int(np.argmin(f[:, j]))
+        if best not in chosen:
+            chosen.append(best)
+    chosen = chosen[:count]
+    gap = np.min(np.linalg.norm(z[:, None, :] - z[None, chosen, :], axis=2), axis=1)
+    while len(chosen) < min(count, len(f)):
+        k = int(np.argmax(gap))
+        chosen.append(k)
+        gap = np.minimum(gap, np.linalg.norm(z - z[k], axis=1))
+    return chosen
 
 
 def row_case(study: Study, row: CaseRow) -> Case:
@@ -134,13 +163,15 @@ def _record(study: Study, row: CaseRow, drake: dict) -> dict:
 
 @dataclass(frozen=True)
 class VerificationSummary:
-    """The largest relative difference of verification.csv, where it is, and the tolerance."""
+    """The largest relative difference of verification.csv, where it is, and the tolerance;
+    ``cap``: the study's verification.max_designs (None: the whole front is verified)."""
 
     designs: int
     largest: float
     case_id: str
     metric: str
     tolerance: float
+    cap: int | None = None
 
     @property
     def within(self) -> bool:
@@ -152,9 +183,12 @@ class VerificationSummary:
             return "verification on drake: no front design to verify (the front is empty)"
         verdict = "within" if self.within else "EXCEEDS"
         where = f" ({self.metric} of {self.case_id})" if self.case_id else ""
+        spread = ""
+        if self.cap is not None and self.designs >= self.cap:
+            spread = f" (at most {self.cap}, spread along the front: verification.max_designs)"
         return (
             f"verification on drake of {self.designs} front design"
-            f"{'s' if self.designs > 1 else ''}: largest relative "
+            f"{'s' if self.designs > 1 else ''}{spread}: largest relative "
             f"difference {self.largest:.2g}{where}, {verdict} the tolerance {self.tolerance:g}"
         )
 
@@ -218,5 +252,6 @@ def read_verification(study: Study, out: Path) -> VerificationSummary | None:
             value = _difference(path, number, column, line[column])
             if value > largest or not case_id:
                 largest, case_id, metric = value, line["case_id"], o.metric
-    tolerance = study.spec.verification.tolerance
-    return VerificationSummary(len(lines), largest, case_id, metric, tolerance)
+    v = study.spec.verification
+    cap = v.max_designs if v.designs == "front" else None
+    return VerificationSummary(len(lines), largest, case_id, metric, v.tolerance, cap)

@@ -208,6 +208,32 @@ def test_the_knee_alone_and_a_tolerance_it_exceeds(tmp_path):
     assert not summary.verification.within and "EXCEEDS" in summary.verification.line()
 
 
+def test_a_capped_front_verifies_its_knee_and_ends_in_the_fronts_order(tmp_path):
+    """verification.max_designs: at most that many front designs, the knee and each
+    objective's best among them, in pareto.csv's order, and the summary says so."""
+    import csv
+
+    from optimisation.search.cases import objective_matrix
+    from optimisation.search.pareto import knee_index
+    from optimisation.study_run import run_study
+
+    study = closed_loop_study(**{"verification": {"designs": "front", "max_designs": 3}})
+    summary = run_study(study, out_dir=tmp_path, progress=False, report=False)
+    with (tmp_path / "pareto.csv").open(newline="") as fh:
+        front = [r["case_id"] for r in csv.DictReader(fh)]
+    ids = [line["case_id"] for line in _verification(tmp_path)]
+    assert len(front) > 3, "the smoke front must be longer than the cap for this test"
+    assert len(ids) == 3 and ids == [i for i in front if i in ids]
+    from optimisation.results.rows import read_cases
+
+    rows = {r.case_id: r for r in read_cases(tmp_path)}
+    front_rows = [rows[i] for i in front]
+    f, _ = objective_matrix(study, front_rows)
+    expected = {front[knee_index(f)], *(front[int(k)] for k in f.argmin(0))}
+    assert expected <= set(ids)
+    assert "(at most 3, spread along the front" in summary.verification.line()
+
+
 def test_no_verification_for_drake_perfect_tracking_or_none(tmp_path, smoke_run):
     from optimisation.study_run import run_study
 
@@ -226,6 +252,8 @@ def test_no_verification_for_drake_perfect_tracking_or_none(tmp_path, smoke_run)
         ({"designs": "all"}, "verification.designs"),
         ({"tolerance": -0.1}, "verification.tolerance"),
         ({"tolerance": 0}, "verification.tolerance"),
+        ({"max_designs": 0}, "verification.max_designs"),
+        ({"max_designs": 2.5}, "verification.max_designs"),
     ],
 )
 def test_bad_verification_keys_are_refused(value, key):
