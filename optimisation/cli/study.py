@@ -170,7 +170,7 @@ def worker_count(text: str) -> int:
 
 
 #: Worker processes per CPU core at most: the work is CPU-bound, so more only wait for the
-#: cores, and each holds its own Python, Drake and plants (about 130 MB, 300 MB with the
+#: cores, and each holds its own Python, Drake and plants (about 130 MB, 600 MB with the
 #: batch engine's compiled kernels: optimisation/search/memory.py).
 WORKERS_PER_CPU = 4
 
@@ -191,7 +191,7 @@ def worker_processes(text: str) -> int:
     if value > limit:
         raise argparse.ArgumentTypeError(
             f"must be at most {limit} ({WORKERS_PER_CPU} per CPU core of this machine: more "
-            f"only wait for the cores, each holding some 130-300 MB), got {value}"
+            f"only wait for the cores, each holding some 130-600 MB), got {value}"
         )
     return value
 

@@ -37,9 +37,11 @@ MiB = 2**20
 #: Peak resident memory of one process beyond its arrays (smoke study; `make bench-memory`
 #: measures a sweep): about 130 MiB after a perfect-tracking or Drake case, and where the
 #: batch engine runs, numba's compiled closed loop and LLVM on top, highest when the cache is
-#: cold (a fresh checkout, or a change to models/batch/) and the loop is compiled.
+#: cold (a fresh checkout, or a change to models/batch/) and the loop is compiled: the
+#: closed loop with its log-sample folds and the perfect-tracking pass, a cold worker's peak
+#: about 590 MiB in all (tests/test_optimisation/test_run_memory.py measures it).
 PROCESS_BYTES = 140 * MiB
-BATCH_ENGINE_BYTES = 300 * MiB
+BATCH_ENGINE_BYTES = 450 * MiB
 #: Per run and log sample (measured 460 B on the smoke study's closed loop at 0.2 and 0.5 ms).
 RESULT_BYTES = 512
 #: Per gravity-table node: (T2s, T3s) in the controller model and in the stacked tables,
