@@ -115,14 +115,6 @@ def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
 
 
 @njit(cache=True, error_model="numpy")
-def _accelerations(c, f, q, v, tau, out):
-    """vdot = M^-1 (tau - C v - G - friction) of one run into ``out`` (3,): ``_rates`` on
-    arrays."""
-    vdot, _ = _rates(c, f, q[1], q[2], v[0], v[1], v[2], tau[0], tau[1], tau[2])
-    out[0], out[1], out[2] = vdot
-
-
-@njit(cache=True, error_model="numpy")
 def integrate_kernel(coef, friction, q, v, tau, h, a, b, substeps, work):
     """``substeps`` steps of the tableau (a, b) for every run, in place on q, v (n, 3) and,
     when ``work`` has rows, the meter's (actuator work, friction loss) (n, 2)."""

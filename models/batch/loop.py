@@ -444,7 +444,7 @@ def _saturated(u, v, B, envelope, active, tolerance):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _fold_reactions(acc, u, v, B, structure):
-    """The sample's joint reactions (reaction_kernel.sample_reactions, at the pose's
+    """The sample's joint reactions (reaction_kernel.reactions_of_pose, at the pose's
     sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the
     bending moments at the roots of links 2 and 3 (run_summary.bending_moments)."""
     bodies, coef, friction, limit, tau, pose = structure

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from optimisation.reporting.axes_window import front_window, outside
 from optimisation.reporting.figures import placeholder_figure, save_figure
-from optimisation.reporting.study_results import StudyResults, number_of, sort_results
+from optimisation.reporting.study_results import StudyResults, number_of
 from optimisation.reporting.units import fmt, shown
 from optimisation.results.rows import CaseRow
 
@@ -350,16 +350,8 @@ def pair_plot_name(a: str, b: str) -> str:
     return f"pareto_{a}__{b}.png"
 
 
-def write_plots(
-    study, out: Path, *, rows: list[CaseRow], front: list[CaseRow], history: list[dict]
-):
-    """Every PNG of the report into ``out``; returns [(title, path)] in report order."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    return write_plots_of(sort_results(study, rows, front), out, history)
-
-
 def write_plots_of(res: StudyResults, out: Path, history: list[dict]) -> list[tuple[str, Path]]:
+    """Every PNG of the report into ``out``; returns [(title, path)] in report order."""
     plots = []
     m = len(res.objectives)
     for i in range(m):
