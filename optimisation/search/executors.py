@@ -183,7 +183,12 @@ class Executor:
         from concurrent.futures import FIRST_COMPLETED, wait
 
         def submit(batch):
-            return self._pool.submit(_worker_evaluate, batch, engine)
+            # A pool whose worker died refuses new work (BrokenProcessPool) as soon as it
+            # notices, which may be at a submit before any future reports the loss.
+            try:
+                return self._pool.submit(_worker_evaluate, batch, engine)
+            except Exception as exc:
+                raise _lost(exc) from None
 
         with _sigint_ignored():  # the first submits spawn the workers
             running = {submit(b) for b in itertools.islice(pending, window)}
@@ -234,8 +239,13 @@ def _result(future) -> list[dict]:
     try:
         return future.result()
     except Exception as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else ""
-        raise ExecutorError(f"the run lost its workers ({type(exc).__name__}: {reason})") from None
+        raise _lost(exc) from None
+
+
+def _lost(exc: Exception) -> ExecutorError:
+    """The one-line error of a run whose executor lost its workers."""
+    reason = str(exc).splitlines()[0] if str(exc) else ""
+    return ExecutorError(f"the run lost its workers ({type(exc).__name__}: {reason})")
 
 
 def _terminate(pool) -> None:

@@ -434,6 +434,32 @@ def test_rows_are_yielded_and_recorded_one_by_one(tmp_path, monkeypatch):
     assert calls == [0, 1, 2, 3, 4]  # each row was on disk before the next case started
 
 
+def _dies() -> None:
+    os._exit(1)
+
+
+def test_a_pool_that_refuses_new_work_is_an_executor_error(tmp_path):
+    """A pool whose worker died refuses the next submit (BrokenProcessPool) before any
+    future reports the loss: ``map`` says so in its one-line ExecutorError, as when a
+    future does (the CLI prints that line and exits 1, no traceback)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    from optimisation.search.executors import ExecutorError
+
+    study = load_study(SMOKE, overrides=QUIET)
+    executor = Executor(study)  # serial: the broken pool is put in by hand
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"))
+    with pytest.raises(BrokenProcessPool):
+        pool.submit(_dies).result()
+    executor._pool = pool
+    cases = [Case(f"c{i}", "sweep", 0, (0.0, 5.0)) for i in range(2)]
+    with pytest.raises(ExecutorError, match=r"lost its workers \(BrokenProcessPool"):
+        list(executor.map(cases))
+    executor.close(abort=True)
+
+
 # --- 7. the search is worth running (cheap version) -----------------------------------------
 
 GRID = 15  # 225 grid cases
