@@ -116,6 +116,7 @@ def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tup
     from one call of the compiled pass over every run's samples (each trajectory's stacked
     once)."""
     from models.batch import tracking
+    from models.batch.log_summary import uniform_steps
     from models.batch.peaks import COLUMNS, as_extras
     from models.drive_limits import LIMIT_TOLERANCE
     from models.run_summary import RunSummary, empty_accumulators
@@ -136,23 +137,39 @@ def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tup
         np.zeros((n, COLUMNS)),
         empty_accumulators(n),
     )
-    plant, envelope = _plant(runs)
-    tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE)
+    plant, envelope, log = _plant(runs)
+    uniform = {key: float(uniform_steps(t)) for key, (t, *_) in samples.items()}
+    log = (*log, np.array([uniform[_same_samples(tr)] for _, tr, _ in runs]))
+    tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE, log)
     edges = np.cumsum(counts)[:-1]
     series = [np.split(x, edges) for x in out[:5]]
     extras = [
-        {"summary": RunSummary.of_accumulators(acc), "controller_rate_peaks": as_extras(peak)}
-        for acc, peak in zip(out[6], out[5])
+        {
+            "summary": RunSummary.of_accumulators(acc, _settled(trajectory)),
+            "controller_rate_peaks": as_extras(peak),
+        }
+        for acc, peak, (_, trajectory, _) in zip(out[6], out[5], runs)
     ]
     return list(zip(*series, extras))
 
 
-def _plant(runs) -> tuple[tuple, tuple]:
-    """The kernel's ``plant`` and ``envelope`` tuples for (design, trajectory, payload)
-    runs (models/batch/tracking.py's ``tracking_kernel``): what depends on the design alone
-    built once per design object."""
+def _settled(trajectory: JointTrajectory) -> np.ndarray:
+    """The settling windows' accumulators of a perfect-tracking run (stops,
+    SETTLE_WIDTH): its tool error is 0 at every sample, so each window's mean and spread
+    are 0 (models/run_summary.LogSummary)."""
+    from models.run_summary import SETTLE_WIDTH
+
+    return np.zeros((len(trajectory.stops), SETTLE_WIDTH))
+
+
+def _plant(runs) -> tuple[tuple, tuple, tuple]:
+    """The kernel's ``plant`` and ``envelope`` tuples and its ``log`` but the runs' even
+    steps, for (design, trajectory, payload) runs (models/batch/tracking.py's
+    ``tracking_kernel``): what depends on the design alone built once per design object."""
+    from models.batch import scalar
     from models.batch.arm import ArmDynamics
     from models.batch.kernel import packed
+    from models.batch.log_summary import deflection_rows
     from models.batch.reaction_kernel import pack
     from models.drives import TorqueEnvelope
 
@@ -167,13 +184,18 @@ def _plant(runs) -> tuple[tuple, tuple]:
             (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m,
              d.waist.shoulder_height_m),
             (e.torque_limit_N_m, e.corner_speed_rad_per_s, e.slope_per_rad_per_s),
+            [j.speed_limit_rad_per_s for j in d.drives.as_tuple()],
         )
         for d, e in zip(designs.values(), envelopes)
     ]  # fmt: skip
-    b, b_inv, lengths, rows = (_c(np.array(x)[which]) for x in zip(*own))
+    b, b_inv, lengths, rows, speed = (_c(np.array(x)[which]) for x in zip(*own))
     coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
+    still = coef.copy()  # gravity's zeroed: the bias is then C v (the coupling's)
+    still[:, [scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")]] = 0.0
     bodies = _c(pack(ArmBodies.of_runs(arms)))
-    return (coef, friction, b, b_inv, lengths, bodies), (rows, any(e.active for e in envelopes))
+    plant = (coef, friction, b, b_inv, lengths, bodies)
+    log = (speed, _c(deflection_rows(arms)), _c(still))
+    return plant, (rows, any(e.active for e in envelopes)), log
 
 
 def _c(x) -> np.ndarray:

@@ -261,6 +261,124 @@ def close_log_summary(acc, period_s, b_inv):
     )
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _tracked_deflection(acc, deflect, x):
+    """The payload's deflection at a perfect-tracking sample (``x``: its cos, sin of
+    theta1, theta2 and sin, cos of phi) into the peak of |d|, and of the total error |e + d|
+    with e = 0 (the run is its reference); -1 and 0 without tube links."""
+    if deflect[6] == 0.0:
+        acc[_DEFLECTION] = -1.0
+        acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], 0.0)
+        return
+    c = deflect
+    d = _deflection(c[0], c[1], c[2], c[3], c[4], c[5], x[0], x[1], x[2], x[3], x[4], x[5])
+    size = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    acc[_DEFLECTION] = max(acc[_DEFLECTION], size)
+    acc[_TOTAL_ERROR] = max(acc[_TOTAL_ERROR], size)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _gradient(f, t, s, k, n, uniform, i):
+    """np.gradient(f[:, i], t) of a run's n samples at its sample k (row s of f and t):
+    one-sided at the ends, central inside (its uneven-step weights unless every step is
+    the same, ``uniform``), as numpy takes them."""
+    if k == 0:
+        return (f[s + 1, i] - f[s, i]) / (t[s + 1] - t[s])
+    if k == n - 1:
+        return (f[s, i] - f[s - 1, i]) / (t[s] - t[s - 1])
+    if uniform:
+        return (f[s + 1, i] - f[s - 1, i]) / (2.0 * (t[s] - t[s - 1]))
+    dx1, dx2 = t[s] - t[s - 1], t[s + 1] - t[s]
+    ca = -dx2 / (dx1 * (dx1 + dx2))
+    cb = (dx2 - dx1) / (dx1 * dx2)
+    cc = dx1 / (dx2 * (dx1 + dx2))
+    return ca * f[s - 1, i] + cb * f[s, i] + cc * f[s + 1, i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tracked_coupling(acc, coef, b_inv, x, v, a, t, s, k, n, uniform):
+    """The coupling along a perfect-tracking run at its sample k (row s): |C v|^2, the
+    waist rate's torque B^-1 (C v - C v') (v' = v with theta1' = 0) and the inertial
+    B^-1 M a at the reference's acceleration a into their peaks over the shoulder and
+    elbow drives, and |M vdot|^2 with vdot np.gradient of v (runs of 3 samples or more),
+    as optimisation/metrics/coupling.py reads them of the series; ``coef`` the arm's
+    coefficients with gravity's zeroed (its bias is then C v), ``x`` the pose's sin, cos
+    of theta2 and theta3."""
+    w1, w2, w3 = v[s, 0], v[s, 1], v[s, 2]
+    m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
+        coef, x[0], x[1], x[2], x[3], w1, w2, w3, 0.0, 0.0, 0.0
+    )
+    still = _mass_and_bias(coef, x[0], x[1], x[2], x[3], 0.0, w2, w3, 0.0, 0.0, 0.0)
+    acc[_CV2] += h1 * h1 + h2 * h2 + h3 * h3
+    d0, d1, d2 = h1 - still[4], h2 - still[5], h3 - still[6]
+    y = _inverse(m11, m22, m23, m33, 0.0, 0.0, 0.0, a[s, 0], a[s, 1], a[s, 2])
+    for i in (1, 2):
+        acc[_WAIST_DELTA] = max(acc[_WAIST_DELTA], abs(_motor(b_inv, d0, d1, d2, i)))
+        acc[_WAIST_INERTIAL] = max(acc[_WAIST_INERTIAL], abs(_motor(b_inv, y[0], y[1], y[2], i)))
+    if n >= 3:
+        g0 = _gradient(v, t, s, k, n, uniform, 0)
+        g1 = _gradient(v, t, s, k, n, uniform, 1)
+        g2 = _gradient(v, t, s, k, n, uniform, 2)
+        z = _inverse(m11, m22, m23, m33, 0.0, 0.0, 0.0, g0, g1, g2)
+        acc[_MA2] += z[0] * z[0] + z[1] * z[1] + z[2] * z[2]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tracked_reference(acc, u, v, B, envelope, dt, first):
+    """A perfect-tracking sample is its reference's: its own u (N m) and v into the
+    reference's peak |u|, total and supply powers and positive work (the trapezoid rule,
+    ``dt`` s since the sample before, none at the ``first``)."""
+    total = 0.0
+    supply = 0.0
+    for i in range(3):
+        y = B[0, i] * v[0] + B[1, i] * v[1] + B[2, i] * v[2]  # y' = B^T v
+        acc[_REF_TORQUE + i] = max(acc[_REF_TORQUE + i], abs(u[i]))
+        total += max(u[i] * y, 0.0)
+        supply += envelope[0, i] * abs(y)
+    acc[_REF_TOTAL_POWER] = max(acc[_REF_TOTAL_POWER], total)
+    acc[_REF_SUPPLY] = max(acc[_REF_SUPPLY], supply)
+    if not first:
+        acc[_REF_WORK] += dt * (acc[_REF_LAST_P] + total) / 2.0
+    acc[_REF_LAST_P] = total
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def fold_tracked_sample(acc, k, n, s, series, x, u, run, tolerance):
+    """Sample k (row s of ``series`` = (t (N,), v, a (N, 3))) of a perfect-tracking run of
+    n samples, motor torques u, into its accumulators' log columns (``acc``, WIDTH): its
+    series is its log, so every sample is a log sample (models/batch/tracking.py).  ``x``
+    the sample's cos, sin of theta1, sin, cos of theta2 and theta3, sin, cos of phi (the
+    kernel's ``trig`` row); ``run`` = (B, B^-1, envelope rows, envelope active, speed
+    limits (3,), deflection constants (DEFLECTION_WIDTH,), gravity-free coefficients (12,),
+    whether the run's time steps are all equal)."""
+    t, v, a = series
+    B, b_inv, envelope, active, speed, deflect, coef, uniform = run
+    _limits(acc, t[s], u, v[s], B, envelope, active, speed, tolerance)
+    _tracked_deflection(acc, deflect, (x[0], x[1], x[3], x[2], x[6], x[7]))
+    _tracked_coupling(acc, coef, b_inv, (x[2], x[3], x[4], x[5]), v, a, t, s, k, n, uniform)
+    _tracked_reference(acc, u, v[s], B, envelope, t[s] - t[s - 1] if k > 0 else 0.0, k == 0)
+    acc[_LOG_COUNT] += 1.0
+
+
+def uniform_steps(t: np.ndarray) -> bool:
+    """Whether the time steps of samples t are all equal, as np.gradient tests them."""
+    steps = np.diff(t)
+    return bool(steps.size > 0 and (steps == steps[0]).all())
+
+
+def deflection_rows(arms) -> np.ndarray:
+    """The deflection constants (n, DEFLECTION_WIDTH) of (design, payload kg) pairs
+    (models/run_summary.deflection_constants; 1s and a 0 flag without tube links)."""
+    out = np.ones((len(arms), DEFLECTION_WIDTH))
+    for r, (design, payload_kg) in enumerate(arms):
+        found = col.deflection_constants(design, payload_kg)
+        if found is None:
+            out[r, 6] = 0.0
+        else:
+            out[r, :6] = found
+    return out
+
+
 def reference_angles(table: np.ndarray, log_every: int) -> np.ndarray:
     """(trajectories, log samples, 8): ``ANGLES`` of q_ref at each log sample of the
     engine's reference table (grid steps, trajectories, 9), shared by a trajectory's runs."""
@@ -273,12 +391,5 @@ def reference_angles(table: np.ndarray, log_every: int) -> np.ndarray:
 
 def deflection_inputs(runs) -> np.ndarray:
     """Each run's deflection constants (n, DEFLECTION_WIDTH) from its design and payload
-    (models/run_summary.deflection_constants; 1s and a 0 flag without tube links)."""
-    out = np.ones((len(runs), DEFLECTION_WIDTH))
-    for r, run in enumerate(runs):
-        found = col.deflection_constants(run.design, run.payload_kg)
-        if found is None:
-            out[r, 6] = 0.0
-        else:
-            out[r, :6] = found
-    return out
+    (``deflection_rows``)."""
+    return deflection_rows([(run.design, run.payload_kg) for run in runs])

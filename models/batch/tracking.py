@@ -14,7 +14,11 @@ payload, reading its trajectory's samples), at every sample:
 * the run's peaks (models/batch/peaks.py's columns, loop.py's ``_peaks``) and its
   RunSummary accumulators (models/run_summary.py's columns, loop.py's ``fold_series`` and
   ``fold_reaction_peaks``), the very folds of the compiled closed loop, so the metrics
-  read them as they read a closed loop's, not its series.
+  read them as they read a closed loop's, not its series;
+* its log summary (models/batch/log_summary.py's ``fold_tracked_sample``): its series is
+  its log, so every sample is folded as the closed loop folds its log's samples (drive
+  speeds and the first break of a limit, the payload's deflection, the coupling along the
+  motion, the reference's peaks and work).
 
 Every formula is one of those modules'; this one only walks the samples.  Compiled on
 first use and cached beside this file.
@@ -27,6 +31,7 @@ from numba import njit
 
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias
+from models.batch.log_summary import fold_tracked_sample
 from models.batch.loop import _gravity, _peaks, fold_reaction_peaks, fold_series
 from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
 from models.reactions import reactions_at
@@ -55,7 +60,7 @@ def trig(q: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy")
 def tracking_kernel(
-    spans, plant, envelope, samples, out, tolerance
+    spans, plant, envelope, samples, out, tolerance, log
 ):  # long: one sample's quantities, in order
     """Every run's samples: run r reads samples spans[r, 0] to spans[r, 0] + spans[r, 1]
     of ``samples`` = (t (N,), q, v, a (N, 3), their ``trig`` (N, TRIG)) and writes its
@@ -65,14 +70,18 @@ def tracking_kernel(
     models/batch/kernel.packed gives them, B, B^-1 (runs, 3, 3), lengths (runs,
     LENGTHS), packed bodies (runs, reaction_kernel.WIDTH)); ``envelope`` = (limit /
     corner / slope rows (runs, 3, 3), whether any is active); ``tolerance`` within_limits'
-    (models/drive_limits.LIMIT_TOLERANCE).  The tool error is 0: the run is its
-    reference."""
+    (models/drive_limits.LIMIT_TOLERANCE); ``log`` = (speed limits (runs, 3), deflection
+    constants (runs, log_summary.DEFLECTION_WIDTH), the coefficients with gravity's zeroed
+    (runs, 12), 1.0 where a run's time steps are all equal (runs,)), what
+    ``fold_tracked_sample`` reads.  The tool error is 0: the run is its reference."""
     coef, friction, B, B_inv, lengths, bodies = plant
     env, active = envelope
     t, _, v, a, tr = samples
     tau, u, tool, forces, moments, peaks, acc = out
+    speed, deflect, still, uniform = log
     for r in range(spans.shape[0]):
         cr, fr, Br, Bi, lr, p = coef[r], friction[r], B[r], B_inv[r], lengths[r], bodies[r]
+        run = (Br, Bi, env[r], active, speed[r], deflect[r], still[r], uniform[r] != 0.0)
         body = (_body(p, 0), _body(p, _BODY), _body(p, 2 * _BODY))
         g = (p[_G], p[_G + 1], p[_G + 2])
         for k in range(spans[r, 1]):
@@ -107,6 +116,7 @@ def tracking_kernel(
             _peaks(u[o], vs, Br, peaks[r])
             fold_series(acc[r], u[o], vs, Br, env[r], active, 0.0, t[s], tolerance)
             fold_reaction_peaks(acc[r], joints)
+            fold_tracked_sample(acc[r], k, spans[r, 1], s, (t, v, a), x, u[o], run, tolerance)
 
 
 #: Newton iterations of the rest-pose solve (``rest_poses_kernel``) before it gives up.

@@ -27,7 +27,8 @@ TASK = two_stop_task(
 
 
 def _run_with(design, torque, speed):
-    """A perfect-tracking run of ``design`` with its torques and joint rates replaced."""
+    """A perfect-tracking run of ``design`` with its torques and joint rates replaced (its
+    log read: without the compiled pass's summary, folded of the series replaced)."""
     trajectory = plan(design, TASK, schedule="decoupled_waist", profile="trapezoid")
     run = perfect_tracking_run(design=design, trajectory=trajectory, payload_kg=10.0)
     u = np.zeros_like(run.motor_torque_N_m)
@@ -36,7 +37,8 @@ def _run_with(design, torque, speed):
         u[k, j] = value
     for (k, j), value in speed.items():
         v[k, j] = value
-    return replace(run, motor_torque_N_m=u, v_rad_per_s=v)
+    extras = {k: x for k, x in run.extras.items() if k != "summary"}
+    return replace(run, motor_torque_N_m=u, v_rad_per_s=v, extras=extras)
 
 
 def test_the_graded_margin_is_the_worst_demand_over_what_the_drive_gives():

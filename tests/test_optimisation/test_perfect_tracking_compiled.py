@@ -64,10 +64,72 @@ def test_compiled_runs_equal_the_numpy_closed_forms(preset):
         _close(run.reaction_moment_N_m, moments, "moments")
         logged = RunSummary.of_log(design, _logged(run))
         for f in fields(RunSummary):
+            if f.name == "log":  # the log's own fold: test_the_compiled_log_summary_...
+                continue
             _close(getattr(run.extras["summary"], f.name), getattr(logged, f.name), f.name)
         folded = peaks.fold(np.zeros(peaks.COLUMNS), run.motor_torque_N_m, v, b).max(0)
         for key, value in peaks.as_extras(folded).items():
             _close(run.extras["controller_rate_peaks"][key], value, key)
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_the_compiled_log_summary_equals_the_closed_forms(preset):
+    """The log summary the compiled pass folds of a perfect-tracking run (its series is
+    its log) equals, to 1e-9, the same quantities of its series from models/closed_form.py
+    and numpy: drive speeds, the first break of a limit (a weak shoulder's), the payload's
+    deflection, |C v|^2 and |M vdot|^2 summed (vdot np.gradient of v), the waist rate's
+    and the inertial torques' peaks (at the reference's acceleration), the reference's
+    peaks and work; the settling windows' error 0."""
+    from models.batch.scalar import payload_deflection
+    from models.drive_limits import first_violation
+    from models.run_summary import deflection_constants
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    designs = _designs(preset, 2, seed=41)
+    designs.append(set_field(designs[0], "drives.shoulder.torque_limit_N_m", 50.0))
+    runs = [
+        (d, planned_cycle(d, task, EvaluationSettings()), m) for d in designs for m in (0.0, 6.0)
+    ]
+    broken = 0
+    for (design, _, payload), run in zip(runs, perfect_tracking_runs(runs)):
+        log, t, q, v = run.extras["summary"].log, run.t_s, run.q_rad, run.v_rad_per_s
+        b = actuation_matrix(design.elbow_actuation)
+        b_inv_t = np.linalg.inv(b).T
+        u, w = run.motor_torque_N_m, v @ b
+        assert log.samples == len(t)
+        _close(log.peak_speed_rad_per_s, np.abs(w).max(0), "speed")
+        expected = first_violation(design, _logged(run))
+        assert (log.first_violation is None) == (expected is None)
+        if expected is not None:
+            broken += 1
+            assert first_violation(design, run) == expected
+        constants = deflection_constants(design, payload)
+        if constants is not None:
+            phi = q[:, 1] + q[:, 2]
+            trig = (np.cos(q[:, 0]), np.sin(q[:, 0]), np.cos(q[:, 1]), np.sin(q[:, 1]))
+            d = np.stack(payload_deflection(*constants, *trig, np.sin(phi), np.cos(phi)), -1)
+            _close(log.payload_deflection_max_m, np.linalg.norm(d, axis=1).max(), "d")
+            _close(log.total_error_max_m, np.linalg.norm(d, axis=1).max(), "e + d")
+        still = v.copy()
+        still[:, 0] = 0.0
+        cv = closed_form.bias(design, q, v, payload_kg=payload)
+        delta = (cv - closed_form.bias(design, q, still, payload_kg=payload)) @ b_inv_t
+        m = closed_form.mass_matrix(design, q, payload_kg=payload)
+        ma = np.einsum("nij,nj->ni", m, np.gradient(v, t, axis=0))
+        inertial = np.einsum("nij,nj->ni", m, run.a_ref_rad_per_s2) @ b_inv_t
+        _close(log.coupling_sums[0], np.sum(cv**2), "|C v|^2")
+        _close(log.coupling_sums[1], np.sum(ma**2), "|M vdot|^2")
+        _close(log.waist_torque_max_N_m, np.abs(delta[:, 1:]).max(), "waist rate")
+        _close(log.waist_inertial_max_N_m, np.abs(inertial[:, 1:]).max(), "inertial")
+        power = np.maximum(u * w, 0.0).sum(1)
+        supply = (np.abs(w) * [j.torque_limit_N_m for j in design.drives.as_tuple()]).sum(1)
+        _close(log.reference_peak_torque_N_m, np.abs(u).max(0), "reference u")
+        _close(log.reference_peak_total_power_W, power.max(), "reference power")
+        _close(log.reference_peak_supply_power_W, supply.max(), "reference supply")
+        _close(log.reference_energy_J, np.trapezoid(power, t), "reference work")
+        assert np.all(log.settled_error_mean_m == 0.0) and np.all(log.settling_spread_m == 0.0)
+        assert len(log.settled_error_mean_m) == len(runs[0][1].stops)
+    assert broken >= 1  # the weak shoulder breaks its limit
 
 
 def _per_design_path(ev: Evaluation) -> dict:
