@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,6 +30,11 @@ from design.mass_properties import paper_parameters
 from models.batch import scalar
 from models.closed_form import damping_N_m_s_per_rad, reflected_inertia_kg_m2
 from models.drives import coulomb_friction_N_m, coulomb_smoothing_speed_rad_per_s
+
+#: The closed forms ``ArmDynamics.of`` keeps, the most recently asked for (a batch of
+#: designs with their payload and plant-error cases fits many times over).
+SHARED_ARMS = 4096
+_SHARED: OrderedDict[tuple, tuple] = OrderedDict()
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,7 +69,25 @@ class ArmDynamics:
 
     @classmethod
     def of(cls, design: ArmDesign, *, payload_kg: float) -> ArmDynamics:
-        """The closed form of ``design`` carrying ``payload_kg`` (kg)."""
+        """The closed form of ``design`` carrying ``payload_kg`` (kg), built once per design
+        object and payload (``_SHARED``: a batch's metrics and its compiled pass each ask
+        for the same arms)."""
+        if not isinstance(payload_kg, int | float):  # AutoDiffXd (sensitivities): not kept
+            return cls._built(design, payload_kg=payload_kg)
+        key = (id(design), float(payload_kg))
+        found = _SHARED.get(key)
+        if found is not None and found[0] is design:  # held, so its id is not reused
+            _SHARED.move_to_end(key)
+            return found[1]
+        built = cls._built(design, payload_kg=payload_kg)
+        _SHARED[key] = (design, built)
+        if len(_SHARED) > SHARED_ARMS:
+            _SHARED.popitem(last=False)
+        return built
+
+    @classmethod
+    def _built(cls, design: ArmDesign, *, payload_kg) -> ArmDynamics:
+        """``of`` computed."""
         p = paper_parameters(design, payload_kg=payload_kg)
         r = reflected_inertia_kg_m2(design)
         a = p.I2 + p.m3 * p.l2**2

@@ -11,12 +11,12 @@ from models.batch import scalar
 from models.batch.gravity import GravityTables
 from models.batch.loop import _gravity, _gravity_arrays
 from optimisation.evaluation import Evaluation
-from optimisation.metrics.registry import design_metric
+from optimisation.metrics.registry import batched_design_metric, design_metric
 from optimisation.results.rows import BANDWIDTH_COLUMNS
 
 
-@design_metric("gravity_table_error_max_N_m", unit="N m")
-def gravity_table_error(ev: Evaluation) -> float | None:
+@batched_design_metric("gravity_table_error_max_N_m", unit="N m")
+def gravity_table_error(evs) -> list[float | None]:
     """max |interpolated - exact| static torque (T2s or T3s) of the controller's gravity
     table at the centres of its cells and of their edges (where bilinear interpolation
     errs most), against the closed-form static torques of the same model (N m): what the
@@ -25,38 +25,69 @@ def gravity_table_error(ev: Evaluation) -> float | None:
     from models.batch.arm import ArmDynamics
     from models.controllers import model_payload_kg
 
-    if ev.trajectory is None or not uses_gravity_table(ev.settings.controller_settings):
-        return None
-    model = ev.controller_model
-    payload = model_payload_kg(ev.design, ev.settings.controller_settings)
-    coef = np.array(ArmDynamics.of(model.design, payload_kg=payload).coefficients(), float)
-    db = model.gravity
-    g2 = np.concatenate([db.theta2_rad, 0.5 * (db.theta2_rad[1:] + db.theta2_rad[:-1])])
-    g3 = np.concatenate([db.theta3_rad, 0.5 * (db.theta3_rad[1:] + db.theta3_rad[:-1])])
-    table = _gravity_arrays(GravityTables.stack([db]))
-    return float(_table_error(table, coef, g2, g3))
+    out: list[float | None] = [None] * len(evs)
+    which = [
+        k
+        for k, ev in enumerate(evs)
+        if ev.trajectory is not None and uses_gravity_table(ev.settings.controller_settings)
+    ]
+    if not which:
+        return out
+    models = [evs[k].controller_model for k in which]
+    payloads = [model_payload_kg(evs[k].design, evs[k].settings.controller_settings) for k in which]
+    coef = [ArmDynamics.of(m.design, payload_kg=p).coefficients() for m, p in zip(models, payloads)]
+    axes = (
+        [_probes(m.gravity.theta2_rad) for m in models],
+        [_probes(m.gravity.theta3_rad) for m in models],
+    )
+    a, b = (_padded(x) for x in axes)
+    counts = np.array([[x.size for x in axis] for axis in axes], np.int64).T
+    table = _gravity_arrays(GravityTables.stack([m.gravity for m in models]))
+    for k, value in zip(which, _table_errors(table, np.array(coef, float), a, b, counts)):
+        out[k] = float(value)
+    return out
+
+
+def _probes(nodes: np.ndarray) -> np.ndarray:
+    """A table axis's nodes and the midpoints between them (rad)."""
+    return np.concatenate([nodes, 0.5 * (nodes[1:] + nodes[:-1])])
+
+
+def _padded(rows: list[np.ndarray]) -> np.ndarray:
+    """Rows of different lengths as one (n, longest) array, zeros after each row's end."""
+    out = np.zeros((len(rows), max(x.size for x in rows)))
+    for r, x in enumerate(rows):
+        out[r, : x.size] = x
+    return out
 
 
 _mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
 
 
 @njit(cache=True, error_model="numpy")
-def _table_error(table, coef, a, b):
-    """max over the poses a x b (theta2, theta3; rad) of |T2s, T3s looked up - G| (N m):
-    the table looked up as the compiled closed loop looks it up (models/batch/loop.py's
-    ``_gravity``, GravityTable.at's cell and scalar.py's bilinear blend), G the closed
-    form at rest (scalar.py's ``mass_and_bias``, coefficients ``coef``)."""
-    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+def _table_errors(table, coef, a, b, counts):
+    """Per design r: max over the poses a[r] x b[r] (theta2, theta3; rad; its first
+    counts[r] of each) of |T2s, T3s looked up - G| (N m): its table looked up as the
+    compiled closed loop looks it up (models/batch/loop.py's ``_gravity``,
+    GravityTable.at's cell and scalar.py's bilinear blend), G the closed form at rest
+    (scalar.py's ``mass_and_bias``, coefficients coef[r])."""
+    out = np.empty(coef.shape[0])
     q, looked_up = np.zeros(3), np.empty(3)
-    worst = 0.0
-    for x in range(a.size):
-        q[1] = a[x]
-        for y in range(b.size):
-            q[2] = b[y]
-            _gravity(table, 0, q, looked_up)
-            g = _mass_and_bias(coef, sa[x], ca[x], sb[y], cb[y], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            worst = max(worst, abs(looked_up[1] - g[5]), abs(looked_up[2] - g[6]))
-    return worst
+    for r in range(coef.shape[0]):
+        ar, br = a[r, : counts[r, 0]], b[r, : counts[r, 1]]
+        sa, ca, sb, cb = np.sin(ar), np.cos(ar), np.sin(br), np.cos(br)
+        worst = 0.0
+        for x in range(ar.size):
+            q[1] = ar[x]
+            for y in range(br.size):
+                q[2] = br[y]
+                _gravity(table, r, q, looked_up)
+                g = _mass_and_bias(
+                    coef[r], sa[x], ca[x], sb[y], cb[y], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                )
+                worst = max(worst, abs(looked_up[1] - g[5]), abs(looked_up[2] - g[6]))
+        out[r] = worst
+    return out
 
 
 def bandwidth(ev: Evaluation, j: int) -> float | None:

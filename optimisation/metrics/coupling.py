@@ -68,15 +68,22 @@ def actuated_inertias_of(designs: list, poses: np.ndarray, payloads_kg) -> tuple
     the Drake plant to 1e-9), every design's poses in one compiled pass; M_y^-1 = B^T
     M^-1 B, M^-1 by scalar.py's block-diagonal ``solve`` of the unit vectors.
     """
+    poses = _c(poses)
+    inputs = _workspace_inputs(designs, payloads_kg)
+    out = (np.empty((*poses.shape, 3)), np.empty((*poses.shape, 3)))
+    _workspace_kernel(*inputs, poses, *out)
+    return out
+
+
+def _workspace_inputs(designs: list, payloads_kg) -> tuple:
+    """The workspace kernels' (coefficients (r, 12), B^-1, B^T (r, 3, 3)) of several
+    designs, design i carrying ``payloads_kg[i]``."""
     from models.batch.arm import ArmDynamics
 
-    poses = _c(poses)
     arms = [ArmDynamics.of(d, payload_kg=m) for d, m in zip(designs, payloads_kg)]
     coef = _c([a.coefficients() for a in arms])
     b = np.stack([actuation_matrix(d.elbow_actuation) for d in designs])
-    out = (np.empty((*poses.shape, 3)), np.empty((*poses.shape, 3)))
-    _workspace_kernel(coef, _c(np.linalg.inv(b)), _c(np.swapaxes(b, -1, -2)), poses, *out)
-    return out
+    return coef, _c(np.linalg.inv(b)), _c(np.swapaxes(b, -1, -2))
 
 
 @njit(cache=True, error_model="numpy")
@@ -102,24 +109,55 @@ def _sandwich(left, x, lx, out):
             out[i, k] = lx[i, 0] * left[k, 0] + lx[i, 1] * left[k, 1] + lx[i, 2] * left[k, 2]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _pose_inertias(c, t2, t3, b_inv, b_t, m, m_inv, scratch, m_y, m_y_inv):
+    """At pose (theta2, theta3) = (t2, t3): M_y = B^-1 M B^-T into m_y and M_y^-1 = B^T
+    M^-1 B into m_y_inv (3, 3) each, M the closed form's at rest (coefficients ``c``);
+    m, m_inv and scratch (3, 3) are work space."""
+    s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
+    t = _mass_and_bias(c, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    _block_into(t[0], t[1], t[2], t[3], m)
+    for j in range(3):  # column j of M^-1: M^-1 e_j
+        e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0)
+        x = _solve(t[0], t[1], t[2], t[3], e[0], e[1], e[2])
+        m_inv[0, j], m_inv[1, j], m_inv[2, j] = x[0], x[1], x[2]
+    _sandwich(b_inv, m, scratch, m_y)
+    _sandwich(b_t, m_inv, scratch, m_y_inv)
+
+
 @njit(cache=True, error_model="numpy")
 def _workspace_kernel(coef, b_inv, b_t, poses, m_y, m_y_inv):
     """At pose k of run r (poses (r, n, 3)): M_y = B^-1 M B^-T into m_y[r, k] and M_y^-1
     = B^T M^-1 B into m_y_inv[r, k], M the closed form's at rest (``coef`` (r, 12))."""
     m, m_inv, scratch = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     for r in range(poses.shape[0]):
-        c = coef[r]
         for k in range(poses.shape[1]):
             t2, t3 = poses[r, k, 1], poses[r, k, 2]
-            s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
-            t = _mass_and_bias(c, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            _block_into(t[0], t[1], t[2], t[3], m)
-            for j in range(3):  # column j of M^-1: M^-1 e_j
-                e = (1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0)
-                x = _solve(t[0], t[1], t[2], t[3], e[0], e[1], e[2])
-                m_inv[0, j], m_inv[1, j], m_inv[2, j] = x[0], x[1], x[2]
-            _sandwich(b_inv[r], m, scratch, m_y[r, k])
-            _sandwich(b_t[r], m_inv, scratch, m_y_inv[r, k])
+            _pose_inertias(
+                coef[r], t2, t3, b_inv[r], b_t[r], m, m_inv, scratch, m_y[r, k], m_y_inv[r, k]
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def _figures_kernel(coef, b_inv, b_t, poses, pair_max, diagonal, residual):
+    """``_workspace_kernel``'s M_y and M_y^-1 at pose k of run r reduced to what the
+    workspace's metrics read, into pair_max[r, k] the largest coupling index |M_ij| /
+    sqrt(M_ii M_jj) over the pairs (``coupling_indices``' arithmetic), diagonal[r, k] the
+    M_y,jj (3,) and residual[r, k] the M_y,jj (M_y^-1)_jj - 1 (3,)."""
+    m, m_inv, scratch = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    m_y, m_y_inv = np.empty((3, 3)), np.empty((3, 3))
+    for r in range(poses.shape[0]):
+        for k in range(poses.shape[1]):
+            t2, t3 = poses[r, k, 1], poses[r, k, 2]
+            _pose_inertias(coef[r], t2, t3, b_inv[r], b_t[r], m, m_inv, scratch, m_y, m_y_inv)
+            d0, d1, d2 = np.sqrt(m_y[0, 0]), np.sqrt(m_y[1, 1]), np.sqrt(m_y[2, 2])
+            a = np.abs(m_y[0, 1]) / (d0 * d1)
+            b = np.abs(m_y[0, 2]) / (d0 * d2)
+            c = np.abs(m_y[1, 2]) / (d1 * d2)
+            pair_max[r, k] = max(max(a, b), c)
+            for j in range(3):
+                diagonal[r, k, j] = m_y[j, j]
+                residual[r, k, j] = m_y[j, j] * m_y_inv[j, j] - 1.0
 
 
 def actuated_inertias(ev: Evaluation, run) -> np.ndarray:
@@ -145,6 +183,42 @@ def workspace_inertias(pairs) -> tuple[np.ndarray, np.ndarray]:
     return batch_cached("workspace_inertias", pairs, compute)
 
 
+def _stacked_poses(pairs) -> np.ndarray:
+    """``workspace_poses`` of every (evaluation, run) of a batch, (r, n^2, 3): each
+    distinct grid (joint ranges and size) built once."""
+    grids: dict[tuple, np.ndarray] = {}
+    out = []
+    for ev, run in pairs:
+        d, n = ev.run_design(run).drives, ev.settings.workspace_grid
+        key = (d.shoulder.position_min_rad, d.shoulder.position_max_rad)
+        key += (d.elbow.position_min_rad, d.elbow.position_max_rad, n)
+        if key not in grids:
+            grids[key] = workspace_poses(ev, run)
+        out.append(grids[key])
+    return np.stack(out)
+
+
+def workspace_figures(pairs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Over the workspace grid of every (evaluation, run) of a batch, of the arm each run
+    simulated carrying its payload: the largest pairwise coupling index (r, n^2), M_y's
+    diagonal (r, n^2, 3) (kg m^2) and M_y,jj (M_y^-1)_jj - 1 (r, n^2, 3), in one compiled
+    pass that keeps no M_y (``_figures_kernel``; shared by the batch's coupling metrics,
+    ``batch_cached``)."""
+
+    def compute(pairs):
+        poses = _stacked_poses(pairs)
+        arms = [ev.run_design(run) for ev, run in pairs]
+        inputs = _workspace_inputs(arms, [run.payload_kg for _, run in pairs])
+        out = (np.empty(poses.shape[:2]), np.empty(poses.shape), np.empty(poses.shape))
+        _figures_kernel(*inputs, poses, *out)
+        return out
+
+    if len(pairs) == 1:
+        ev, run = pairs[0]
+        return ev.cached(("workspace_figures", *ev.run_key(run)), lambda: compute(pairs))
+    return batch_cached("workspace_figures", pairs, compute)
+
+
 def coupling_indices(m: np.ndarray) -> np.ndarray:
     """|M_ij| / sqrt(M_ii M_jj) for the pairs (1,2), (1,3), (2,3): m (..., 3, 3) gives
     (..., 3)."""
@@ -161,27 +235,26 @@ def _per_run(values: np.ndarray) -> list[float]:
 def coupling_index_max(pairs) -> list[float]:
     """max over the workspace and the joint pairs of |M_ij| / sqrt(M_ii M_jj), actuated
     coordinates (dimensionless; 0: no inertial coupling, 1: rigidly coupled)."""
-    return _per_run(coupling_indices(workspace_inertias(pairs)[0]).max(axis=(1, 2)))
+    return _per_run(workspace_figures(pairs)[0].max(axis=1))
 
 
 @batched_run_metric("coupling_index_mean", unit="", planless=True)
 def coupling_index_mean(pairs) -> list[float]:
     """Mean over the workspace of the largest pairwise |M_ij| / sqrt(M_ii M_jj) (dimensionless)."""
-    return _per_run(coupling_indices(workspace_inertias(pairs)[0]).max(axis=2).mean(axis=1))
+    return _per_run(workspace_figures(pairs)[0].mean(axis=1))
 
 
 def inertia_variation(pairs, joint: int) -> list[float]:
     """(max - min) / mean of the diagonal term M_y,jj over the workspace, per run
     (dimensionless)."""
-    m = workspace_inertias(pairs)[0][..., joint, joint]
+    m = workspace_figures(pairs)[1][..., joint]
     return _per_run((m.max(axis=1) - m.min(axis=1)) / m.mean(axis=1))
 
 
 def decoupling_residual(pairs, joint: int) -> list[float]:
     """max over the workspace of M_jj (M^-1)_jj - 1, per run (dimensionless; 0 when
     decoupled)."""
-    m, m_inv = workspace_inertias(pairs)
-    return _per_run((m[..., joint, joint] * m_inv[..., joint, joint] - 1.0).max(axis=1))
+    return _per_run(workspace_figures(pairs)[2][..., joint].max(axis=1))
 
 
 for _j, _name in enumerate(JOINT_NAMES):

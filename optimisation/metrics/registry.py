@@ -99,6 +99,20 @@ def design_metric(name: str, *, unit: str):
     return wrap
 
 
+def batched_design_metric(name: str, *, unit: str):
+    """Register ``fn(evaluations) -> list[float | None]`` as metric ``name`` in ``unit``,
+    vectorised over a batch: one value per evaluation of the batch, in order; one
+    design's (``fn``) is the batch of that one.  The docstring is the description."""
+
+    def wrap(fn):
+        METRICS[name] = Metric(
+            name, _doc(fn), unit, _family(fn), lambda ev: fn([ev])[0], batch_fn=fn
+        )
+        return fn
+
+    return wrap
+
+
 def add_run_metric(
     name: str, fn, description: str, *, unit: str, worst: str = "max", planless: bool = False
 ) -> None:

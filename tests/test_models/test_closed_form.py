@@ -121,3 +121,21 @@ def test_forward_dynamics_with_coulomb_matches_the_drake_diagram():
             np.testing.assert_allclose(mine, vdot, rtol=0, atol=1e-9 * np.abs(vdot).max())
             back = cf.inverse_dynamics(design, q, v, vdot, payload_kg=payload)
             np.testing.assert_allclose(back, tau, rtol=0, atol=1e-9 * np.abs(tau).max())
+
+
+def test_the_closed_form_is_built_once_per_design_object_and_payload():
+    """ArmDynamics.of keeps what it built for a design object and payload (a batch's
+    compiled pass and metrics share it): the same object again gives the same closed form,
+    an equal design's own object or another payload a new one, of the same coefficients
+    as one built afresh."""
+    design = preset("trallfa")
+    first = ArmDynamics.of(design, payload_kg=5.0)
+    assert ArmDynamics.of(design, payload_kg=5.0) is first
+    twin = replace(design)
+    assert twin is not design
+    again = ArmDynamics.of(twin, payload_kg=5.0)
+    assert again is not first and again.coefficients() == first.coefficients()
+    other = ArmDynamics.of(design, payload_kg=6.0)
+    assert other is not first and other.m33 > first.m33
+    fresh = ArmDynamics._built(design, payload_kg=5.0)
+    assert fresh.coefficients() == first.coefficients()

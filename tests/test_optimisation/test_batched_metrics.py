@@ -4,6 +4,8 @@ designs, computed in one pass over stacked arrays, equals each design's own eval
 plant error's arm; and a batch of perfect-tracking cases gives the rows each case gives
 alone."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -84,11 +86,32 @@ def test_payload_capacities_are_each_designs():
 
 def test_batched_metrics_are_registered_with_both_paths():
     """A batched metric's design value, run value and arm value all come from its batch
-    function (the formula lives once)."""
+    function (the formula lives once); a batched design metric (one value per evaluation)
+    has no run or arm value."""
     batched = [m for m in METRICS.values() if m.batch_fn is not None]
-    assert "payload_capacity_kg" in {m.name for m in batched}
+    assert {"payload_capacity_kg", "gravity_table_error_max_N_m"} <= {m.name for m in batched}
     for m in batched:
-        assert m.run_fn is not None or m.arm_fn is not None, m.name
+        per_design = m.name == "gravity_table_error_max_N_m"
+        assert per_design or m.run_fn is not None or m.arm_fn is not None, m.name
+
+
+def test_gravity_table_errors_of_a_batch_are_each_designs():
+    """gravity_table_error_max_N_m of a batch whose tables differ in size (the elbow's
+    range and the table's resolution differ) equals each design's alone, bit for bit, in
+    the batch's order; a law without a table has none."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    designs = _designs("trallfa", 3, seed=7)
+    designs[1] = set_field(designs[1], "drives.elbow.position_min_rad", -0.2)
+    fine = EvaluationSettings(fidelity="perfect_tracking", payloads_kg=(0.0,))
+    evs = evaluate_designs(designs, task, fine)
+    evs += evaluate_designs(designs[:1], task, replace(fine, controller="computed_torque"))
+    sizes = {ev.controller_model.gravity.t2s_N_m.shape for ev in evs[:3]}
+    assert len(sizes) == 2
+    name = "gravity_table_error_max_N_m"
+    batch = METRICS[name].batch_fn(evs)
+    alone = [METRICS[name].fn(ev) for ev in evs]
+    assert batch == alone and batch[3] is None and all(v > 0.0 for v in batch[:3])
+    assert len(set(batch[:3])) == 3
 
 
 def test_perfect_tracking_cases_batched_give_the_rows_of_each_case():

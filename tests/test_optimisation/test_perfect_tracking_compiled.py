@@ -198,6 +198,42 @@ def test_the_workspace_inertias_equal_the_closed_forms(preset, elbow):
 
 
 @pytest.mark.parametrize("preset", PRESETS)
+def test_the_workspace_figures_are_the_inertias_reduced(preset):
+    """coupling.workspace_figures (the compiled pass that keeps no M_y) equals, bit for
+    bit, the reductions of actuated_inertias_of's M_y and M_y^-1 at the same poses: the
+    largest pairwise coupling index, M_y's diagonal and M_jj (M^-1)_jj - 1, per run of a
+    batch whose arms, payloads, elbows and joint ranges differ."""
+    from optimisation.metrics.coupling import (
+        actuated_inertias_of,
+        coupling_indices,
+        workspace_figures,
+        workspace_poses,
+    )
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", payloads_kg=(0.0, 5.0), plant_errors=(HEAVY,)
+    )
+    designs = _designs(preset, 2, seed=43)
+    designs[1] = replace(designs[1], elbow_actuation="parallelogram")
+    low = designs[1].drives.elbow.position_min_rad - 0.2  # a wider elbow range: its own grid
+    designs[1] = set_field(designs[1], "drives.elbow.position_min_rad", low)
+    evs = evaluate_designs(designs, task, replace(settings, workspace_grid=7))
+    pairs = [(ev, run) for ev in evs for run in ev.finished_runs]
+    pair_max, diagonal, residual = workspace_figures(pairs)
+    arms = [ev.run_design(run) for ev, run in pairs]
+    poses = np.stack([workspace_poses(ev, run) for ev, run in pairs])
+    m, m_inv = actuated_inertias_of(arms, poses, [run.payload_kg for _, run in pairs])
+    np.testing.assert_array_equal(pair_max, coupling_indices(m).max(axis=-1))
+    np.testing.assert_array_equal(diagonal, np.einsum("...ii->...i", m))
+    np.testing.assert_array_equal(
+        residual, np.einsum("...ii->...i", m) * np.einsum("...ii->...i", m_inv) - 1.0
+    )
+    assert len(pairs) == 8 and len({float(x.max()) for x in pair_max}) == len(pairs)
+    assert pair_max.shape == (len(pairs), 49)
+
+
+@pytest.mark.parametrize("preset", PRESETS)
 def test_the_compiled_capacity_is_the_paper_static_torques_minimum(preset):
     """payload_capacities (compiled) is, per design, the payload limit of models/paper.py's
     static torques at the pose it reports (to 1e-9), and no grid pose of the box holds
