@@ -13,6 +13,7 @@ every derived mass property is indeed finite and of a body no larger than
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -260,8 +261,10 @@ def check_drive(drive: Drive, *, source: str, path: str) -> list[Problem]:
     return out
 
 
+@functools.cache
 def limit_for(field_name: str) -> tuple[float, str] | None:
-    """The bound and unit of a design number, from its field name's unit suffix."""
+    """The bound and unit of a design number, from its field name's unit suffix (kept
+    per name: a search checks every case's design)."""
     matches = [suffix for suffix in LIMITS if field_name.endswith(suffix)]
     return LIMITS[max(matches, key=len)] if matches else None
 
@@ -279,8 +282,10 @@ def check_ranges(obj: Any, *, source: str, path: str = "") -> list[Problem]:
         if dataclasses.is_dataclass(value):
             out += check_ranges(value, source=source, path=where)
             continue
+        if not isinstance(value, float):
+            continue
         bound = limit_for(f.name)
-        if isinstance(value, float) and bound is not None and not abs(value) <= bound[0]:
+        if bound is not None and not abs(value) <= bound[0]:
             limit, unit = bound
             out.append(
                 Problem(

@@ -69,12 +69,17 @@ def _samples(trajectory: JointTrajectory, sample_period_s: float):
 
 
 def perfect_tracking_runs(
-    runs: list[tuple[ArmDesign, JointTrajectory, float]], *, sample_period_s: float = 0.02
+    runs: list[tuple[ArmDesign, JointTrajectory, float]],
+    *,
+    sample_period_s: float = 0.02,
+    reaction_series: bool = True,
 ) -> list[SimulationResult]:
     """The SimulationResult of perfect tracking of each (design, trajectory, payload kg),
     sampled every ``sample_period_s``: each distinct trajectory sampled once, and every run's
     torques, tool point and joint reactions, with its peaks and RunSummary (what the
-    metrics read), in one compiled pass (models/batch/tracking.py)."""
+    metrics read), in one compiled pass (models/batch/tracking.py).  Without
+    ``reaction_series`` the reactions' series are empty (0, 3, 3), as the batch engine's
+    without them: their peaks are in the RunSummary, which is all a study's case reads."""
     if not runs:
         return []
     samples: dict[tuple, tuple] = {}
@@ -82,7 +87,7 @@ def perfect_tracking_runs(
         if _same_samples(trajectory) not in samples:
             samples[_same_samples(trajectory)] = _samples(trajectory, sample_period_s)
     states = [samples[_same_samples(trajectory)] for _, trajectory, _ in runs]
-    series = _tracked(runs, samples, states)
+    series = _tracked(runs, samples, states, reaction_series)
     return [
         SimulationResult(
             t_s=t,
@@ -110,11 +115,11 @@ def perfect_tracking_runs(
 
 
 @dynamics_call
-def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tuple]:
+def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple], reactions: bool) -> list:
     """Per run (joint torques, motor torques, tool point (n, 3) each, reaction forces and
-    moments (n, 3, 3) each, extras with its ``summary`` and ``controller_rate_peaks``),
-    from one call of the compiled pass over every run's samples (each trajectory's stacked
-    once)."""
+    moments (n, 3, 3) each, or (0, 3, 3) without ``reactions``, extras with its
+    ``summary`` and ``controller_rate_peaks``), from one call of the compiled pass over
+    every run's samples (each trajectory's stacked once)."""
     from models.batch import tracking
     from models.batch.log_summary import uniform_steps
     from models.batch.peaks import COLUMNS, as_extras
@@ -133,7 +138,7 @@ def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tup
     n, total = len(runs), int(counts.sum())
     out = (
         *(np.empty((total, 3)) for _ in range(3)),
-        *(np.empty((total, 3, 3)) for _ in range(2)),
+        *(np.empty((total if reactions else 0, 3, 3)) for _ in range(2)),
         np.zeros((n, COLUMNS)),
         empty_accumulators(n),
     )
@@ -142,7 +147,9 @@ def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tup
     log = (*log, np.array([uniform[_same_samples(tr)] for _, tr, _ in runs]))
     tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE, log)
     edges = np.cumsum(counts)[:-1]
-    series = [np.split(x, edges) for x in out[:5]]
+    series = [np.split(x, edges) for x in out[:3]]
+    none = np.zeros((0, 3, 3))
+    series += [np.split(x, edges) if reactions else [none] * n for x in out[3:5]]
     extras = [
         {
             "summary": RunSummary.of_accumulators(acc, _settled(trajectory)),

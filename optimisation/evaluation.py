@@ -166,7 +166,8 @@ def evaluate_designs(
     engine); otherwise each design runs alone.  A design whose task is unreachable is a
     failed evaluation and the others go on.  ``logs=False``: the batch engine's runs keep
     no time series, only the compiled loop's summary, which is all the metrics read (a
-    study's cases); other engines log anyway."""
+    study's cases), and perfect tracking's no reaction series (their peaks are in its
+    summary); other engines log anyway."""
     settings = settings or EvaluationSettings()
     if settings.controller not in CONTROLLERS:
         raise KeyError(
@@ -179,7 +180,7 @@ def evaluate_designs(
         return [_evaluation(p, next(batched)) if isinstance(p, _Plan) else p for p in planned]
     if settings.fidelity == "perfect_tracking":
         runnable = [p for p in planned if isinstance(p, _Plan)]
-        tracked = iter(_perfect_tracking_runs(runnable))
+        tracked = iter(_perfect_tracking_runs(runnable, logs=logs))
         return [_evaluation(p, next(tracked)) if isinstance(p, _Plan) else p for p in planned]
     return [
         _evaluation(p, _single_runs(p, settings)) if isinstance(p, _Plan) else p for p in planned
@@ -367,15 +368,19 @@ def _pace_infeasible(failed: Evaluation) -> Evaluation:
     return replace(failed, failed=False, reason=reason, infeasibility=graded)
 
 
-def _perfect_tracking_runs(plans: list[_Plan]) -> list[tuple[list[SimulationResult], float]]:
+def _perfect_tracking_runs(
+    plans: list[_Plan], *, logs: bool
+) -> list[tuple[list[SimulationResult], float]]:
     """Every plan's payload cases at perfect tracking from one ``perfect_tracking_runs``
-    call; per plan its results and its share of the call's time (s)."""
+    call (without ``logs`` no reaction series: the structure metrics read their peaks of
+    the RunSummary); per plan its results and its share of the call's time (s)."""
     if not plans:
         return []
     t0 = time.perf_counter()
     results = iter(
         perfect_tracking_runs(
-            [(plant, p.trajectory, payload) for p in plans for plant, payload, _ in p.cases]
+            [(plant, p.trajectory, payload) for p in plans for plant, payload, _ in p.cases],
+            reaction_series=logs,
         )
     )
     share = (time.perf_counter() - t0) / len(plans)

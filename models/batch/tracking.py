@@ -64,7 +64,8 @@ def tracking_kernel(
 ):  # long: one sample's quantities, in order
     """Every run's samples: run r reads samples spans[r, 0] to spans[r, 0] + spans[r, 1]
     of ``samples`` = (t (N,), q, v, a (N, 3), their ``trig`` (N, TRIG)) and writes its
-    rows spans[r, 2] onward of ``out`` = (tau, u, tool (M, 3), forces, moments (M, 3, 3),
+    rows spans[r, 2] onward of ``out`` = (tau, u, tool (M, 3), forces, moments (M, 3, 3)
+    or (0, 3, 3) to keep no reaction series,
     peaks (runs, peaks.COLUMNS), accumulators (runs, run_summary.WIDTH), the latter two
     at their initial values).  ``plant`` = (coef (runs, 12), friction (runs, 9) as
     models/batch/kernel.packed gives them, B, B^-1 (runs, 3, 3), lengths (runs,
@@ -108,7 +109,7 @@ def tracking_kernel(
                 (w1, w2, w3),
                 (acs[0], acs[1], acs[2]),
             )
-            for j in range(3):
+            for j in range(3 if forces.shape[0] else 0):  # none: no reaction series
                 f, m = joints[j]
                 for i in range(3):
                     forces[o, j, i] = f[i]

@@ -132,6 +132,26 @@ def test_the_compiled_log_summary_equals_the_closed_forms(preset):
     assert broken >= 1  # the weak shoulder breaks its limit
 
 
+def test_a_study_case_keeps_no_reaction_series_and_the_same_metrics():
+    """Without logs (a study's cases) perfect tracking's runs keep no reaction series,
+    (0, 3, 3) as the batch engine's, and every metric is the one with them, bit for bit:
+    the structure metrics read the reactions' peaks of the compiled pass's summary."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", payloads_kg=(0.0, 5.0), plant_errors=(HEAVY,)
+    )
+    designs = _designs("trallfa", 2, seed=45)
+    logged = evaluate_designs(designs, task, settings)
+    bare = evaluate_designs(designs, task, settings, logs=False)
+    for ev in bare:
+        for run in ev.runs:
+            assert run.reaction_force_N.shape == run.reaction_moment_N_m.shape == (0, 3, 3)
+            assert len(run.motor_torque_N_m) == len(run.t_s) > 0
+    assert all(r.reaction_force_N.shape[0] > 0 for ev in logged for r in ev.runs)
+    for a, b in zip(compute_metrics_batch(logged), compute_metrics_batch(bare)):
+        assert a == b and "peak_reaction_force_elbow_N" in a
+
+
 def _per_design_path(ev: Evaluation) -> dict:
     """The evaluation's metrics from its runs' series alone (the log path)."""
     alone = replace(ev, runs=tuple(_logged(r) for r in ev.runs), cache={})
