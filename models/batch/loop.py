@@ -187,12 +187,26 @@ def _cell(angle, origin, step, size):
 def _gravity(g, r, q, out):
     """GravityTables.at for run r at pose q: (0, T2s, T3s) into ``out`` (N m); ``g`` is
     (nodes2, nodes3, torques, table, size, origin, step)."""
-    nodes2, nodes3, torques, table, size, origin, step = g
-    j = table[r]
-    i = _cell(q[1], origin[r, 0], step[r, 0], size[r, 0])
-    k = _cell(q[2], origin[r, 1], step[r, 1], size[r, 1])
-    u = (q[1] - nodes2[j, i]) / step[r, 0]
-    w = (q[2] - nodes3[j, k]) / step[r, 1]
+    i, u = gravity_axis(g, r, 0, q[1])
+    k, w = gravity_axis(g, r, 1, q[2])
+    gravity_blend(g, r, i, k, u, w, out)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def gravity_axis(g, r, axis, angle):
+    """Run r's table along ``axis`` (0: theta2, 1: theta3) at ``angle`` (rad): its cell
+    (``_cell``) and the angle's fraction of the cell, as ``_gravity`` takes them."""
+    nodes, origin, step, size = g[0] if axis == 0 else g[1], g[5], g[6], g[4]
+    j = g[3][r]
+    cell = _cell(angle, origin[r, axis], step[r, axis], size[r, axis])
+    return cell, (angle - nodes[j, cell]) / step[r, axis]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def gravity_blend(g, r, i, k, u, w, out):
+    """Run r's table in cell (i, k) at fractions (u, w) (``gravity_axis``): (0, T2s, T3s)
+    into ``out`` (N m), scalar.py's bilinear blend."""
+    torques, j = g[2], g[3][r]
     out[0] = 0.0
     for m in range(2):
         out[m + 1] = _bilinear(

@@ -9,7 +9,7 @@ from numba import njit
 from design.arm import JOINT_NAMES
 from models.batch import scalar
 from models.batch.gravity import GravityTables
-from models.batch.loop import _gravity, _gravity_arrays
+from models.batch.loop import _gravity_arrays, gravity_axis, gravity_blend
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import batched_design_metric, design_metric
 from optimisation.results.rows import BANDWIDTH_COLUMNS
@@ -68,20 +68,24 @@ _mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.m
 def _table_errors(table, coef, a, b, counts):
     """Per design r: max over the poses a[r] x b[r] (theta2, theta3; rad; its first
     counts[r] of each) of |T2s, T3s looked up - G| (N m): its table looked up as the
-    compiled closed loop looks it up (models/batch/loop.py's ``_gravity``,
-    GravityTable.at's cell and scalar.py's bilinear blend), G the closed form at rest
-    (scalar.py's ``mass_and_bias``, coefficients coef[r])."""
+    compiled closed loop looks it up (models/batch/loop.py's ``_gravity``: each axis's
+    cell and fraction, ``gravity_axis``, taken once per probe angle, then the blend), G
+    the closed form at rest (scalar.py's ``mass_and_bias``, coefficients coef[r])."""
     out = np.empty(coef.shape[0])
-    q, looked_up = np.zeros(3), np.empty(3)
+    looked_up = np.empty(3)
     for r in range(coef.shape[0]):
         ar, br = a[r, : counts[r, 0]], b[r, : counts[r, 1]]
         sa, ca, sb, cb = np.sin(ar), np.cos(ar), np.sin(br), np.cos(br)
+        cell_a, frac_a = np.empty(ar.size, np.int64), np.empty(ar.size)
+        cell_b, frac_b = np.empty(br.size, np.int64), np.empty(br.size)
+        for x in range(ar.size):
+            cell_a[x], frac_a[x] = gravity_axis(table, r, 0, ar[x])
+        for y in range(br.size):
+            cell_b[y], frac_b[y] = gravity_axis(table, r, 1, br[y])
         worst = 0.0
         for x in range(ar.size):
-            q[1] = ar[x]
             for y in range(br.size):
-                q[2] = br[y]
-                _gravity(table, r, q, looked_up)
+                gravity_blend(table, r, cell_a[x], cell_b[y], frac_a[x], frac_b[y], looked_up)
                 g = _mass_and_bias(
                     coef[r], sa[x], ca[x], sb[y], cb[y], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
                 )
