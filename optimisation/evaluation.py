@@ -126,8 +126,9 @@ class Evaluation:
         names = ("", *(e.name for e in self.settings.plant_errors))
         return tuple((name, self.error_design(name)) for name in names)
 
-    @property
+    @cached_property
     def finished_runs(self) -> tuple[SimulationResult, ...]:
+        """The runs that did not fail (taken once: every run metric asks)."""
         return tuple(r for r in self.runs if not r.failed)
 
     @property

@@ -72,9 +72,14 @@ def worst_item(items: list[tuple], worst: str) -> tuple | None:
 
 
 def worst_of(values: list[float], worst: str) -> float | None:
-    """The worst of ``values`` by ``Metric.worst`` (None for no value)."""
-    found = worst_item(list(enumerate(values)), worst)
-    return None if found is None else found[1]
+    """The worst of ``values`` by ``Metric.worst`` (None for no value): ``worst_item``'s
+    pick (the first of equals), by the builtins that rank the same way."""
+    values = [v for v in values if v is not None]
+    if not values:
+        return None
+    if worst == "max":
+        return max(values)
+    return min(values) if worst == "min" else max(values, key=abs)
 
 
 METRICS: dict[str, Metric] = {}

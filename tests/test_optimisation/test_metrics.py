@@ -213,3 +213,21 @@ def test_the_metrics_table_of_docs_studies_md_is_the_registry():
     from optimisation.cli.metrics import markdown_table
 
     assert markdown_table() in (ROOT / "docs/studies.md").read_text()
+
+
+def test_worst_of_is_the_worst_item_of_the_values():
+    """registry.worst_of (the builtins' max, min, max by |v|) picks the value worst_item
+    picks, the first of equals, with None skipped: on ties of signed zeros, NaNs, equal
+    magnitudes of both signs and random values."""
+    from optimisation.metrics.registry import worst_item, worst_of
+
+    rng = np.random.default_rng(3)
+    cases = [[0.0, -0.0], [-0.0, 0.0], [None, 2.0, -2.0], [-2.0, 2.0], [None], []]
+    cases += [[float("nan"), 1.0], [1.0, float("nan"), 3.0], [3.0, -3.0, None, 1.0]]
+    cases += [list(rng.normal(size=5).round(1)) for _ in range(50)]
+    for values in cases:
+        for worst in ("max", "min", "abs"):
+            found = worst_item(list(enumerate(values)), worst)
+            expected = None if found is None else found[1]
+            got = worst_of(values, worst)
+            assert repr(got) == repr(expected), (values, worst)
