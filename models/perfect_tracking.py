@@ -285,22 +285,31 @@ def static_settled_poses(
 
 
 def _pd_rest_poses(model: ControllerModel, *, q_ref, payload_kg) -> np.ndarray:
+    """``static_settled_poses`` of the PD-type laws: ``pd_rest_poses`` of the one model."""
+    return pd_rest_poses([(model, q_ref, payload_kg)])[0]
+
+
+@dynamics_call
+def pd_rest_poses(items: list[tuple[ControllerModel, np.ndarray, np.ndarray]]) -> list:
     """``static_settled_poses`` of the PD-type laws (the servo's law Kp B^T (q_ref - q) +
-    B^-1 G_db(q)), compiled: models/batch/tracking.py's ``rest_poses_kernel``, the true
-    arm (``model.design``) carrying each row's payload."""
+    B^-1 G_db(q)) for several (model, set-points q_ref (k, 3), payloads (k,) kg), each its
+    rest poses (k, 3) (rad), compiled in one call: models/batch/tracking.py's
+    ``rest_poses_of_models``, the true arm (``model.design``) carrying each row's
+    payload; RuntimeError if a set-point does not converge."""
     from models.batch import tracking
     from models.batch.arm import ArmDynamics
     from models.batch.gravity import GravityTables
     from models.batch.loop import _gravity_arrays
 
-    payloads = [float(m) for m in payload_kg]
-    arms = {m: ArmDynamics.of(model.design, payload_kg=m).coefficients() for m in set(payloads)}
-    coef = _c([arms[m] for m in payloads])
-    q_ref = _c(q_ref)
+    rows = [(j, float(m)) for j, (_, _, loads) in enumerate(items) for m in loads]
+    models = [model for model, _, _ in items]
+    coef = _c([ArmDynamics.of(models[j].design, payload_kg=m).coefficients() for j, m in rows])
+    q_ref = _c(np.concatenate([np.asarray(q, float) for _, q, _ in items]))
     q = np.empty_like(q_ref)
-    tol = 1e-9 * (1.0 + np.max(np.abs(model.kp)))
-    table = _gravity_arrays(GravityTables.stack([model.gravity]))
-    gains = (_c(model.kp), _c(model.B), _c(model.B_inv))
-    if not tracking.rest_poses_kernel(coef, table, *gains, q_ref, 1e-7, tol, q):
+    tol = _c([1e-9 * (1.0 + np.max(np.abs(model.kp))) for model in models])
+    table = _gravity_arrays(GravityTables.stack([model.gravity for model in models]))
+    gains = [_c([getattr(model, name) for model in models]) for name in ("kp", "B", "B_inv")]
+    which = np.array([j for j, _ in rows], np.int64)
+    if not tracking.rest_poses_of_models(coef, table, which, *gains, q_ref, 1e-7, tol, q):
         raise RuntimeError("static balance did not converge")
-    return q
+    return np.split(q, np.cumsum([len(loads) for _, _, loads in items])[:-1])

@@ -125,14 +125,14 @@ REST_ITERATIONS = 30
 
 
 @njit(cache=True, error_model="numpy")
-def _rest_residual(coef, table, kp, B, B_inv, q_ref, q, looked_up, out):
+def _rest_residual(coef, table, r, kp, B, B_inv, q_ref, q, looked_up, out):
     """r(q) = Kp B^T (q_ref - q) + B^-1 G_db(q) - B^-1 G_true(q) (N m, motor torques) into
-    ``out``: G_db the gravity table looked up as the closed loop does (loop.py's
+    ``out``: G_db the gravity table of model r looked up as the closed loop does (loop.py's
     ``_gravity``), G_true the true arm's closed form at rest (``coef``, scalar.py's
     ``mass_and_bias``)."""
     s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
     g = _mass_and_bias(coef, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    _gravity(table, 0, q, looked_up)
+    _gravity(table, r, q, looked_up)
     for i in range(3):
         e = (q_ref[0] - q[0]) * B[0, i] + (q_ref[1] - q[1]) * B[1, i] + (q_ref[2] - q[2]) * B[2, i]
         db = looked_up[0] * B_inv[i, 0] + looked_up[1] * B_inv[i, 1] + looked_up[2] * B_inv[i, 2]
@@ -145,27 +145,39 @@ def rest_poses_kernel(coef, table, kp, B, B_inv, q_ref, h, tol, q):
     """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3): Newton on
     ``_rest_residual`` (the true arm's coefficients coef[s], the model's gravity ``table``,
     gains kp (3,), B and B^-1) from q_ref, with the central-difference Jacobian of step h
-    (rad), until max |r| < tol (N m); False if a set-point takes over REST_ITERATIONS."""
+    (rad), until max |r| < tol (N m); False if a set-point takes over REST_ITERATIONS:
+    ``rest_poses_of_models`` of the one model."""
+    model = np.zeros(q_ref.shape[0], np.int64)
+    one = (kp.reshape(1, 3), B.reshape(1, 3, 3), B_inv.reshape(1, 3, 3))
+    return rest_poses_of_models(coef, table, model, *one, q_ref, h, np.array([tol]), q)
+
+
+@njit(cache=True, error_model="numpy")
+def rest_poses_of_models(coef, table, model, kp, B, B_inv, q_ref, h, tol, q):
+    """``rest_poses_kernel`` for set-points of several models: set-point s is model
+    model[s]'s (its gravity table, run model[s] of ``table``, gains kp, B, B^-1 (models,
+    3), (models, 3, 3) and tolerance tol (models,)), its true arm's coefficients coef[s]."""
     r, plus, minus, x, looked_up = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     jac = np.empty((3, 3))
     converged = True
     for s in range(q_ref.shape[0]):
-        qs, c = q[s], coef[s]
+        qs, c, j = q[s], coef[s], model[s]
+        kj, bj, bij = kp[j], B[j], B_inv[j]
         qs[:] = q_ref[s]
         done = False
         for _ in range(REST_ITERATIONS):
-            _rest_residual(c, table, kp, B, B_inv, q_ref[s], qs, looked_up, r)
-            if max(abs(r[0]), abs(r[1]), abs(r[2])) < tol:
+            _rest_residual(c, table, j, kj, bj, bij, q_ref[s], qs, looked_up, r)
+            if max(abs(r[0]), abs(r[1]), abs(r[2])) < tol[j]:
                 done = True
                 break
-            for j in range(3):
+            for i in range(3):
                 x[:] = qs
-                x[j] = qs[j] + h
-                _rest_residual(c, table, kp, B, B_inv, q_ref[s], x, looked_up, plus)
-                x[j] = qs[j] + -h
-                _rest_residual(c, table, kp, B, B_inv, q_ref[s], x, looked_up, minus)
-                for i in range(3):
-                    jac[i, j] = (plus[i] - minus[i]) / (2 * h)
+                x[i] = qs[i] + h
+                _rest_residual(c, table, j, kj, bj, bij, q_ref[s], x, looked_up, plus)
+                x[i] = qs[i] + -h
+                _rest_residual(c, table, j, kj, bj, bij, q_ref[s], x, looked_up, minus)
+                for m in range(3):
+                    jac[m, i] = (plus[m] - minus[m]) / (2 * h)
             step = np.linalg.solve(jac, r)
             for i in range(3):
                 qs[i] = qs[i] - step[i]

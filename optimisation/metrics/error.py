@@ -112,8 +112,9 @@ def settled_error_static_mm(pairs) -> list[float | None]:
     for k, (ev, run) in enumerate(pairs):
         if _has_static_pose(ev):
             groups.setdefault((id(ev), run.extras.get("plant_error", "")), []).append(k)
-    for members in groups.values():
-        for k, value in zip(members, _static_errors_mm([pairs[k] for k in members])):
+    problems = [_balance([pairs[k] for k in members]) for members in groups.values()]
+    for members, errors in zip(groups.values(), _static_errors_mm(problems)):
+        for k, value in zip(members, errors):
             out[k] = value
     return out
 
@@ -129,17 +130,12 @@ def _has_static_pose(ev: Evaluation) -> bool:
     )
 
 
-def _static_errors_mm(pairs) -> list[float]:
-    """settled_error_static_mm of runs of one evaluation on one arm (one plant error case),
-    every run's set-points solved together."""
-    from models.perfect_tracking import static_settled_poses
-
+def _balance(pairs) -> tuple:
+    """The static balance of runs of one evaluation on one arm (one plant error case):
+    (the evaluation, the true arm, the controller's model with that arm as its true one,
+    every run's set-points (k, 3) and their payloads (k,), the runs)."""
     ev, run = pairs[0]
     design, model = ev.design, ev.controller_model
-    if ev.settings.controller == "computed_torque":  # its balance queries the Drake plant
-        from models.controllers import controller_plant
-
-        controller_plant(ev.design, ev.settings.controller_settings)
     if run.extras.get("plant_error"):  # a plant error's arm; the controller's model nominal
         from dataclasses import replace
 
@@ -148,12 +144,27 @@ def _static_errors_mm(pairs) -> list[float]:
     stops = np.array([stop.q for stop in ev.trajectory.stops])
     q_ref = np.tile(stops, (len(pairs), 1))
     payloads = np.repeat([r.payload_kg for _, r in pairs], len(stops))
-    q = static_settled_poses(
-        model,
-        ev.settings.controller_settings,
-        ev.settings.controller,
-        q_ref=q_ref,
-        payload_kg=payloads,
-    )
-    errors = np.linalg.norm(tool_position(design, q) - tool_position(design, q_ref), axis=-1)
-    return [float(e.max() * 1e3) for e in errors.reshape(len(pairs), len(stops))]
+    return ev, design, model, q_ref, payloads, len(pairs)
+
+
+def _static_errors_mm(problems: list[tuple]) -> list[list[float]]:
+    """settled_error_static_mm of each ``_balance`` problem's runs: the PD servo's rest
+    poses of every problem in one compiled call (models/perfect_tracking.pd_rest_poses),
+    computed torque's problem by problem on its Drake plant."""
+    from models.perfect_tracking import pd_rest_poses, static_settled_poses
+
+    pd = [k for k, p in enumerate(problems) if p[0].settings.controller != "computed_torque"]
+    poses = dict(zip(pd, pd_rest_poses([problems[k][2:5] for k in pd]) if pd else ()))
+    out = []
+    for k, (ev, design, model, q_ref, payloads, runs) in enumerate(problems):
+        if k not in poses:  # computed torque: its balance queries the Drake plant
+            from models.controllers import controller_plant
+
+            controller_plant(ev.design, ev.settings.controller_settings)
+            cs = ev.settings.controller_settings
+            poses[k] = static_settled_poses(
+                model, cs, ev.settings.controller, q_ref=q_ref, payload_kg=payloads
+            )
+        e = np.linalg.norm(tool_position(design, poses[k]) - tool_position(design, q_ref), axis=-1)
+        out.append([float(x.max() * 1e3) for x in e.reshape(runs, -1)])
+    return out

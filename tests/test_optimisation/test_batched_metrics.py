@@ -156,6 +156,35 @@ def test_rest_poses_solved_together_are_each_set_points(controller):
         assert np.max(np.abs(q - ref)) > 1e-6  # the payload moved it off the set-point
 
 
+def test_rest_poses_of_several_models_in_one_call_are_each_models():
+    """pd_rest_poses solves the set-points of several controller models (their own
+    gravity tables, of different sizes, gains and true arms) in one compiled call: each
+    model's rest poses equal, bit for bit, those of its model alone."""
+    from models.controllers import build_controller_model
+    from models.perfect_tracking import pd_rest_poses, static_settled_poses
+
+    designs = _designs("trallfa", 3, seed=11)
+    designs[2] = set_field(designs[2], "drives.elbow.position_min_rad", -0.3)
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    settings = EvaluationSettings(fidelity="perfect_tracking")
+    items = []
+    for k, ev in enumerate(evaluate_designs(designs, task, settings)):
+        cs = ev.settings.controller_settings
+        model = build_controller_model(ev.design, cs, q_nominal=ev.trajectory.q_start)
+        stops = np.array([s.q for s in ev.trajectory.stops])
+        items.append((model, np.concatenate([stops, stops]), np.repeat([k, 8.0], len(stops))))
+    assert len({model.gravity.t2s_N_m.shape for model, _, _ in items}) == 2
+    together = pd_rest_poses(items)
+    for (model, q_ref, payloads), q in zip(items, together):
+        cs = settings.controller_settings
+        alone = static_settled_poses(
+            model, cs, "pd_gravity_table", q_ref=q_ref, payload_kg=payloads
+        )
+        np.testing.assert_array_equal(q, alone)
+        assert np.max(np.abs(q - q_ref)) > 1e-6
+    assert not np.array_equal(together[0], together[1])
+
+
 def test_perfect_tracking_runs_stacked_are_each_run():
     """perfect_tracking_runs passes the runs of several designs, trajectories and payloads
     to one compiled call: each run equals its perfect_tracking_run alone, and its
