@@ -132,3 +132,29 @@ def test_at_equals_call_for_single_poses(arm):
         np.testing.assert_allclose(db.at(q), expected, rtol=0, atol=1e-12 * scale)
         np.testing.assert_allclose(db(q), expected, rtol=0, atol=1e-12 * scale)
     assert np.all(batch[:, 0] == 0.0)
+
+
+@pytest.mark.parametrize("name", ["trallfa", "puma560"])
+def test_the_closed_form_table_is_the_drake_plants(name):
+    """The controller's table (gravity_table_from_design: the closed form, no Drake plant)
+    equals the one tabulated on the design's Drake plant (build_gravity_table) to 1e-12 of
+    its largest torque, node for node, with a payload and at a fine resolution."""
+    from models.gravity_table import gravity_table_from_design
+
+    design = preset(name)
+    plant = build_arm_plant(design=design, payload_kg=4.0)
+    spans = {
+        f"{k}_range_rad": (d.position_min_rad, d.position_max_rad)
+        for k, d in (("theta2", design.drives.shoulder), ("theta3", design.drives.elbow))
+    }
+    resolution = np.radians(1.5)
+    drake = build_gravity_table(
+        plant, plant.plant.CreateDefaultContext(), resolution_rad=resolution, **spans
+    )
+    closed = gravity_table_from_design(design, payload_kg=4.0, resolution_rad=resolution, **spans)
+    np.testing.assert_array_equal(closed.theta2_rad, drake.theta2_rad)
+    np.testing.assert_array_equal(closed.theta3_rad, drake.theta3_rad)
+    for got, expected in ((closed.t2s_N_m, drake.t2s_N_m), (closed.t3s_N_m, drake.t3s_N_m)):
+        scale = np.abs(expected).max()
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * scale)
+        assert scale > 10.0
