@@ -262,6 +262,12 @@ def check_drive(drive: Drive, *, source: str, path: str) -> list[Problem]:
 
 
 @functools.cache
+def _field_names(cls: type) -> tuple[str, ...]:
+    """The names of a dataclass's fields, in order (kept per class)."""
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+@functools.cache
 def limit_for(field_name: str) -> tuple[float, str] | None:
     """The bound and unit of a design number, from its field name's unit suffix (kept
     per name: a search checks every case's design)."""
@@ -276,15 +282,16 @@ def check_ranges(obj: Any, *, source: str, path: str = "") -> list[Problem]:
     infinities are refused here too.
     """
     out: list[Problem] = []
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        where = f"{path}.{f.name}" if path else f.name
+    for name in _field_names(type(obj)):
+        value = getattr(obj, name)
         if dataclasses.is_dataclass(value):
+            where = f"{path}.{name}" if path else name
             out += check_ranges(value, source=source, path=where)
             continue
         if not isinstance(value, float):
             continue
-        bound = limit_for(f.name)
+        where = f"{path}.{name}" if path else name
+        bound = limit_for(name)
         if bound is not None and not abs(value) <= bound[0]:
             limit, unit = bound
             out.append(
