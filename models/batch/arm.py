@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ from models.drives import coulomb_friction_N_m, coulomb_smoothing_speed_rad_per_
 #: designs with their payload and plant-error cases fits many times over).
 SHARED_ARMS = 4096
 _SHARED: OrderedDict[tuple, tuple] = OrderedDict()
+_SHARED_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,14 +77,16 @@ class ArmDynamics:
         if not isinstance(payload_kg, int | float):  # AutoDiffXd (sensitivities): not kept
             return cls._built(design, payload_kg=payload_kg)
         key = (id(design), float(payload_kg))
-        found = _SHARED.get(key)
-        if found is not None and found[0] is design:  # held, so its id is not reused
-            _SHARED.move_to_end(key)
-            return found[1]
+        with _SHARED_LOCK:  # a threaded executor's workers share the process
+            found = _SHARED.get(key)
+            if found is not None and found[0] is design:  # held, so its id is not reused
+                _SHARED.move_to_end(key)
+                return found[1]
         built = cls._built(design, payload_kg=payload_kg)
-        _SHARED[key] = (design, built)
-        if len(_SHARED) > SHARED_ARMS:
-            _SHARED.popitem(last=False)
+        with _SHARED_LOCK:
+            _SHARED[key] = (design, built)
+            if len(_SHARED) > SHARED_ARMS:
+                _SHARED.popitem(last=False)
         return built
 
     @classmethod
