@@ -69,12 +69,17 @@ def _samples(trajectory: JointTrajectory, sample_period_s: float):
 
 
 def perfect_tracking_runs(
-    runs: list[tuple[ArmDesign, JointTrajectory, float]], *, sample_period_s: float = 0.02
+    runs: list[tuple[ArmDesign, JointTrajectory, float]],
+    *,
+    sample_period_s: float = 0.02,
+    reaction_series: bool = True,
 ) -> list[SimulationResult]:
     """The SimulationResult of perfect tracking of each (design, trajectory, payload kg),
     sampled every ``sample_period_s``: each distinct trajectory sampled once, and every run's
     torques, tool point and joint reactions, with its peaks and RunSummary (what the
-    metrics read), in one compiled pass (models/batch/tracking.py)."""
+    metrics read), in one compiled pass (models/batch/tracking.py).  Without
+    ``reaction_series`` the reactions' series are empty (0, 3, 3), as the batch engine's
+    without them: their peaks are in the RunSummary, which is all a study's case reads."""
     if not runs:
         return []
     samples: dict[tuple, tuple] = {}
@@ -82,7 +87,7 @@ def perfect_tracking_runs(
         if _same_samples(trajectory) not in samples:
             samples[_same_samples(trajectory)] = _samples(trajectory, sample_period_s)
     states = [samples[_same_samples(trajectory)] for _, trajectory, _ in runs]
-    series = _tracked(runs, samples, states)
+    series = _tracked(runs, samples, states, reaction_series)
     return [
         SimulationResult(
             t_s=t,
@@ -110,12 +115,13 @@ def perfect_tracking_runs(
 
 
 @dynamics_call
-def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tuple]:
+def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple], reactions: bool) -> list:
     """Per run (joint torques, motor torques, tool point (n, 3) each, reaction forces and
-    moments (n, 3, 3) each, extras with its ``summary`` and ``controller_rate_peaks``),
-    from one call of the compiled pass over every run's samples (each trajectory's stacked
-    once)."""
+    moments (n, 3, 3) each, or (0, 3, 3) without ``reactions``, extras with its
+    ``summary`` and ``controller_rate_peaks``), from one call of the compiled pass over
+    every run's samples (each trajectory's stacked once)."""
     from models.batch import tracking
+    from models.batch.log_summary import uniform_steps
     from models.batch.peaks import COLUMNS, as_extras
     from models.drive_limits import LIMIT_TOLERANCE
     from models.run_summary import RunSummary, empty_accumulators
@@ -132,27 +138,45 @@ def _tracked(runs, samples: dict[tuple, tuple], states: list[tuple]) -> list[tup
     n, total = len(runs), int(counts.sum())
     out = (
         *(np.empty((total, 3)) for _ in range(3)),
-        *(np.empty((total, 3, 3)) for _ in range(2)),
+        *(np.empty((total if reactions else 0, 3, 3)) for _ in range(2)),
         np.zeros((n, COLUMNS)),
         empty_accumulators(n),
     )
-    plant, envelope = _plant(runs)
-    tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE)
+    plant, envelope, log = _plant(runs)
+    uniform = {key: float(uniform_steps(t)) for key, (t, *_) in samples.items()}
+    log = (*log, np.array([uniform[_same_samples(tr)] for _, tr, _ in runs]))
+    tracking.tracking_kernel(spans, plant, envelope, tuple(stacked), out, LIMIT_TOLERANCE, log)
     edges = np.cumsum(counts)[:-1]
-    series = [np.split(x, edges) for x in out[:5]]
+    series = [np.split(x, edges) for x in out[:3]]
+    none = np.zeros((0, 3, 3))
+    series += [np.split(x, edges) if reactions else [none] * n for x in out[3:5]]
     extras = [
-        {"summary": RunSummary.of_accumulators(acc), "controller_rate_peaks": as_extras(peak)}
-        for acc, peak in zip(out[6], out[5])
+        {
+            "summary": RunSummary.of_accumulators(acc, _settled(trajectory)),
+            "controller_rate_peaks": as_extras(peak),
+        }
+        for acc, peak, (_, trajectory, _) in zip(out[6], out[5], runs)
     ]
     return list(zip(*series, extras))
 
 
-def _plant(runs) -> tuple[tuple, tuple]:
-    """The kernel's ``plant`` and ``envelope`` tuples for (design, trajectory, payload)
-    runs (models/batch/tracking.py's ``tracking_kernel``): what depends on the design alone
-    built once per design object."""
+def _settled(trajectory: JointTrajectory) -> np.ndarray:
+    """The settling windows' accumulators of a perfect-tracking run (stops,
+    SETTLE_WIDTH): its tool error is 0 at every sample, so each window's mean and spread
+    are 0 (models/run_summary.LogSummary)."""
+    from models.run_summary import SETTLE_WIDTH
+
+    return np.zeros((len(trajectory.stops), SETTLE_WIDTH))
+
+
+def _plant(runs) -> tuple[tuple, tuple, tuple]:
+    """The kernel's ``plant`` and ``envelope`` tuples and its ``log`` but the runs' even
+    steps, for (design, trajectory, payload) runs (models/batch/tracking.py's
+    ``tracking_kernel``): what depends on the design alone built once per design object."""
+    from models.batch import scalar
     from models.batch.arm import ArmDynamics
     from models.batch.kernel import packed
+    from models.batch.log_summary import deflection_rows
     from models.batch.reaction_kernel import pack
     from models.drives import TorqueEnvelope
 
@@ -167,13 +191,18 @@ def _plant(runs) -> tuple[tuple, tuple]:
             (d.waist.shoulder_offset_m, d.link2.length_m, d.gripper.tool_distance_m,
              d.waist.shoulder_height_m),
             (e.torque_limit_N_m, e.corner_speed_rad_per_s, e.slope_per_rad_per_s),
+            [j.speed_limit_rad_per_s for j in d.drives.as_tuple()],
         )
         for d, e in zip(designs.values(), envelopes)
     ]  # fmt: skip
-    b, b_inv, lengths, rows = (_c(np.array(x)[which]) for x in zip(*own))
+    b, b_inv, lengths, rows, speed = (_c(np.array(x)[which]) for x in zip(*own))
     coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
+    still = coef.copy()  # gravity's zeroed: the bias is then C v (the coupling's)
+    still[:, [scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")]] = 0.0
     bodies = _c(pack(ArmBodies.of_runs(arms)))
-    return (coef, friction, b, b_inv, lengths, bodies), (rows, any(e.active for e in envelopes))
+    plant = (coef, friction, b, b_inv, lengths, bodies)
+    log = (speed, _c(deflection_rows(arms)), _c(still))
+    return plant, (rows, any(e.active for e in envelopes)), log
 
 
 def _c(x) -> np.ndarray:
@@ -256,22 +285,31 @@ def static_settled_poses(
 
 
 def _pd_rest_poses(model: ControllerModel, *, q_ref, payload_kg) -> np.ndarray:
+    """``static_settled_poses`` of the PD-type laws: ``pd_rest_poses`` of the one model."""
+    return pd_rest_poses([(model, q_ref, payload_kg)])[0]
+
+
+@dynamics_call
+def pd_rest_poses(items: list[tuple[ControllerModel, np.ndarray, np.ndarray]]) -> list:
     """``static_settled_poses`` of the PD-type laws (the servo's law Kp B^T (q_ref - q) +
-    B^-1 G_db(q)), compiled: models/batch/tracking.py's ``rest_poses_kernel``, the true
-    arm (``model.design``) carrying each row's payload."""
+    B^-1 G_db(q)) for several (model, set-points q_ref (k, 3), payloads (k,) kg), each its
+    rest poses (k, 3) (rad), compiled in one call: models/batch/tracking.py's
+    ``rest_poses_of_models``, the true arm (``model.design``) carrying each row's
+    payload; RuntimeError if a set-point does not converge."""
     from models.batch import tracking
     from models.batch.arm import ArmDynamics
     from models.batch.gravity import GravityTables
     from models.batch.loop import _gravity_arrays
 
-    payloads = [float(m) for m in payload_kg]
-    arms = {m: ArmDynamics.of(model.design, payload_kg=m).coefficients() for m in set(payloads)}
-    coef = _c([arms[m] for m in payloads])
-    q_ref = _c(q_ref)
+    rows = [(j, float(m)) for j, (_, _, loads) in enumerate(items) for m in loads]
+    models = [model for model, _, _ in items]
+    coef = _c([ArmDynamics.of(models[j].design, payload_kg=m).coefficients() for j, m in rows])
+    q_ref = _c(np.concatenate([np.asarray(q, float) for _, q, _ in items]))
     q = np.empty_like(q_ref)
-    tol = 1e-9 * (1.0 + np.max(np.abs(model.kp)))
-    table = _gravity_arrays(GravityTables.stack([model.gravity]))
-    gains = (_c(model.kp), _c(model.B), _c(model.B_inv))
-    if not tracking.rest_poses_kernel(coef, table, *gains, q_ref, 1e-7, tol, q):
+    tol = _c([1e-9 * (1.0 + np.max(np.abs(model.kp))) for model in models])
+    table = _gravity_arrays(GravityTables.stack([model.gravity for model in models]))
+    gains = [_c([getattr(model, name) for model in models]) for name in ("kp", "B", "B_inv")]
+    which = np.array([j for j, _ in rows], np.int64)
+    if not tracking.rest_poses_of_models(coef, table, which, *gains, q_ref, 1e-7, tol, q):
         raise RuntimeError("static balance did not converge")
-    return q
+    return np.split(q, np.cumsum([len(loads) for _, _, loads in items])[:-1])

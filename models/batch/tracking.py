@@ -14,7 +14,11 @@ payload, reading its trajectory's samples), at every sample:
 * the run's peaks (models/batch/peaks.py's columns, loop.py's ``_peaks``) and its
   RunSummary accumulators (models/run_summary.py's columns, loop.py's ``fold_series`` and
   ``fold_reaction_peaks``), the very folds of the compiled closed loop, so the metrics
-  read them as they read a closed loop's, not its series.
+  read them as they read a closed loop's, not its series;
+* its log summary (models/batch/log_summary.py's ``fold_tracked_sample``): its series is
+  its log, so every sample is folded as the closed loop folds its log's samples (drive
+  speeds and the first break of a limit, the payload's deflection, the coupling along the
+  motion, the reference's peaks and work).
 
 Every formula is one of those modules'; this one only walks the samples.  Compiled on
 first use and cached beside this file.
@@ -27,6 +31,7 @@ from numba import njit
 
 from models.batch import scalar
 from models.batch.kernel import _friction, _mass_and_bias
+from models.batch.log_summary import fold_tracked_sample
 from models.batch.loop import _gravity, _peaks, fold_reaction_peaks, fold_series
 from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
 from models.reactions import reactions_at
@@ -55,24 +60,29 @@ def trig(q: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, error_model="numpy")
 def tracking_kernel(
-    spans, plant, envelope, samples, out, tolerance
+    spans, plant, envelope, samples, out, tolerance, log
 ):  # long: one sample's quantities, in order
     """Every run's samples: run r reads samples spans[r, 0] to spans[r, 0] + spans[r, 1]
     of ``samples`` = (t (N,), q, v, a (N, 3), their ``trig`` (N, TRIG)) and writes its
-    rows spans[r, 2] onward of ``out`` = (tau, u, tool (M, 3), forces, moments (M, 3, 3),
+    rows spans[r, 2] onward of ``out`` = (tau, u, tool (M, 3), forces, moments (M, 3, 3)
+    or (0, 3, 3) to keep no reaction series,
     peaks (runs, peaks.COLUMNS), accumulators (runs, run_summary.WIDTH), the latter two
     at their initial values).  ``plant`` = (coef (runs, 12), friction (runs, 9) as
     models/batch/kernel.packed gives them, B, B^-1 (runs, 3, 3), lengths (runs,
     LENGTHS), packed bodies (runs, reaction_kernel.WIDTH)); ``envelope`` = (limit /
     corner / slope rows (runs, 3, 3), whether any is active); ``tolerance`` within_limits'
-    (models/drive_limits.LIMIT_TOLERANCE).  The tool error is 0: the run is its
-    reference."""
+    (models/drive_limits.LIMIT_TOLERANCE); ``log`` = (speed limits (runs, 3), deflection
+    constants (runs, log_summary.DEFLECTION_WIDTH), the coefficients with gravity's zeroed
+    (runs, 12), 1.0 where a run's time steps are all equal (runs,)), what
+    ``fold_tracked_sample`` reads.  The tool error is 0: the run is its reference."""
     coef, friction, B, B_inv, lengths, bodies = plant
     env, active = envelope
     t, _, v, a, tr = samples
     tau, u, tool, forces, moments, peaks, acc = out
+    speed, deflect, still, uniform = log
     for r in range(spans.shape[0]):
         cr, fr, Br, Bi, lr, p = coef[r], friction[r], B[r], B_inv[r], lengths[r], bodies[r]
+        run = (Br, Bi, env[r], active, speed[r], deflect[r], still[r], uniform[r] != 0.0)
         body = (_body(p, 0), _body(p, _BODY), _body(p, 2 * _BODY))
         g = (p[_G], p[_G + 1], p[_G + 2])
         for k in range(spans[r, 1]):
@@ -99,7 +109,7 @@ def tracking_kernel(
                 (w1, w2, w3),
                 (acs[0], acs[1], acs[2]),
             )
-            for j in range(3):
+            for j in range(3 if forces.shape[0] else 0):  # none: no reaction series
                 f, m = joints[j]
                 for i in range(3):
                     forces[o, j, i] = f[i]
@@ -107,6 +117,7 @@ def tracking_kernel(
             _peaks(u[o], vs, Br, peaks[r])
             fold_series(acc[r], u[o], vs, Br, env[r], active, 0.0, t[s], tolerance)
             fold_reaction_peaks(acc[r], joints)
+            fold_tracked_sample(acc[r], k, spans[r, 1], s, (t, v, a), x, u[o], run, tolerance)
 
 
 #: Newton iterations of the rest-pose solve (``rest_poses_kernel``) before it gives up.
@@ -114,14 +125,14 @@ REST_ITERATIONS = 30
 
 
 @njit(cache=True, error_model="numpy")
-def _rest_residual(coef, table, kp, B, B_inv, q_ref, q, looked_up, out):
+def _rest_residual(coef, table, r, kp, B, B_inv, q_ref, q, looked_up, out):
     """r(q) = Kp B^T (q_ref - q) + B^-1 G_db(q) - B^-1 G_true(q) (N m, motor torques) into
-    ``out``: G_db the gravity table looked up as the closed loop does (loop.py's
+    ``out``: G_db the gravity table of model r looked up as the closed loop does (loop.py's
     ``_gravity``), G_true the true arm's closed form at rest (``coef``, scalar.py's
     ``mass_and_bias``)."""
     s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
     g = _mass_and_bias(coef, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    _gravity(table, 0, q, looked_up)
+    _gravity(table, r, q, looked_up)
     for i in range(3):
         e = (q_ref[0] - q[0]) * B[0, i] + (q_ref[1] - q[1]) * B[1, i] + (q_ref[2] - q[2]) * B[2, i]
         db = looked_up[0] * B_inv[i, 0] + looked_up[1] * B_inv[i, 1] + looked_up[2] * B_inv[i, 2]
@@ -134,27 +145,39 @@ def rest_poses_kernel(coef, table, kp, B, B_inv, q_ref, h, tol, q):
     """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3): Newton on
     ``_rest_residual`` (the true arm's coefficients coef[s], the model's gravity ``table``,
     gains kp (3,), B and B^-1) from q_ref, with the central-difference Jacobian of step h
-    (rad), until max |r| < tol (N m); False if a set-point takes over REST_ITERATIONS."""
+    (rad), until max |r| < tol (N m); False if a set-point takes over REST_ITERATIONS:
+    ``rest_poses_of_models`` of the one model."""
+    model = np.zeros(q_ref.shape[0], np.int64)
+    one = (kp.reshape(1, 3), B.reshape(1, 3, 3), B_inv.reshape(1, 3, 3))
+    return rest_poses_of_models(coef, table, model, *one, q_ref, h, np.array([tol]), q)
+
+
+@njit(cache=True, error_model="numpy")
+def rest_poses_of_models(coef, table, model, kp, B, B_inv, q_ref, h, tol, q):
+    """``rest_poses_kernel`` for set-points of several models: set-point s is model
+    model[s]'s (its gravity table, run model[s] of ``table``, gains kp, B, B^-1 (models,
+    3), (models, 3, 3) and tolerance tol (models,)), its true arm's coefficients coef[s]."""
     r, plus, minus, x, looked_up = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     jac = np.empty((3, 3))
     converged = True
     for s in range(q_ref.shape[0]):
-        qs, c = q[s], coef[s]
+        qs, c, j = q[s], coef[s], model[s]
+        kj, bj, bij = kp[j], B[j], B_inv[j]
         qs[:] = q_ref[s]
         done = False
         for _ in range(REST_ITERATIONS):
-            _rest_residual(c, table, kp, B, B_inv, q_ref[s], qs, looked_up, r)
-            if max(abs(r[0]), abs(r[1]), abs(r[2])) < tol:
+            _rest_residual(c, table, j, kj, bj, bij, q_ref[s], qs, looked_up, r)
+            if max(abs(r[0]), abs(r[1]), abs(r[2])) < tol[j]:
                 done = True
                 break
-            for j in range(3):
+            for i in range(3):
                 x[:] = qs
-                x[j] = qs[j] + h
-                _rest_residual(c, table, kp, B, B_inv, q_ref[s], x, looked_up, plus)
-                x[j] = qs[j] + -h
-                _rest_residual(c, table, kp, B, B_inv, q_ref[s], x, looked_up, minus)
-                for i in range(3):
-                    jac[i, j] = (plus[i] - minus[i]) / (2 * h)
+                x[i] = qs[i] + h
+                _rest_residual(c, table, j, kj, bj, bij, q_ref[s], x, looked_up, plus)
+                x[i] = qs[i] + -h
+                _rest_residual(c, table, j, kj, bj, bij, q_ref[s], x, looked_up, minus)
+                for m in range(3):
+                    jac[m, i] = (plus[m] - minus[m]) / (2 * h)
             step = np.linalg.solve(jac, r)
             for i in range(3):
                 qs[i] = qs[i] - step[i]
