@@ -2,10 +2,10 @@
 
 Reports the median of repeated timings (perf_counter) and the ratios between
 them, so the comparison is made under the same load.  The closed-loop figures compare
-the compiled loop with this checkout's own numpy engine (EngineSettings(fused=False,
-compiled=False)) in the same run; with ``ARMOPT_BENCH_BASE=<commit>`` set they also time
-that commit's numpy engine (checked out in a throwaway worktree) in the same run, and
-otherwise print that row as n/a.
+the compiled loop (the batch engine's only loop) with the numpy engine of the commit
+``ARMOPT_BENCH_BASE`` names (e.g. 4331755, where the compiled loop's work started),
+checked out in a throwaway worktree and timed in the same run; without it that row and
+its ratio are absent, and the output says so.
 """
 
 from __future__ import annotations
@@ -259,7 +259,7 @@ def bench_closed_loop_engines(batch_sizes=(1, 8, 32, 96)) -> dict:
     batched engine at several batch sizes (designs per simulate_batch call), one process,
     measured in the same run; and the ratio."""
     from design.study import load_study
-    from models.batch.engine import EngineSettings, Run, simulate_batch
+    from models.batch.engine import Run, simulate_batch
     from models.simulation import simulate
     from models.trajectory import plan
 
@@ -291,39 +291,23 @@ def bench_closed_loop_engines(batch_sizes=(1, 8, 32, 96)) -> dict:
         t0 = time.perf_counter()
         simulate_batch(runs, controller=ev.controller, controller_settings=ev.controller_settings)
         rates[n] = n / (time.perf_counter() - t0)
-    # The whole loop in numpy, plant step included (EngineSettings(compiled=False)), at the
-    # largest batch: what compiling earns.
-    n = max(batch_sizes)
-    runs = [Run(d, t, p) for d, t in zip(designs[:n], plans[:n]) for p in ev.payloads_kg]
-    t0 = time.perf_counter()
-    simulate_batch(
-        runs,
-        controller=ev.controller,
-        controller_settings=ev.controller_settings,
-        engine=EngineSettings(compiled=False),
-    )
-    numpy_rate = n / (time.perf_counter() - t0)
     print("\nclosed loop, default study settings (3 payloads, 11.05 s cycle, 500 Hz), one process:")
     print("| engine | designs per call | designs/s | vs drake |\n|---|---|---|---|")
     print(f"| drake | 1 | {drake:.2f} | 1.0 |")
     for k, r in rates.items():
         print(f"| batch | {k} | {r:.2f} | {r / drake:.1f} |")
-    print(f"| batch, all in numpy | {n} | {numpy_rate:.2f} | {numpy_rate / drake:.1f} |")
-    print(
-        f"the default (compiled) engine over numpy at {n} designs per call: {rates[n] / numpy_rate:.2f}x"
-    )
-    return {"drake": drake, "batch": rates, "batch_numpy_step": numpy_rate}
+    return {"drake": drake, "batch": rates}
 
 
 def bench_fused_loop(batch_sizes=(96, 960), other_laws=96) -> dict:
     """The closed loop at the default study's settings (trallfa, machining cell, payloads
     0/5/10 kg, 500 Hz) in models/batch/loop.py's compiled loop: PD designs per second at
-    96 and 960 designs a call, each other law at ``other_laws`` designs a call, and today's
-    stepped engine (numpy loop over the numba plant step) with PD in the same run.  One
-    process; per core: designs per second of this process's CPU time (the kernel runs on
-    one thread), beside the wall-clock rate, which other processes on the machine lower;
-    each the best of a few calls (three at 96 designs, one at 960, two for the stepped
-    and numpy engines)."""
+    96 and 960 designs a call, each other law at ``other_laws`` designs a call, and with
+    ``ARMOPT_BENCH_BASE`` set the numpy engine of that commit with PD in the same run
+    (``bench_base_numpy``).  One process; per core: designs per second of this process's
+    CPU time (the kernel runs on one thread), beside the wall-clock rate, which other
+    processes on the machine lower; each the best of a few calls (three at 96 designs,
+    one at 960, two for the base's numpy engine)."""
     from design.settings import settings_for
     from design.study import load_study
     from models.batch.engine import EngineSettings, Run, simulate_batch
@@ -352,7 +336,6 @@ def bench_fused_loop(batch_sizes=(96, 960), other_laws=96) -> dict:
     # what it folds at the log's samples), so no log and no reaction series are built
     # (EngineSettings.log, EngineSettings.reaction_series).
     fused = EngineSettings(reaction_series=False, log=False)
-    stepped = EngineSettings(fused=False)
     for law in LAWS:  # load (or compile, once per machine) the kernels before timing
         rate(1, law, fused)
     rows = [
@@ -367,34 +350,30 @@ def bench_fused_loop(batch_sizes=(96, 960), other_laws=96) -> dict:
         if law != ev.controller
     ]
     base = min(batch_sizes)
-    today = rate(base, ev.controller, stepped, 2)
-    rows.append((f"stepped engine (numba plant step), {ev.controller}", base, today))
-    numpy = rate(base, ev.controller, EngineSettings(fused=False, compiled=False), 2)
-    rows.append((f"numpy engine (stepped, plant in numpy), {ev.controller}", base, numpy))
+    before = bench_base_numpy(base)
+    if before:
+        name = f"numpy engine of ARMOPT_BENCH_BASE={before[0]} (run now), {ev.controller}"
+        rows.append((name, base, (before[1], float("nan"))))
     print("\nclosed loop, default study settings (3 payloads, 11.05 s cycle, 500 Hz), one process:")
     print(
         "| engine, law | designs per call | designs/s per core | designs/s wall |\n|---|---|---|---|"
     )
-    for name, n, (cpu, wall) in rows:
-        print(f"| {name} | {n} | {cpu:.1f} | {wall:.1f} |")
+    for name, n, (cpu, wall) in rows:  # the base's engine is timed per core only
+        print(f"| {name} | {n} | {cpu:.1f} | {'n/a' if np.isnan(wall) else f'{wall:.1f}'} |")
     print(
-        f"compiled loop (as a study's cases run it) over the stepped engine, {ev.controller}, "
-        f"{base} designs a call: "
-        f"{rows[0][2][0] / today[0]:.1f}x per core; over the numpy engine: "
-        f"{rows[0][2][0] / numpy[0]:.1f}x per core"
-    )
-    before = bench_base_numpy(base)
-    print(
-        f"over the numpy engine of ARMOPT_BENCH_BASE={before[0]} (run now): "
-        f"{before[1]:.1f} designs/s per core, {rows[0][2][0] / before[1]:.1f}x"
+        f"compiled loop (as a study's cases run it) over the numpy engine of "
+        f"ARMOPT_BENCH_BASE={before[0]}, {ev.controller}, {base} designs a call: "
+        f"{rows[0][2][0] / before[1]:.1f}x per core"
         if before
-        else "over the numpy engine of a base commit: n/a (set ARMOPT_BENCH_BASE=<commit>)"
+        else "compiled loop over a base commit's numpy engine: row absent "
+        "(set ARMOPT_BENCH_BASE=<commit>, e.g. 4331755, to time it in this run)"
     )
-    return {"rows": rows, "stepped": today, "numpy": numpy, "base_numpy": before and before[1]}
+    return {"rows": rows, "base_numpy": before and before[1]}
 
 
 #: Times the numpy engine (EngineSettings(fused=False, compiled=False)) on ``n`` designs
-#: of the default study in the checkout it runs in; prints designs/s per core.
+#: of the default study in the checkout it runs in, a base commit that still has it
+#: (``bench_base_numpy``); prints designs/s per core.
 _NUMPY_RATE = """
 import sys, time
 import numpy as np

@@ -108,16 +108,6 @@ class TorqueEnvelope:
             active=any(i.active for i in items),
         )
 
-    def take(self, index: np.ndarray) -> TorqueEnvelope:
-        """The runs ``index`` of a stacked envelope."""
-        return TorqueEnvelope(
-            torque_limit_N_m=self.torque_limit_N_m[index],
-            corner_speed_rad_per_s=self.corner_speed_rad_per_s[index],
-            slope_per_rad_per_s=self.slope_per_rad_per_s[index],
-            B=self.B[index],
-            active=self.active,
-        )
-
     def bounds(self, v) -> tuple[np.ndarray, np.ndarray]:
         """(lowest, highest) motor torque (N m) at joint rates v (rad/s), (..., 3) each
         (models/batch/scalar.py's ``envelope_bounds`` at y' = B^T v)."""

@@ -9,10 +9,11 @@
 * ``scalar.py``: the closed form's, the watchdog's and the laws' arithmetic as plain
   scalar functions, which numpy runs on arrays and numba compiles.
 * ``grid.py``, ``integrate.py``, ``watchdog.py``: the event grid, the fixed-step schemes
-  and the divergence checks; ``kernel.py``: the plant's step compiled.
+  (and a numpy integrator of them) and the divergence checks' reasons; ``kernel.py``: the
+  plant's step compiled.
 * ``loop.py``: the whole sampled-data loop compiled, one kernel per chunk of runs.
-* ``engine.py``: ``simulate_batch``, the sampled-data loop (compiled, or stepped in numpy);
-  ``results.py``: its logs and the ``SimulationResult`` of each run.
+* ``engine.py``: ``simulate_batch``, that loop's inputs and results; ``results.py``: its
+  logs and the ``SimulationResult`` of each run.
 
 Nothing is imported here: models/controllers.py imports ``arm``, and ``engine`` imports
 models/controllers.py.

@@ -92,12 +92,6 @@ class ArmDynamics:
         """One batch from single-run closed forms: every coefficient an (n,) array."""
         return stack_fields(cls, items)
 
-    def take(self, index: np.ndarray) -> ArmDynamics:
-        """The runs ``index`` of a stacked batch."""
-        return ArmDynamics(
-            **{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)}
-        )
-
     def coefficients(self) -> tuple:
         """The scalar coefficients in models/batch/scalar.py's ``COEFFICIENTS`` order."""
         return tuple(getattr(self, name) for name in scalar.COEFFICIENTS)

@@ -57,20 +57,3 @@ class BatchedControllerModel:
             switching_torque_N_m=arrays("switching_torque_N_m"),
             boundary_layer_rad=arrays("boundary_layer_rad"),
         )
-
-    def take(self, index: np.ndarray) -> BatchedControllerModel:
-        """The runs ``index``."""
-        return BatchedControllerModel(
-            gravity=self.gravity.take(index),
-            B=self.B[index],
-            B_inv=self.B_inv[index],
-            torque_limit_N_m=self.torque_limit_N_m[index],
-            nominal_inertia_kg_m2=self.nominal_inertia_kg_m2[index],
-            kp=self.kp[index],
-            kd=self.kd[index],
-            dynamics=self.dynamics.take(index),
-            acceleration_limit_rad_per_s2=self.acceleration_limit_rad_per_s2[index],
-            bandwidth_rad_per_s=self.bandwidth_rad_per_s[index],
-            switching_torque_N_m=self.switching_torque_N_m[index],
-            boundary_layer_rad=self.boundary_layer_rad[index],
-        )

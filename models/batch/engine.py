@@ -7,35 +7,35 @@ The loop of models/simulation.py's Drake diagram, as arrays over runs:
   joints' effort limits as Drake clamps its actuation input (a parallelogram shoulder
   joint at u2 + u3 limits; the controller has already saturated u at the drive limits,
   so this never binds);
-* controller: the law of models/controllers.py, the very function the Drake diagram runs,
-  called on a ``BatchedControllerModel``, sampled every 1/rate_Hz through ``sample_law``
-  (saturation at the drives' torque-speed envelope at the sampled speed, forward-Euler
-  memory) and held;
-* integration: a fixed-step scheme (models/batch/integrate.py, default rk3) over each
-  grid step, where the held torque is constant;
+* controller: each law of models/controllers.py as the kernel compiles it (its arithmetic
+  in models/batch/scalar.py, the source the Drake diagram's laws run too), sampled every
+  1/rate_Hz as ``sample_law`` samples it (saturation at the drives' torque-speed envelope
+  at the sampled speed, forward-Euler memory) and held;
+* integration: a fixed-step scheme (models/batch/integrate.py's tableaus, default rk3)
+  over each grid step, where the held torque is constant;
 * events in Drake's order: at t = 0 the initialization update, the publishes (log sample
   0, watchdog), then the periodic update at t = 0 (the law runs twice at t = 0, as in
   Drake); at each later event time the publishes see the state and the torque held over
   the period just ended, then the update runs.  The last step is cut at the trajectory's
   end, where Drake's AdvanceTo stops;
-* watchdog: models/simulation.py's tests and reasons at its period (watchdog.py); a
-  failed run stops there, its log ending at the failing check, and the others go on.
+* watchdog: models/simulation.py's tests and reasons at its period (watchdog.py), and
+  its wall-clock budget (``max_wall_time_s``: each run's own time in the kernel plus its
+  share of the chunk's setup, read every loop.CLOCK_WATCHES watchdog samples); a failed
+  run stops there, its log ending at the failing check, and the others go on.
 
-The loop runs compiled (models/batch/loop.py: the same events, one numba kernel per
-chunk, peaks at every controller sample) for the laws it compiles, or stepped here, a
-grid step at a time in numpy over the runs (``EngineSettings.fused``; a wall-clock budget,
-which the kernel cannot read, takes this path too).
+The loop is models/batch/loop.py's compiled kernel, one call per chunk, peaks at every
+controller sample; this module builds its inputs and the results.
 
 Runs are simulated in chunks of ``EngineSettings.chunk_runs``: memory is the logs (72 B
 per run and log sample: 80 kB per run for the 10.8 s machining cycle; none with
 ``EngineSettings.log`` False, as a study's cases run) and the reference
 table (72 B per distinct trajectory and grid step: 0.4 MB for that cycle at 500 Hz).
-Runs that have ended are dropped from the arrays once they are a quarter of them.
 Results (models/batch/results.py) are the ``SimulationResult`` ``simulate`` returns.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -44,23 +44,13 @@ import numpy as np
 
 from design.arm import ArmDesign
 from design.settings import ControllerSettings, SimulationSettings, law_settings
-from models.batch import peaks
 from models.batch.arm import ArmDynamics
 from models.batch.control import BatchedControllerModel
 from models.batch.grid import Grid
-from models.batch.integrate import integrate
 from models.batch.log_summary import deflection_inputs
 from models.batch.results import ChunkLog, Outcome, assemble_results
-from models.batch.watchdog import failures, tool_watched
 from models.batch.watchdog import reason as failure_reason
-from models.controllers import (
-    CONTROLLERS,
-    ControllerModel,
-    LawSpec,
-    build_controller_model,
-    retuned,
-    sample_law,
-)
+from models.controllers import CONTROLLERS, ControllerModel, build_controller_model, retuned
 from models.drives import TorqueEnvelope
 
 # The plant's own effort limits (one truth with the Drake plant's actuators).
@@ -100,14 +90,7 @@ class EngineSettings:
 
     scheme: str = "rk3"  # of models/batch/integrate.py's TABLEAUS: rk3 matches Drake's accuracy
     substeps: int = 1  # scheme steps per grid step (the controller period at 500 Hz)
-    chunk_runs: int = 600  # runs advanced together; larger chunks amortise numpy's overhead
-    compact_fraction: float = 0.25  # drop ended runs from the arrays once they are this share
-    # The plant's integration compiled (models/batch/kernel.py, numba) or in numpy
-    # (models/batch/integrate.py): the same arithmetic, held to each other by the tests.
-    compiled: bool = True
-    # The whole loop in models/batch/loop.py's kernel for the laws it compiles (its LAWS;
-    # others, and a wall-clock budget the kernel cannot read, take the loop here).
-    fused: bool = True
+    chunk_runs: int = 600  # runs per kernel call: the memory of their logs and arrays
     # The compiled loop's running summary (models/run_summary.py) in each result's
     # extras["summary"]: folded at the log's samples ("log", what the log gives to 1e-9),
     # at every controller sample too ("control"), or none (None).
@@ -118,11 +101,11 @@ class EngineSettings:
     reaction_series: bool = True
     # The compiled loop stops a run at its first log sample where a drive fails
     # models/drive_limits.within_limits' torque test (a failed run, which that test fails
-    # anyway): the bandwidth search's probes only; the stepped loop runs on.
+    # anyway): the bandwidth search's probes only.
     stop_at_saturation: bool = False
-    # The time series: False writes none (the compiled loop with a summary, whose
-    # log-sample part holds all a study's metrics read of them: models/run_summary.py),
-    # and each result's series then have no samples; the stepped loop logs anyway.
+    # The time series: False writes none (with a summary, whose log-sample part holds all
+    # a study's metrics read of them: models/run_summary.py), and each result's series
+    # then have no samples.
     log: bool = True
 
 
@@ -156,15 +139,19 @@ def simulate_batch(
 ) -> list[SimulationResult]:
     """Every run under ``controller`` as ``simulate`` runs it; one result per run, in order.
 
-    Unknown controllers raise KeyError and a continuous controller (rate_Hz None)
-    ValueError; a diverging run is a failed result with its reason.  Controller models are
-    built once per (design, trajectory) object pair: pass a design's payload cases with
-    the same two objects.  ``reuse`` carries what another call on the same objects built.
+    A controller the kernel does not compile (models/batch/loop.py's ``LAWS``) raises
+    KeyError and a continuous controller (rate_Hz None) ValueError; a diverging run is a
+    failed result with its reason.  Controller models are built once per (design,
+    trajectory) object pair: pass a design's payload cases with the same two objects.
+    ``reuse`` carries what another call on the same objects built.
     """
+    from models.batch.loop import LAWS
+
+    if controller not in LAWS:
+        raise KeyError(f"the batch engine runs {sorted(LAWS)}, not {controller!r}")
     controller_settings = law_settings(controller, controller_settings)
     settings = settings or SimulationSettings()
     engine = engine or EngineSettings()
-    factory = CONTROLLERS[controller]
     grid = Grid.of(controller_settings, settings)
     t0 = time.perf_counter()
     models: dict[tuple[int, int, int], ControllerModel] = {}
@@ -181,7 +168,6 @@ def simulate_batch(
             runs=chunk,
             models=[models[r.model_key()] for r in chunk],
             controller=controller,
-            factory=factory,
             controller_settings=controller_settings,
             settings=settings,
             engine=engine,
@@ -218,7 +204,6 @@ class _Chunk:
     runs: list[Run]
     models: list[ControllerModel]
     controller: str
-    factory: Callable[..., LawSpec]
     controller_settings: ControllerSettings
     settings: SimulationSettings
     engine: EngineSettings
@@ -226,26 +211,15 @@ class _Chunk:
     reuse: Reuse | None = None
 
 
-#: The per-run arrays of ``_Active``, taken together when it is compacted.
-_PER_RUN = (
-    *("index", "alive", "q", "v", "u", "memory", "work", "B", "joint_limit", "speed_limit"),
-    *("lengths", "reference", "last_step", "duration_s", "peaks"),
-)
+@dataclass(frozen=True, eq=False)
+class _RunArrays:
+    """A chunk's runs as the kernel reads them, at rest before any event (``run_chunk``
+    copies what it advances)."""
 
-
-@dataclass(eq=False)
-class _Active:
-    """The runs in the arrays: the loop's state, so mutable.  ``index`` maps them to the
-    chunk's runs; ``alive`` marks those still running (ended or failed runs stay, frozen
-    by a 0 s step, until the next compaction)."""
-
-    index: np.ndarray
-    alive: np.ndarray
+    index: np.ndarray  # the chunk's runs, in order
     q: np.ndarray  # rad
     v: np.ndarray  # rad/s
-    u: np.ndarray  # held motor torque, N m
-    memory: np.ndarray  # the law's (adaptive gains...)
-    work: np.ndarray  # (n, 2): actuator work and friction loss so far, J
+    memory: np.ndarray  # the law's initial memory (mrac's gains)
     B: np.ndarray  # (n, 3, 3): joint torque = B u
     joint_limit: np.ndarray  # the plant's effort limits, N m
     speed_limit: np.ndarray  # rad/s
@@ -253,45 +227,19 @@ class _Active:
     reference: np.ndarray  # each run's trajectory in the chunk's reference table
     last_step: np.ndarray  # each run's last grid step at or before its end
     duration_s: np.ndarray
-    peaks: np.ndarray  # (n, peaks.COLUMNS): models/batch/peaks.py's, at every controller sample
     plant: ArmDynamics
     envelope: TorqueEnvelope  # the drives' torque-speed envelopes, the saturation
     model: BatchedControllerModel
-    spec: LawSpec  # the law over these runs
-
-    def take(self, keep: np.ndarray, chunk: _Chunk) -> _Active:
-        """The runs ``keep`` (positions in this set), with the law rebuilt over them."""
-        model = self.model.take(keep)
-        return _Active(
-            **{name: getattr(self, name)[keep] for name in _PER_RUN},
-            plant=self.plant.take(keep),
-            envelope=self.envelope.take(keep),
-            model=model,
-            spec=chunk.factory(model, chunk.controller_settings),
-        )
-
-
-def _fused(chunk: _Chunk) -> bool:
-    """Whether the chunk runs in models/batch/loop.py's kernel."""
-    from models.batch.loop import LAWS
-
-    e = chunk.engine
-    return (
-        e.fused
-        and e.compiled
-        and chunk.controller in LAWS
-        and chunk.settings.max_wall_time_s is None
-    )
 
 
 def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
-    """One chunk: set up, step to its last run's end, assemble the results."""
+    """One chunk: set up, run the kernel to its last run's end, assemble the results."""
     wall0 = time.perf_counter()
     grid, n = chunk.grid, len(chunk.runs)
     trajectories, table = _reference_table(chunk.runs, grid, chunk.reuse)
     active = _initial_set(chunk, trajectories)
     last = int(active.last_step.max())
-    unlogged = _fused(chunk) and chunk.engine.summary and not chunk.engine.log
+    unlogged = chunk.engine.summary and not chunk.engine.log
     samples = 0 if unlogged else last // grid.log_every + 1
     log = ChunkLog.empty(n, samples, active.memory.shape[1])
     windows = _settling_windows(chunk.runs, trajectories, active.last_step, grid)
@@ -300,19 +248,15 @@ def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
     )
     energy0 = active.plant.mechanical_energy(active.q, active.v)
     t_setup = time.perf_counter()
+    budget = chunk.settings.max_wall_time_s
+    # A run's wall time: its own in the kernel and its share of the chunk's setup.
+    budget_s = math.inf if budget is None else budget - (t_setup - wall0) / n
     with dynamics_time(), np.errstate(all="ignore"):  # a diverging run may overflow
-        if _fused(chunk):
-            _run_fused(active, table, chunk, None if unlogged else log, outcome, windows)
-        else:
-            _run_stepped(active, table, chunk, log, outcome, wall0)
+        _run(active, table, chunk, None if unlogged else log, outcome, windows, budget_s)
     t_advanced = time.perf_counter()
     if not chunk.settings.meter_energy:
         outcome.work[:] = np.nan
-    # The initial set's plant arrays are the chunk's, run for run (it is never compacted
-    # in place: the stepped loop compacts copies).
-    series = not unlogged and (
-        chunk.engine.reaction_series or not (_fused(chunk) and chunk.engine.summary)
-    )
+    series = not unlogged and (chunk.engine.reaction_series or not chunk.engine.summary)
     results = assemble_results(
         chunk, table, trajectories, log, outcome, energy0, active, reactions=series
     )
@@ -325,32 +269,10 @@ def _simulate_chunk(chunk: _Chunk, models_s: float) -> list[SimulationResult]:
     return [_with_stages(r, stages, n, chunk.engine) for r in results]
 
 
-def _run_stepped(active: _Active, table, chunk: _Chunk, log, outcome, wall0: float) -> None:
-    """The loop in numpy and Python, a grid step at a time over all the runs: fills ``log``
-    and ``outcome``."""
-    _update(active, table, 0, chunk.grid)  # Drake's initialization event
-    log.record(0, active)
-    _fold(active)
-    _watch(active, table, 0, chunk, outcome, wall0)
-    for k in range(int(active.last_step.max()) + 1):
-        _step(k, active, table, chunk, log, outcome, wall0)
-        if not active.alive.any():
-            break
-        ended = int((~active.alive).sum())
-        if ended and ended >= chunk.engine.compact_fraction * len(active.alive):
-            active = active.take(np.flatnonzero(active.alive), chunk)
-
-
-def _fold(active: _Active) -> None:
-    """Every run's peaks raised by its sample now (models/batch/peaks.py): an ended run's
-    were copied to the outcome when it ended, so what it folds after is never read."""
-    active.peaks = peaks.fold(active.peaks, active.u, active.v, active.B)
-
-
-def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome, windows) -> None:
+def _run(active: _RunArrays, table, chunk: _Chunk, log, outcome, windows, budget_s) -> None:
     """The loop in models/batch/loop.py's kernel: fills ``log`` (None: no log) and
-    ``outcome`` as ``_run_stepped`` does, with the summary's settling ``windows``
-    (``_settling_windows``)."""
+    ``outcome``, with the summary's settling ``windows`` (``_settling_windows``) and each
+    run's wall-clock ``budget_s`` in the kernel (s, inf: none)."""
     from models.batch.integrate import TABLEAUS, dense
     from models.batch.loop import run_chunk
     from models.batch.watchdog import TESTS
@@ -372,6 +294,7 @@ def _run_fused(active: _Active, table, chunk: _Chunk, log, outcome, windows) -> 
         stop_at_saturation=chunk.engine.stop_at_saturation,
         windows=windows,
         deflection=deflection_inputs(chunk.runs) if chunk.engine.summary else None,
+        budget_s=budget_s,
     )
     if "summary" in out:
         outcome.summary[:] = out["summary"]
@@ -472,7 +395,7 @@ def _reference_table(
     last = max(grid.last_step(t.duration_s) for t in unique)
     times = np.arange(last + grid.control_every + 1) * grid.step_s
     # Laid out as the compiled loop reads it, each trajectory's rows contiguous, and
-    # indexed (steps, trajectories, 9) as the stepped loop reads it: no transposed copy.
+    # indexed (steps, trajectories, 9) as the results read it: no transposed copy.
     if reuse is None:
         table = sample_table(unique, times)
     else:
@@ -483,22 +406,20 @@ def _reference_table(
     return np.array([index[id(r.trajectory)] for r in runs]), table.transpose(1, 0, 2)
 
 
-def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _Active:
+def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _RunArrays:
     """Every run of the chunk at rest at its initial pose, before any event."""
     runs, n = chunk.runs, len(chunk.runs)
     designs = [r.design for r in runs]
     model = BatchedControllerModel.stack(chunk.models)
-    spec = chunk.factory(model, chunk.controller_settings)
+    # The law over the stacked models gives each run's initial memory.
+    memory0 = CONTROLLERS[chunk.controller](model, chunk.controller_settings).memory0
     q0 = [r.trajectory.q_start if r.q_initial is None else r.q_initial for r in runs]
     drives = [d.drives.as_tuple() for d in designs]
-    return _Active(
+    return _RunArrays(
         index=np.arange(n),
-        alive=np.ones(n, bool),
         q=np.array(q0, float),
         v=np.zeros((n, 3)),
-        u=np.zeros((n, 3)),
-        memory=np.array(spec.memory0, float),
-        work=np.zeros((n, 2)),
+        memory=np.array(memory0, float),
         B=np.stack([actuation_matrix(d.elbow_actuation) for d in designs]),
         joint_limit=np.array([_joint_effort_limits(d) for d in designs], float),
         speed_limit=np.array([[x.speed_limit_rad_per_s for x in ds] for ds in drives]),
@@ -511,11 +432,9 @@ def _initial_set(chunk: _Chunk, trajectories: np.ndarray) -> _Active:
         reference=trajectories,
         last_step=np.array([chunk.grid.last_step(r.trajectory.duration_s) for r in runs]),
         duration_s=np.array([r.trajectory.duration_s for r in runs]),
-        peaks=np.zeros((n, peaks.COLUMNS)),
         plant=ArmDynamics.stack([_plant(r, chunk.reuse) for r in runs]),
         envelope=TorqueEnvelope.stack([_envelope(d, chunk.reuse) for d in designs]),
         model=model,
-        spec=spec,
     )
 
 
@@ -532,84 +451,4 @@ def _plant(run: Run, reuse: Reuse | None) -> ArmDynamics:
         (run.design,),
         run.payload_kg,
         lambda: ArmDynamics.of(run.design, payload_kg=run.payload_kg),
-    )
-
-
-def _update(active: _Active, table: np.ndarray, k: int, grid: Grid) -> None:
-    """The controller's sample at t_k: the torque to hold, the memory after the period."""
-    ref = table[k][active.reference]
-    active.u, active.memory = sample_law(
-        active.spec,
-        active.envelope,
-        grid.control_period_s,
-        k * grid.step_s,
-        (active.q, active.v, ref[:, :3], ref[:, 3:6], ref[:, 6:]),
-        active.memory,
-    )
-
-
-def _step(k: int, active: _Active, table, chunk: _Chunk, log, outcome, wall0: float) -> None:
-    """From t_k to t_k+1: the controller's update if one falls at t_k, the plant over the
-    step (cut at each run's end), the runs that end there, then the publishes at t_k+1."""
-    grid = chunk.grid
-    if k % grid.control_every == 0:
-        _update(active, table, k, grid)
-    t = k * grid.step_s
-    h = np.where(active.alive, np.clip(active.duration_s - t, 0.0, grid.step_s), 0.0)
-    tau = np.einsum("nij,nj->ni", active.B, active.u)
-    tau = np.clip(tau, -active.joint_limit, active.joint_limit)
-    work = active.work if chunk.settings.meter_energy else None
-    active.q, active.v, work = integrate(
-        active.plant,
-        active.q,
-        active.v,
-        tau,
-        h,
-        scheme=chunk.engine.scheme,
-        substeps=chunk.engine.substeps,
-        work=work,
-        compiled=chunk.engine.compiled,
-    )
-    if work is not None:
-        active.work = work
-    ending = active.alive & (active.last_step == k)
-    if ending.any():
-        outcome.finish(active, ending)
-        if not active.alive.any():  # the last runs ended: no publish is due any more
-            return
-    if (k + 1) % grid.log_every == 0:
-        log.record((k + 1) // grid.log_every, active)
-    if (k + 1) % grid.control_every == 0 or (k + 1) % grid.log_every == 0:
-        _fold(active)
-    if (k + 1) % grid.watch_every == 0:
-        _watch(active, table, k + 1, chunk, outcome, wall0)
-
-
-def _watch(active: _Active, table, k: int, chunk: _Chunk, outcome, wall0: float) -> None:
-    """The watchdog at t_k over the running runs; failing runs stop there."""
-    grid, alive = chunk.grid, active.alive
-    ref = table[grid.nearest_control(k)][active.reference]
-    found = failures(
-        q=active.q[alive],
-        v=active.v[alive],
-        q_ref=ref[alive, :3],
-        speed_limit=active.speed_limit[alive],
-        lengths=active.lengths[alive],
-        settings=chunk.settings,
-        t_s=k * grid.step_s,
-        wall_share_s=(time.perf_counter() - wall0) / len(chunk.runs),
-        watched=tool_watched(
-            [chunk.runs[i].trajectory for i in active.index[alive]], k * grid.step_s
-        ),
-    )
-    if not found:
-        return
-    positions = np.flatnonzero(alive)
-    which = np.zeros_like(alive)
-    reasons = {}
-    for p, reason in found.items():
-        which[positions[p]] = True
-        reasons[positions[p]] = reason
-    outcome.finish(
-        active, which, reasons=reasons, t_s=k * grid.step_s, n_log=k // grid.log_every + 1
     )

@@ -68,18 +68,6 @@ class GravityTables:
             ),
         )
 
-    def take(self, index: np.ndarray) -> GravityTables:
-        """The runs ``index`` (the tables stay shared)."""
-        return GravityTables(
-            self.theta2_rad,
-            self.theta3_rad,
-            self.torques_N_m,
-            self.table[index],
-            self.size[index],
-            self.origin_rad[index],
-            self.step_rad[index],
-        )
-
     def _cell(self, angle: np.ndarray, axis: int) -> np.ndarray:
         """The cell index of each run's angle on its grid axis (0: theta2, 1: theta3),
         clamped so edge cells extrapolate; fmax/fmin also send a NaN angle to cell 0 (its

@@ -63,19 +63,13 @@ def integrate(
     scheme: str,
     substeps: int,
     work=None,
-    compiled: bool = True,
 ):
     """``substeps`` steps of ``scheme`` (TABLEAUS) of the plant under the held joint torque
-    ``tau`` (N m, (n, 3)) over each run's span ``h`` (s, (n,)).  With ``work`` (n, 2) the
-    actuator work int tau . v dt and the friction loss int v . (D v + tau_c tanh(v / v_s)) dt
-    are integrated alongside (J), as models/simulation.py's EnergyMeter does.  Returns
-    (q, v, work).  ``compiled``: the same arithmetic in models/batch/kernel.py's numba
-    loop (the engine's default); False: here, in numpy (the reference it is tested
-    against)."""
-    if compiled:
-        from models.batch.kernel import integrate_compiled
-
-        return integrate_compiled(plant, q, v, tau, h, scheme=scheme, substeps=substeps, work=work)
+    ``tau`` (N m, (n, 3)) over each run's span ``h`` (s, (n,)), in numpy.  With ``work``
+    (n, 2) the actuator work int tau . v dt and the friction loss int v . (D v + tau_c
+    tanh(v / v_s)) dt are integrated alongside (J), as models/simulation.py's EnergyMeter
+    does.  Returns (q, v, work).  The compiled loop's step (models/batch/kernel.py's
+    ``step_run``) is the same arithmetic, run by run."""
     tableau = TABLEAUS[scheme]
     dt = (h / substeps)[:, None]
 

@@ -1,15 +1,11 @@
-"""The plant's fixed-step integration compiled with numba: integrate.py's loop, fused.
+"""The plant's fixed-step step compiled with numba, for the compiled loop (loop.py).
 
-The batch engine spends most of its time in ``integrate``: 3 right-hand sides per step,
-each some 40 numpy operations on (n,) arrays, so for a few hundred runs numpy's per-call
-overhead, not arithmetic, sets the pace (`make bench`).  This kernel does the same
-arithmetic in one compiled loop over runs, stages and substeps: the closed form of
-models/batch/arm.py (``ArmDynamics._terms`` and ``forward_dynamics``, term for term and in
-the same order), the Runge-Kutta tableau of integrate.py (zero weights skipped, as there)
-and the energy meter's two integrals.  Only the elementary functions may differ from
-numpy's (to an ulp; here q and v come out bitwise equal, the meter within 1e-18 J):
-tests/test_models/test_batch_kernel.py holds the two paths to 1e-12 over a step and to
-1e-9 over whole closed-loop runs.
+``step_run`` advances one run over a grid step in scalar arithmetic: the closed form of
+models/batch/scalar.py (the source models/batch/arm.py's ``ArmDynamics`` runs in numpy),
+the Runge-Kutta tableau of integrate.py (zero weights skipped, as there) and the energy
+meter's two integrals.  Only the elementary functions may differ from numpy's (to an
+ulp): tests/test_models/test_batch_kernel.py holds it to integrate.py's numpy
+integrator to 1e-12 over a step.
 
 Compiled on first use and cached beside this file (``cache=True``), so a process pays the
 compilation (a few seconds) once per machine.
@@ -17,46 +13,11 @@ compilation (a few seconds) once per machine.
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 from numba import njit
 
 from models.batch import scalar
 from models.batch.arm import ArmDynamics
-
-#: Packed coefficients per batched plant (the engine integrates one plant object per step
-#: until it drops ended runs).
-_PACKED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-#: Dense tableaus by scheme name.
-_DENSE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def integrate_compiled(plant: ArmDynamics, q, v, tau, h, *, scheme: str, substeps: int, work):
-    """integrate.py's ``integrate`` through the kernel: new arrays (q, v, work)."""
-    from models.batch.integrate import TABLEAUS, dense, integrate
-
-    n = np.shape(q)[0]
-    runs = np.shape(plant.damping_N_m_s_per_rad)
-    if len(runs) != 2:  # one design broadcast over the states: numpy's path does that
-        return integrate(
-            plant, q, v, tau, h, scheme=scheme, substeps=substeps, work=work, compiled=False
-        )
-    if runs[0] != n or np.shape(tau)[0] != n or np.shape(h)[0] != n:
-        raise ValueError(f"a plant of {runs[0]} runs, states of {n}: one plant per run")
-    if plant not in _PACKED:
-        _PACKED[plant] = packed(plant)
-    if scheme not in _DENSE:
-        _DENSE[scheme] = dense(TABLEAUS[scheme])
-    coef, friction = _PACKED[plant]
-    a, b = _DENSE[scheme]
-    q = np.array(q, dtype=float, order="C")
-    v = np.array(v, dtype=float, order="C")
-    meter = np.zeros((0, 2)) if work is None else np.array(work, dtype=float, order="C")
-    tau = np.ascontiguousarray(tau, dtype=float)
-    h = np.ascontiguousarray(h, dtype=float)
-    integrate_kernel(coef, friction, q, v, tau, h, a, b, int(substeps), meter)
-    return q, v, (None if work is None else meter)
 
 
 def packed(plant: ArmDynamics) -> tuple[np.ndarray, np.ndarray]:
@@ -112,21 +73,6 @@ def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
     vdot = _solve(m11, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
     return vdot, (f1, f2, f3)
-
-
-@njit(cache=True, error_model="numpy")
-def integrate_kernel(coef, friction, q, v, tau, h, a, b, substeps, work):
-    """``substeps`` steps of the tableau (a, b) for every run, in place on q, v (n, 3) and,
-    when ``work`` has rows, the meter's (actuator work, friction loss) (n, 2)."""
-    n, stages = q.shape[0], b.shape[0]
-    metered = work.shape[0] == n
-    scratch = np.empty((3, max(stages, 2), 3))
-    unmetered = np.zeros(2)
-    for r in range(n):
-        meter = work[r] if metered else unmetered
-        step_run(
-            coef[r], friction[r], q[r], v[r], tau[r], h[r], a, b, substeps, metered, meter, scratch
-        )
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -1,10 +1,11 @@
 """The whole closed loop compiled: one numba kernel runs a chunk of runs through the cycle.
 
-models/batch/engine.py's sampled-data loop, fused: per run (runs are independent: a
-chunk shares nothing but the wall clock), the events in Drake's order as the engine keeps
-them (the initialization update, log sample 0 and the watchdog at t = 0, then at each grid
-step the periodic update if one falls there, the plant over the step cut at the run's end,
-the log and the watchdog at the step's end), with
+The sampled-data loop of models/simulation.py's Drake diagram, the batch engine's
+(models/batch/engine.py) only loop: per run (runs are independent, each with its own
+wall clock), the events in Drake's order (the initialization update, log sample 0 and
+the watchdog at t = 0, then at each grid step the periodic update if one falls there,
+the plant over the step cut at the run's end, the log and the watchdog at the step's
+end), with
 
 * the law at the controller rate (``LAWS``: the gravity table's bilinear interpolation
   inside the kernel, as models/batch/gravity.py looks it up), saturated at the drives'
@@ -13,23 +14,27 @@ the log and the watchdog at the step's end), with
 * the plant's Runge-Kutta substeps (models/batch/kernel.py's ``step_run``: the closed form
   of models/batch/scalar.py, the same source numpy runs) and the energy meter;
 * the watchdog's tests (models/batch/watchdog.py) at its period, which stop a failing run
-  with a status code the caller turns into ``failures``' reason, and (``stop_at_saturation``)
-  within_limits' torque test at the log's samples, which stops a run the same way;
+  with a status code the caller turns into watchdog.reason's reason, (``stop_at_saturation``)
+  within_limits' torque test at the log's samples, which stops a run the same way, and
+  (``max_wall_time_s``) the run's wall clock every ``CLOCK_WATCHES`` watchdog samples
+  (``_monotonic_s``);
 * running peaks at every controller sample (and every log sample): |u|, the motoring power
   max(u y', 0) per drive and summed, and |y'|, where the 10 ms log under-reads them;
 * the time series only when log arrays with the runs' rows are given; with a summary,
   what the metrics would read of them folded at the log's samples instead
   (models/batch/log_summary.py), so that a study's runs need none.
 
-The run's arrays are the engine's (``_Active``); ``run_chunk`` packs them and unpacks the
+The run's arrays are the engine's (``_RunArrays``); ``run_chunk`` packs them and unpacks the
 outcome.  Compiled on first use and cached beside this file.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -68,13 +73,15 @@ SLIDING_FEEDFORWARD = 4
 _KP, _KD, _B, _B_INV, _LAW = 0, 3, 6, 15, 24
 
 #: Watchdog outcomes: the run finished, or the first test it failed (scalar.py's), or
-#: (``stop_at_saturation``) a drive at its envelope at a log sample.
-FINISHED, NON_FINITE, TOO_FAST, STRAYED, SATURATED = (
+#: (``stop_at_saturation``) a drive at its envelope at a log sample, or its wall-clock
+#: budget spent.
+FINISHED, NON_FINITE, TOO_FAST, STRAYED, SATURATED, LATE = (
     scalar.FINISHED,
     scalar.NON_FINITE,
     scalar.TOO_FAST,
     scalar.STRAYED,
     scalar.SATURATED,
+    scalar.LATE,
 )
 
 #: Columns of the accumulators (models/run_summary.py).
@@ -149,6 +156,51 @@ def _borrowed(typingctx, array):
     if not isinstance(array, types.Array):
         return None
     return array(array), codegen
+
+
+#: POSIX's CLOCK_MONOTONIC, the clock time.perf_counter reads on Linux.
+_CLOCK_MONOTONIC = 6 if sys.platform == "darwin" else 1
+
+
+@intrinsic
+def _monotonic_s(typingctx):
+    """The monotonic clock (s) from libc's clock_gettime, called by name from the compiled
+    code: a wall-clock budget read inside the loop, which keeps the kernel cacheable (a
+    ctypes function pointer would not be)."""
+
+    def codegen(context, builder, signature, args):
+        i32, i64, f64 = ir.IntType(32), ir.IntType(64), ir.DoubleType()
+        spec = cgutils.alloca_once(builder, ir.LiteralStructType([i64, i64]))  # timespec
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(i32, [i32, spec.type]), "clock_gettime"
+        )
+        builder.call(fn, [ir.Constant(i32, _CLOCK_MONOTONIC), spec])
+        s, ns = (builder.load(cgutils.gep_inbounds(builder, spec, 0, i)) for i in (0, 1))
+        fraction = builder.fmul(builder.sitofp(ns, f64), ir.Constant(f64, 1e-9))
+        return builder.fadd(builder.sitofp(s, f64), fraction)
+
+    return types.float64(), codegen
+
+
+#: The wall-clock budget is read every this many watchdog samples (and at t = 0): a read
+#: costs about as much as a tenth of a grid step, so the budget's test stays cheap.
+CLOCK_WATCHES = 10
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _with_deadline(limits):
+    """The kernel's ``limits`` for a run starting now: its wall-clock budget (s, limits[4])
+    made a deadline on ``_monotonic_s``'s clock (inf: none, the clock not read)."""
+    budget = limits[4]
+    deadline = _monotonic_s() + budget if budget < math.inf else budget
+    return (limits[0], limits[1], limits[2], limits[3], deadline, limits[5])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _late(limits, k):
+    """Whether the run is past its deadline (``_with_deadline``) at grid step k, the clock
+    read when k is a multiple of limits[5]; an infinite deadline never reads it."""
+    return limits[4] < math.inf and k % limits[5] == 0 and _monotonic_s() > limits[4]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -507,11 +559,12 @@ def _tool_error(lengths, pose, ref_j, k):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _sample_tests(r, k, at, s, summarise, watch, runs, logs, limits):
-    """The summary (``summarise``) and the watchdog (``watch``) of run r at step k and
-    time ``at`` (s), sharing the pose's sines and cosines and, when the watchdog's
-    reference row is the summary's, the tool error: (status, tool error in m).  At the
-    log's sample s (-1: not one, or no summary) log_summary.fold_log_sample folds the
-    sample too and gives the tool error, from the reference's angles taken once.
+    """The summary (``summarise``) and the watchdog (``watch``, its wall-clock deadline
+    too: ``_late``) of run r at step k and time ``at`` (s), sharing the pose's sines and
+    cosines and, when the watchdog's reference row is the summary's, the tool error:
+    (status, tool error in m).  At the log's sample s (-1: not one, or no summary)
+    log_summary.fold_log_sample folds the sample too and gives the tool error, from the
+    reference's angles taken once.
     ``runs``: the run's (u, v, q, B, envelope row, envelope active, lengths,
     accumulators, reference table, watched flags, nearest rows, speed limits,
     structure); ``logs``: its settling accumulators and fold_log_sample's ``run``."""
@@ -529,7 +582,8 @@ def _sample_tests(r, k, at, s, summarise, watch, runs, logs, limits):
         return FINISHED, error
     if nearest[k] != row:
         error = _tool_error(lengths, pose, ref_j, nearest[k])
-    return _watch(q, v, error, speed, watched[k], limits)
+    code, error = _watch(q, v, error, speed, watched[k], limits)
+    return (LATE if code == FINISHED and _late(limits, k) else code), error
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -556,7 +610,9 @@ def closed_loop_kernel(
     (trajectories, rows, 9), trajectory (n,), watched (trajectories, rows), nearest
     (rows,), last_step (n,), duration_s (n,), (control_every, log_every, watch_every),
     (step_s, control period_s), (max_speed_factor, max_tool_error_m, the within-limits
-    tolerance, stop_at_saturation), at_control); tableau: (a, b, substeps, metered);
+    tolerance, stop_at_saturation, each run's wall-clock budget in s or inf, the grid
+    steps between its reads of the clock), at_control);
+    tableau: (a, b, substeps, metered);
     state: q, v (n, 3), work (n, 2) and the law's memory (n, m), from their initial values
     to the end, in place;
     out: (log_q, log_v, log_u, log_memory, peaks, status, fail_step, fail_error,
@@ -611,7 +667,7 @@ def _cycle(
     speed, lengths_r = _borrowed(speed_limit[r]), _borrowed(lengths[r])
     active, last, duration = envelope[1], last_step[r], duration_s[r]
     acc_r = _borrowed(acc[r] if summarised else acc[0])
-    tolerance, stop = limits[2], limits[3]
+    limits, tolerance, stop = _with_deadline(limits), limits[2], limits[3]
     structure = (_borrowed(bodies[r]), cr, fr, lim, work3[0], pose)
     runs = (u, vr, qr, Br, er, active, lengths_r, acc_r, ref_j, watch_j, nearest, speed, structure)
     logs = _log_run(fold, plant, limits, r, j, summarised, Br, er, active)
@@ -727,10 +783,13 @@ def _gravity_arrays(gravity) -> tuple:
     )
 
 
-def _schedule(active, grid, settings, table, watched, at_control: bool, stop: bool) -> tuple:
+def _schedule(
+    active, grid, settings, table, watched, at_control: bool, stop: bool, budget_s: float
+) -> tuple:
     """The kernel's ``schedule`` tuple for the runs of ``active``; ``at_control``: the
     accumulators fold every controller sample, not only the log's; ``stop``: a run stops
-    at the first log sample that fails within_limits' torque test."""
+    at the first log sample that fails within_limits' torque test; ``budget_s``: each
+    run's wall-clock budget in the kernel (s, inf: none)."""
     rows = table.shape[0]
     nearest = grid.nearest_controls(np.arange(rows))
     # A run walks its trajectory's rows in order: each trajectory's rows contiguous, so
@@ -749,6 +808,8 @@ def _schedule(active, grid, settings, table, watched, at_control: bool, stop: bo
             float(settings.max_tool_error_m),
             LIMIT_TOLERANCE,
             bool(stop),
+            float(budget_s),
+            int(grid.watch_every) * CLOCK_WATCHES,
         ),
         bool(at_control),
     )
@@ -770,8 +831,9 @@ def run_chunk(
     stop_at_saturation: bool = False,
     windows=None,
     deflection=None,
+    budget_s: float = math.inf,
 ) -> dict:  # long: each of the kernel's inputs named
-    """The engine's ``_Active`` set ``active`` (every run at rest, before any event)
+    """The engine's ``_RunArrays`` ``active`` (every run at rest, before any event)
     through its cycle under ``law`` (a ``LAWS`` name, with the call's
     ``controller_settings``), on the engine's ``grid`` and reference ``table`` (rows,
     trajectories, 9), with ``watched`` (rows, trajectories) the tool test's flags and
@@ -783,7 +845,9 @@ def run_chunk(
     ``stop_at_saturation`` stops a run (status ``SATURATED``) at its first log sample where
     a drive fails within_limits' torque test, which that run then fails anyway.
     ``windows``, ``deflection``: the summary's log-sample inputs (``_fold_inputs``); its
-    windows' accumulators are returned as ``settling``.
+    windows' accumulators are returned as ``settling``.  ``budget_s``: each run's wall-clock
+    budget (s) from its start in the kernel, checked every ``CLOCK_WATCHES`` watchdog
+    samples, past which it stops (status ``LATE``); inf: none, the clock never read.
 
     Returns the end states q, v (n, 3), ``work`` (n, 2) (J), ``memory`` (n, m), ``peaks``
     (n, PEAK_COLUMNS), ``status`` (n,) (``FINISHED`` or the failed test), ``fail_step``
@@ -811,7 +875,16 @@ def run_chunk(
         law_parameters(law, active.model, controller_settings),
         _gravity_arrays(active.model.gravity),
         (_c(np.stack(limits3, 1)), bool(env.active)),
-        _schedule(active, grid, settings, table, watched, summary == "control", stop_at_saturation),
+        _schedule(
+            active,
+            grid,
+            settings,
+            table,
+            watched,
+            summary == "control",
+            stop_at_saturation,
+            budget_s,
+        ),
         (a, b, int(substeps), bool(settings.meter_energy)),
         state,
         (*logs, *out.values()),

@@ -38,20 +38,13 @@ class ChunkLog:
         q, v, u = (np.zeros((runs, samples, 3)) for _ in range(3))
         return cls(q, v, u, np.zeros((runs, samples, memory_width)))
 
-    def record(self, sample: int, active) -> None:
-        """Log sample ``sample`` of the runs in ``active`` (the engine's ``_Active``)."""
-        self.q[active.index, sample] = active.q
-        self.v[active.index, sample] = active.v
-        self.u[active.index, sample] = active.u
-        self.memory[active.index, sample] = active.memory
-
 
 @dataclass(frozen=True, eq=False)
 class Outcome:
-    """Per chunk run, filled in as runs stop: log length, failure reason ("" when it
+    """Per chunk run, from the compiled loop: log length, failure reason ("" when it
     finished), end time (s), final state (q, v), actuator work and friction loss (J), the
-    peaks at every controller sample (models/batch/peaks.py) and, from the compiled loop,
-    the running summary's accumulators (models/run_summary.py)."""
+    peaks at every controller sample (models/batch/peaks.py) and the running summary's
+    accumulators (models/run_summary.py)."""
 
     n_log: np.ndarray
     reasons: list[str]
@@ -59,7 +52,7 @@ class Outcome:
     x_end: np.ndarray
     work: np.ndarray
     peaks: np.ndarray
-    summary: np.ndarray  # the compiled loop's accumulators (run_summary.py); count 0: none
+    summary: np.ndarray  # the loop's accumulators (run_summary.py); count 0: none
     settling: np.ndarray  # and its settling windows' (n, stops, run_summary.SETTLE_WIDTH)
 
     @classmethod
@@ -78,20 +71,6 @@ class Outcome:
             np.zeros((n, stops, run_summary.SETTLE_WIDTH)),
         )
 
-    def finish(self, active, which: np.ndarray, *, reasons=None, t_s=None, n_log=None):
-        """Runs ``which`` (positions in ``active``) stop: at their end, or failed at t_s
-        with ``reasons`` (position -> reason) and a log of ``n_log`` samples."""
-        for p in np.flatnonzero(which):
-            r = active.index[p]
-            self.x_end[r] = np.concatenate([active.q[p], active.v[p]])
-            self.work[r] = active.work[p]
-            self.peaks[r] = active.peaks[p]
-            if reasons is not None:
-                self.reasons[r] = reasons[p]
-                self.t_end_s[r] = t_s
-                self.n_log[r] = n_log
-        active.alive &= ~which
-
 
 def assemble_results(
     chunk, table, trajectories, log: ChunkLog, outcome: Outcome, energy0, initial, *, reactions
@@ -99,7 +78,7 @@ def assemble_results(
     """One ``SimulationResult`` per run of ``chunk`` (the engine's ``_Chunk``); ``table``
     is its reference table on the grid, ``trajectories`` each run's column of it,
     ``energy0`` (J) each run's initial mechanical energy and ``initial`` the engine's
-    initial ``_Active`` set (its stacked plant, actuation matrices and effort limits, a
+    ``_RunArrays`` (its stacked plant, actuation matrices and effort limits, a
     row per run of the chunk).  Without ``reactions`` the reaction series are empty
     (0, 3, 3): the outcome's summary holds their peaks."""
     grid = chunk.grid

@@ -161,8 +161,9 @@ def below_envelope(u, available, tolerance):
 
 
 #: The watchdog's outcomes (models/batch/watchdog.py): finished, or the first test failed;
-#: SATURATED: the compiled loop's stop at a drive's envelope (``stop_at_saturation``).
-FINISHED, NON_FINITE, TOO_FAST, STRAYED, SATURATED = 0, 1, 2, 3, 4
+#: SATURATED: the compiled loop's stop at a drive's envelope (``stop_at_saturation``);
+#: LATE: its stop at the wall-clock budget (``max_wall_time_s``).
+FINISHED, NON_FINITE, TOO_FAST, STRAYED, SATURATED, LATE = 0, 1, 2, 3, 4, 5
 
 
 def watchdog_status(finite, w1, w2, w3, s1, s2, s3, error_m, watched, factor, max_error_m):

@@ -1,6 +1,6 @@
 """The run's summary the series metrics read (models/run_summary.py): the compiled loop's
 own (``extras["summary"]``, folded while it ran) or, for a logged run (Drake, perfect
-tracking, the stepped engine), the same quantities from its log, once per run."""
+tracking, the compiled loop without its summary), the same quantities from its log, once per run."""
 
 from __future__ import annotations
 
@@ -24,6 +24,6 @@ def run_summary(ev: Evaluation, run: SimulationResult) -> RunSummary:
 def log_summary(run: SimulationResult) -> LogSummary | None:
     """What the compiled loop folded of ``run`` at its log's samples (the metrics that
     read a log read this instead, the same formula on the same samples), or None for a
-    run whose log is read (Drake, perfect tracking, the stepped engine)."""
+    run whose log is read (Drake, perfect tracking, the loop without its summary)."""
     found = run.extras.get("summary")
     return None if found is None else found.log

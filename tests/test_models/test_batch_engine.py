@@ -3,7 +3,7 @@
 Its parts first (the closed-form plant against Drake, the stacked gravity tables and the
 batched laws against the single-design ones), then whole runs: designs x payload cases in
 one batch against ``simulate`` on a short two-stop task, a diverging run failing alone,
-chunking and compaction changing nothing, and the metric registry reading the results.
+chunking changing nothing, and the metric registry reading the results.
 """
 
 from dataclasses import replace
@@ -85,7 +85,8 @@ def test_closed_form_plant_equals_drake():
         random_design(rng, slender=False, rotor=True, friction=True) for _ in range(4)
     ]
     payloads = rng.uniform(0.0, 8.0, len(designs))
-    batch = ArmDynamics.stack([ArmDynamics.of(d, payload_kg=p) for d, p in zip(designs, payloads)])
+    singles = [ArmDynamics.of(d, payload_kg=p) for d, p in zip(designs, payloads)]
+    batch = ArmDynamics.stack(singles)
     q, v, tau = (
         rng.uniform(-2.0, 2.0, (3, len(designs), 3)) * np.array([1.0, 1.0, 50.0])[:, None, None]
     )
@@ -101,8 +102,8 @@ def test_closed_form_plant_equals_drake():
         np.testing.assert_allclose(vdot[i], expected, rtol=0, atol=1e-9 * np.abs(expected).max())
         m = dy.mass_matrix(arm, context)
         np.testing.assert_allclose(mass[i], m, rtol=0, atol=1e-9 * np.abs(m).max())
-        back = batch.take(np.array([i])).inverse_dynamics(q[i : i + 1], v[i : i + 1], vdot[i])
-        np.testing.assert_allclose(back[0], tau[i], rtol=0, atol=1e-9 * np.abs(tau[i]).max())
+        back = singles[i].inverse_dynamics(q[i], v[i], vdot[i])
+        np.testing.assert_allclose(back, tau[i], rtol=0, atol=1e-9 * np.abs(tau[i]).max())
         e = dy.mechanical_energy(arm, context)
         assert abs(energy[i] - e) < 1e-9 * abs(e)
 
@@ -402,9 +403,9 @@ def test_the_watchdog_stops_a_run_where_simulate_does(gains, guards, reason):
     assert len(ours.t_s) == len(drake.t_s)
 
 
-def test_chunks_and_compaction_do_not_change_a_run():
+def test_chunks_do_not_change_a_run():
     """Two designs whose cycles end at different times, run as one chunk or as chunks of
-    two; the chunk holding a run that ended is compacted.  Every run's log is the same."""
+    three and one.  Every run's log is the same."""
     runs = [
         Run(d, t, p)
         for name in ("trallfa", "puma560")

@@ -1,12 +1,15 @@
-"""The compiled closed loop (models/batch/loop.py) against the engine's stepped loop
-(models/batch/engine.py with ``fused=False``: the numpy loop over the compiled plant step,
-which tests/test_models/test_batch_engine.py holds to Drake).
+"""The compiled closed loop (models/batch/loop.py, the batch engine's only loop) against
+the Drake diagram (models/simulation.py), and against its own logs.
 
-Whole runs on both presets (studies/designs/*.yaml) and their payload cases: the logged
-trajectories, end states, energy meter, the peaks both loops fold at every controller
-sample and every metric equal to 1e-9; those peaks at least the logged ones, and equal to
-them when the log samples every controller sample.  Failing runs stop at the same check
-with the same reason; without log arrays the kernel gives the same end states and peaks.
+Whole runs on both presets (studies/designs/*.yaml) with no payload and the heaviest,
+every law (sliding mode with its feed-forward and without): the logged trajectories, end
+states, energy meter, the peaks both fold at every controller sample and every metric
+agree with Drake at the tolerances tests/test_models/test_batch_engine.py measured
+(``_pointwise``: 1e-5 of the peak, 2.5e-4 with Coulomb friction); those peaks at least the
+logged ones, and equal to them when the log samples every controller sample; the
+running summaries equal what their own logs give to 1e-9.  Failing runs stop at Drake's
+check with Drake's reason, the run beside them unchanged; without log arrays the kernel
+gives the same end states and peaks; a wall-clock budget stops a run as a failed one.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from helpers.factories import metrics_of_runs, preset, two_stop_task
+from test_models.test_batch_engine import _pointwise
 
 from design.arm import Material, TubeSection
 from design.settings import ControllerSettings, EvaluationSettings, SimulationSettings, settings_for
@@ -24,10 +28,12 @@ from models.batch.engine import EngineSettings, Run, simulate_batch
 from models.batch.integrate import TABLEAUS, dense
 from models.batch.loop import LAWS, PEAK_COLUMNS, run_chunk
 from models.batch.results import ChunkLog
-from models.controllers import CONTROLLERS, build_controller_model
+from models.controllers import build_controller_model
 from models.disturbance import disturbance_bound_N_m
+from models.drives import has_coulomb_friction
 from models.plant import actuation_matrix
 from models.run_summary import RunSummary
+from models.simulation import simulate
 from models.trajectory import plan
 
 PRESETS = ("trallfa", "puma560")
@@ -35,7 +41,8 @@ STOPS = {
     "trallfa": ((1.45, -0.35, 0.85), (0.9, 0.9, 0.8)),
     "puma560": ((0.70, -0.17, 0.45), (0.17, 0.60, 0.40)),
 }
-STEPPED = EngineSettings(fused=False)
+#: The payload cases: none and the heaviest (an intermediate payload runs the same code).
+PAYLOADS = (0.0, 10.0)
 
 
 def _task(name: str, dwell_s: float = 0.3):
@@ -43,7 +50,7 @@ def _task(name: str, dwell_s: float = 0.3):
     return two_stop_task(a, b, dwell_a_s=dwell_s, dwell_b_s=dwell_s, cyclic=True)
 
 
-def _runs(name: str, payloads=(0.0, 5.0, 10.0)):
+def _runs(name: str, payloads=PAYLOADS):
     design = preset(name)
     task = _task(name)
     trajectory = plan(design, task, schedule="decoupled_waist")
@@ -52,78 +59,123 @@ def _runs(name: str, payloads=(0.0, 5.0, 10.0)):
 
 #: The kernel's laws, sliding mode with its feed-forward (the default) and without.
 VARIANTS = [(law, True) for law in LAWS] + [("sliding_mode", False)]
+CELLS = [(p, *v) for p in PRESETS for v in VARIANTS]
+#: Each cell's Drake pairing is 2 closed loops (some 6 s of CPU): `make test-fast` pairs
+#: the default law on trallfa only, the others are left to `make test` (marked slow).
+PAIRED_CELLS = [
+    pytest.param(c, marks=() if c == ("trallfa", "pd_gravity_table", True) else pytest.mark.slow)
+    for c in CELLS
+]
+_COMPILED: dict = {}
 
 
-@pytest.fixture(scope="module", params=[(p, *v) for p in PRESETS for v in VARIANTS])
+def _compiled(cell):
+    """(design, task, trajectory, compiled results, law, controller settings, simulation
+    settings) of one preset and law, computed once per module."""
+    if cell not in _COMPILED:
+        name, law, feedforward = cell
+        design, task, trajectory, runs = _runs(name)
+        settings = SimulationSettings(meter_energy=True)
+        c = settings_for(law)
+        if law == "sliding_mode":  # its own settings: with or without the feed-forward
+            c = replace(c, sliding_feedforward=feedforward)
+        if law == "sliding_mode":  # the evaluation's bound (with none, U1 holds no payload)
+            plants = [(design, r.payload_kg) for r in runs]
+            bound = disturbance_bound_N_m(design, c, plants, trajectory)
+            c = replace(c, disturbance_bound_N_m=tuple(float(x) for x in bound))
+        ours = simulate_batch(runs, controller=law, controller_settings=c, settings=settings)
+        _COMPILED[cell] = design, task, trajectory, ours, law, c, settings
+    return _COMPILED[cell]
+
+
+@pytest.fixture(scope="module", params=CELLS)
+def compiled(request):
+    """(design, task, trajectory, compiled results, law) of one preset and law."""
+    return _compiled(request.param)[:5]
+
+
+@pytest.fixture(scope="module", params=PAIRED_CELLS)
 def paired(request):
-    """(design, task, trajectory, compiled results, stepped results) of one preset and law."""
-    name, law, feedforward = request.param
-    design, task, trajectory, runs = _runs(name)
-    settings = SimulationSettings(meter_energy=True)
-    c = settings_for(law)
-    if law == "sliding_mode":  # its own settings: with or without the feed-forward
-        c = replace(c, sliding_feedforward=feedforward)
-    if law == "sliding_mode":  # the evaluation's bound (with none, U1 holds no payload)
-        plants = [(design, r.payload_kg) for r in runs]
-        bound = disturbance_bound_N_m(design, c, plants, trajectory)
-        c = replace(c, disturbance_bound_N_m=tuple(float(x) for x in bound))
-    fused = simulate_batch(runs, controller=law, controller_settings=c, settings=settings)
-    stepped = simulate_batch(
-        runs, controller=law, controller_settings=c, settings=settings, engine=STEPPED
-    )
-    return design, task, trajectory, fused, stepped, law
+    """(design, task, trajectory, compiled results, Drake's results, law) of one preset
+    and law: the same runs by ``simulate``."""
+    design, task, trajectory, ours, law, c, settings = _compiled(request.param)
+    drake = [
+        simulate(
+            design=design,
+            trajectory=trajectory,
+            controller=law,
+            payload_kg=r.payload_kg,
+            controller_settings=c,
+            settings=settings,
+        )
+        for r in ours
+    ]
+    return design, task, trajectory, ours, drake, law
 
 
-def _close(a, b, *, rel=1e-9):
+def _close(a, b, *, rel: float = 1e-9):
     """Elementwise within rel of the larger magnitude (an absolute floor of rel at 0)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     scale = max(np.abs(b).max(initial=0.0), 1.0)
     np.testing.assert_allclose(a, b, rtol=0, atol=rel * scale)
 
 
-def test_whole_runs_equal_the_stepped_engine(paired):
-    """Logs, end states and the energy meter of every run equal the stepped loop's to 1e-9."""
-    *_, fused, stepped, _ = paired
-    for mine, theirs in zip(fused, stepped):
-        assert not mine.failed and not theirs.failed
-        np.testing.assert_array_equal(mine.t_s, theirs.t_s)
+def test_whole_runs_agree_with_drake(paired):
+    """Logs (angles, rates, held torques, tool points, reactions) within ``_pointwise`` of
+    their peaks (measured: 1.2e-8 on trallfa, 6.6e-5 on the PUMA 560 with its Coulomb
+    friction), the same log times and end time, and the energy meter and end energy
+    within 1e-6 of the work, as Drake's EnergyMeter and plant give them (measured 1.5e-7)."""
+    design, *_, ours, drake, _ = paired
+    tolerance = _pointwise(design)
+    for mine, theirs in zip(ours, drake):
+        assert not mine.failed and not theirs.failed, (mine.reason, theirs.reason)
+        np.testing.assert_allclose(mine.t_s, theirs.t_s, rtol=0, atol=1e-12)
         for field in ("q_rad", "v_rad_per_s", "motor_torque_N_m", "tool_position_m"):
-            _close(getattr(mine, field), getattr(theirs, field))
-        _close(mine.reaction_force_N, theirs.reaction_force_N)
-        for key in ("actuator_work_J", "friction_loss_J", "energy_end_J", "t_end_s"):
-            _close(mine.extras[key], theirs.extras[key])
+            _close(getattr(mine, field), getattr(theirs, field), rel=tolerance)
+        _close(mine.reaction_force_N, theirs.reaction_force_N, rel=tolerance)
+        assert mine.extras["t_end_s"] == theirs.extras["t_end_s"]
+        scale = abs(theirs.extras["actuator_work_J"]) + theirs.extras["friction_loss_J"]
+        for key in ("actuator_work_J", "friction_loss_J", "energy_end_J"):
+            assert abs(mine.extras[key] - theirs.extras[key]) < 1e-6 * scale, key
         assert theirs.extras["actuator_work_J"] != 0.0
 
 
-def test_every_metric_equals_the_stepped_engine(paired):
-    """The metric registry on both loops' runs: equal to 1e-9, the peak metrics included
-    (both fold their peaks at every controller sample)."""
-    design, task, trajectory, fused, stepped, law = paired
+def test_every_metric_agrees_with_drake(paired):
+    """The metric registry on both engines' runs, the peak metrics included (both fold
+    their peaks at every controller sample): within 1e-6 relative (test_batch_engine's
+    registry test), 2.5e-4 with Coulomb friction (``_pointwise``'s); measured 5e-8 on
+    trallfa, 1.1e-5 on the PUMA 560."""
+    design, task, trajectory, ours, drake, law = paired
+    tolerance = 2.5e-4 if has_coulomb_friction(design) else 1e-6
     settings = EvaluationSettings(controller=law)
-    values = metrics_of_runs(design, task, settings, trajectory, fused, stepped)
+    values = metrics_of_runs(design, task, settings, trajectory, ours, drake)
     assert set(values[0]) == set(values[1]) and len(values[0]) > 40
     for name, theirs in values[1].items():
         mine = values[0][name]
         if theirs is None or isinstance(theirs, str):
             assert mine == theirs, name
         else:
-            assert abs(mine - theirs) <= 1e-9 * max(abs(theirs), 1.0), name
+            assert abs(mine - theirs) <= tolerance * max(abs(theirs), 1.0), (name, mine, theirs)
 
 
-def test_peaks_at_the_controller_rate_bound_the_logged_ones(paired):
-    """The peaks of both loops equal to 1e-9, at least the 10 ms log's maxima (|u|,
-    motoring power, |y'|), and above them somewhere: the log misses the 2 ms samples
-    between its own."""
-    design, *_, fused, stepped, _ = paired
+def test_peaks_at_the_controller_rate_agree_with_drake(paired):
+    """The kernel's peaks within ``_pointwise`` of those Drake's SampledController folds
+    (measured: 1.6e-8 on trallfa, 3.9e-5 on the PUMA 560)."""
+    design, *_, ours, drake, _ = paired
+    for mine, theirs in zip(ours, drake):
+        reference = theirs.extras["controller_rate_peaks"]
+        for key, value in mine.extras["controller_rate_peaks"].items():
+            np.testing.assert_allclose(value, reference[key], rtol=_pointwise(design), atol=0)
+
+
+def test_peaks_at_the_controller_rate_bound_the_logged_ones(compiled):
+    """The kernel's peaks at least the 10 ms log's maxima (|u|, motoring power, |y'|), and
+    above them somewhere: the log misses the 2 ms samples between its own."""
+    design, *_, ours, _ = compiled
     b = actuation_matrix(design.elbow_actuation)
     raised = 0
-    for mine, theirs in zip(fused, stepped):
-        peaks, reference = (
-            mine.extras["controller_rate_peaks"],
-            theirs.extras["controller_rate_peaks"],
-        )
-        for key, value in peaks.items():
-            _close(value, reference[key])
+    for mine in ours:
+        peaks = mine.extras["controller_rate_peaks"]
         y = mine.v_rad_per_s @ b
         power = np.maximum(mine.motor_torque_N_m * y, 0.0)
         logged = {
@@ -202,18 +254,17 @@ def _same_summary(mine, theirs):
         _close(getattr(mine, field), getattr(theirs, field))
 
 
-def test_the_running_summary_equals_the_logs(paired):
+def test_the_running_summary_equals_the_logs(compiled):
     """Folded at the log's samples, the compiled loop's running summary (RMS torque,
     positive work, tool error max and RMS, supply power, torque margin, the envelope
     test, the joints' reaction and bending peaks) equals RunSummary.of_log of its own log
-    and of the stepped loop's to 1e-9."""
-    design, *_, fused, stepped, _ = paired
-    for mine, theirs in zip(fused, stepped):
+    to 1e-9."""
+    design, *_, ours, _ = compiled
+    for mine in ours:
         found = mine.extras["summary"]
-        assert found.samples == len(mine.t_s) and "summary" not in theirs.extras
+        assert found.samples == len(mine.t_s)
         _same_summary(found, RunSummary.of_log(design, mine))
-        _same_summary(found, RunSummary.of_log(design, theirs))
-    assert max(r.extras["summary"].positive_work_J.sum() for r in fused) > 1.0
+    assert max(r.extras["summary"].positive_work_J.sum() for r in ours) > 1.0
 
 
 @pytest.mark.parametrize("name", PRESETS)
@@ -271,7 +322,6 @@ def _chunk(runs, law: str, settings: SimulationSettings):
         runs=runs,
         models=[models[r.model_key()] for r in runs],
         controller=law,
-        factory=CONTROLLERS[law],
         controller_settings=cs,
         settings=settings,
         engine=EngineSettings(),
@@ -329,9 +379,9 @@ def _without_envelopes(design):
         (((-1e3,) * 3, (0.0,) * 3, 500.0), {"max_speed_factor": 1e9}, "tool strayed"),
     ],
 )
-def test_a_failing_run_stops_where_the_stepped_engine_stops_it(gains, guards, reason):
-    """Diverging servos (stiff and undamped at 50 Hz; a negative stiffness): the same check,
-    reason and log as the stepped loop, beside a run that finishes."""
+def test_a_failing_run_stops_where_drake_stops_it(gains, guards, reason):
+    """Diverging servos (stiff and undamped at 50 Hz; a negative stiffness): Drake's check,
+    reason and log times, beside a run that finishes as it finishes alone."""
     design = _without_envelopes(preset("trallfa"))
     trajectory = plan(design, _task("trallfa", dwell_s=1.0))
     kp, kd, rate = gains
@@ -340,51 +390,95 @@ def test_a_failing_run_stops_where_the_stepped_engine_stops_it(gains, guards, re
     runs = [Run(design, trajectory, 0.0, controller_settings=cs), Run(design, trajectory, 2.0)]
     kw = dict(controller="pd_gravity_table", controller_settings=ok)
     kw["settings"] = SimulationSettings(**guards)
-    fused = simulate_batch(runs, **kw)
-    stepped = simulate_batch(runs, engine=STEPPED, **kw)
-    assert fused[0].failed and reason in fused[0].reason, fused[0].reason
-    assert not fused[1].failed
-    for mine, theirs in zip(fused, stepped):
-        assert mine.reason == theirs.reason
-        assert mine.extras["t_end_s"] == theirs.extras["t_end_s"]
-        np.testing.assert_array_equal(mine.t_s, theirs.t_s)
-        np.testing.assert_array_equal(mine.q_rad, theirs.q_rad)
+    ours = simulate_batch(runs, **kw)
+    drake = simulate(
+        design=design,
+        trajectory=trajectory,
+        controller="pd_gravity_table",
+        payload_kg=0.0,
+        controller_settings=cs,
+        settings=kw["settings"],
+    )
+    assert ours[0].failed and reason in ours[0].reason, ours[0].reason
+    assert ours[0].reason == drake.reason
+    assert ours[0].extras["t_end_s"] == drake.extras["t_end_s"] < trajectory.duration_s
+    np.testing.assert_allclose(ours[0].t_s, drake.t_s, rtol=0, atol=1e-12)
+    _assert_same_runs(ours[1:], simulate_batch(runs[1:], **kw))
 
 
-def test_a_non_finite_start_fails_at_the_first_check_as_in_the_stepped_engine():
-    """A NaN initial pose: the watchdog at t = 0 stops the run with one log sample; the
-    run beside it finishes."""
+def _assert_same_runs(mine, theirs) -> None:
+    """Two lists of results bit for bit the same: reasons, logs and end states."""
+    for a, b in zip(mine, theirs, strict=True):
+        assert a.failed == b.failed and a.reason == b.reason
+        for field in ("t_s", "q_rad", "v_rad_per_s", "motor_torque_N_m"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        for key in ("t_end_s", "energy_end_J"):
+            assert a.extras[key] == b.extras[key]
+        peaks = b.extras["controller_rate_peaks"]
+        for key, value in a.extras["controller_rate_peaks"].items():
+            np.testing.assert_array_equal(value, peaks[key])
+        if "summary" in b.extras:
+            theirs = _fields(b.extras["summary"])
+            for name, value in _fields(a.extras["summary"]).items():
+                np.testing.assert_array_equal(value, theirs[name])
+
+
+def test_a_non_finite_start_fails_at_the_first_check():
+    """A NaN initial pose (which Drake's plant refuses outright): the watchdog at t = 0
+    stops the run with its one log sample, the pose it was given; the run beside it
+    finishes as it finishes alone."""
     _, _, trajectory, runs = _runs("puma560", payloads=(1.0,))
-    runs.insert(0, Run(runs[0].design, trajectory, 1.0, q_initial=(0.1, np.nan, 0.2)))
-    fused = simulate_batch(runs, controller="pd_gravity_table")
-    stepped = simulate_batch(runs, controller="pd_gravity_table", engine=STEPPED)
-    assert fused[0].failed and "non-finite at t = 0.000 s" in fused[0].reason
-    assert len(fused[0].t_s) == 1 and not fused[1].failed
-    for mine, theirs in zip(fused, stepped):
-        assert mine.reason == theirs.reason
-        np.testing.assert_array_equal(mine.t_s, theirs.t_s)
-        _close(np.nan_to_num(mine.q_rad), np.nan_to_num(theirs.q_rad))
+    q0 = (0.1, np.nan, 0.2)
+    runs.insert(0, Run(runs[0].design, trajectory, 1.0, q_initial=q0))
+    ours = simulate_batch(runs, controller="pd_gravity_table")
+    assert ours[0].failed and ours[0].reason == "state became non-finite at t = 0.000 s"
+    assert ours[0].t_s.tolist() == [0.0] and ours[0].extras["t_end_s"] == 0.0
+    np.testing.assert_array_equal(ours[0].q_rad, [q0])
+    assert not ours[1].failed
+    _assert_same_runs(ours[1:], simulate_batch(runs[1:], controller="pd_gravity_table"))
 
 
-def test_a_step_profile_is_watched_in_its_dwells_only_as_the_stepped_engine_does():
-    """A step-commanded run with a tool bound a tenth of the jump: finishes on both loops
-    with the same logs; a servo too slow to arrive fails at the same check."""
-    from models.kinematics import tool_position
-    from models.trajectory import setpoint_joints
+def test_the_kernel_s_clock_is_the_monotonic_clock():
+    """What the kernel reads for the wall-clock budget (loop._monotonic_s, libc's
+    clock_gettime) advances as time.perf_counter does over a 50 ms sleep, to 5 ms."""
+    import time
 
-    design, task = preset("trallfa"), _task("trallfa", dwell_s=1.0)
-    trajectory = plan(design, task, schedule="simultaneous", profile="step")
-    q = setpoint_joints(design, task)
-    jump_m = float(np.linalg.norm(tool_position(design, q[1]) - tool_position(design, q[0])))
-    settings = SimulationSettings(max_tool_error_m=0.1 * jump_m)
-    for w, fails in ((8.0, False), (0.5, True)):
-        cs = ControllerSettings(bandwidth_rad_per_s=w)
-        kw = dict(controller="pd_gravity_table", controller_settings=cs, settings=settings)
-        mine = simulate_batch([Run(design, trajectory, 0.0)], **kw)[0]
-        theirs = simulate_batch([Run(design, trajectory, 0.0)], engine=STEPPED, **kw)[0]
-        assert mine.failed == theirs.failed == fails
-        assert mine.reason == theirs.reason
-        _close(mine.q_rad, theirs.q_rad)
+    from numba import njit
+
+    from models.batch.loop import _monotonic_s
+
+    clock = njit(lambda: _monotonic_s())
+    clock()
+    a, t0 = clock(), time.perf_counter()
+    time.sleep(0.05)
+    b, t1 = clock(), time.perf_counter()
+    assert b - a >= 0.05 and abs((b - a) - (t1 - t0)) < 0.005
+
+
+def test_a_run_past_its_wall_clock_budget_is_a_failed_row_with_its_reason():
+    """max_wall_time_s spent before the first check (1 ns): every payload case fails there
+    with the reason the Drake diagram's StepGuard gives, and the evaluation (a study's
+    row) fails with it; its log is the one sample at t = 0."""
+    from optimisation.evaluation import evaluate
+
+    design, task = preset("trallfa"), _task("trallfa")
+    late = SimulationSettings(max_wall_time_s=1e-9)
+    ev = evaluate(design, task, EvaluationSettings(engine="batch", simulation=late))
+    reason = "wall-clock budget of 1e-09 s exhausted at t = 0.000 s"
+    assert ev.failed and len(ev.runs) == 3
+    for run in ev.runs:
+        assert run.failed and run.reason == reason and run.t_s.tolist() == [0.0]
+    assert ev.reason == "; ".join(f"payload {p:g} kg: {reason}" for p in (0.0, 5.0, 10.0))
+
+
+def test_a_generous_wall_clock_budget_changes_nothing():
+    """A budget no run reaches (1e6 s) reads the clock and changes no number: every run
+    bit for bit as without a budget."""
+    _, _, _, runs = _runs("puma560")
+    kw = dict(controller="mrac", settings=SimulationSettings(meter_energy=True))
+    free = simulate_batch(runs, **kw)
+    kw["settings"] = SimulationSettings(meter_energy=True, max_wall_time_s=1e6)
+    _assert_same_runs(simulate_batch(runs, **kw), free)
 
 
 def _weaker(design, factor: float):
@@ -488,25 +582,24 @@ def _assert_same_metrics(mine: dict, theirs: dict, names) -> None:
             assert abs(a - b) <= 1e-9 * max(abs(b), 1.0), (name, a, b)
 
 
-def test_the_log_sample_summary_equals_the_logs(paired):
+def test_the_log_sample_summary_equals_the_logs(compiled):
     """What the compiled loop folds at the log's samples (settling windows, drive limits
     and the first break, the coupling along the motion, inverse dynamics along the
     reference) gives every metric that otherwise reads the log, and within_limits and
-    first_violation, as its own log and the stepped loop's give them, to 1e-9."""
+    first_violation, as its own log gives them, to 1e-9."""
     from models.drive_limits import first_violation, within_limits
     from optimisation.evaluation import Evaluation
     from optimisation.metrics.error import settling_stats_m
 
-    design, task, trajectory, fused, stepped, law = paired
+    design, task, trajectory, ours, law = compiled
     settings = EvaluationSettings(controller=law)
-    logged = _unsummarised(fused)
-    values = metrics_of_runs(design, task, settings, trajectory, fused, logged, stepped)
-    for other in values[1:]:
-        _assert_same_metrics(values[0], other, LOG_METRICS)
+    logged = _unsummarised(ours)
+    values = metrics_of_runs(design, task, settings, trajectory, ours, logged)
+    _assert_same_metrics(values[0], values[1], LOG_METRICS)
     assert values[0]["velocity_coupling_ratio"] > 0.01
     assert values[0]["reference_energy_per_cycle_J"] > 1.0
     ev = Evaluation(design=design, task=task, settings=settings, trajectory=trajectory, runs=())
-    for mine, theirs in zip(fused, logged):
+    for mine, theirs in zip(ours, logged):
         assert mine.extras["summary"].log.samples == len(theirs.t_s)
         for a, b in zip(settling_stats_m(ev, mine), settling_stats_m(ev, theirs)):
             assert a.shape == b.shape == (2,)

@@ -116,9 +116,7 @@ def rk4_replay(accel, x0: np.ndarray, torques: np.ndarray, h: float) -> np.ndarr
     out = np.empty((x.shape[0], torques.shape[1] + 1, 3))
     out[:, 0] = q
     for k in range(torques.shape[1]):
-        q, v, _ = integrate(
-            model, q, v, torques[:, k], dt, scheme="rk4", substeps=1, compiled=False
-        )
+        q, v, _ = integrate(model, q, v, torques[:, k], dt, scheme="rk4", substeps=1)
         out[:, k + 1] = q
     return out
 
