@@ -1,4 +1,4 @@
-"""Many closed-loop runs advanced in lockstep as numpy arrays (the batched engine).
+"""Many closed-loop runs in one compiled call (the batched engine).
 
 * ``arm.py``: ``ArmDynamics``, the closed form with the drives (models/closed_form.py)
   with its coefficients precomputed, for one design or stacked over runs.

@@ -1,4 +1,4 @@
-"""The batched closed-loop engine: many runs (designs x payload cases) in lockstep.
+"""The batched closed-loop engine: many runs (designs x payload cases) in one kernel call.
 
 The loop of models/simulation.py's Drake diagram, as arrays over runs:
 

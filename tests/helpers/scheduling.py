@@ -80,7 +80,7 @@ WEIGHTS = {
         "test_the_engine_agrees_with_simulate": 1.4,  # a law's 8 Drake runs on its first
     },
     "test_models/test_batch_loop.py": {
-        "test_whole_runs_equal_the_stepped_engine": 0.7,
+        "test_whole_runs_agree_with_drake": 6.0,  # a cell's 2 Drake runs on its first
     },
     "test_models/test_closed_loop.py": {
         "test_computed_torque_with_the_exact_model_tracks_exactly": 6.5,
