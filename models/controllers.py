@@ -516,7 +516,23 @@ def sample_law(
     return envelope.saturate(u, state_and_reference[1]), memory
 
 
-class SampledController(LeafSystem):
+class DiscreteLeafSystem(LeafSystem):
+    """A Python LeafSystem without continuous state, whose ``DoCalcTimeDerivatives`` is a
+    no-op written in Python.
+
+    A Diagram calls every subsystem's ``DoCalcTimeDerivatives`` at each derivative
+    evaluation of the integrator.  For a Python system that does not define it, pydrake's
+    trampoline finds no override and signals that with a C++ exception before it falls back
+    to the C++ default: several microseconds per system and evaluation, a large share of a
+    closed loop's run.  The Python override is a plain call and does the same (nothing:
+    there are no derivatives to write).
+    """
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        pass
+
+
+class SampledController(DiscreteLeafSystem):
     """A law run every 1/rate_Hz seconds with a zero-order hold on its motor torques.
 
     Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).

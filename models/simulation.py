@@ -38,6 +38,7 @@ from models.controllers import (
     CONTROLLERS,
     ContinuousController,
     ControllerSettings,
+    DiscreteLeafSystem,
     SampledController,
     build_controller_model,
     model_payload_kg,
@@ -60,7 +61,7 @@ def step_budget(duration_s: float, period_s: float) -> int:
     return max(MIN_STEP_BUDGET, math.ceil(MAX_STEPS_PER_PERIOD * duration_s / period_s))
 
 
-class ReferenceSource(LeafSystem):
+class ReferenceSource(DiscreteLeafSystem):
     """Outputs (q_ref, v_ref, a_ref) of a planned trajectory at the current time.
 
     The trajectory is sampled once, vectorised, on the grid k * ``period_s`` where the
@@ -191,7 +192,7 @@ class EnergyMeter(LeafSystem):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
 
 
-class Watchdog(LeafSystem):
+class Watchdog(DiscreteLeafSystem):
     """Stops a run that diverges: checked every ``period_s`` (a periodic publish event
     that returns ReachedTermination), which costs far less than a per-step monitor."""
 
