@@ -536,10 +536,16 @@ class SampledController(DiscreteLeafSystem):
     """A law run every 1/rate_Hz seconds with a zero-order hold on its motor torques.
 
     Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).
-    Output: ``motor_torque``, saturated at the drives' envelope.  Discrete state:
-    (u, memory of the law, peaks): each update first folds the held torque and the
-    sampled speed into the run's peaks (models/batch/peaks.py), as the batch engine's
-    compiled loop does, so both engines read their peaks at every controller sample.
+    Outputs: ``motor_torque``, saturated at the drives' envelope, and ``memory``, the law's
+    memory (mrac's adapted gains), each a discrete state group of its own so that Drake
+    serves both ports in C++ (``DeclareStateOutputPort``, no Python call per evaluation).
+
+    Peaks: each update first records the held torque and the sampled joint rates; ``peaks``
+    folds the samples of the last run (models/batch/peaks.py's ``fold``, in one vectorised
+    call: a maximum is exact, so the same numbers as a fold at every sample), as the batch
+    engine's compiled loop folds them, so both engines read their peaks at every controller
+    sample.  The record is the system's, reset by the initialization event: one Context
+    per run (models/simulation.py builds a diagram per run).
     """
 
     def __init__(self, model: ControllerModel, spec: LawSpec, *, rate_Hz: float):
@@ -550,36 +556,40 @@ class SampledController(DiscreteLeafSystem):
         self._period = 1.0 / rate_Hz
         self._state_in = self.DeclareVectorInputPort("state", 6)
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
-        self._memory_end = 3 + spec.memory0.size
-        self._xd = self.DeclareDiscreteState(
-            BasicVector(np.concatenate([np.zeros(3), spec.memory0, np.zeros(peaks.COLUMNS)]))
-        )
-        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate_Hz, 0.0, self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(self._update)
-        self.DeclareVectorOutputPort(
-            "motor_torque", 3, self._output, {self.discrete_state_ticket(self._xd)}
-        )
-        # The law's memory (mrac's adapted gains), held like the torque: what the log samples.
-        self.DeclareVectorOutputPort(
-            "memory",
-            spec.memory0.size,
-            self._memory_output,
-            {self.discrete_state_ticket(self._xd)},
-        )
+        self._u = self.DeclareDiscreteState(3)
+        self._memory = self.DeclareDiscreteState(spec.memory0) if spec.memory0.size else None
+        self._samples: list[list[float]] = []  # (held u, sampled v) of every update
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclareStateOutputPort("motor_torque", self._u)
+        if self._memory is None:  # a law without memory: an empty port nothing logs
+            self.DeclareVectorOutputPort("memory", 0, lambda context, output: None)
+        else:
+            self.DeclareStateOutputPort("memory", self._memory)
 
-    def _memory_output(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[3 : self._memory_end])
+    def peaks(self) -> np.ndarray:
+        """The peaks (models/batch/peaks.py's columns) over the last run's samples."""
+        if not self._samples:
+            return np.zeros(peaks.COLUMNS)
+        sampled = np.array(self._samples)
+        return peaks.fold(
+            np.zeros(peaks.COLUMNS), sampled[:, :3], sampled[:, 3:], self._model.B
+        ).max(axis=0)
 
-    def peaks(self, context) -> np.ndarray:
-        """The peaks folded so far (models/batch/peaks.py's columns) in ``context``."""
-        return context.get_discrete_state(self._xd).get_value()[self._memory_end :].copy()
+    def _initialize(self, context, discrete_state):
+        self._samples = []
+        self._update(context, discrete_state)
 
     def _update(self, context, discrete_state):
         x = self._state_in.Eval(context)
         ref = self._ref_in.Eval(context)
-        held = context.get_discrete_state(self._xd).get_value()
-        memory = held[3 : self._memory_end]
-        folded = peaks.fold(held[self._memory_end :], held[:3], x[3:], self._model.B)
+        held = context.get_discrete_state(self._u).get_value()
+        self._samples.append(held.tolist() + x[3:].tolist())
+        memory = (
+            self._spec.memory0
+            if self._memory is None
+            else context.get_discrete_state(self._memory).get_value()
+        )
         u, memory = sample_law(
             self._spec,
             self._envelope,
@@ -588,12 +598,9 @@ class SampledController(DiscreteLeafSystem):
             (x[:3], x[3:], ref[:3], ref[3:6], ref[6:]),
             memory,
         )
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(
-            np.concatenate([u, memory, folded])
-        )
-
-    def _output(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[:3])
+        discrete_state.get_mutable_vector(self._u).SetFromVector(u)
+        if self._memory is not None:
+            discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
 
 
 class ContinuousController(LeafSystem):

@@ -17,6 +17,7 @@ no-load speed has the flat limit of before: ``saturate`` is then np.clip.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -146,20 +147,27 @@ class TorqueEnvelope:
         """``saturate`` for one state in Python floats (SampledController calls it at
         every sample, where numpy's per-call overhead is eight times the arithmetic): the
         same ``envelope_bounds``, so the same numbers."""
-        b, vs = self.B.tolist(), np.asarray(v, float).tolist()
+        b, drives = self._one_design
+        vs = np.asarray(v, float).tolist()
         out = []
-        for i, (ui, limit, corner, slope) in enumerate(
-            zip(
-                np.asarray(u, float).tolist(),
-                self.torque_limit_N_m.tolist(),
-                self.corner_speed_rad_per_s.tolist(),
-                self.slope_per_rad_per_s.tolist(),
-            )
+        for i, (ui, (limit, corner, slope)) in enumerate(
+            zip(np.asarray(u, float).tolist(), drives)
         ):
             w = b[0][i] * vs[0] + b[1][i] * vs[1] + b[2][i] * vs[2]
             lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
             out.append(min(max(ui, lo), hi))
         return np.array(out)
+
+    @functools.cached_property
+    def _one_design(self) -> tuple[list, tuple]:
+        """One design's B and (limit, corner, slope) per drive as Python floats, converted
+        once (``_saturate_one`` reads them at every sample)."""
+        limits = zip(
+            self.torque_limit_N_m.tolist(),
+            self.corner_speed_rad_per_s.tolist(),
+            self.slope_per_rad_per_s.tolist(),
+        )
+        return self.B.tolist(), tuple(limits)
 
     def available_N_m(self, u, v) -> np.ndarray:
         """The torque limit in the direction of u at joint rates v (N m): the full limit

@@ -205,19 +205,20 @@ class Watchdog(DiscreteLeafSystem):
         self._trajectory = trajectory if step else None
         self._settings = settings
         self._source = source
-        self._speed_limit = np.array([d.speed_limit_rad_per_s for d in design.drives.as_tuple()])
+        self._speed_limit = [d.speed_limit_rad_per_s for d in design.drives.as_tuple()]
         self._x = self.DeclareVectorInputPort("state", 6)
         self.DeclarePeriodicPublishEvent(period_s, 0.0, self._check)
         self.reason = ""
 
     def _check(self, context):
-        x = self._x.Eval(context)
+        # Python floats: numpy's per-call overhead on a 6-vector is most of this check's cost.
+        x = self._x.Eval(context).tolist()
         t = context.get_time()
         s = self._settings
         reason = ""
-        if not np.all(np.isfinite(x)):
+        if not all(map(math.isfinite, x)):
             reason = f"state became non-finite at t = {t:.3f} s"
-        elif np.any(np.abs(x[3:]) > s.max_speed_factor * self._speed_limit):
+        elif any(abs(w) > s.max_speed_factor * c for w, c in zip(x[3:], self._speed_limit)):
             reason = (
                 f"joint speed {np.abs(x[3:]).round(2).tolist()} rad/s exceeded "
                 f"{s.max_speed_factor} times the speed limits at t = {t:.3f} s"
@@ -658,17 +659,15 @@ def _simulation_result(
             "energy_end_J": energies["energy_end_J"],
             "t_end_s": float(root.get_time()),
             "controller_memory": memory,
-            **_controller_rate_peaks(loop.controller, root),
+            **_controller_rate_peaks(loop.controller),
         },
     )
 
 
-def _controller_rate_peaks(controller, root) -> dict:
+def _controller_rate_peaks(controller) -> dict:
     """A sampled controller's peaks at its every sample (models/batch/peaks.py), or none."""
     if not isinstance(controller, SampledController):
         return {}
     from models.batch.peaks import as_extras
 
-    return {
-        "controller_rate_peaks": as_extras(controller.peaks(controller.GetMyContextFromRoot(root)))
-    }
+    return {"controller_rate_peaks": as_extras(controller.peaks())}

@@ -419,3 +419,40 @@ def test_a_diverging_run_is_reported_as_failed(gains, guards, reason):
     n = len(result.t_s)
     assert n > 0 and result.q_rad.shape == (n, 3) and result.motor_torque_N_m.shape == (n, 3)
     assert np.all(np.isfinite(result.q_rad))
+
+
+# --- the sampled controller's record of its samples ---------------------------------------------
+
+
+def test_a_rerun_diagram_folds_only_its_own_samples():
+    """SampledController records its samples on the system, not in the Context: a second run
+    of one built diagram (a new Simulator, so a new initialization event) folds the peaks of
+    that run only, equal to those of a diagram built for it alone, although the first,
+    longer run went through larger peaks."""
+    from design.settings import law_settings
+    from models.controllers import CONTROLLERS
+    from models.simulation import build_closed_loop_diagram, run
+
+    design = _design("puma560")
+    trajectory = plan(design, _task(Q_A, Q_B, 0.3))
+    settings = SimulationSettings()
+    c = law_settings("pd_gravity_table", None)
+
+    def loop():
+        model = build_controller_model(design, c, q_nominal=trajectory.q_start)
+        spec = CONTROLLERS["pd_gravity_table"](model, c)
+        return build_closed_loop_diagram(
+            design=design, trajectory=trajectory, model=model, spec=spec, payload_kg=2.0,
+            rate_Hz=c.rate_Hz, settings=settings,
+        )  # fmt: skip
+
+    def peaks_after(built, duration_s):
+        run(built, q_start=trajectory.q_start, duration_s=duration_s, rate_Hz=c.rate_Hz,
+            settings=settings, wall0=0.0)  # fmt: skip
+        return built.controller.peaks()
+
+    reused = loop()
+    whole = peaks_after(reused, trajectory.duration_s)
+    start = peaks_after(reused, 0.05)  # at rest so far: the move has hardly begun
+    np.testing.assert_array_equal(start, peaks_after(loop(), 0.05))
+    assert np.all(start <= whole) and np.any(start < 0.5 * whole)
