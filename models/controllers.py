@@ -41,6 +41,7 @@ from design.settings import (
 )
 from models import dynamics as dy
 from models import plant as plants
+from models import sampled_laws
 from models.batch import peaks, scalar
 from models.batch.arm import ArmDynamics
 from models.drives import TorqueEnvelope
@@ -316,6 +317,9 @@ class LawSpec:
     law: Law
     memory0: np.ndarray
     bounds: tuple[np.ndarray, np.ndarray] | None = None
+    # The same law for one state in Python floats (models/sampled_laws.py), built on demand
+    # (a batched model has none): what SampledController runs.
+    one_state: Callable[[], sampled_laws.OneStateLaw] | None = None
 
 
 def _matvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -338,6 +342,11 @@ def _gravity_motor_torque(model: ControllerModel, q) -> np.ndarray:
     return _matvec(model.B_inv, model.gravity.at(q))
 
 
+def _one(model: ControllerModel) -> sampled_laws.OneModel:
+    """The model as the one-state laws read it (models/sampled_laws.py)."""
+    return sampled_laws.OneModel.of(model)
+
+
 def _memory0(model: ControllerModel, k0: np.ndarray | None = None) -> np.ndarray:
     """A law's initial memory with the model's run axes: k0, or nothing (..., 0)."""
     return np.zeros((*model.kp.shape[:-1], 0)) if k0 is None else k0.copy()
@@ -354,7 +363,9 @@ def pd_gravity_table(model: ControllerModel, settings: ControllerSettings) -> La
         e, ed = _actuated(model, q, v, q_ref, v_ref)
         return scalar.pd(model.kp, model.kd, e, ed, _gravity_motor_torque(model, q)), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law, _memory0(model), one_state=lambda: sampled_laws.pd_gravity_table(_one(model))
+    )
 
 
 def computed_torque(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
@@ -376,7 +387,9 @@ def computed_torque(model: ControllerModel, settings: ControllerSettings) -> Law
         a_cmd = a_ref + _tmatvec(model.B_inv, a_y)
         return _matvec(model.B_inv, dynamics.inverse_dynamics(q, v, a_cmd)), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law, _memory0(model), one_state=lambda: sampled_laws.computed_torque(_one(model), w, z)
+    )
 
 
 def sliding_mode(model: ControllerModel, settings: SlidingModeSettings) -> LawSpec:
@@ -406,7 +419,11 @@ def sliding_mode(model: ControllerModel, settings: SlidingModeSettings) -> LawSp
         ff = _gravity_motor_torque(model, q)
         return scalar.sliding_torque(*signs, e, w, u1, u2, model.kp, model.kd, ff), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law,
+        _memory0(model),
+        one_state=lambda: sampled_laws.sliding_mode(_one(model), c, u1, u2, phi),
+    )
 
 
 def sliding_feedforward_torque(model: ControllerModel, c, q, v, q_ref, v_ref, a_ref):
@@ -443,7 +460,9 @@ def _slotine_li(model: ControllerModel, c, u1, phi) -> LawSpec:
         ff = sliding_feedforward_torque(model, c, q, v, q_ref, v_ref, a_ref)
         return scalar.slotine_li_torque(sat, u1, ff), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law, _memory0(model), one_state=lambda: sampled_laws.slotine_li(_one(model), c, u1, phi)
+    )
 
 
 def mrac(model: ControllerModel, settings: MracSettings) -> LawSpec:
@@ -476,7 +495,10 @@ def mrac(model: ControllerModel, settings: MracSettings) -> LawSpec:
         rates = np.where((memory >= 10.0 * k0) & (rates > 0), 0.0, rates)
         return u, rates
 
-    return LawSpec(law, _memory0(model, k0), bounds=(0.1 * k0, 10.0 * k0))
+    def one_state():
+        return sampled_laws.mrac(_one(model), gain=g, k0=k0, lam=lam, scale=scale, a0=a0)
+
+    return LawSpec(law, _memory0(model, k0), bounds=(0.1 * k0, 10.0 * k0), one_state=one_state)
 
 
 CONTROLLERS: dict[str, Callable[[ControllerModel, ControllerSettings], LawSpec]] = {
@@ -535,7 +557,9 @@ class DiscreteLeafSystem(LeafSystem):
 class SampledController(DiscreteLeafSystem):
     """A law run every 1/rate_Hz seconds with a zero-order hold on its motor torques.
 
-    Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).
+    Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).  Each
+    update runs the law's one-state twin in Python floats (``LawSpec.one_state``,
+    models/sampled_laws.py: ``sample_law``'s rule without numpy's per-call overhead).
     Outputs: ``motor_torque``, saturated at the drives' envelope, and ``memory``, the law's
     memory (mrac's adapted gains), each a discrete state group of its own so that Drake
     serves both ports in C++ (``DeclareStateOutputPort``, no Python call per evaluation).
@@ -554,6 +578,8 @@ class SampledController(DiscreteLeafSystem):
         self._spec = spec
         self._envelope = TorqueEnvelope.of(model.design)
         self._period = 1.0 / rate_Hz
+        self._one_state = spec.one_state()
+        self._bounds = None if spec.bounds is None else [b.tolist() for b in spec.bounds]
         self._state_in = self.DeclareVectorInputPort("state", 6)
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
         self._u = self.DeclareDiscreteState(3)
@@ -581,24 +607,19 @@ class SampledController(DiscreteLeafSystem):
         self._update(context, discrete_state)
 
     def _update(self, context, discrete_state):
-        x = self._state_in.Eval(context)
-        ref = self._ref_in.Eval(context)
-        held = context.get_discrete_state(self._u).get_value()
-        self._samples.append(held.tolist() + x[3:].tolist())
+        # Python floats throughout (models/sampled_laws.py): the same law as sample_law's.
+        x = self._state_in.Eval(context).tolist()
+        ref = self._ref_in.Eval(context).tolist()
+        self._samples.append(context.get_discrete_state(self._u).get_value().tolist() + x[3:])
         memory = (
-            self._spec.memory0
+            []
             if self._memory is None
-            else context.get_discrete_state(self._memory).get_value()
+            else context.get_discrete_state(self._memory).get_value().tolist()
         )
-        u, memory = sample_law(
-            self._spec,
-            self._envelope,
-            self._period,
-            context.get_time(),
-            (x[:3], x[3:], ref[:3], ref[3:6], ref[6:]),
-            memory,
+        u, memory = sampled_laws.sample(self._one_state, self._bounds, self._period, x, ref, memory)
+        discrete_state.get_mutable_vector(self._u).SetFromVector(
+            self._envelope.saturate_floats(u, x[3:])
         )
-        discrete_state.get_mutable_vector(self._u).SetFromVector(u)
         if self._memory is not None:
             discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
 

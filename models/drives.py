@@ -144,19 +144,24 @@ class TorqueEnvelope:
         return np.clip(u, *self.bounds(v))
 
     def _saturate_one(self, u, v) -> np.ndarray:
-        """``saturate`` for one state in Python floats (SampledController calls it at
-        every sample, where numpy's per-call overhead is eight times the arithmetic): the
-        same ``envelope_bounds``, so the same numbers."""
+        """``saturate`` for one state (``saturate_floats``)."""
+        return np.array(
+            self.saturate_floats(np.asarray(u, float).tolist(), np.asarray(v, float).tolist())
+        )
+
+    def saturate_floats(self, u: list, v: list) -> list[float]:
+        """``saturate`` of one design for one state in Python floats (SampledController
+        calls it at every sample, where numpy's per-call overhead is eight times the
+        arithmetic): the same ``envelope_bounds``, so the same numbers."""
         b, drives = self._one_design
-        vs = np.asarray(v, float).tolist()
+        if not self.active:
+            return [min(max(ui, -limit), limit) for ui, (limit, _, _) in zip(u, drives)]
         out = []
-        for i, (ui, (limit, corner, slope)) in enumerate(
-            zip(np.asarray(u, float).tolist(), drives)
-        ):
-            w = b[0][i] * vs[0] + b[1][i] * vs[1] + b[2][i] * vs[2]
+        for i, (ui, (limit, corner, slope)) in enumerate(zip(u, drives)):
+            w = b[0][i] * v[0] + b[1][i] * v[1] + b[2][i] * v[2]
             lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
             out.append(min(max(ui, lo), hi))
-        return np.array(out)
+        return out
 
     @functools.cached_property
     def _one_design(self) -> tuple[list, tuple]:

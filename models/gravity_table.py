@@ -40,20 +40,22 @@ class GravityTable:
 
     def at(self, q) -> np.ndarray:
         """Interpolated (T1s, T2s, T3s) at one pose q (3,); N m.  Scalar fast path of __call__."""
+        return np.array(self.at_floats(float(q[1]), float(q[2])))
+
+    def at_floats(self, theta2: float, theta3: float) -> tuple[float, float, float]:
+        """``at`` of the pose (theta2, theta3) (rad) in Python floats: (T1s, T2s, T3s), N m."""
         g2, g3 = self.theta2_rad, self.theta3_rad
-        a, b = float(q[1]), float(q[2])
+        a, b = theta2, theta3
         h2, h3 = g2[1] - g2[0], g3[1] - g3[0]
         i = min(max(int((a - g2[0]) // h2), 0), g2.size - 2)
         k = min(max(int((b - g3[0]) // h3), 0), g3.size - 2)
         u = (a - g2[i]) / h2
         w = (b - g3[k]) / h3
         t2, t3 = self.t2s_N_m, self.t3s_N_m
-        return np.array(
-            [
-                0.0,
-                bilinear(u, w, t2[i, k], t2[i + 1, k], t2[i, k + 1], t2[i + 1, k + 1]),
-                bilinear(u, w, t3[i, k], t3[i + 1, k], t3[i, k + 1], t3[i + 1, k + 1]),
-            ]
+        return (
+            0.0,
+            float(bilinear(u, w, t2[i, k], t2[i + 1, k], t2[i, k + 1], t2[i + 1, k + 1])),
+            float(bilinear(u, w, t3[i, k], t3[i + 1, k], t3[i, k + 1], t3[i + 1, k + 1])),
         )
 
     def __call__(self, q) -> np.ndarray:
