@@ -25,6 +25,7 @@ Registry ``CONTROLLERS``: name -> law factory.
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -584,7 +585,8 @@ class SampledController(DiscreteLeafSystem):
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
         self._u = self.DeclareDiscreteState(3)
         self._memory = self.DeclareDiscreteState(spec.memory0) if spec.memory0.size else None
-        self._samples: list[list[float]] = []  # (held u, sampled v) of every update
+        # (held u, sampled v) of every update, flat: floats, no object per sample.
+        self._samples = array("d")
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclareStateOutputPort("motor_torque", self._u)
@@ -597,20 +599,21 @@ class SampledController(DiscreteLeafSystem):
         """The peaks (models/batch/peaks.py's columns) over the last run's samples."""
         if not self._samples:
             return np.zeros(peaks.COLUMNS)
-        sampled = np.array(self._samples)
+        sampled = np.frombuffer(self._samples, float).reshape(-1, 6)
         return peaks.fold(
             np.zeros(peaks.COLUMNS), sampled[:, :3], sampled[:, 3:], self._model.B
         ).max(axis=0)
 
     def _initialize(self, context, discrete_state):
-        self._samples = []
+        self._samples = array("d")
         self._update(context, discrete_state)
 
     def _update(self, context, discrete_state):
         # Python floats throughout (models/sampled_laws.py): the same law as sample_law's.
         x = self._state_in.Eval(context).tolist()
         ref = self._ref_in.Eval(context).tolist()
-        self._samples.append(context.get_discrete_state(self._u).get_value().tolist() + x[3:])
+        self._samples.extend(context.get_discrete_state(self._u).get_value().tolist())
+        self._samples.extend(x[3:])
         memory = (
             []
             if self._memory is None
