@@ -21,6 +21,7 @@ guard ``max_wall_time_s``.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -29,7 +30,13 @@ import numpy as np
 from pydrake.symbolic import Variable, tanh
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, LeafSystem
-from pydrake.systems.primitives import MatrixGain, SymbolicVectorSystem, VectorLogSink
+from pydrake.systems.primitives import (
+    MatrixGain,
+    SymbolicVectorSystem,
+    TrajectorySource,
+    VectorLogSink,
+)
+from pydrake.trajectories import PiecewisePolynomial
 
 from design.arm import ArmDesign
 from design.settings import MIN_WATCH_PERIOD_S, Fidelity, SimulationSettings, law_settings
@@ -61,21 +68,17 @@ def step_budget(duration_s: float, period_s: float) -> int:
     return max(MIN_STEP_BUDGET, math.ceil(MAX_STEPS_PER_PERIOD * duration_s / period_s))
 
 
-class ReferenceSource(DiscreteLeafSystem):
-    """Outputs (q_ref, v_ref, a_ref) of a planned trajectory at the current time.
-
-    The trajectory is sampled once, vectorised, on the grid k * ``period_s`` where the
-    sampled controller and the loggers read it; other times are evaluated directly.
-    """
+class ReferenceTable:
+    """(q_ref, v_ref, a_ref) of a planned trajectory, sampled once, vectorised, on the grid
+    k * ``period_s`` where the sampled controller and the loggers read it; other times are
+    evaluated directly."""
 
     def __init__(self, trajectory: JointTrajectory, *, period_s: float):
-        super().__init__()
         self._trajectory = trajectory
         self._period = period_s
         times = np.arange(0.0, trajectory.duration_s + 2.0 * period_s, period_s)
         q, v, a = trajectory.sample(times)
         self._table = np.hstack([q, v, a])
-        self.DeclareVectorOutputPort("reference", 9, self._calc, {self.time_ticket()})
 
     def at(self, t: float) -> np.ndarray:
         """(q_ref, v_ref, a_ref) at time t (s)."""
@@ -89,8 +92,61 @@ class ReferenceSource(DiscreteLeafSystem):
         """The grid sample nearest to t (for the cheap divergence check)."""
         return self._table[min(max(round(t / self._period), 0), len(self._table) - 1)]
 
+    @functools.cached_property
+    def held(self) -> PiecewisePolynomial:
+        """The grid samples as a zero-order hold whose k-th sample holds over
+        [(k - 1/2) period, (k + 1/2) period): at every time within half a period of the grid
+        it is the sample ``at`` gives there (which allows 1e-9), and the last sample after
+        the grid.  A C++ TrajectorySource of it feeds a loop read only on the grid."""
+        breaks = (np.arange(len(self._table)) - 0.5) * self._period
+        return PiecewisePolynomial.ZeroOrderHold(breaks, self._table.T)
+
+
+class ReferenceSource(DiscreteLeafSystem):
+    """Outputs a ReferenceTable's (q_ref, v_ref, a_ref) at the current time, any time."""
+
+    def __init__(self, table: ReferenceTable):
+        super().__init__()
+        self._table = table
+        self.DeclareVectorOutputPort("reference", 9, self._calc, {self.time_ticket()})
+
     def _calc(self, context, output):
-        output.SetFromVector(self.at(context.get_time()))
+        output.SetFromVector(self._table.at(context.get_time()))
+
+
+_LAST_TABLE: list = []  # [(trajectory, period_s, ReferenceTable)]: the last one built
+
+
+def reference_table(trajectory: JointTrajectory, *, period_s: float) -> ReferenceTable:
+    """The ReferenceTable of ``trajectory`` at ``period_s``: the last one built when it is
+    of the same trajectory object (immutable) and period, as the payload cases of one design
+    are, so its sampling and zero-order hold are made once per design, not once per run."""
+    if _LAST_TABLE:
+        last, period, table = _LAST_TABLE[0]
+        if last is trajectory and period == period_s:
+            return table
+    table = ReferenceTable(trajectory, period_s=period_s)
+    _LAST_TABLE[:] = [(trajectory, period_s, table)]
+    return table
+
+
+def _on_grid(period_s: float, grid_s: float) -> bool:
+    """Whether ``period_s`` is a whole multiple of ``grid_s`` (to 1e-9 of a grid step)."""
+    n = round(period_s / grid_s)
+    return n >= 1 and abs(period_s - n * grid_s) < 1e-9 * grid_s
+
+
+def _reference_system(
+    table: ReferenceTable, *, rate_Hz: float | None, log_period_s: float
+) -> LeafSystem:
+    """The reference's source in the diagram.  A sampled loop logged on the controller's
+    grid reads the reference only there (the controller at its samples, the logger at its
+    own), so a C++ TrajectorySource of the table's zero-order hold gives the same values
+    without a Python call per read or a Python system for every derivative evaluation;
+    otherwise (continuous control, a log off the grid) the Python ReferenceSource."""
+    if rate_Hz and _on_grid(log_period_s, 1.0 / rate_Hz):
+        return TrajectorySource(table.held)
+    return ReferenceSource(table)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -317,13 +373,15 @@ def reaction_forces(arm, context, q, v, u_joint, applied=None):
 @dataclass(frozen=True, eq=False)
 class ClosedLoop:
     """A built closed-loop diagram and the handles a run reads: the arm's plant, the
-    reference, the controller, the energy meter (None: not metered), the loggers of state
-    ``log_x``, motor torque ``log_u``, reference ``log_r`` and the law's memory ``log_m``
-    (None: a law without one, or continuous control), and the watchdog."""
+    reference's source system and its table, the controller, the energy meter (None: not
+    metered), the loggers of state ``log_x``, motor torque ``log_u``, reference ``log_r``
+    and the law's memory ``log_m`` (None: a law without one, or continuous control), and
+    the watchdog."""
 
     diagram: Diagram
     arm: ArmPlant
-    source: ReferenceSource
+    source: LeafSystem
+    reference: ReferenceTable
     controller: LeafSystem
     meter: EnergyMeter | None
     log_x: VectorLogSink
@@ -390,7 +448,10 @@ def build_closed_loop_diagram(
     builder = DiagramBuilder()
     arm = build_arm_plant(design=design, payload_kg=payload_kg)
     plant = builder.AddSystem(arm.plant)
-    source = builder.AddSystem(ReferenceSource(trajectory, period_s=_controller_period_s(rate_Hz)))
+    reference = reference_table(trajectory, period_s=_controller_period_s(rate_Hz))
+    source = builder.AddSystem(
+        _reference_system(reference, rate_Hz=rate_Hz, log_period_s=settings.log_period_s)
+    )
     if rate_Hz:
         ctrl = builder.AddSystem(SampledController(model, spec, rate_Hz=rate_Hz))
     else:
@@ -414,13 +475,14 @@ def build_closed_loop_diagram(
             builder, ctrl.GetOutputPort("memory"), size=spec.memory0.size, period_s=period
         )
     watch_s = max(period, MIN_WATCH_PERIOD_S)  # the batch engine's watchdog period too
-    watchdog = Watchdog(design, settings, source, period_s=watch_s, trajectory=trajectory)
+    watchdog = Watchdog(design, settings, reference, period_s=watch_s, trajectory=trajectory)
     builder.AddSystem(watchdog)
     builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     return ClosedLoop(
         diagram=builder.Build(),
         arm=arm,
         source=source,
+        reference=reference,
         controller=ctrl,
         meter=meter,
         log_x=log_x,

@@ -456,3 +456,53 @@ def test_a_rerun_diagram_folds_only_its_own_samples():
     start = peaks_after(reused, 0.05)  # at rest so far: the move has hardly begun
     np.testing.assert_array_equal(start, peaks_after(loop(), 0.05))
     assert np.all(start <= whole) and np.any(start < 0.5 * whole)
+
+
+def _same_results(a, b):
+    for name in (
+        "t_s", "q_rad", "v_rad_per_s", "q_ref_rad", "motor_torque_N_m", "reaction_force_N",
+    ):  # fmt: skip
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    for name, value in a.extras["controller_rate_peaks"].items():
+        np.testing.assert_array_equal(value, b.extras["controller_rate_peaks"][name])
+
+
+def test_payload_runs_sharing_a_reference_equal_runs_built_alone():
+    """The payload cases of one design share its reference table (models/simulation.py's
+    reference_table keeps the last one built for the same trajectory): a run after another
+    payload's equals, bit for bit, a run of a freshly planned trajectory, and the table is
+    the shared one only for the same trajectory object."""
+    from models.simulation import reference_table
+
+    design = _design("puma560")
+    task = _task(Q_A, Q_B, 0.2)
+    shared = plan(design, task)
+    kw = dict(design=design, controller="pd_gravity_table")
+    simulate(trajectory=shared, payload_kg=0.0, **kw)
+    second = simulate(trajectory=shared, payload_kg=3.0, **kw)
+    fresh = plan(design, task)
+    alone = simulate(trajectory=fresh, payload_kg=3.0, **kw)
+    assert not second.failed
+    _same_results(second, alone)
+    assert reference_table(fresh, period_s=0.002) is reference_table(fresh, period_s=0.002)
+    assert reference_table(shared, period_s=0.002) is not reference_table(fresh, period_s=0.002)
+
+
+def test_the_held_reference_is_the_table_wherever_the_loop_reads_it():
+    """The C++ source's zero-order hold (ReferenceTable.held) gives the table's sample at
+    every controller sample k * period and every log sample j * 0.01 s (times computed as
+    Drake's periodic events compute them), and anywhere within half a period of one."""
+    from models.simulation import ReferenceTable
+
+    design = _design("puma560")
+    trajectory = plan(design, _task(Q_A, Q_B, 0.2))
+    period = 0.002
+    table = ReferenceTable(trajectory, period_s=period)
+    held = table.held
+    n = round(trajectory.duration_s / period)
+    times = [k * period for k in range(n + 1)] + [j * 0.01 for j in range(n // 5 + 1)]
+    for t in times:
+        np.testing.assert_array_equal(held.value(t).ravel(), table.at(t), err_msg=str(t))
+    k = n // 2
+    for t in (k * period - 0.49 * period, k * period + 0.49 * period):
+        np.testing.assert_array_equal(held.value(t).ravel(), table.at(k * period))
