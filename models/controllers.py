@@ -571,9 +571,14 @@ class SampledController(DiscreteLeafSystem):
     engine's compiled loop folds them, so both engines read their peaks at every controller
     sample.  The record is the system's, reset by the initialization event: one Context
     per run (models/simulation.py builds a diagram per run).
+
+    ``watch`` (period_s, check): a periodic publish event that runs ``check(self, t, x)``
+    (an EventStatus) on the sampled state, the closed loop's watchdog
+    (models/simulation.py's WatchdogTests), declared here rather than in a system of its
+    own, which Drake would call at every derivative evaluation.
     """
 
-    def __init__(self, model: ControllerModel, spec: LawSpec, *, rate_Hz: float):
+    def __init__(self, model: ControllerModel, spec: LawSpec, *, rate_Hz: float, watch=None):
         super().__init__()
         self._model = model
         self._spec = spec
@@ -589,6 +594,9 @@ class SampledController(DiscreteLeafSystem):
         self._samples = array("d")
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        if watch is not None:  # (period_s, check(system, t, x) -> EventStatus)
+            self._watch_check = watch[1]
+            self.DeclarePeriodicPublishEvent(watch[0], 0.0, self._watch)
         self.DeclareStateOutputPort("motor_torque", self._u)
         if self._memory is None:  # a law without memory: an empty port nothing logs
             self.DeclareVectorOutputPort("memory", 0, lambda context, output: None)
@@ -603,6 +611,9 @@ class SampledController(DiscreteLeafSystem):
         return peaks.fold(
             np.zeros(peaks.COLUMNS), sampled[:, :3], sampled[:, 3:], self._model.B
         ).max(axis=0)
+
+    def _watch(self, context):
+        return self._watch_check(self, context.get_time(), self._state_in.Eval(context).tolist())
 
     def _initialize(self, context, discrete_state):
         self._samples = array("d")

@@ -248,45 +248,63 @@ class EnergyMeter(LeafSystem):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
 
 
-class Watchdog(DiscreteLeafSystem):
-    """Stops a run that diverges: checked every ``period_s`` (a periodic publish event
-    that returns ReachedTermination), which costs far less than a per-step monitor."""
+class WatchdogTests:
+    """What stops a run that diverges, tested at one state (q, v) at time t: a non-finite
+    state, a joint faster than ``max_speed_factor`` times its limit, the tool
+    ``max_tool_error_m`` off its reference (nearest grid sample of ``reference``, a
+    ReferenceTable; a step profile's dwells only).  ``reason``: the first failure's."""
 
-    def __init__(self, design: ArmDesign, settings, source, *, period_s: float, trajectory=None):
-        super().__init__()
+    def __init__(self, design: ArmDesign, settings, reference, *, trajectory=None):
         self._design = design
         # A step profile's reference jumps at each move: its tool test watches the dwells only
         # (JointTrajectory.tool_watched); None: always.
         step = trajectory is not None and trajectory.profile == "step"
         self._trajectory = trajectory if step else None
         self._settings = settings
-        self._source = source
+        self._reference = reference
         self._speed_limit = [d.speed_limit_rad_per_s for d in design.drives.as_tuple()]
-        self._x = self.DeclareVectorInputPort("state", 6)
-        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._check)
         self.reason = ""
 
-    def _check(self, context):
+    def check(self, system, t: float, x: list) -> EventStatus:
+        """The event status of the tests at time t (s) of the state x (6 floats): a
+        termination by ``system`` at the first failure."""
+        reason = self._failure(t, x)
+        if reason:
+            self.reason = reason
+            return EventStatus.ReachedTermination(system, reason)
+        return EventStatus.Succeeded()
+
+    def _failure(self, t: float, x: list) -> str:
         # Python floats: numpy's per-call overhead on a 6-vector is most of this check's cost.
-        x = self._x.Eval(context).tolist()
-        t = context.get_time()
         s = self._settings
-        reason = ""
         if not all(map(math.isfinite, x)):
-            reason = f"state became non-finite at t = {t:.3f} s"
-        elif any(abs(w) > s.max_speed_factor * c for w, c in zip(x[3:], self._speed_limit)):
-            reason = (
+            return f"state became non-finite at t = {t:.3f} s"
+        if any(abs(w) > s.max_speed_factor * c for w, c in zip(x[3:], self._speed_limit)):
+            return (
                 f"joint speed {np.abs(x[3:]).round(2).tolist()} rad/s exceeded "
                 f"{s.max_speed_factor} times the speed limits at t = {t:.3f} s"
             )
-        elif self._trajectory is None or self._trajectory.tool_watched(t)[0]:
-            err = _tool_distance_m(self._design, x[:3], self._source.nearest(t)[:3])
+        if self._trajectory is None or self._trajectory.tool_watched(t)[0]:
+            err = _tool_distance_m(self._design, x[:3], self._reference.nearest(t)[:3])
             if err > s.max_tool_error_m:
-                reason = f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
-        if reason:
-            self.reason = reason
-            return EventStatus.ReachedTermination(self, reason)
-        return EventStatus.Succeeded()
+                return f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
+        return ""
+
+
+class Watchdog(DiscreteLeafSystem):
+    """Runs WatchdogTests every ``period_s`` on its state input (a periodic publish event
+    that returns ReachedTermination), which costs far less than a per-step monitor.  A
+    sampled loop has none: its SampledController declares the same event itself (one Python
+    system fewer for Drake to call at every derivative evaluation)."""
+
+    def __init__(self, tests: WatchdogTests, *, period_s: float):
+        super().__init__()
+        self._tests = tests
+        self._x = self.DeclareVectorInputPort("state", 6)
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._check)
+
+    def _check(self, context):
+        return self._tests.check(self, context.get_time(), self._x.Eval(context).tolist())
 
 
 class StepGuard:
@@ -388,7 +406,7 @@ class ClosedLoop:
     log_u: VectorLogSink
     log_r: VectorLogSink
     log_m: VectorLogSink | None
-    watchdog: Watchdog
+    watchdog: WatchdogTests
 
 
 def _controller_period_s(rate_Hz: float | None) -> float:
@@ -431,6 +449,21 @@ def _add_logger(builder: DiagramBuilder, port, *, size: int, period_s: float) ->
     return log
 
 
+def _add_controller(builder: DiagramBuilder, plant, model, spec, *, rate_Hz, watch) -> LeafSystem:
+    """The law ``spec`` on ``model``: a SampledController at ``rate_Hz`` that runs the
+    watchdog's tests itself, or (``rate_Hz`` None) a ContinuousController with a Watchdog
+    system on the plant's state; ``watch``: (period_s, WatchdogTests)."""
+    period_s, tests = watch
+    if rate_Hz:
+        return builder.AddSystem(
+            SampledController(model, spec, rate_Hz=rate_Hz, watch=(period_s, tests.check))
+        )
+    controller = builder.AddSystem(ContinuousController(model, spec))
+    watchdog = builder.AddSystem(Watchdog(tests, period_s=period_s))
+    builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
+    return controller
+
+
 def build_closed_loop_diagram(
     *,
     design: ArmDesign,
@@ -452,10 +485,9 @@ def build_closed_loop_diagram(
     source = builder.AddSystem(
         _reference_system(reference, rate_Hz=rate_Hz, log_period_s=settings.log_period_s)
     )
-    if rate_Hz:
-        ctrl = builder.AddSystem(SampledController(model, spec, rate_Hz=rate_Hz))
-    else:
-        ctrl = builder.AddSystem(ContinuousController(model, spec))
+    watchdog = WatchdogTests(design, settings, reference, trajectory=trajectory)
+    watch_s = max(settings.log_period_s, MIN_WATCH_PERIOD_S)  # the batch engine's too
+    ctrl = _add_controller(builder, plant, model, spec, rate_Hz=rate_Hz, watch=(watch_s, watchdog))
     gain = builder.AddSystem(MatrixGain(arm.actuation_matrix))
     builder.Connect(plant.get_state_output_port(), ctrl.get_input_port(0))
     builder.Connect(source.get_output_port(0), ctrl.get_input_port(1))
@@ -474,10 +506,6 @@ def build_closed_loop_diagram(
         log_m = _add_logger(
             builder, ctrl.GetOutputPort("memory"), size=spec.memory0.size, period_s=period
         )
-    watch_s = max(period, MIN_WATCH_PERIOD_S)  # the batch engine's watchdog period too
-    watchdog = Watchdog(design, settings, reference, period_s=watch_s, trajectory=trajectory)
-    builder.AddSystem(watchdog)
-    builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     return ClosedLoop(
         diagram=builder.Build(),
         arm=arm,
