@@ -584,6 +584,8 @@ class SampledController(DiscreteLeafSystem):
         self._spec = spec
         self._envelope = TorqueEnvelope.of(model.design)
         self._period = 1.0 / rate_Hz
+        if spec.one_state is None:
+            raise ValueError("SampledController runs a law's one-state twin: LawSpec.one_state")
         self._one_state = spec.one_state()
         self._bounds = None if spec.bounds is None else [b.tolist() for b in spec.bounds]
         self._state_in = self.DeclareVectorInputPort("state", 6)
