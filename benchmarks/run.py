@@ -203,11 +203,12 @@ def bench_study(n_cases: int = 120) -> dict:
                 t0, c0 = time.perf_counter(), time.process_time()
                 dyn = busy = 0.0
                 failed = 0
-                for row in executor.map(cases):
-                    rec.append(row)
-                    dyn += row["dynamics_seconds"]
-                    busy += row["seconds"]
-                    failed += bool(row["failed"])
+                for rows in executor.map_batches(cases):  # recorded as record_cases does
+                    rec.append_rows(rows)
+                    for row in rows:
+                        dyn += row["dynamics_seconds"]
+                        busy += row["seconds"]
+                        failed += bool(row["failed"])
                 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             executor.close()
         out[workers] = {

@@ -1,9 +1,10 @@
 """The case recorder: cases.csv, one row per evaluated case, appended as it finishes, and
 the lock that keeps a results folder to one armopt command at a time.
 
-Every row is written with a single ``write`` of a whole line and fsync'ed, so a run killed
-at any moment (even by SIGKILL) leaves complete rows and at most one half-written last
-line; a write that fails (a full disk) is cut back to the last whole row.  A recorder with
+Every row is written with a single ``write`` of a whole line, and fsync'ed before the
+recorder returns (rows that finished together, ``append_rows``, by one fsync), so a run
+killed at any moment (even by SIGKILL) leaves complete rows and at most one half-written
+last line; a write that fails (a full disk) is cut back to the last whole row.  A recorder with
 ``resume`` reads the rows already there (any line but a torn last one that armopt did not
 write is refused, see ``rows.CasesFile``) and tells the runner which case ids are done; a
 fresh one refuses to overwrite an existing file.  Nothing is written until ``open`` (or
@@ -16,7 +17,9 @@ import contextlib
 import csv
 import fcntl
 import io
+import itertools
 import os
+from collections.abc import Iterable
 from pathlib import Path
 
 from optimisation.results.rows import CaseRow, CasesFile, format_cell, parse_row
@@ -106,14 +109,22 @@ class CaseRecorder:
             os.fsync(fd)
 
     def _write(self, text: str) -> None:
-        """Append ``text`` (whole lines) and fsync it.  If that fails (a full disk, a signal
-        mid-write) the file is cut back to its last whole row before the error goes on, so a
-        failed write leaves no half row behind; OSError names the file."""
-        data = text.encode("utf-8", errors="replace")  # a reason's lone surrogate: '?'
+        """Append ``text`` (whole lines) and fsync it (``_write_all`` of the one text)."""
+        self._write_all([text])
+
+    def _write_all(self, texts: list[str]) -> None:
+        """Append each text (whole lines) with its own write, then fsync them all once.  If
+        that fails (a full disk, a signal mid-write) the file is cut back to its last whole
+        text before the error goes on, so a failed write leaves no half row behind (the
+        whole ones before it stay, as they would have one fsync each); OSError names the
+        file."""
         try:
-            view = memoryview(data)
-            while view:
-                view = view[os.write(self._fd, view) :]
+            for text in texts:
+                data = text.encode("utf-8", errors="replace")  # a reason's lone surrogate: '?'
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(self._fd, view) :]
+                self._size += len(data)
             os.fsync(self._fd)
         except OSError as exc:
             self._cut_back()
@@ -121,21 +132,38 @@ class CaseRecorder:
         except BaseException:
             self._cut_back()
             raise
-        self._size += len(data)
 
     def _cut_back(self) -> None:
-        """Truncate the file to its last whole row."""
+        """Truncate the file to its last whole row, and try to get those to disk."""
         with contextlib.suppress(OSError):  # if it fails, a resumed run cuts the half row
             os.ftruncate(self._fd, self._size)
+            os.fsync(self._fd)
 
     def append(self, row: dict) -> None:
         """Write one case as soon as it finishes."""
+        self.append_rows([row])
+
+    def append_rows(self, rows: list[dict]) -> None:
+        """Write cases that finished together (a batch's rows) as soon as they arrive: each
+        row its own whole-line write, one fsync for them all (the fsync, not the write, is
+        a row's cost), so every row is on disk before the next case starts, as with one
+        fsync a row.  A failed write keeps (and notes as done) the rows before it."""
         self.open()
-        cells = {c: format_cell(row.get(c)) for c in self.columns}
-        self._write(self._line(list(cells.values())))
-        self.done_ids.add(cells["case_id"])
-        if cells.get("stage") == "optimise":
-            self.done[cells["case_id"]] = parse_row(cells)
+        cells = [{c: format_cell(row.get(c)) for c in self.columns} for row in rows]
+        lines = [self._line(list(c.values())) for c in cells]
+        start = self._size
+        try:
+            self._write_all(lines)
+        finally:
+            ends = itertools.accumulate(len(x.encode("utf-8", errors="replace")) for x in lines)
+            self._note(c for c, end in zip(cells, ends) if start + end <= self._size)
+
+    def _note(self, cells: Iterable[dict]) -> None:
+        """Note rows whose lines are in the file as done."""
+        for c in cells:
+            self.done_ids.add(c["case_id"])
+            if c.get("stage") == "optimise":
+                self.done[c["case_id"]] = parse_row(c)
 
     def close(self) -> None:
         if self._fd is not None:

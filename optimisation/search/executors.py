@@ -140,15 +140,21 @@ class Executor:
 
     def map(self, cases: list[Case], engine: str | None = None) -> Iterator[dict]:
         """Rows as their batches finish (not in order), on ``engine`` if given (None: the
-        study's).  At most a few batches per worker are in flight, so neither the futures
-        nor their results pile up as the number of cases grows."""
+        study's): ``map_batches``' rows one by one."""
+        for rows in self.map_batches(cases, engine):
+            yield from rows
+
+    def map_batches(self, cases: list[Case], engine: str | None = None) -> Iterator[list[dict]]:
+        """Each batch's rows as the batch finishes (not in order), on ``engine`` if given
+        (None: the study's).  At most a few batches per worker are in flight, so neither
+        the futures nor their results pile up as the number of cases grows."""
         size = self.batch_size
         if engine is not None:
             size = default_batch_size(on_engine(self.study, engine))
         pending = batches(cases, size, self.workers)
         if self._client is None and self._pool is None:
             for batch in pending:
-                yield from evaluate_cases(self.study, batch, engine)
+                yield evaluate_cases(self.study, batch, engine)
             return
         window = (4 if size == 1 else 2) * max(1, self.workers)
         if self._client is not None:
@@ -158,8 +164,8 @@ class Executor:
 
     def _dask_map(
         self, pending: Iterator[list[Case]], window: int, engine: str | None
-    ) -> Iterator[dict]:
-        """``map`` on the Dask cluster."""
+    ) -> Iterator[list[dict]]:
+        """``map_batches`` on the Dask cluster."""
         from dask.distributed import as_completed
 
         def submit(batch):
@@ -174,12 +180,12 @@ class Executor:
             nxt = next(pending, None)
             if nxt is not None:
                 running.add(submit(nxt))
-            yield from rows
+            yield rows
 
     def _pool_map(
         self, pending: Iterator[list[Case]], window: int, engine: str | None
-    ) -> Iterator[dict]:
-        """``map`` on the process pool."""
+    ) -> Iterator[list[dict]]:
+        """``map_batches`` on the process pool."""
         from concurrent.futures import FIRST_COMPLETED, wait
 
         def submit(batch):
@@ -198,7 +204,7 @@ class Executor:
                 nxt = next(pending, None)
                 if nxt is not None:
                     running.add(submit(nxt))
-                yield from _result(future)
+                yield _result(future)
 
     def close(self, *, abort: bool = False) -> None:
         """Shut the workers down: after their cases (the run is done), or at once
@@ -301,13 +307,14 @@ class Progress:
 
 
 def record_cases(cases: list[Case], recorder: CaseRecorder, executor: Executor, bar) -> int:
-    """Evaluate the cases not yet recorded, appending each row as it arrives and advancing
+    """Evaluate the cases not yet recorded, appending each batch's rows as they arrive
+    (``CaseRecorder.append_rows``: on disk before the next batch is asked for) and advancing
     ``bar`` (already-recorded cases count as done); return how many were evaluated now."""
     todo = [c for c in cases if c.case_id not in recorder.done_ids]
     bar.update(len(cases) - len(todo))
-    for row in executor.map(todo):
-        recorder.append(row)
-        bar.update()
+    for rows in executor.map_batches(todo):
+        recorder.append_rows(rows)
+        bar.update(len(rows))
     return len(todo)
 
 

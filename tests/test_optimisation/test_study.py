@@ -329,6 +329,80 @@ def test_recorder_cuts_a_torn_line_and_refuses_other_columns(tmp_path):
         CaseRecorder(path, [*columns, "y_m"], resume=True)
 
 
+def _counting_fsyncs(monkeypatch, path: Path) -> list[int]:
+    """os.fsync counting the calls on ``path`` (one list item each)."""
+    real, calls = os.fsync, []
+
+    def fsync(fd):
+        if os.readlink(f"/proc/self/fd/{fd}") == str(path):
+            calls.append(fd)
+        return real(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    return calls
+
+
+def test_rows_arriving_together_are_on_disk_by_one_fsync_before_the_next_batch(
+    tmp_path, monkeypatch
+):
+    """record_cases appends a batch's rows with one fsync (not one a row), and they are
+    whole on disk before the executor is asked for the next batch."""
+    from optimisation.search.executors import record_cases
+
+    path = tmp_path / "cases.csv"
+    columns = ["case_id", "stage", "x_m"]
+    groups = [[f"a{i}" for i in range(3)], ["b0", "b1"]]
+    cases = [Case(i, "sweep", None, ()) for g in groups for i in g]
+    seen = []
+
+    class Batches:  # an executor whose batches finish as ``groups``
+        def map_batches(self, todo):
+            for ids in groups:
+                seen.append(len(path.read_text().splitlines()) - 1)  # rows on disk so far
+                yield [{"case_id": i, "stage": "sweep", "x_m": 0.5} for i in ids]
+
+        def map(self, todo):  # the rows one by one (the recorder's old way)
+            for rows in self.map_batches(todo):
+                yield from rows
+
+    calls = _counting_fsyncs(monkeypatch, path)
+    bar = type("Bar", (), {"update": lambda self, n=1: None})()
+    with CaseRecorder(path, columns, resume=False) as rec:
+        assert record_cases(cases, rec, Batches(), bar) == 5
+    assert seen == [0, 3]
+    assert len(calls) == 1 + len(groups)  # the header's, then one per batch
+    assert [r["case_id"] for r in csv.DictReader(path.open())] == [c.case_id for c in cases]
+    assert rec.done_ids == {c.case_id for c in cases}
+
+
+def test_a_failed_write_inside_a_batch_keeps_the_whole_rows_before_it(tmp_path, monkeypatch):
+    """The disk fills at a batch's second row: the file keeps its header and first row
+    (noted as done), the error names the file, and the next run resumes after that row."""
+    import errno
+
+    path = tmp_path / "cases.csv"
+    columns = ["case_id", "stage", "x_m"]
+    real, writes = os.write, []
+
+    def write(fd, data):
+        writes.append(data)
+        if len(writes) == 2:  # row a, then row b
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, data)
+
+    rows = [{"case_id": i, "stage": "sweep", "x_m": 0.5} for i in "abc"]
+    with CaseRecorder(path, columns, resume=False) as rec:
+        monkeypatch.setattr(os, "write", write)
+        with pytest.raises(OSError, match="No space left") as err:
+            rec.append_rows(rows)
+        monkeypatch.undo()
+        assert err.value.filename == str(path)
+        assert rec.done_ids == {"a"}
+    assert path.read_text() == "case_id,stage,x_m\na,sweep,0.5\n"
+    with CaseRecorder(path, columns, resume=True) as rec:
+        assert rec.done_ids == {"a"}
+
+
 # --- 5. failing cases are rows --------------------------------------------------------------
 
 
