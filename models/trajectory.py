@@ -471,6 +471,39 @@ def cycle_holding_demand(
 
 def planned_cycle(design: ArmDesign, task: Task, settings: EvaluationSettings) -> JointTrajectory:
     """The cycle an evaluation runs: ``plan`` on its schedule and profile at its pace
-    (``drive_limited``: time-optimal at the heaviest payload within the torque margin)."""
-    pacer = cycle_pacer(design, settings) if settings.pace == "drive_limited" else None
-    return plan(design, task, schedule=settings.schedule, profile=settings.profile, pacer=pacer)
+    (``drive_limited``: time-optimal at the heaviest payload within the torque margin).
+    At a fixed pace the plan reads only ``fixed_pace_key``'s fields of the design, so
+    designs that differ elsewhere (masses, a counterweight) share one plan, made once."""
+    if settings.pace == "drive_limited":  # the pacer's torques: the plan depends on masses
+        pacer = cycle_pacer(design, settings)
+        return plan(design, task, schedule=settings.schedule, profile=settings.profile, pacer=pacer)
+    key = (fixed_pace_key(design), task, settings.schedule, settings.profile)
+    found = _FIXED_PACE_PLANS.get(key)
+    if found is None:
+        found = _read_only(plan(design, task, schedule=settings.schedule, profile=settings.profile))
+        if len(_FIXED_PACE_PLANS) >= _FIXED_PACE_PLANS_KEPT:
+            _FIXED_PACE_PLANS.clear()  # a new study's designs: the old plans are done with
+        _FIXED_PACE_PLANS[key] = found
+    return found
+
+
+#: Fixed-pace plans by (``fixed_pace_key``, task, schedule, profile), at most
+#: ``_FIXED_PACE_PLANS_KEPT`` of them.
+_FIXED_PACE_PLANS: dict[tuple, JointTrajectory] = {}
+_FIXED_PACE_PLANS_KEPT = 256
+
+
+def fixed_pace_key(design: ArmDesign) -> tuple:
+    """All that ``plan`` without a pacer reads of a design: the lengths inverse kinematics
+    reads (l1, l2, l3, h), the elbow's actuation (B) and the drives (their position ranges,
+    planning speeds and acceleration limits)."""
+    waist = design.waist
+    lengths = (waist.shoulder_offset_m, design.link2.length_m, design.gripper.tool_distance_m)
+    return (*lengths, waist.shoulder_height_m, design.elbow_actuation, design.drives)
+
+
+def _read_only(trajectory: JointTrajectory) -> JointTrajectory:
+    """``trajectory`` with its arrays read-only: a shared plan no caller may change."""
+    for x in (trajectory.q_start, trajectory.to_joint, *(s.q for s in trajectory.stops)):
+        x.flags.writeable = False
+    return trajectory

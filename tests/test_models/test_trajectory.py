@@ -141,3 +141,47 @@ def test_sample_table_is_each_trajectorys_sample_bit_for_bit():
             expected = np.hstack(trajectory.sample(times))
             assert np.array_equal(table[i], expected)
             assert np.array_equal(np.signbit(table[i]), np.signbit(expected))
+
+
+def _fields(trajectory) -> tuple:
+    """Every number and name of a plan, to compare two plans exactly."""
+    stops = [(s.name, tuple(s.q), s.t_arrive_s, s.t_leave_s) for s in trajectory.stops]
+    return (
+        tuple(trajectory.q_start),
+        trajectory.windows,
+        stops,
+        trajectory.duration_s,
+        trajectory.schedule,
+        trajectory.profile,
+        tuple(trajectory.to_joint.ravel()),
+    )
+
+
+def test_designs_differing_only_in_mass_share_one_fixed_pace_plan():
+    """At a fixed pace, designs of the counterweight study's grid (masses and the
+    counterweight's distance) get one plan, made once and equal to each design's own
+    ``plan``; a design differing in what the plan reads (a length, a drive) gets its own,
+    and at the drive-limited pace (which reads the masses) no plan is shared."""
+    from design.loader import ROOT
+    from design.space import set_field
+    from design.study import load_study
+    from models.trajectory import planned_cycle
+
+    study = load_study(ROOT / "studies/trallfa_counterweight.yaml")
+    settings, task = study.spec.evaluation, study.task
+    base = preset("trallfa")
+    heavy = set_field(set_field(base, "counterweight.mass_kg", 41.0), "link3.mass_kg", 7.5)
+    heavy = set_field(heavy, "counterweight.distance_m", 0.33)
+    first, second = planned_cycle(base, task, settings), planned_cycle(heavy, task, settings)
+    assert second is first
+    assert _fields(first) == _fields(plan(heavy, task, schedule=settings.schedule))
+    assert not first.q_start.flags.writeable  # shared: no caller may change it
+    longer = set_field(base, "link2.length_m", base.link2.length_m * 1.01)
+    slower = replace(base, drives=base.drives.with_each(planning_speed_fraction=0.8))
+    for other in (longer, slower):
+        own = planned_cycle(other, task, settings)
+        assert own is not first
+        assert _fields(own) == _fields(plan(other, task, schedule=settings.schedule))
+        assert _fields(own) != _fields(first)
+    paced = replace(settings, pace="drive_limited")
+    assert planned_cycle(base, task, paced) is not planned_cycle(base, task, paced)

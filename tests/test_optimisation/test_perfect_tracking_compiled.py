@@ -25,7 +25,7 @@ from models.perfect_tracking import perfect_tracking_runs
 from models.plant import actuation_matrix
 from models.reactions import joint_reactions
 from models.run_summary import RunSummary
-from models.trajectory import planned_cycle
+from models.trajectory import plan, planned_cycle
 from optimisation.evaluation import Evaluation, evaluate_designs
 from optimisation.metrics.registry import compute_metrics, compute_metrics_batch
 
@@ -355,13 +355,15 @@ def test_the_compiled_rest_poses_balance_the_paper_gravity(preset, controller):
 
 
 def test_designs_planned_alike_share_one_sampling():
-    """Two designs differing only in link 3's mass plan the same cycle (two objects): their
-    runs share one sampling of it, and each run equals the one it gets alone."""
+    """Two designs differing only in link 3's mass plan the same cycle (two objects, planned
+    apart: planned_cycle would share one): their runs share one sampling of it, and each
+    run equals the one it gets alone."""
     task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
     light, heavy = (
         set_field(_designs("trallfa", 1, seed=37)[0], "link3.mass_kg", m) for m in (6.0, 14.0)
     )
-    plans = [planned_cycle(d, task, EvaluationSettings()) for d in (light, heavy)]
+    s = EvaluationSettings()
+    plans = [plan(d, task, schedule=s.schedule, profile=s.profile) for d in (light, heavy)]
     assert plans[0] is not plans[1]
     runs = [(light, plans[0], 2.0), (heavy, plans[1], 2.0)]
     together = perfect_tracking_runs(runs)
