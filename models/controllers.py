@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -39,7 +40,6 @@ from design.settings import (
     SlidingModeSettings,
     table_resolution_rad,
 )
-from models import dynamics as dy
 from models import plant as plants
 from models.batch import peaks, scalar
 from models.batch.arm import ArmDynamics
@@ -61,13 +61,12 @@ def model_payload_kg(design: ArmDesign, settings: ControllerSettings) -> float:
 class ControllerModel:
     """What a controller knows: its plant model, gravity table, gains and limits.
 
-    ``arm``/``context`` is its Drake plant (for callers that query Drake); the laws use
+    ``arm``/``context`` is its Drake plant (for callers that query Drake), moved to the
+    believed design and payload when first asked for (``controller_plant``); the laws use
     ``dynamics``, the same believed design and payload in closed form (equal to that
     plant to 1e-9), which vectorises over a batch of runs.
     """
 
-    arm: ArmPlant
-    context: object
     design: ArmDesign
     gravity: GravityTable
     B: np.ndarray
@@ -85,6 +84,23 @@ class ControllerModel:
     # and its boundary layer per drive, (3,), rad (``boundary_layers``); zeros for the others.
     switching_torque_N_m: np.ndarray
     boundary_layer_rad: np.ndarray
+    believed: ArmDesign  # the design the model believes in (a link 3 inertia error)
+    model_payload_kg: float
+
+    @cached_property
+    def _drake(self) -> tuple[ArmPlant, object]:
+        """The controller's Drake plant and context at its belief (the process's shared
+        plant: ``controller_plant``), made on first use: a study's laws and metrics read
+        ``dynamics`` and never pay for re-pointing the plant."""
+        return plants.PLANTS.get(self.believed, payload_kg=self.model_payload_kg, role="controller")
+
+    @property
+    def arm(self) -> ArmPlant:
+        return self._drake[0]
+
+    @property
+    def context(self):
+        return self._drake[1]
 
 
 def controller_plant(design: ArmDesign, settings: ControllerSettings) -> tuple[ArmPlant, object]:
@@ -104,7 +120,6 @@ def build_controller_model(
     """The controller's belief about ``design`` and its tuned gains."""
     believed = with_link3_inertia_error(design, settings.link3_inertia_error)
     payload = model_payload_kg(design, settings)
-    arm, context = plants.PLANTS.get(believed, payload_kg=payload, role="controller")
     shoulder, elbow = design.drives.shoulder, design.drives.elbow
     gravity = gravity_table_from_design(
         believed,
@@ -113,17 +128,17 @@ def build_controller_model(
         theta3_range_rad=(elbow.position_min_rad, elbow.position_max_rad),
         resolution_rad=table_resolution_rad(settings),
     )
-    B = arm.actuation_matrix
+    B = plants.actuation_matrix(believed.elbow_actuation)  # the plant's B
     B_inv = np.linalg.inv(B)
-    dy.set_state(arm, context, q_nominal)
-    m_y = np.diag(B_inv @ dy.mass_matrix(arm, context) @ B_inv.T).copy()
+    dynamics = ArmDynamics.of(believed, payload_kg=payload)
+    # The nominal inertia from the closed form, not the Drake plant (equal to it to 1e-15).
+    m_y = np.diag(B_inv @ dynamics.mass_matrix(np.asarray(q_nominal, float)) @ B_inv.T).copy()
     drives = design.drives.as_tuple()
     limits = np.array([d.torque_limit_N_m for d in drives])
     accel = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
-    dynamics = ArmDynamics.of(believed, payload_kg=payload)
     untuned = ControllerModel(
-        arm, context, design, gravity, B, B_inv, limits, m_y, *(None,) * 2, dynamics, accel,
-        *(None,) * 3,
+        design, gravity, B, B_inv, limits, m_y, *(None,) * 2, dynamics, accel, *(None,) * 3,
+        believed, payload,
     )  # fmt: skip
     return retuned(untuned, settings)
 
