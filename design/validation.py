@@ -275,6 +275,31 @@ def limit_for(field_name: str) -> tuple[float, str] | None:
     return LIMITS[max(matches, key=len)] if matches else None
 
 
+#: Parts of designs (frozen dataclasses, by id) found within range, each kept alive with its
+#: id so the id is never another object's; at most ``_PASSED_KEPT``.
+_PASSED: dict[int, Any] = {}
+_PASSED_KEPT = 4096
+
+
+def _in_range(part: Any) -> bool:
+    """Whether this very (frozen) part was found within range before."""
+    return _PASSED.get(id(part)) is part
+
+
+def _passed(part: Any) -> None:
+    """Keep a part found within range if it cannot change: frozen, and so its parts (each
+    then kept already)."""
+    if not type(part).__dataclass_params__.frozen:
+        return
+    for name in _field_names(type(part)):
+        value = getattr(part, name)
+        if dataclasses.is_dataclass(value) and not _in_range(value):
+            return
+    if len(_PASSED) >= _PASSED_KEPT:
+        _PASSED.clear()
+    _PASSED[id(part)] = part
+
+
 def check_ranges(obj: Any, *, source: str, path: str = "") -> list[Problem]:
     """Every float of a design (dataclasses, walked) within its unit's bound, and not NaN.
 
@@ -285,8 +310,13 @@ def check_ranges(obj: Any, *, source: str, path: str = "") -> list[Problem]:
     for name in _field_names(type(obj)):
         value = getattr(obj, name)
         if dataclasses.is_dataclass(value):
+            if _in_range(value):
+                continue  # this very part passed before (a search's designs share parts)
             where = f"{path}.{name}" if path else name
-            out += check_ranges(value, source=source, path=where)
+            found = check_ranges(value, source=source, path=where)
+            if not found:
+                _passed(value)
+            out += found
             continue
         if not isinstance(value, float):
             continue

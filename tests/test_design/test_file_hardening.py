@@ -161,6 +161,48 @@ def test_check_design_reports_overflow_instead_of_raising():
     assert "link2.length_m" in {p.path for p in problems}
 
 
+def test_a_searchs_designs_walk_only_the_parts_not_checked_before(monkeypatch):
+    """Designs of a search share their unchanged parts: a part found within range is not
+    walked again, while a new part out of range is still found (at its path, in every
+    design that has it), and a mutable part is walked every time (it could change)."""
+    from design import validation
+
+    walked = []
+    real = validation.check_ranges
+
+    def counting(obj, **kw):
+        walked.append(kw.get("path", ""))
+        return real(obj, **kw)
+
+    monkeypatch.setattr(validation, "check_ranges", counting)
+    base = load_design(TRALLFA)
+    assert check_design(base, source="a") == []
+    heavy = dataclasses.replace(
+        base, counterweight=dataclasses.replace(base.counterweight, mass_kg=31.0)
+    )
+    walked.clear()
+    assert check_design(heavy, source="b") == []
+    assert walked == ["", "counterweight"]  # the design itself and its one new part
+    bad = dataclasses.replace(base.counterweight, mass_kg=math.nan)
+    for _ in range(2):
+        problems = check_design(dataclasses.replace(heavy, counterweight=bad), source="c")
+        assert [p.path for p in problems] == ["counterweight.mass_kg"]
+
+    @dataclasses.dataclass
+    class Mutable:
+        mass_kg: float
+
+    @dataclasses.dataclass(frozen=True)
+    class Holder:
+        part: Mutable
+
+    part = Mutable(1.0)
+    assert validation.check_ranges(Holder(part), source="d") == []
+    holder = Holder(part)
+    part.mass_kg = math.inf
+    assert [p.path for p in validation.check_ranges(holder, source="d")] == ["part.mass_kg"]
+
+
 def test_derived_properties_are_finite_even_when_inputs_slip_past_their_bounds():
     from design.validation import check_derived
 
