@@ -53,6 +53,18 @@ def pytest_xdist_make_scheduler(config, log):
     return make_scheduler(config, log)
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """Mark ``slow`` every test that weighs helpers/scheduling.SLOW_CPU_S or more (its
+    measured CPU seconds) or uses a fixture that does, before ``-m "not slow"`` (`make
+    test-fast`) leaves them out."""
+    from helpers.scheduling import is_slow
+
+    for item in items:
+        if is_slow(item.nodeid, tuple(getattr(item, "fixturenames", ()))):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(name="run_cli")
 def run_cli_fixture():
     return run_cli

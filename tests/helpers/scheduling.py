@@ -11,118 +11,301 @@ and one worker building a session fixture that the other builds again.  So this 
 * makes each test in ``OWN_UNITS`` (every parameter of it) a unit of its own, so that two
   long runs of one module (no module fixture between them) go to both workers;
 * sends each test in ``SHARED`` with another module's unit, so that both run on one worker
-  and a session fixture they share (``default_study_run``) is built once.
+  and a session fixture they share (``default_study_run``) is built once;
+* while the first unit handed out that uses numba's kernels has not finished its first test
+  (on a cold cache it compiles them: a fresh clone, CI), hands the other workers only units
+  in ``NUMBA_FREE`` (while any are left), so that no two processes compile the same kernels
+  at once; they load them from numba's cache once it is written.
 
-The weights only order the units; no test is timed.  They are rough CPU seconds per test
-(each parameter), a module fixture's cost on its first test; with both workers busy on a
-2-core machine a single-process test's wall time is about its CPU time.
+The weights only order the units; no test is timed.  With both workers busy on a 2-core
+machine a single-process test's wall time is about its CPU time.  They also choose what
+`make test-fast` leaves out: a test weighing ``SLOW_CPU_S`` or more, or using one of
+``SLOW_FIXTURES``, is marked ``slow`` (conftest.py), as is every test marked so in its file.
 """
 
 from __future__ import annotations
 
-#: CPU seconds per test (each parameter), roughly: the worker's and its child processes',
-#: measured with the suite on both workers; for the tests whose units are long, by module
-#: under tests/.
+#: CPU seconds per test (its setup and teardown included: a module fixture's build on the
+#: module's first test), the worker's and its child processes', measured with
+#: tests/helpers/cputime.py (``-p helpers.cputime``) on a full run on both workers from a cold
+#: numba cache and on a `make test-fast` run, the larger of the two; listed from 0.5 s, by
+#: test function or by one parameter of it (``name[id]``).  The trallfa init study's is its
+#: warm-cache cost: it no longer compiles beside the default study (below).
 WEIGHTS = {
-    "test_optimisation/test_default_study_report.py": {
-        # The default study (`make study`: two pool workers) and the browser.
-        "test_the_recommendation_is_at_the_top_and_in_the_summary": 155.0,
-        "test_infeasible_designs_are_drawn_and_axes_carry_units": 1.5,
-        "test_the_report_is_small_and_loads_quickly": 3.0,
-    },
-    "test_optimisation/test_front_limits.py": {
-        "test_the_shipped_default_studys_limits_are_its_fronts": 0.5,
-        "test_the_default_studys_box_limits_the_proxys_front": 5.0,
-    },
-    "test_optimisation/test_init.py": {
-        "test_init_study_runs_as_written_with_a_feasible_design": 37.0,  # trallfa 53, puma 20
-    },
     "test_analyses/test_coordinated_motion.py": {
-        "test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain": 28.0,
+        "test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain": 25.9,
     },
-    "test_analyses/test_gravity_database.py": {
-        "test_gravity_table_converges_to_exact_compensation": 34.0,
+    "test_analyses/test_counterweight_balancing.py": {
+        "test_balancing_decouples_the_parallelogram_arm": 1.1,
     },
     "test_analyses/test_decoupled_waist.py": {
-        "test_decoupling_needs_the_smallest_supply_on_the_nominal_drives": 28.0,
+        "test_decoupling_needs_the_smallest_supply_on_the_nominal_drives": 27.4,
+        "test_paced_schedules_meet_at_the_slower_cycle_within_the_drives": 1.5,
     },
-    "test_analyses/test_model_reduction.py": {
-        "test_reduced_models_are_exact_only_where_the_paper_says": 28.0,
+    "test_analyses/test_gravity_database.py": {
+        "test_gravity_table_converges_to_exact_compensation": 28.5,
     },
     "test_analyses/test_heavy_third_link.py": {
-        "test_heavy_third_link_forbids_a_stiffer_servo": 6.0,
+        "test_heavy_third_link_forbids_a_stiffer_servo": 6.5,
+    },
+    "test_analyses/test_model_reduction.py": {
+        "test_reduced_models_are_exact_only_where_the_paper_says": 29.5,
     },
     "test_analyses/test_rival_controllers.py": {
-        "test_rival_controllers": 6.5,
+        "test_rival_controllers": 7.7,
     },
-    "test_optimisation/test_run_memory.py": {
-        "test_the_memory_estimate_covers_a_measured_run": 20.0,
+    "test_architecture.py": {
+        "test_functions_stay_short": 1.0,
+        "test_no_import_circle_in_any_package": 1.2,
+        "test_no_module_imports_a_package_above_its_own": 1.4,
     },
-    "test_optimisation/test_results_integrity.py": {
-        "test_ctrl_c_says_how_to_resume_and_resume_completes": 17.0,
-        "test_a_torn_last_line_is_cut_and_report_ignores_it": 7.0,
-        "test_a_folder_in_use_is_refused_naming_the_holder": 7.5,
-        "test_dask_scheduler_that_does_not_answer_writes_nothing": 10.0,  # waits, wall not CPU
+    "test_armopt/test_api.py": {
+        "test_an_evaluation_gives_the_numbers_of_the_matching_study_rows": 1.5,
+    },
+    "test_armopt/test_entry_points.py": {
+        "test_python_dash_m_runs_the_command_line[armopt]": 1.5,
+        "test_python_dash_m_runs_the_command_line[optimisation.cli]": 1.6,
+    },
+    "test_armopt/test_readme.py": {
+        "test_the_readme_example_runs": 0.6,
+    },
+    "test_design/test_file_hardening.py": {
+        "test_a_document_of_too_many_values_is_refused_while_composing": 0.8,
+        "test_a_long_value_is_never_printed_whole[name-value0]": 1.3,
+        "test_a_study_naming_a_fifo_as_its_task_is_refused": 2.1,
+        "test_billion_laughs_exits_2_with_a_short_message": 0.6,
+        "test_deep_nesting_is_refused": 1.2,
+        "test_dev_zero_is_refused_before_it_is_read": 0.7,
+        "test_fuzz_a_leaf_of_the_shipped_design": 4.5,
+        "test_only_regular_files_are_read[/dev/null]": 0.7,
+        "test_only_regular_files_are_read[directory]": 0.8,
+        "test_only_regular_files_are_read[fifo]": 0.7,
+    },
+    "test_design/test_study_checks.py": {
+        "test_a_crawling_integrator_is_stopped_by_its_step_budget": 0.9,
     },
     "test_design/test_study_fuzz.py": {
-        "test_fuzz_a_leaf_of_the_smoke_study": 11.0,
-        "test_fuzz_a_leaf_of_an_analysis_study": 14.0,
-        "test_fuzz_a_leaf_of_a_study_with_every_newer_setting": 15.0,
-        "test_fuzz_a_leaf_of_a_sobol_indices_study": 12.0,
+        "test_fuzz_a_leaf_of_a_sobol_indices_study": 11.1,
+        "test_fuzz_a_leaf_of_a_study_with_every_newer_setting": 17.7,
+        "test_fuzz_a_leaf_of_an_analysis_study": 13.5,
+        "test_fuzz_a_leaf_of_the_smoke_study": 10.0,
+    },
+    "test_design/test_study_limits.py": {
+        "test_a_value_that_fails_every_case_is_refused[many payloads]": 1.0,
     },
     "test_docs/test_errata.py": {
-        "test_derivation_script_confirms_the_corrected_forms": 18.0,
+        "test_derivation_script_confirms_the_corrected_forms": 15.1,
     },
-    "test_optimisation/test_degenerate_report.py": {
-        "test_every_plot_draws_a_degenerate_set": 3.5,  # its set's report, drawn once
+    "test_models/test_animation.py": {
+        "test_html_is_a_meshcat_page_with_the_arm": 0.6,
+        "test_meshcat_server_is_shut_down": 0.8,
     },
     "test_models/test_batch_engine.py": {
-        "test_the_engine_agrees_with_simulate": 1.4,  # a law's 8 Drake runs on its first
+        "test_a_step_commanded_run_agrees_and_its_watchdog_watches_the_dwells_only": 1.4,
+        "test_the_energy_meter_and_end_state_match_simulate": 1.1,
+        "test_the_engine_agrees_with_simulate[computed_torque-trallfa]": 6.3,
+        "test_the_engine_agrees_with_simulate[mrac-trallfa]": 7.4,
+        "test_the_engine_agrees_with_simulate[pd_gravity_table-trallfa]": 4.6,
+        "test_the_engine_agrees_with_simulate[sliding_mode-trallfa]": 6.5,
+        "test_the_metric_registry_reads_engine_runs_as_it_reads_simulate_runs": 1.9,
+    },
+    "test_models/test_batch_kernel.py": {
+        "test_whole_closed_loop_runs_match_numpy": 1.0,
     },
     "test_models/test_batch_loop.py": {
-        "test_whole_runs_equal_the_stepped_engine": 0.7,
+        "test_a_non_finite_start_fails_at_the_first_check_as_in_the_stepped_engine": 0.6,
+        "test_a_step_profile_is_watched_in_its_dwells_only_as_the_stepped_engine_does": 0.9,
+        "test_drakes_sampled_controller_folds_the_same_peaks": 0.8,
+        "test_every_metric_equals_the_stepped_engine[paired0]": 0.7,
+        "test_every_metric_equals_the_stepped_engine[paired2]": 0.8,
+        "test_whole_runs_equal_the_stepped_engine[paired0]": 4.5,
+        "test_whole_runs_equal_the_stepped_engine[paired1]": 0.7,
+        "test_whole_runs_equal_the_stepped_engine[paired2]": 1.0,
+        "test_whole_runs_equal_the_stepped_engine[paired3]": 0.9,
+        "test_whole_runs_equal_the_stepped_engine[paired4]": 0.8,
+        "test_whole_runs_equal_the_stepped_engine[paired5]": 0.6,
+        "test_whole_runs_equal_the_stepped_engine[paired6]": 0.6,
+        "test_whole_runs_equal_the_stepped_engine[paired7]": 0.8,
+        "test_whole_runs_equal_the_stepped_engine[paired8]": 0.6,
+        "test_whole_runs_equal_the_stepped_engine[paired9]": 0.6,
     },
     "test_models/test_closed_loop.py": {
-        "test_computed_torque_with_the_exact_model_tracks_exactly": 6.5,
+        "test_computed_torque_with_the_exact_model_tracks_exactly": 6.6,
+        "test_unmodelled_payload_leaves_the_static_error_of_its_weight[parallelogram]": 0.7,
+        "test_unmodelled_payload_leaves_the_static_error_of_its_weight[relative]": 0.6,
+    },
+    "test_models/test_controller_memory.py": {
+        "test_mrac_memory_is_logged_and_equal_on_both_engines": 0.9,
+    },
+    "test_models/test_energy.py": {
+        "test_work_is_energy_gain_plus_viscous_and_coulomb_loss[puma560]": 1.2,
+        "test_work_is_energy_gain_plus_viscous_and_coulomb_loss[trallfa]": 1.3,
+    },
+    "test_models/test_gravity_table.py": {
+        "test_table_is_exact_at_its_nodes[trallfa]": 0.5,
+    },
+    "test_models/test_pacing.py": {
+        "test_a_heavier_payload_or_a_tighter_margin_slows_the_plan": 0.5,
+    },
+    "test_models/test_per_drive_bandwidth.py": {
+        "test_one_w_as_three_equal_runs_bit_for_bit_on_drake[computed_torque]": 0.9,
+        "test_one_w_as_three_equal_runs_bit_for_bit_on_drake[pd_gravity_table]": 0.9,
+    },
+    "test_models/test_sliding_feedforward.py": {
+        "test_both_engines_run_the_same_law[False]": 1.2,
+        "test_both_engines_run_the_same_law[True]": 1.1,
+    },
+    "test_models/test_sliding_mode_gain.py": {
+        "test_the_bound_rule_runs_the_same_on_drake": 1.0,
     },
     "test_optimisation/test_batch_study.py": {
-        "test_the_front_is_verified_on_drake": 7.0,
-        "test_no_verification_for_drake_perfect_tracking_or_none": 6.5,
-        "test_evaluate_runs_on_the_batch_engine_when_asked": 4.0,
-        "test_rows_are_identical_whatever_the_batch_size_and_workers": 4.0,
-    },
-    "test_optimisation/test_report.py": {
-        "test_armopt_report_rebuilds_without_evaluating": 6.5,
-        "test_browser_shows_the_report_and_its_plots": 1.5,
-    },
-    "test_optimisation/test_run_tables.py": {
-        "test_timeseries_holds_every_run_sample_for_sample": 6.0,
-    },
-    "test_optimisation/test_resume_messages.py": {
-        "test_a_new_description_does_not_block_a_resume": 6.0,
-    },
-    "test_optimisation/test_sobol_indices.py": {
-        "test_a_small_real_study_writes_its_indices": 11.0,
-    },
-    "test_optimisation/test_tampering.py": {
-        "test_a_verification_file_armopt_wrote_is_read": 7.0,
+        "test_a_capped_front_verifies_its_knee_and_ends_in_the_fronts_order": 4.1,
+        "test_a_finished_study_run_again_is_not_verified_again": 2.9,
+        "test_a_resumed_batch_run_keeps_its_rows_and_gives_the_same_others": 1.5,
+        "test_evaluate_runs_on_the_batch_engine_when_asked": 4.3,
+        "test_no_verification_for_drake_perfect_tracking_or_none": 6.1,
+        "test_rows_are_identical_whatever_the_batch_size_and_workers": 4.2,
+        "test_the_batch_engine_agrees_with_drake_on_the_base_design": 1.3,
+        "test_the_front_is_verified_on_drake": 7.3,
+        "test_the_knee_alone_and_a_tolerance_it_exceeds": 1.6,
     },
     "test_optimisation/test_cli.py": {
-        "test_evaluate_writes_metrics_plots_and_animation": 4.5,
+        "test_evaluate_writes_metrics_plots_and_animation": 3.8,
+        "test_the_console_entry_point_runs_in_a_fresh_process": 0.7,
     },
-    "test_optimisation/test_sensitivity_fd.py": {
-        "test_the_study_writes_the_status_and_error_columns": 6.5,
+    "test_optimisation/test_cli_reliability.py": {
+        "test_a_closed_pipe_ends_metrics_quietly[1]": 2.0,
+        "test_a_closed_pipe_ends_metrics_quietly[]": 1.8,
+    },
+    "test_optimisation/test_default_study_report.py": {
+        "test_infeasible_designs_are_drawn_and_axes_carry_units": 1.3,
+        "test_the_recommendation_is_at_the_top_and_in_the_summary": 184.9,
+        "test_the_report_is_small_and_loads_quickly": 3.3,
+    },
+    "test_optimisation/test_degenerate_report.py": {
+        "test_armopt_report_on_a_header_only_cases_file": 1.2,
+        "test_every_plot_draws_a_degenerate_set[all on the front]": 4.7,
+        "test_every_plot_draws_a_degenerate_set[every objective constant]": 3.7,
+        "test_every_plot_draws_a_degenerate_set[no case, no baseline]": 1.3,
+        "test_every_plot_draws_a_degenerate_set[no case]": 1.7,
+        "test_every_plot_draws_a_degenerate_set[no feasible case]": 3.8,
+        "test_every_plot_draws_a_degenerate_set[one feasible, no baseline]": 4.1,
+        "test_every_plot_draws_a_degenerate_set[one feasible]": 4.6,
+        "test_every_plot_draws_a_degenerate_set[one objective constant]": 4.0,
+        "test_every_plot_draws_a_degenerate_set[optimiser only, all on the front]": 4.4,
+        "test_every_plot_draws_a_degenerate_set[two feasible, both on the front]": 3.9,
+        "test_every_plot_draws_a_degenerate_set[two feasible, one dominated]": 3.7,
+    },
+    "test_optimisation/test_designer_metrics.py": {
+        "test_a_real_closed_loop_hold_settles_at_the_static_balance": 0.6,
+        "test_waist_velocity_coupling_is_zero_with_the_waist_still[closed_loop]": 0.5,
+    },
+    "test_optimisation/test_front_limits.py": {
+        "test_the_default_studys_box_limits_the_proxys_front": 2.8,
+    },
+    "test_optimisation/test_init.py": {
+        "test_init_study_runs_as_written_with_a_feasible_design[puma560]": 20.3,
+        "test_init_study_runs_as_written_with_a_feasible_design[trallfa]": 53.0,
     },
     "test_optimisation/test_interactive_report.py": {
-        "test_the_tight_fixture_has_infeasible_and_failed_cases": 6.5,
+        "test_hover_click_and_brush_in_chromium": 1.0,
+        "test_infeasible_points_greyed_axes_labelled_and_clipped": 0.7,
+        "test_recommendation_block_and_summary_line": 0.7,
+        "test_report_size_and_load_time": 2.3,
+        "test_the_tight_fixture_has_infeasible_and_failed_cases": 5.3,
+        "test_without_the_hook_the_page_runs_no_self_test": 0.9,
+    },
+    "test_optimisation/test_interrupts.py": {
+        "test_a_real_sigint_during_evaluate_is_one_line": 2.9,
+    },
+    "test_optimisation/test_level_variables.py": {
+        "test_a_level_study_runs_and_reports_per_choice": 1.3,
+    },
+    "test_optimisation/test_plant_errors.py": {
+        "test_the_drake_engine_runs_the_same_plant_error": 0.8,
+    },
+    "test_optimisation/test_plots.py": {
+        "test_plot_joints": 0.6,
+        "test_plot_tool_paths": 0.9,
+        "test_plot_torques": 0.7,
+    },
+    "test_optimisation/test_report.py": {
+        "test_armopt_report_rebuilds_without_evaluating": 7.0,
+        "test_browser_shows_the_report_and_its_plots": 1.8,
+    },
+    "test_optimisation/test_results_integrity.py": {
+        "test_a_folder_in_use_is_refused_naming_the_holder": 8.3,
+        "test_a_torn_last_line_is_cut_and_report_ignores_it": 6.1,
+        "test_a_worker_killed_midway_ends_the_run_in_one_line": 3.5,
+        "test_ctrl_c_says_how_to_resume_and_resume_completes": 15.9,
+        "test_dask_address_that_is_not_one_is_refused": 0.6,
+        "test_sigterm_ends_the_workers_with_one_line": 3.6,
+    },
+    "test_optimisation/test_resume_messages.py": {
+        "test_a_new_description_does_not_block_a_resume": 5.4,
+    },
+    "test_optimisation/test_run_memory.py": {
+        "test_the_memory_estimate_covers_a_measured_run": 80.9,
+    },
+    "test_optimisation/test_run_tables.py": {
+        "test_timeseries_holds_every_run_sample_for_sample": 5.2,
+    },
+    "test_optimisation/test_sensitivity_fd.py": {
+        "test_the_study_writes_the_status_and_error_columns": 5.6,
+    },
+    "test_optimisation/test_sobol_indices.py": {
+        "test_a_small_real_study_writes_its_indices": 8.2,
+        "test_at_the_minimum_sample_the_intervals_hold_their_95_percent": 3.7,
+        "test_the_estimator_recovers_ishigamis_indices_through_the_study": 1.9,
     },
     "test_optimisation/test_study.py": {
-        "test_nsga2_reaches_the_grid_front_with_fewer_evaluations": 5.0,
-        "test_killed_run_resumes_to_the_uninterrupted_result": 5.0,
-        "test_dask_local_cluster_gives_the_same_rows": 5.0,
+        "test_a_pool_that_refuses_new_work_is_an_executor_error": 1.7,
+        "test_dask_local_cluster_gives_the_same_rows": 7.8,
+        "test_failed_cases_are_recorded_and_the_study_goes_on": 0.9,
+        "test_killed_run_resumes_to_the_uninterrupted_result": 4.2,
+        "test_nsga2_reaches_the_grid_front_with_fewer_evaluations": 2.4,
+        "test_recorder_memory_does_not_grow_with_sweep_cases": 2.4,
+        "test_two_workers_give_the_same_rows": 4.4,
+    },
+    "test_optimisation/test_tampering.py": {
+        "test_a_verification_file_armopt_wrote_is_read": 6.6,
     },
 }
-DEFAULT_WEIGHT = 0.5
+#: Tests not listed: most cost some 0.01-0.1 s.
+DEFAULT_WEIGHT = 0.05
+#: CPU seconds from which a test is ``slow`` (`make test-fast` leaves it out).
+SLOW_CPU_S = 1.0
+
+#: Fixtures (by module under tests/, or ``*`` for conftest's) whose build weighs
+#: ``SLOW_CPU_S`` or more: a whole study, or Drake closed loops over full cycles.  Every test
+#: that uses one is ``slow``, whichever of them builds it (marking only the first would move
+#: the build to the next).
+SLOW_FIXTURES = {
+    "*": ("smoke_run", "default_study_run"),
+    "test_armopt/test_api.py": ("tiny",),
+    "test_models/test_batch_engine.py": ("paired",),
+    "test_models/test_closed_loop.py": ("exact_run",),
+    "test_optimisation/test_degenerate_report.py": ("report",),
+    "test_optimisation/test_interactive_report.py": ("tight",),
+    "test_optimisation/test_run_tables.py": ("written",),
+}
+
+#: Units (modules, or folders under tests/) that neither compile nor load a numba kernel:
+#: checked by running them on a cold cache, no dispatcher in models/ gaining a signature.
+#: test_design/test_study_checks.py runs closed loops, so it is not one.
+NUMBA_FREE = (
+    "test_design/test_study_fuzz.py",
+    "test_design/test_file_hardening.py",
+    "test_design/test_loader.py",
+    "test_design/test_law_settings.py",
+    "test_design/test_mass_properties.py",
+    "test_design/test_study_file.py",
+    "test_design/test_study_limits.py",
+    "test_docs/",
+    "test_architecture.py",
+    "test_armopt/test_entry_points.py",
+    "test_armopt/test_readme.py",
+)
 
 #: Tests each parameter of which is a unit of its own (no module fixture between them).
 OWN_UNITS = {
@@ -156,9 +339,25 @@ def _key(nodeid: str) -> tuple[str, str]:
 
 
 def weight(nodeid: str) -> float:
-    """One test's weight (rough seconds)."""
-    module, name = _key(nodeid)
-    return WEIGHTS.get(module, {}).get(name, DEFAULT_WEIGHT)
+    """One test's weight (CPU seconds): its parameter's, else its function's, else the
+    default."""
+    module, _, full = nodeid.removeprefix("tests/").partition("::")
+    listed = WEIGHTS.get(module, {})
+    return listed.get(full, listed.get(full.split("[", 1)[0], DEFAULT_WEIGHT))
+
+
+def is_slow(nodeid: str, fixtures: tuple[str, ...] = ()) -> bool:
+    """Whether `make test-fast` leaves a test out: it weighs ``SLOW_CPU_S`` or more, or it
+    uses one of ``SLOW_FIXTURES`` (``fixtures``: the names it uses)."""
+    module = nodeid.removeprefix("tests/").split("::", 1)[0]
+    slow = (*SLOW_FIXTURES["*"], *SLOW_FIXTURES.get(module, ()))
+    return weight(nodeid) >= SLOW_CPU_S or any(f in slow for f in fixtures)
+
+
+def numba_free(scope: str) -> bool:
+    """Whether a unit (its scope: a module, or one test) is in ``NUMBA_FREE``."""
+    module = scope.removeprefix("tests/").split("::", 1)[0]
+    return any(module == u or (u.endswith("/") and module.startswith(u)) for u in NUMBA_FREE)
 
 
 def make_scheduler(config, log):
@@ -174,10 +373,26 @@ def make_scheduler(config, log):
                 return nodeid
             return super()._split_scope(nodeid)
 
+        warmer: tuple | None = None  # (node, scope) of the first unit using numba
+
+        def _compiling_elsewhere(self, node) -> bool:
+            """Whether another node runs the first numba unit and it has not finished its
+            first test (where, on a cold cache, the kernels compile)."""
+            if self.warmer is None or self.warmer[0] is node:
+                return False
+            warm_node, scope = self.warmer
+            return not any(self.assigned_work.get(warm_node, {}).get(scope, {}).values())
+
         def _assign_work_unit(self, node) -> None:
-            # The heaviest unit left goes first; ties keep the collection order.
-            heaviest = max(self.workqueue, key=lambda s: sum(map(weight, self.workqueue[s])))
+            # The heaviest unit left goes first (ties keep the collection order), a
+            # numba-free one while another worker compiles, if any is left.
+            units = list(self.workqueue)
+            if self._compiling_elsewhere(node):
+                units = [s for s in units if numba_free(s)] or units
+            heaviest = max(units, key=lambda s: sum(map(weight, self.workqueue[s])))
             self.workqueue.move_to_end(heaviest, last=False)
+            if self.warmer is None and not numba_free(heaviest):
+                self.warmer = (node, heaviest)
             super()._assign_work_unit(node)
 
     return BalancedLoadScope(config, log)
