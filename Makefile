@@ -22,7 +22,10 @@ XDIST := -n auto --dist loadscope
 test: $(STAMP)
 	$(BIN)/python -m pytest $(XDIST)
 
-# Everything but the tests marked slow.
+# Everything but the slow tests: each that costs 1 CPU-second or more, or uses a fixture that
+# does (whole studies and analyses, Drake closed loops over full cycles, fuzzing, cold
+# compiles, worker pools, the browser), by the measured weights in tests/helpers/scheduling.py
+# (conftest.py marks them), and those marked slow in their files.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest $(XDIST) -m "not slow"
 
