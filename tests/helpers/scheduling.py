@@ -30,7 +30,7 @@ from __future__ import annotations
 #: tests/helpers/cputime.py (``-p helpers.cputime``) on a full run on both workers from a cold
 #: numba cache and on a `make test-fast` run, the larger of the two; listed from 0.5 s, by
 #: test function or by one parameter of it (``name[id]``).  The trallfa init study's is its
-#: warm-cache cost: it no longer compiles beside the default study (below).
+#: cost with the scheduler below (it no longer compiles beside the default study).
 WEIGHTS = {
     "test_analyses/test_coordinated_motion.py": {
         "test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain": 25.9,
@@ -205,7 +205,7 @@ WEIGHTS = {
     },
     "test_optimisation/test_init.py": {
         "test_init_study_runs_as_written_with_a_feasible_design[puma560]": 20.3,
-        "test_init_study_runs_as_written_with_a_feasible_design[trallfa]": 53.0,
+        "test_init_study_runs_as_written_with_a_feasible_design[trallfa]": 36.5,
     },
     "test_optimisation/test_interactive_report.py": {
         "test_hover_click_and_brush_in_chromium": 1.0,
