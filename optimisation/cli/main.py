@@ -9,9 +9,12 @@ reports for a Unix tool stopped by SIGPIPE; Ctrl-C ends any command in one line 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 
 from design import ConfigError
 from optimisation.cli import (
@@ -32,6 +35,7 @@ from optimisation.cli.common import (
     join_negative_vectors,
     os_error_text,
 )
+from optimisation.cli.interrupts import deferred_while_compiling
 
 DESCRIPTION = """\
 armopt: design-optimisation studies for waist-shoulder-elbow robot arms, on Drake.
@@ -92,6 +96,25 @@ def run_command(parser: argparse.ArgumentParser, args: argparse.Namespace) -> in
 
 def main(argv: Sequence[str] | None = None) -> int:
     """`armopt ARGV`: its exit code."""
+    with _interrupts_deferred_while_compiling():
+        return _main(argv)
+
+
+@contextlib.contextmanager
+def _interrupts_deferred_while_compiling() -> Iterator[None]:
+    """Ctrl-C raises KeyboardInterrupt as usual, but not inside a numba compile
+    (optimisation/cli/interrupts.py); outside the main thread, unchanged."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, deferred_while_compiling(signal.default_int_handler))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         try:
             parser = build_parser()

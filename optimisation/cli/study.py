@@ -15,6 +15,7 @@ from pathlib import Path
 
 from design import ConfigError
 from optimisation.cli.common import add_command, os_error_text, problem
+from optimisation.cli.interrupts import deferred_while_compiling
 
 MODES = (
     ("run", "sweep and optimise, as the study file says"),
@@ -229,6 +230,7 @@ def stop_signals() -> Iterator[None]:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
+    stop = deferred_while_compiling(stop)  # numba's compile is not cut short
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield

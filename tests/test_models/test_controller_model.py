@@ -49,11 +49,12 @@ def test_the_drake_plant_is_moved_to_the_belief_only_when_asked_for(monkeypatch)
     rng = np.random.default_rng(7)
     first, second = (random_design(rng, slender=False) for _ in range(2))
     q = np.array([0.2, 0.5, -0.3])
+    # The role's plant built (or, left by an earlier test, moved) before the count starts.
+    plants.PLANTS.get(first, payload_kg=0.0, role="controller")
+    before = plants.PLANTS.builds
     moves = []
     real = plants.apply_design
     monkeypatch.setattr(plants, "apply_design", lambda *a, **k: moves.append(1) or real(*a, **k))
-    plants.PLANTS.get(first, payload_kg=0.0, role="controller")  # the role's plant built
-    before = plants.PLANTS.builds
     models = [build_controller_model(d, SETTINGS, q_nominal=q) for d in (first, second)]
     assert moves == [] and plants.PLANTS.builds == before
     model = models[0]
