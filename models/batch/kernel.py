@@ -20,10 +20,10 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
-from numba import njit
 
 from models.batch import scalar
 from models.batch.arm import ArmDynamics
+from models.batch.compiled import inlined, kernel
 
 #: Packed coefficients per batched plant (the engine integrates one plant object per step
 #: until it drops ended runs).
@@ -78,12 +78,12 @@ def packed(plant: ArmDynamics) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: models/batch/scalar.py's functions compiled (the same source numpy runs).
-_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
-_solve = njit(cache=True, inline="always", error_model="numpy")(scalar.solve)
-_scalar_friction = njit(cache=True, inline="always", error_model="numpy")(scalar.friction)
+_mass_and_bias = inlined(scalar.mass_and_bias)
+_solve = inlined(scalar.solve)
+_scalar_friction = inlined(scalar.friction)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _friction(f, j, w):
     """D w + tau_c tanh(w / v_s) of joint j (ArmDynamics.friction); without Coulomb
     friction (tau_c = 0, most designs) the tanh, a quarter of a step's cost, is skipped:
@@ -94,7 +94,7 @@ def _friction(f, j, w):
     return _scalar_friction(f[j], coulomb, np.tanh(w / f[6 + j]), w)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
     """(vdot, friction) of one run at the elbow-side angles q2, q3 (rad), rates w (rad/s)
     and joint torques t (N m), as scalars: vdot = M^-1 (t - C v - G - friction), ArmDynamics'
@@ -104,7 +104,7 @@ def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
     return _rates_at(c, f, np.sin(q2), np.cos(q2), np.sin(q3), np.cos(q3), w1, w2, w3, t1, t2, t3)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
     """``_rates`` given the sines and cosines of theta2 and theta3 (a sample whose pose's
     are already known)."""
@@ -114,7 +114,7 @@ def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
     return vdot, (f1, f2, f3)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def integrate_kernel(coef, friction, q, v, tau, h, a, b, substeps, work):
     """``substeps`` steps of the tableau (a, b) for every run, in place on q, v (n, 3) and,
     when ``work`` has rows, the meter's (actuator work, friction loss) (n, 2)."""
@@ -129,7 +129,7 @@ def integrate_kernel(coef, friction, q, v, tau, h, a, b, substeps, work):
         )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def step_run(c, f, q, v, t, h, a, b, substeps, metered, work, scratch):
     """One run over ``h`` (s) under the held joint torque ``t``: ``substeps`` steps of the
     tableau (a, b), in place on q, v (3,) and, when ``metered``, ``work`` (2,);

@@ -26,18 +26,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from models import run_summary as col
 from models.batch import scalar
+from models.batch.compiled import called, inlined, ir_inlined
 from models.batch.kernel import _friction, _mass_and_bias
 
-_inverse = njit(cache=True, inline="always", error_model="numpy")(scalar.inverse)
-_tool_offset = njit(cache=True, inline="always", error_model="numpy")(scalar.tool_offset)
-_envelope_bounds = njit(cache=True, inline="always", error_model="numpy")(scalar.envelope_bounds)
-_deflection = njit(cache=True, inline="always", error_model="numpy")(scalar.payload_deflection)
-_torque_demand = njit(cache=True, inline="always", error_model="numpy")(scalar.torque_demand)
-_breaks_limits = njit(cache=True, inline="always", error_model="numpy")(scalar.breaks_limits)
+_inverse = inlined(scalar.inverse)
+_tool_offset = inlined(scalar.tool_offset)
+_envelope_bounds = ir_inlined(scalar.envelope_bounds)
+_deflection = inlined(scalar.payload_deflection)
+_torque_demand = ir_inlined(scalar.torque_demand)
+_breaks_limits = inlined(scalar.breaks_limits)
 
 _LOG_SPEED, _VIOLATION_T, _VIOLATION_U, _VIOLATION_V = (
     col.LOG_SPEED,
@@ -67,13 +67,13 @@ ANGLES = 8
 DEFLECTION_WIDTH = 7
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _select(condition, a, b):
     """``a`` where ``condition``, else ``b`` (np.where of one value)."""
     return a if condition else b
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def available_torque(u_i, w, envelope, i, active):
     """TorqueEnvelope.available_N_m of drive i: the torque (N m) its envelope gives in the
     direction of u_i at its speed w (rad/s, y' = B^T v); ``envelope`` (3, 3) rows: limit,
@@ -85,7 +85,7 @@ def available_torque(u_i, w, envelope, i, active):
     return hi if u_i >= 0.0 else -lo
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _limits(acc, t, u, v, B, envelope, active, speed, tolerance):
     """The sample's drive speeds into their peaks, and the sample itself (t, u, v) if it
     is the run's first to break a drive limit (scalar.breaks_limits)."""
@@ -103,7 +103,7 @@ def _limits(acc, t, u, v, B, envelope, active, speed, tolerance):
             acc[_VIOLATION_V + i] = v[i]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _tool(acc, settle, s, tq, tr, lengths, deflect, windows):
     """The tool error e = p(q) - p(q_ref) at sample s (``ANGLES`` of q and q_ref: tq, tr)
     into the settling windows it falls in, and with the payload's deflection d into the
@@ -134,13 +134,13 @@ def _tool(acc, settle, s, tq, tr, lengths, deflect, windows):
     return error
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _motor(b_inv, x0, x1, x2, i):
     """Component i of B^-1 x."""
     return b_inv[i, 0] * x0 + b_inv[i, 1] * x1 + b_inv[i, 2] * x2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _inertial(acc, b_inv, a0, a1, a2):
     """M vdot of the ring's sample (its M) at acceleration a into |M vdot|^2 and the peak of
     |B^-1 M vdot| over the shoulder and elbow drives."""
@@ -151,7 +151,7 @@ def _inertial(acc, b_inv, a0, a1, a2):
         acc[_WAIST_INERTIAL] = max(acc[_WAIST_INERTIAL], abs(_motor(b_inv, x0, x1, x2, i)))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _coupling(acc, s, period_s, tq, v, coef, b_inv):
     """The sample's C v and waist-rate torque (``ANGLES`` of q: tq), and M vdot of the
     sample before it (vdot np.gradient's: one-sided after the first sample, central after
@@ -192,7 +192,7 @@ def _coupling(acc, s, period_s, tq, v, coef, b_inv):
     acc[_RING_M], acc[_RING_M + 1], acc[_RING_M + 2], acc[_RING_M + 3] = m11, m22, m23, m33
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _reference(acc, ref, k, tr, B, b_inv, envelope, coef, friction):
     """Inverse dynamics of the arm along the reference at the sample (q_ref, v_ref, a_ref
     in row k of the trajectory's table ``ref``, ``ANGLES`` of q_ref: tr): u = B^-1 (M a +
@@ -216,7 +216,7 @@ def _reference(acc, ref, k, tr, B, b_inv, envelope, coef, friction):
     return total
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def fold_log_sample(acc, settle, s, k, pose, v, u, ref, run, structure):
     """Log sample s (at t = s * log period, grid step k) of a run, held u, joint rates v,
     the ``ANGLES`` of its pose q (the loop's ``_pose``) and the trajectory's reference
@@ -244,7 +244,7 @@ def fold_log_sample(acc, settle, s, k, pose, v, u, ref, run, structure):
     return error
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def close_log_summary(acc, period_s, b_inv):
     """At the run's end: M vdot of its last sample, vdot one-sided (np.gradient's edge)."""
     n = int(acc[_LOG_COUNT])

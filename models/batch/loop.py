@@ -30,13 +30,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
 from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
+from models.batch.compiled import called, inlined, inlined_callable, ir_inlined, kernel
 from models.batch.kernel import _friction, _mass_and_bias, step_run
 from models.batch.log_summary import (
     ANGLES,
@@ -108,25 +109,19 @@ PEAK_TORQUE, PEAK_POWER, PEAK_TOTAL_POWER, PEAK_SPEED, PEAK_NET_POWER, PEAK_COLU
     columns.COLUMNS,
 )
 
-_pd = njit(cache=True, inline="always", error_model="numpy")(scalar.pd)
-_ct_acceleration = njit(cache=True, inline="always", error_model="numpy")(
-    scalar.computed_torque_acceleration
-)
-_sliding_ratios = njit(cache=True, inline="always", error_model="numpy")(scalar.sliding_ratios)
-_sliding_torque = njit(cache=True, inline="always", error_model="numpy")(scalar.sliding_torque)
-_sliding_layer_ratio = njit(cache=True, inline="always", error_model="numpy")(
-    scalar.sliding_layer_ratio
-)
-_slotine_li_torque = njit(cache=True, inline="always", error_model="numpy")(
-    scalar.slotine_li_torque
-)
-_mrac_torque = njit(cache=True, inline="always", error_model="numpy")(scalar.mrac_torque)
-_mrac_rates = njit(cache=True, inline="always", error_model="numpy")(scalar.mrac_rates)
+_pd = inlined(scalar.pd)
+_ct_acceleration = inlined(scalar.computed_torque_acceleration)
+_sliding_ratios = inlined(scalar.sliding_ratios)
+_sliding_torque = inlined(scalar.sliding_torque)
+_sliding_layer_ratio = inlined(scalar.sliding_layer_ratio)
+_slotine_li_torque = inlined(scalar.slotine_li_torque)
+_mrac_torque = inlined(scalar.mrac_torque)
+_mrac_rates = inlined(scalar.mrac_rates)
 _ZERO3 = np.zeros(3)
-_bilinear = njit(cache=True, inline="always", error_model="numpy")(scalar.bilinear)
-_distance = njit(cache=True, inline="always", error_model="numpy")(scalar.distance)
-_below_envelope = njit(cache=True, inline="always", error_model="numpy")(scalar.below_envelope)
-_watchdog_status = njit(cache=True, inline="always", error_model="numpy")(scalar.watchdog_status)
+_bilinear = inlined(scalar.bilinear)
+_distance = ir_inlined(scalar.distance)
+_below_envelope = inlined(scalar.below_envelope)
+_watchdog_status = inlined(scalar.watchdog_status)
 
 
 @intrinsic
@@ -151,7 +146,7 @@ def _borrowed(typingctx, array):
     return array(array), codegen
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _borrowed_tables(g):
     """The gravity tables' arrays (``_gravity``'s ``g``), each ``_borrowed``."""
     return (
@@ -165,7 +160,7 @@ def _borrowed_tables(g):
     )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined_callable
 def _cell(angle, origin, step, size):
     """GravityTables._cell for one angle: floor((angle - origin) / step) clamped to
     [0, size - 2], a NaN angle in cell 0.  The rounded quotient's floor is the exact one
@@ -183,7 +178,7 @@ def _cell(angle, origin, step, size):
     return int(cell)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _gravity(g, r, q, out):
     """GravityTables.at for run r at pose q: (0, T2s, T3s) into ``out`` (N m); ``g`` is
     (nodes2, nodes3, torques, table, size, origin, step)."""
@@ -205,7 +200,7 @@ def _gravity(g, r, q, out):
         )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _saturate(u, v, B, envelope, active):
     """TorqueEnvelope.saturate of one run in place on u (scalar.envelope_bounds at the
     drives' speeds y' = B^T v); ``envelope`` (3, 3) rows: limit, corner speed, slope."""
@@ -221,7 +216,7 @@ def _saturate(u, v, B, envelope, active):
             u[i] = hi
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _actuated(p, x, x_ref, i):
     """Component i of B^T (x_ref - x): an error in actuated coordinates (B in p)."""
     return (
@@ -231,13 +226,13 @@ def _actuated(p, x, x_ref, i):
     )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _to_motor(p, x, i):
     """Component i of B^-1 x (B^-1 in p)."""
     return p[_B_INV + 3 * i] * x[0] + p[_B_INV + 3 * i + 1] * x[1] + p[_B_INV + 3 * i + 2] * x[2]
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _computed_torque(p, q, v, q_ref, v_ref, a_ref, u, work):
     """computed_torque's motor torque: B^-1 (inverse dynamics of the believed model at
     the commanded acceleration), into u; ``work`` (3, 3) is scratch."""
@@ -253,13 +248,13 @@ def _computed_torque(p, q, v, q_ref, v_ref, a_ref, u, work):
         u[i] = _to_motor(p, tau, i)
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _to_joint(p, x, i):
     """Component i of B^-T x (B^-1 in p): a per-drive value back in joint coordinates."""
     return p[_B_INV + i] * x[0] + p[_B_INV + 3 + i] * x[1] + p[_B_INV + 6 + i] * x[2]
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _model_inverse(p, at, q, v, a, vf, tau):
     """The believed model's inverse dynamics tau(q, v, a) with its friction at the rates
     ``vf`` into ``tau`` (3,), its 12 coefficients and 9 friction values at p[at:]
@@ -271,7 +266,7 @@ def _model_inverse(p, at, q, v, a, vf, tau):
     tau[0], tau[1], tau[2] = _inverse(m11, m22, m23, m33, h1, h2, h3, a[0], a[1], a[2])
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _slotine_li(p, q, v, q_ref, v_ref, a_ref, u, work):
     """sliding_mode with the model's feed-forward (models/controllers._slotine_li): u = B^-1
     tau^(q, q_r', q_r''; friction at q_ref') - U1 sat(S / (C phi)), into u; ``work`` (3, 3)
@@ -291,7 +286,7 @@ def _slotine_li(p, q, v, q_ref, v_ref, a_ref, u, work):
         u[i] = _slotine_li_torque(sat, p[_LAW + 3 + i], _to_motor(p, tau, i))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
     """The law's motor torque for run r at state (q, v) and reference ``ref`` (q_ref,
     v_ref, a_ref: (3,) each) into u, and its memory after the forward-Euler step over
@@ -323,7 +318,7 @@ def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
             _mrac(p, memory, i, e, ed, _actuated(p, _ZERO3, a_ref, i), ff, period_s, u)
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _mrac(p, memory, i, e, ed, a_y, ff, period_s, u):
     """mrac's torque of coordinate i into u and its gains' forward-Euler step over the
     period, projected at and clipped to [0.1, 10] times their initial values (mrac and
@@ -344,13 +339,13 @@ def _mrac(p, memory, i, e, ed, a_y, ff, period_s, u):
         memory[j] = min(max(x, lo), hi) if x == x else x
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _unit_clip(x):
     """x clipped to [-1, 1], a NaN kept."""
     return _clip(x, 1.0)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _clip(x, limit):
     """x clipped to [-limit, limit], a NaN kept (np.clip's)."""
     if x < -limit:
@@ -360,7 +355,7 @@ def _clip(x, limit):
     return x
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _record(log_q, log_v, log_u, log_memory, r, sample, q, v, u, memory):
     """Log sample ``sample`` of run r."""
     for i in range(3):
@@ -371,7 +366,7 @@ def _record(log_q, log_v, log_u, log_memory, r, sample, q, v, u, memory):
         log_memory[r, sample, i] = memory[i]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _peaks(u, v, B, out):
     """Fold the sample (held u, joint rates v) into the run's peaks ``out`` (PEAK_COLUMNS,)."""
     total = 0.0
@@ -390,7 +385,7 @@ def _peaks(u, v, B, out):
     out[PEAK_NET_POWER] = max(out[PEAK_NET_POWER], net)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
     """Fold the sample at t (s) (held u, joint rates v, tool error in m) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
@@ -403,7 +398,7 @@ def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
     fold_series(acc, u, v, B, envelope, active, error, t, tolerance)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def fold_series(acc, u, v, B, envelope, active, error, t, tolerance):
     """``_summarise`` but the reactions, the sample's tool ``error`` (m) given: its u^2,
     motoring power, tool error, supply power, torque margin and within-limits flag into
@@ -431,7 +426,7 @@ def fold_series(acc, u, v, B, envelope, active, error, t, tolerance):
     acc[_S_COUNT] += 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _saturated(u, v, B, envelope, active, tolerance):
     """Whether a drive of the sample (held u, joint rates v) fails within_limits' torque
     test, not |u_i| < available_i (1 - tolerance) (models/drive_limits.py)."""
@@ -442,7 +437,7 @@ def _saturated(u, v, B, envelope, active, tolerance):
     return False
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _fold_reactions(acc, u, v, B, structure):
     """The sample's joint reactions (reaction_kernel.reactions_of_pose, at the pose's
     sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the
@@ -452,7 +447,7 @@ def _fold_reactions(acc, u, v, B, structure):
     fold_reaction_peaks(acc, reactions_of_pose(bodies, coef, friction, B, limit, trig, v, u, tau))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def fold_reaction_peaks(acc, out):
     """A sample's joint reactions ``out`` ((force, moment) triples per joint, as
     reactions.reactions_at gives them) into ``acc``'s peaks of |F|, |M| and the root
@@ -468,7 +463,7 @@ def fold_reaction_peaks(acc, out):
     acc[_S_BENDING + 1] = max(acc[_S_BENDING + 1], math.hypot(m3[0], m3[1]))
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _watch(q, v, error, speed_limit, watched, limits):
     """watchdog.failures for one run with its tool error (m): (status, the error),
     scalar.watchdog_status; ``limits`` is (max_speed_factor, max_tool_error_m)."""
@@ -482,7 +477,7 @@ def _watch(q, v, error, speed_limit, watched, limits):
     return code, error
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _pose(q, out):
     """The sines and cosines a sample's tests read of the pose q, each taken once: cos,
     sin of theta1, theta2 and theta3, then sin, cos of phi = theta2 + theta3, into
@@ -492,7 +487,7 @@ def _pose(q, out):
     out[4], out[5], out[6], out[7] = np.cos(q[2]), np.sin(q[2]), np.sin(phi), np.cos(phi)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _tool_error(lengths, pose, ref_j, k):
     """The distance (m) of the tool at the ``_pose`` from the tool at the reference angles
     of row k of the trajectory's table (models/kinematics.py's tool point)."""
@@ -505,7 +500,7 @@ def _tool_error(lengths, pose, ref_j, k):
     return _distance(a, _tool_offset(l1, l2, l3, c1, s1, c2, s2, sp, cp), math.sqrt)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _sample_tests(r, k, at, s, summarise, watch, runs, logs, limits):
     """The summary (``summarise``) and the watchdog (``watch``) of run r at step k and
     time ``at`` (s), sharing the pose's sines and cosines and, when the watchdog's
@@ -532,7 +527,7 @@ def _sample_tests(r, k, at, s, summarise, watch, runs, logs, limits):
     return _watch(q, v, error, speed, watched[k], limits)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _take(ref_j, k, out):
     """Row k of a trajectory's reference table into ``out``: (q_ref, v_ref, a_ref), (3,)
     each."""
@@ -543,7 +538,7 @@ def _take(ref_j, k, out):
         a_ref[i] = ref_j[k, 6 + i]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def closed_loop_kernel(
     law, plant, params, g, envelope, schedule, tableau, state, out, fold
 ):  # long: one loop, the events in order
@@ -580,7 +575,7 @@ def closed_loop_kernel(
             close_log_summary(out[8][r], fold[3], fold[0][r])
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _cycle(
     r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers
 ):  # long: one run's events in order
@@ -663,7 +658,7 @@ def _cycle(
             return
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _log_run(fold, plant, limits, r, j, summarised, B, envelope, active):
     """Run r's settling accumulators (row 0 when not ``summarised``) and its ``run`` of
     log_summary.fold_log_sample from the kernel's arguments (trajectory j's windows and

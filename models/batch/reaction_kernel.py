@@ -9,8 +9,8 @@ Compiled on first use and cached beside this file.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from models.batch.compiled import called, inlined, kernel
 from models.batch.kernel import _rates_at
 from models.reactions import ArmBodies, reactions_at
 
@@ -31,7 +31,7 @@ def pack(items: list[ArmBodies]) -> np.ndarray:
     return np.array(rows, float).reshape(len(items), WIDTH)
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _body(p, o):
     """The body packed at p[o:o + 13] as reactions_at reads it: (m, mc, inertia)."""
     mc = (p[o + 1], p[o + 2], p[o + 3])
@@ -41,7 +41,7 @@ def _body(p, o):
     return p[o], mc, inertia
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def sample_reactions(p, coef, friction, B, limit, q, v, u, tau):
     """The joint reactions of one sample (state q, v, held motor torque u) of a run with
     packed bodies p (WIDTH,), plant ``coef``, ``friction``, B (3, 3) and effort limits
@@ -51,7 +51,7 @@ def sample_reactions(p, coef, friction, B, limit, q, v, u, tau):
     return reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau):
     """``sample_reactions`` given the pose's (cos, sin) of theta1, theta2, theta3
     (``trig``), which the compiled loop's sample has already taken; tau (3,) is
@@ -72,7 +72,7 @@ def reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def reactions_kernel(bodies, coef, friction, B, limit, run_of, q, v, u, forces, moments):
     """Sample s of run run_of[s] (logged q, v, held u, (N, 3) each) into forces and
     moments (N, 3, 3) (joint, component in the child's frame); per run: ``bodies`` (runs,

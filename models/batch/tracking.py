@@ -23,16 +23,16 @@ first use and cached beside this file.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from models.batch import scalar
+from models.batch.compiled import called, inlined, kernel
 from models.batch.kernel import _friction, _mass_and_bias
 from models.batch.loop import _gravity, _peaks, fold_reaction_peaks, fold_series
 from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
 from models.reactions import reactions_at
 
-_inverse = njit(cache=True, inline="always", error_model="numpy")(scalar.inverse)
-_tool_offset = njit(cache=True, inline="always", error_model="numpy")(scalar.tool_offset)
+_inverse = inlined(scalar.inverse)
+_tool_offset = inlined(scalar.tool_offset)
 
 #: Columns of a run's geometry (``tracking_kernel``'s ``lengths``): l1, l2, l3 and the
 #: shoulder height h (m).
@@ -53,7 +53,7 @@ def trig(q: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.stack(columns, 1))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def tracking_kernel(
     spans, plant, envelope, samples, out, tolerance
 ):  # long: one sample's quantities, in order
@@ -113,7 +113,7 @@ def tracking_kernel(
 REST_ITERATIONS = 30
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _rest_residual(coef, table, kp, B, B_inv, q_ref, q, looked_up, out):
     """r(q) = Kp B^T (q_ref - q) + B^-1 G_db(q) - B^-1 G_true(q) (N m, motor torques) into
     ``out``: G_db the gravity table looked up as the closed loop does (loop.py's
@@ -129,7 +129,7 @@ def _rest_residual(coef, table, kp, B, B_inv, q_ref, q, looked_up, out):
         out[i] = (kp[i] * e + db) - true
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def rest_poses_kernel(coef, table, kp, B, B_inv, q_ref, h, tol, q):
     """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3): Newton on
     ``_rest_residual`` (the true arm's coefficients coef[s], the model's gravity ``table``,

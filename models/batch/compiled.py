@@ -1,0 +1,38 @@
+"""How the batch engine's numba functions are compiled: three decorators, one per role.
+
+A cold numba cache (a fresh clone, or a change to models/batch/) compiles every kernel
+before the first case, so what a decorator asks of the compiler is paid by every study
+and test run that starts cold.  Numba's own inlining (``inline="always"``) copies the
+callee's IR into each call site and types every copy again, so a loop built of inlined
+helpers compiles as one huge function.  Here a helper is compiled once per signature and
+LLVM inlines it (``forceinline``: the ``alwaysinline`` attribute), which gives the loop
+the same machine code: views that are ``_borrowed`` (models/batch/loop.py) count no
+references in either case, and without fastmath LLVM keeps every floating-point
+operation as written, so the results are the same to the bit.
+
+* ``kernel``: an entry point, called from Python (and a helper a test calls directly).
+* ``inlined``: a helper of a hot loop, inlined into each caller, with no Python wrapper.
+* ``called``: a helper off the hot path (a law's own function, a failed run's test, the
+  end of a run), left a call, with no Python wrapper.
+* ``ir_inlined``: a scalar function given functions as arguments (``max``, ``math.sqrt``):
+  numba cannot cache a specialisation on a function's type, so its IR is inlined into
+  each caller, as numba's own inlining does (small functions, so that copy is cheap).
+
+``forceinline`` is set either way: numba otherwise inherits it from the caller that
+first compiles a function.  Every function is cached beside its module (``cache=True``)
+and divides as numpy does (``error_model="numpy"``: no zero-division checks).
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+_COMMON = {"cache": True, "error_model": "numpy"}
+_NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+kernel = njit(**_COMMON, forceinline=False)
+inlined = njit(**_COMMON, **_NO_WRAPPERS, forceinline=True)
+called = njit(**_COMMON, **_NO_WRAPPERS, forceinline=False)
+#: ``inlined`` with its Python wrapper, for a helper a test calls from Python.
+inlined_callable = njit(**_COMMON, forceinline=True)
+ir_inlined = njit(**_COMMON, inline="always")
