@@ -575,7 +575,7 @@ def closed_loop_kernel(
             close_log_summary(out[8][r], fold[3], fold[0][r])
 
 
-@called
+@ir_inlined
 def _cycle(
     r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers
 ):  # long: one run's events in order
