@@ -4,11 +4,11 @@ the ones ``tuning: max_bandwidth`` chose) and what its gravity table costs."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from design.arm import JOINT_NAMES
-from models.batch import scalar
+from models.batch.compiled import kernel
 from models.batch.gravity import GravityTables
+from models.batch.kernel import _mass_and_bias
 from models.batch.loop import _gravity, _gravity_arrays
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import design_metric
@@ -37,10 +37,7 @@ def gravity_table_error(ev: Evaluation) -> float | None:
     return float(_table_error(table, coef, g2, g3))
 
 
-_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
-
-
-@njit(cache=True, error_model="numpy")
+@kernel
 def _table_error(table, coef, a, b):
     """max over the poses a x b (theta2, theta3; rad) of |T2s, T3s looked up - G| (N m):
     the table looked up as the compiled closed loop looks it up (models/batch/loop.py's

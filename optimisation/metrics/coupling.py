@@ -13,10 +13,11 @@ the drive-limited pace could not plan gets them too (``planless``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from design.arm import JOINT_NAMES
 from models.batch import scalar
+from models.batch.compiled import called, kernel
+from models.batch.kernel import _mass_and_bias, _solve
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import (
@@ -49,10 +50,6 @@ def actuated_inertia(design, poses: np.ndarray, payload_kg: float) -> np.ndarray
     return actuated_inertia_of([design], np.asarray(poses)[None], [payload_kg])[0]
 
 
-_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
-_solve = njit(cache=True, inline="always", error_model="numpy")(scalar.solve)
-
-
 def actuated_inertia_of(designs: list, poses: np.ndarray, payloads_kg) -> np.ndarray:
     """M_y = B^-1 M(q) B^-T of several designs, design i carrying ``payloads_kg[i]`` at its
     poses[i]: poses (r, n, 3) give (r, n, 3, 3); kg m^2 (``actuated_inertias_of``)."""
@@ -79,7 +76,7 @@ def actuated_inertias_of(designs: list, poses: np.ndarray, payloads_kg) -> tuple
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _block_into(m11, m22, m23, m33, out):
     """The symmetric block-diagonal M (waist | shoulder, elbow) from its terms into out
     (3, 3)."""
@@ -90,7 +87,7 @@ def _block_into(m11, m22, m23, m33, out):
     out[1, 2], out[2, 1] = m23, m23
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _sandwich(left, x, lx, out):
     """left x left^T (3, 3) into out: (left x) into the scratch lx first, then times
     left^T."""
@@ -102,7 +99,7 @@ def _sandwich(left, x, lx, out):
             out[i, k] = lx[i, 0] * left[k, 0] + lx[i, 1] * left[k, 1] + lx[i, 2] * left[k, 2]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _workspace_kernel(coef, b_inv, b_t, poses, m_y, m_y_inv):
     """At pose k of run r (poses (r, n, 3)): M_y = B^-1 M B^-T into m_y[r, k] and M_y^-1
     = B^T M^-1 B into m_y_inv[r, k], M the closed form's at rest (``coef`` (r, 12))."""
@@ -305,7 +302,7 @@ def _c(x) -> np.ndarray:
     return np.ascontiguousarray(x, float)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _motion_kernel(coef, run_of, q, v, cv, cv_still, m):
     """Sample s of run run_of[s] (q, v (N, 3)): C(q, v) v into cv, C(q, v') v' (v' = v with
     theta1' = 0) into cv_still, both (N, 3), and M(q) with the drives' reflected inertia

@@ -5,7 +5,7 @@ plant error's) and reported as the worst of them (``arm_metric``)."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, vectorize
+from numba import vectorize
 
 from design.arm import ArmDesign
 from design.mass_properties import (
@@ -13,6 +13,8 @@ from design.mass_properties import (
     total_moving_mass_kg,
 )
 from models.batch import scalar
+from models.batch.compiled import called, inlined, kernel
+from models.batch.kernel import _mass_and_bias
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import arm_metric, batched_arm_metric
@@ -81,10 +83,8 @@ def _c(x) -> np.ndarray:
 #: ``COEFFICIENTS``.
 _G_C2, _G_SP = scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")
 
-_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
 
-
-@njit(cache=True, error_model="numpy")
+@called
 def _static_pair(c, cp, bi, s2, c2, s3, c3, u0, up):
     """u0 = B^-1 G and up = B^-1 Gp (3,) into u0, up at the pose given by its sines and
     cosines: G is mass_and_bias' bias at rest, with the design's coefficients c and the
@@ -96,7 +96,7 @@ def _static_pair(c, cp, bi, s2, c2, s3, c3, u0, up):
         up[i] = bi[i, 0] * gp[4] + bi[i, 1] * gp[5] + bi[i, 2] * gp[6]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _static_kernel(c, cp, bi, q, u0, up):
     """``static_motor_torques_N_m`` of one design at poses q (n, 3) into u0, up (n, 3)."""
     for k in range(q.shape[0]):
@@ -117,7 +117,7 @@ def _payload_limit(u0, up, limit):
     return -np.inf
 
 
-_limit = njit(cache=True, inline="always", error_model="numpy")(_payload_limit)
+_limit = inlined(_payload_limit)
 _limit_ufunc = vectorize(["float64(float64, float64, float64)"], cache=True)(_payload_limit)
 
 
@@ -169,7 +169,7 @@ def payload_capacities(
     return value, pose
 
 
-@njit(cache=True, error_model="numpy")
+@called
 def _worst_on_grid(c, cp, bi, limit, a, b, best, at, only):
     """Lower each drive's ``best`` (3,) payload limit, and its pose ``at`` (3, 2), by the
     grid a x b (theta2 x theta3, the first of equals in a-major order); ``only`` >= 0:
@@ -187,7 +187,7 @@ def _worst_on_grid(c, cp, bi, limit, a, b, best, at, only):
                     best[j], at[j, 0], at[j, 1] = m, a[i], b[k]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _capacity_kernel(coef, slope, b_inv, lo, hi, limits, grid, levels, value, pose):
     """payload_capacities' search, design by design: each drive's worst pose on the grid x
     grid box, then ``levels`` zooms of 11 x 11 about it; the capacity the least of the
