@@ -14,9 +14,11 @@ operation as written, so the results are the same to the bit.
 * ``inlined``: a helper of a hot loop, inlined into each caller, with no Python wrapper.
 * ``called``: a helper off the hot path (a law's own function, a failed run's test, the
   end of a run), left a call, with no Python wrapper.
-* ``ir_inlined``: a scalar function given functions as arguments (``max``, ``math.sqrt``):
-  numba cannot cache a specialisation on a function's type, so its IR is inlined into
-  each caller, as numba's own inlining does (small functions, so that copy is cheap).
+* ``ir_inlined``: numba's own inlining, for a scalar function given functions as
+  arguments (``max``, ``math.sqrt``: numba cannot cache a specialisation on a function's
+  type; small, so each copy is cheap) and for a kernel's body called at one place
+  (loop.py's ``_cycle``: compiled on its own, its machine code would be optimised and
+  emitted twice, alone and again inside the kernel).
 
 ``forceinline`` is set either way: numba otherwise inherits it from the caller that
 first compiles a function.  Every function is cached beside its module (``cache=True``)
