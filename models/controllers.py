@@ -25,8 +25,10 @@ Registry ``CONTROLLERS``: name -> law factory.
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -39,8 +41,8 @@ from design.settings import (
     SlidingModeSettings,
     table_resolution_rad,
 )
-from models import dynamics as dy
 from models import plant as plants
+from models import sampled_laws
 from models.batch import peaks, scalar
 from models.batch.arm import ArmDynamics
 from models.drives import TorqueEnvelope
@@ -61,13 +63,12 @@ def model_payload_kg(design: ArmDesign, settings: ControllerSettings) -> float:
 class ControllerModel:
     """What a controller knows: its plant model, gravity table, gains and limits.
 
-    ``arm``/``context`` is its Drake plant (for callers that query Drake); the laws use
+    ``arm``/``context`` is its Drake plant (for callers that query Drake), moved to the
+    believed design and payload when first asked for (``controller_plant``); the laws use
     ``dynamics``, the same believed design and payload in closed form (equal to that
     plant to 1e-9), which vectorises over a batch of runs.
     """
 
-    arm: ArmPlant
-    context: object
     design: ArmDesign
     gravity: GravityTable
     B: np.ndarray
@@ -85,6 +86,23 @@ class ControllerModel:
     # and its boundary layer per drive, (3,), rad (``boundary_layers``); zeros for the others.
     switching_torque_N_m: np.ndarray
     boundary_layer_rad: np.ndarray
+    believed: ArmDesign  # the design the model believes in (a link 3 inertia error)
+    model_payload_kg: float
+
+    @cached_property
+    def _drake(self) -> tuple[ArmPlant, object]:
+        """The controller's Drake plant and context at its belief (the process's shared
+        plant: ``controller_plant``), made on first use: a study's laws and metrics read
+        ``dynamics`` and never pay for re-pointing the plant."""
+        return plants.PLANTS.get(self.believed, payload_kg=self.model_payload_kg, role="controller")
+
+    @property
+    def arm(self) -> ArmPlant:
+        return self._drake[0]
+
+    @property
+    def context(self):
+        return self._drake[1]
 
 
 def controller_plant(design: ArmDesign, settings: ControllerSettings) -> tuple[ArmPlant, object]:
@@ -104,7 +122,6 @@ def build_controller_model(
     """The controller's belief about ``design`` and its tuned gains."""
     believed = with_link3_inertia_error(design, settings.link3_inertia_error)
     payload = model_payload_kg(design, settings)
-    arm, context = plants.PLANTS.get(believed, payload_kg=payload, role="controller")
     shoulder, elbow = design.drives.shoulder, design.drives.elbow
     gravity = gravity_table_from_design(
         believed,
@@ -113,17 +130,17 @@ def build_controller_model(
         theta3_range_rad=(elbow.position_min_rad, elbow.position_max_rad),
         resolution_rad=table_resolution_rad(settings),
     )
-    B = arm.actuation_matrix
+    B = plants.actuation_matrix(believed.elbow_actuation)  # the plant's B
     B_inv = np.linalg.inv(B)
-    dy.set_state(arm, context, q_nominal)
-    m_y = np.diag(B_inv @ dy.mass_matrix(arm, context) @ B_inv.T).copy()
+    dynamics = ArmDynamics.of(believed, payload_kg=payload)
+    # The nominal inertia from the closed form, not the Drake plant (equal to it to 1e-15).
+    m_y = np.diag(B_inv @ dynamics.mass_matrix(np.asarray(q_nominal, float)) @ B_inv.T).copy()
     drives = design.drives.as_tuple()
     limits = np.array([d.torque_limit_N_m for d in drives])
     accel = np.array([d.acceleration_limit_rad_per_s2 for d in drives])
-    dynamics = ArmDynamics.of(believed, payload_kg=payload)
     untuned = ControllerModel(
-        arm, context, design, gravity, B, B_inv, limits, m_y, *(None,) * 2, dynamics, accel,
-        *(None,) * 3,
+        design, gravity, B, B_inv, limits, m_y, *(None,) * 2, dynamics, accel, *(None,) * 3,
+        believed, payload,
     )  # fmt: skip
     return retuned(untuned, settings)
 
@@ -316,6 +333,9 @@ class LawSpec:
     law: Law
     memory0: np.ndarray
     bounds: tuple[np.ndarray, np.ndarray] | None = None
+    # The same law for one state in Python floats (models/sampled_laws.py), built on demand
+    # (a batched model has none): what SampledController runs.
+    one_state: Callable[[], sampled_laws.OneStateLaw] | None = None
 
 
 def _matvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -338,6 +358,11 @@ def _gravity_motor_torque(model: ControllerModel, q) -> np.ndarray:
     return _matvec(model.B_inv, model.gravity.at(q))
 
 
+def _one(model: ControllerModel) -> sampled_laws.OneModel:
+    """The model as the one-state laws read it (models/sampled_laws.py)."""
+    return sampled_laws.OneModel.of(model)
+
+
 def _memory0(model: ControllerModel, k0: np.ndarray | None = None) -> np.ndarray:
     """A law's initial memory with the model's run axes: k0, or nothing (..., 0)."""
     return np.zeros((*model.kp.shape[:-1], 0)) if k0 is None else k0.copy()
@@ -354,7 +379,9 @@ def pd_gravity_table(model: ControllerModel, settings: ControllerSettings) -> La
         e, ed = _actuated(model, q, v, q_ref, v_ref)
         return scalar.pd(model.kp, model.kd, e, ed, _gravity_motor_torque(model, q)), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law, _memory0(model), one_state=lambda: sampled_laws.pd_gravity_table(_one(model))
+    )
 
 
 def computed_torque(model: ControllerModel, settings: ControllerSettings) -> LawSpec:
@@ -376,7 +403,9 @@ def computed_torque(model: ControllerModel, settings: ControllerSettings) -> Law
         a_cmd = a_ref + _tmatvec(model.B_inv, a_y)
         return _matvec(model.B_inv, dynamics.inverse_dynamics(q, v, a_cmd)), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law, _memory0(model), one_state=lambda: sampled_laws.computed_torque(_one(model), w, z)
+    )
 
 
 def sliding_mode(model: ControllerModel, settings: SlidingModeSettings) -> LawSpec:
@@ -406,7 +435,11 @@ def sliding_mode(model: ControllerModel, settings: SlidingModeSettings) -> LawSp
         ff = _gravity_motor_torque(model, q)
         return scalar.sliding_torque(*signs, e, w, u1, u2, model.kp, model.kd, ff), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law,
+        _memory0(model),
+        one_state=lambda: sampled_laws.sliding_mode(_one(model), c, u1, u2, phi),
+    )
 
 
 def sliding_feedforward_torque(model: ControllerModel, c, q, v, q_ref, v_ref, a_ref):
@@ -443,7 +476,9 @@ def _slotine_li(model: ControllerModel, c, u1, phi) -> LawSpec:
         ff = sliding_feedforward_torque(model, c, q, v, q_ref, v_ref, a_ref)
         return scalar.slotine_li_torque(sat, u1, ff), memory
 
-    return LawSpec(law, _memory0(model))
+    return LawSpec(
+        law, _memory0(model), one_state=lambda: sampled_laws.slotine_li(_one(model), c, u1, phi)
+    )
 
 
 def mrac(model: ControllerModel, settings: MracSettings) -> LawSpec:
@@ -476,7 +511,10 @@ def mrac(model: ControllerModel, settings: MracSettings) -> LawSpec:
         rates = np.where((memory >= 10.0 * k0) & (rates > 0), 0.0, rates)
         return u, rates
 
-    return LawSpec(law, _memory0(model, k0), bounds=(0.1 * k0, 10.0 * k0))
+    def one_state():
+        return sampled_laws.mrac(_one(model), gain=g, k0=k0, lam=lam, scale=scale, a0=a0)
+
+    return LawSpec(law, _memory0(model, k0), bounds=(0.1 * k0, 10.0 * k0), one_state=one_state)
 
 
 CONTROLLERS: dict[str, Callable[[ControllerModel, ControllerSettings], LawSpec]] = {
@@ -516,68 +554,105 @@ def sample_law(
     return envelope.saturate(u, state_and_reference[1]), memory
 
 
-class SampledController(LeafSystem):
-    """A law run every 1/rate_Hz seconds with a zero-order hold on its motor torques.
+class DiscreteLeafSystem(LeafSystem):
+    """A Python LeafSystem without continuous state, whose ``DoCalcTimeDerivatives`` is a
+    no-op written in Python.
 
-    Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).
-    Output: ``motor_torque``, saturated at the drives' envelope.  Discrete state:
-    (u, memory of the law, peaks): each update first folds the held torque and the
-    sampled speed into the run's peaks (models/batch/peaks.py), as the batch engine's
-    compiled loop does, so both engines read their peaks at every controller sample.
+    A Diagram calls every subsystem's ``DoCalcTimeDerivatives`` at each derivative
+    evaluation of the integrator.  For a Python system that does not define it, pydrake's
+    trampoline finds no override and signals that with a C++ exception before it falls back
+    to the C++ default: several microseconds per system and evaluation, a large share of a
+    closed loop's run.  The Python override is a plain call and does the same (nothing:
+    there are no derivatives to write).
     """
 
-    def __init__(self, model: ControllerModel, spec: LawSpec, *, rate_Hz: float):
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        pass
+
+
+class SampledController(DiscreteLeafSystem):
+    """A law run every 1/rate_Hz seconds with a zero-order hold on its motor torques.
+
+    Inputs: ``state`` (q, v) of the arm and ``reference`` (q_ref, v_ref, a_ref).  Each
+    update runs the law's one-state twin in Python floats (``LawSpec.one_state``,
+    models/sampled_laws.py: ``sample_law``'s rule without numpy's per-call overhead).
+    Outputs: ``motor_torque``, saturated at the drives' envelope, and ``memory``, the law's
+    memory (mrac's adapted gains), each a discrete state group of its own so that Drake
+    serves both ports in C++ (``DeclareStateOutputPort``, no Python call per evaluation).
+
+    Peaks: each update first records the held torque and the sampled joint rates; ``peaks``
+    folds the samples of the last run (models/batch/peaks.py's ``fold``, in one vectorised
+    call: a maximum is exact, so the same numbers as a fold at every sample), as the batch
+    engine's compiled loop folds them, so both engines read their peaks at every controller
+    sample.  The record is the system's, reset by the initialization event: one Context
+    per run (models/simulation.py builds a diagram per run).
+
+    ``watch`` (period_s, check): a periodic publish event that runs ``check(self, t, x)``
+    (an EventStatus) on the sampled state, the closed loop's watchdog
+    (models/simulation.py's WatchdogTests), declared here rather than in a system of its
+    own, which Drake would call at every derivative evaluation.
+    """
+
+    def __init__(self, model: ControllerModel, spec: LawSpec, *, rate_Hz: float, watch=None):
         super().__init__()
         self._model = model
         self._spec = spec
         self._envelope = TorqueEnvelope.of(model.design)
         self._period = 1.0 / rate_Hz
+        if spec.one_state is None:
+            raise ValueError("SampledController runs a law's one-state twin: LawSpec.one_state")
+        self._one_state = spec.one_state()
+        self._bounds = None if spec.bounds is None else [b.tolist() for b in spec.bounds]
         self._state_in = self.DeclareVectorInputPort("state", 6)
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
-        self._memory_end = 3 + spec.memory0.size
-        self._xd = self.DeclareDiscreteState(
-            BasicVector(np.concatenate([np.zeros(3), spec.memory0, np.zeros(peaks.COLUMNS)]))
-        )
-        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate_Hz, 0.0, self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(self._update)
-        self.DeclareVectorOutputPort(
-            "motor_torque", 3, self._output, {self.discrete_state_ticket(self._xd)}
-        )
-        # The law's memory (mrac's adapted gains), held like the torque: what the log samples.
-        self.DeclareVectorOutputPort(
-            "memory",
-            spec.memory0.size,
-            self._memory_output,
-            {self.discrete_state_ticket(self._xd)},
-        )
+        self._u = self.DeclareDiscreteState(3)
+        self._memory = self.DeclareDiscreteState(spec.memory0) if spec.memory0.size else None
+        # (held u, sampled v) of every update, flat: floats, no object per sample.
+        self._samples = array("d")
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        if watch is not None:  # (period_s, check(system, t, x) -> EventStatus)
+            self._watch_check = watch[1]
+            self.DeclarePeriodicPublishEvent(watch[0], 0.0, self._watch)
+        self.DeclareStateOutputPort("motor_torque", self._u)
+        if self._memory is None:  # a law without memory: an empty port nothing logs
+            self.DeclareVectorOutputPort("memory", 0, lambda context, output: None)
+        else:
+            self.DeclareStateOutputPort("memory", self._memory)
 
-    def _memory_output(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[3 : self._memory_end])
+    def peaks(self) -> np.ndarray:
+        """The peaks (models/batch/peaks.py's columns) over the last run's samples."""
+        if not self._samples:
+            return np.zeros(peaks.COLUMNS)
+        sampled = np.frombuffer(self._samples, float).reshape(-1, 6)
+        return peaks.fold(
+            np.zeros(peaks.COLUMNS), sampled[:, :3], sampled[:, 3:], self._model.B
+        ).max(axis=0)
 
-    def peaks(self, context) -> np.ndarray:
-        """The peaks folded so far (models/batch/peaks.py's columns) in ``context``."""
-        return context.get_discrete_state(self._xd).get_value()[self._memory_end :].copy()
+    def _watch(self, context):
+        return self._watch_check(self, context.get_time(), self._state_in.Eval(context).tolist())
+
+    def _initialize(self, context, discrete_state):
+        self._samples = array("d")
+        self._update(context, discrete_state)
 
     def _update(self, context, discrete_state):
-        x = self._state_in.Eval(context)
-        ref = self._ref_in.Eval(context)
-        held = context.get_discrete_state(self._xd).get_value()
-        memory = held[3 : self._memory_end]
-        folded = peaks.fold(held[self._memory_end :], held[:3], x[3:], self._model.B)
-        u, memory = sample_law(
-            self._spec,
-            self._envelope,
-            self._period,
-            context.get_time(),
-            (x[:3], x[3:], ref[:3], ref[3:6], ref[6:]),
-            memory,
+        # Python floats throughout (models/sampled_laws.py): the same law as sample_law's.
+        x = self._state_in.Eval(context).tolist()
+        ref = self._ref_in.Eval(context).tolist()
+        self._samples.extend(context.get_discrete_state(self._u).get_value().tolist())
+        self._samples.extend(x[3:])
+        memory = (
+            []
+            if self._memory is None
+            else context.get_discrete_state(self._memory).get_value().tolist()
         )
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(
-            np.concatenate([u, memory, folded])
+        u, memory = sampled_laws.sample(self._one_state, self._bounds, self._period, x, ref, memory)
+        discrete_state.get_mutable_vector(self._u).SetFromVector(
+            self._envelope.saturate_floats(u, x[3:])
         )
-
-    def _output(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[:3])
+        if self._memory is not None:
+            discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
 
 
 class ContinuousController(LeafSystem):

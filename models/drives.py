@@ -17,6 +17,7 @@ no-load speed has the flat limit of before: ``saturate`` is then np.clip.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -108,16 +109,6 @@ class TorqueEnvelope:
             active=any(i.active for i in items),
         )
 
-    def take(self, index: np.ndarray) -> TorqueEnvelope:
-        """The runs ``index`` of a stacked envelope."""
-        return TorqueEnvelope(
-            torque_limit_N_m=self.torque_limit_N_m[index],
-            corner_speed_rad_per_s=self.corner_speed_rad_per_s[index],
-            slope_per_rad_per_s=self.slope_per_rad_per_s[index],
-            B=self.B[index],
-            active=self.active,
-        )
-
     def bounds(self, v) -> tuple[np.ndarray, np.ndarray]:
         """(lowest, highest) motor torque (N m) at joint rates v (rad/s), (..., 3) each
         (models/batch/scalar.py's ``envelope_bounds`` at y' = B^T v)."""
@@ -143,23 +134,35 @@ class TorqueEnvelope:
         return np.clip(u, *self.bounds(v))
 
     def _saturate_one(self, u, v) -> np.ndarray:
-        """``saturate`` for one state in Python floats (SampledController calls it at
-        every sample, where numpy's per-call overhead is eight times the arithmetic): the
-        same ``envelope_bounds``, so the same numbers."""
-        b, vs = self.B.tolist(), np.asarray(v, float).tolist()
+        """``saturate`` for one state (``saturate_floats``)."""
+        return np.array(
+            self.saturate_floats(np.asarray(u, float).tolist(), np.asarray(v, float).tolist())
+        )
+
+    def saturate_floats(self, u: list, v: list) -> list[float]:
+        """``saturate`` of one design for one state in Python floats (SampledController
+        calls it at every sample, where numpy's per-call overhead is eight times the
+        arithmetic): the same ``envelope_bounds``, so the same numbers."""
+        b, drives = self._one_design
+        if not self.active:
+            return [min(max(ui, -limit), limit) for ui, (limit, _, _) in zip(u, drives)]
         out = []
-        for i, (ui, limit, corner, slope) in enumerate(
-            zip(
-                np.asarray(u, float).tolist(),
-                self.torque_limit_N_m.tolist(),
-                self.corner_speed_rad_per_s.tolist(),
-                self.slope_per_rad_per_s.tolist(),
-            )
-        ):
-            w = b[0][i] * vs[0] + b[1][i] * vs[1] + b[2][i] * vs[2]
+        for i, (ui, (limit, corner, slope)) in enumerate(zip(u, drives)):
+            w = b[0][i] * v[0] + b[1][i] * v[1] + b[2][i] * v[2]
             lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
             out.append(min(max(ui, lo), hi))
-        return np.array(out)
+        return out
+
+    @functools.cached_property
+    def _one_design(self) -> tuple[list, tuple]:
+        """One design's B and (limit, corner, slope) per drive as Python floats, converted
+        once (``_saturate_one`` reads them at every sample)."""
+        limits = zip(
+            self.torque_limit_N_m.tolist(),
+            self.corner_speed_rad_per_s.tolist(),
+            self.slope_per_rad_per_s.tolist(),
+        )
+        return self.B.tolist(), tuple(limits)
 
     def available_N_m(self, u, v) -> np.ndarray:
         """The torque limit in the direction of u at joint rates v (N m): the full limit

@@ -21,6 +21,7 @@ guard ``max_wall_time_s``.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -29,7 +30,13 @@ import numpy as np
 from pydrake.symbolic import Variable, tanh
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, LeafSystem
-from pydrake.systems.primitives import MatrixGain, SymbolicVectorSystem, VectorLogSink
+from pydrake.systems.primitives import (
+    MatrixGain,
+    SymbolicVectorSystem,
+    TrajectorySource,
+    VectorLogSink,
+)
+from pydrake.trajectories import PiecewisePolynomial
 
 from design.arm import ArmDesign
 from design.settings import MIN_WATCH_PERIOD_S, Fidelity, SimulationSettings, law_settings
@@ -38,6 +45,7 @@ from models.controllers import (
     CONTROLLERS,
     ContinuousController,
     ControllerSettings,
+    DiscreteLeafSystem,
     SampledController,
     build_controller_model,
     model_payload_kg,
@@ -60,21 +68,17 @@ def step_budget(duration_s: float, period_s: float) -> int:
     return max(MIN_STEP_BUDGET, math.ceil(MAX_STEPS_PER_PERIOD * duration_s / period_s))
 
 
-class ReferenceSource(LeafSystem):
-    """Outputs (q_ref, v_ref, a_ref) of a planned trajectory at the current time.
-
-    The trajectory is sampled once, vectorised, on the grid k * ``period_s`` where the
-    sampled controller and the loggers read it; other times are evaluated directly.
-    """
+class ReferenceTable:
+    """(q_ref, v_ref, a_ref) of a planned trajectory, sampled once, vectorised, on the grid
+    k * ``period_s`` where the sampled controller and the loggers read it; other times are
+    evaluated directly."""
 
     def __init__(self, trajectory: JointTrajectory, *, period_s: float):
-        super().__init__()
         self._trajectory = trajectory
         self._period = period_s
         times = np.arange(0.0, trajectory.duration_s + 2.0 * period_s, period_s)
         q, v, a = trajectory.sample(times)
         self._table = np.hstack([q, v, a])
-        self.DeclareVectorOutputPort("reference", 9, self._calc, {self.time_ticket()})
 
     def at(self, t: float) -> np.ndarray:
         """(q_ref, v_ref, a_ref) at time t (s)."""
@@ -88,8 +92,61 @@ class ReferenceSource(LeafSystem):
         """The grid sample nearest to t (for the cheap divergence check)."""
         return self._table[min(max(round(t / self._period), 0), len(self._table) - 1)]
 
+    @functools.cached_property
+    def held(self) -> PiecewisePolynomial:
+        """The grid samples as a zero-order hold whose k-th sample holds over
+        [(k - 1/2) period, (k + 1/2) period): at every time within half a period of the grid
+        it is the sample ``at`` gives there (which allows 1e-9), and the last sample after
+        the grid.  A C++ TrajectorySource of it feeds a loop read only on the grid."""
+        breaks = (np.arange(len(self._table)) - 0.5) * self._period
+        return PiecewisePolynomial.ZeroOrderHold(breaks, self._table.T)
+
+
+class ReferenceSource(DiscreteLeafSystem):
+    """Outputs a ReferenceTable's (q_ref, v_ref, a_ref) at the current time, any time."""
+
+    def __init__(self, table: ReferenceTable):
+        super().__init__()
+        self._table = table
+        self.DeclareVectorOutputPort("reference", 9, self._calc, {self.time_ticket()})
+
     def _calc(self, context, output):
-        output.SetFromVector(self.at(context.get_time()))
+        output.SetFromVector(self._table.at(context.get_time()))
+
+
+_LAST_TABLE: list = []  # [(trajectory, period_s, ReferenceTable)]: the last one built
+
+
+def reference_table(trajectory: JointTrajectory, *, period_s: float) -> ReferenceTable:
+    """The ReferenceTable of ``trajectory`` at ``period_s``: the last one built when it is
+    of the same trajectory object (immutable) and period, as the payload cases of one design
+    are, so its sampling and zero-order hold are made once per design, not once per run."""
+    if _LAST_TABLE:
+        last, period, table = _LAST_TABLE[0]
+        if last is trajectory and period == period_s:
+            return table
+    table = ReferenceTable(trajectory, period_s=period_s)
+    _LAST_TABLE[:] = [(trajectory, period_s, table)]
+    return table
+
+
+def _on_grid(period_s: float, grid_s: float) -> bool:
+    """Whether ``period_s`` is a whole multiple of ``grid_s`` (to 1e-9 of a grid step)."""
+    n = round(period_s / grid_s)
+    return n >= 1 and abs(period_s - n * grid_s) < 1e-9 * grid_s
+
+
+def _reference_system(
+    table: ReferenceTable, *, rate_Hz: float | None, log_period_s: float
+) -> LeafSystem:
+    """The reference's source in the diagram.  A sampled loop logged on the controller's
+    grid reads the reference only there (the controller at its samples, the logger at its
+    own), so a C++ TrajectorySource of the table's zero-order hold gives the same values
+    without a Python call per read or a Python system for every derivative evaluation;
+    otherwise (continuous control, a log off the grid) the Python ReferenceSource."""
+    if rate_Hz and _on_grid(log_period_s, 1.0 / rate_Hz):
+        return TrajectorySource(table.held)
+    return ReferenceSource(table)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -191,44 +248,63 @@ class EnergyMeter(LeafSystem):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
 
 
-class Watchdog(LeafSystem):
-    """Stops a run that diverges: checked every ``period_s`` (a periodic publish event
-    that returns ReachedTermination), which costs far less than a per-step monitor."""
+class WatchdogTests:
+    """What stops a run that diverges, tested at one state (q, v) at time t: a non-finite
+    state, a joint faster than ``max_speed_factor`` times its limit, the tool
+    ``max_tool_error_m`` off its reference (nearest grid sample of ``reference``, a
+    ReferenceTable; a step profile's dwells only).  ``reason``: the first failure's."""
 
-    def __init__(self, design: ArmDesign, settings, source, *, period_s: float, trajectory=None):
-        super().__init__()
+    def __init__(self, design: ArmDesign, settings, reference, *, trajectory=None):
         self._design = design
         # A step profile's reference jumps at each move: its tool test watches the dwells only
         # (JointTrajectory.tool_watched); None: always.
         step = trajectory is not None and trajectory.profile == "step"
         self._trajectory = trajectory if step else None
         self._settings = settings
-        self._source = source
-        self._speed_limit = np.array([d.speed_limit_rad_per_s for d in design.drives.as_tuple()])
-        self._x = self.DeclareVectorInputPort("state", 6)
-        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._check)
+        self._reference = reference
+        self._speed_limit = [d.speed_limit_rad_per_s for d in design.drives.as_tuple()]
         self.reason = ""
 
-    def _check(self, context):
-        x = self._x.Eval(context)
-        t = context.get_time()
+    def check(self, system, t: float, x: list) -> EventStatus:
+        """The event status of the tests at time t (s) of the state x (6 floats): a
+        termination by ``system`` at the first failure."""
+        reason = self._failure(t, x)
+        if reason:
+            self.reason = reason
+            return EventStatus.ReachedTermination(system, reason)
+        return EventStatus.Succeeded()
+
+    def _failure(self, t: float, x: list) -> str:
+        # Python floats: numpy's per-call overhead on a 6-vector is most of this check's cost.
         s = self._settings
-        reason = ""
-        if not np.all(np.isfinite(x)):
-            reason = f"state became non-finite at t = {t:.3f} s"
-        elif np.any(np.abs(x[3:]) > s.max_speed_factor * self._speed_limit):
-            reason = (
+        if not all(map(math.isfinite, x)):
+            return f"state became non-finite at t = {t:.3f} s"
+        if any(abs(w) > s.max_speed_factor * c for w, c in zip(x[3:], self._speed_limit)):
+            return (
                 f"joint speed {np.abs(x[3:]).round(2).tolist()} rad/s exceeded "
                 f"{s.max_speed_factor} times the speed limits at t = {t:.3f} s"
             )
-        elif self._trajectory is None or self._trajectory.tool_watched(t)[0]:
-            err = _tool_distance_m(self._design, x[:3], self._source.nearest(t)[:3])
+        if self._trajectory is None or self._trajectory.tool_watched(t)[0]:
+            err = _tool_distance_m(self._design, x[:3], self._reference.nearest(t)[:3])
             if err > s.max_tool_error_m:
-                reason = f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
-        if reason:
-            self.reason = reason
-            return EventStatus.ReachedTermination(self, reason)
-        return EventStatus.Succeeded()
+                return f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
+        return ""
+
+
+class Watchdog(DiscreteLeafSystem):
+    """Runs WatchdogTests every ``period_s`` on its state input (a periodic publish event
+    that returns ReachedTermination), which costs far less than a per-step monitor.  A
+    sampled loop has none: its SampledController declares the same event itself (one Python
+    system fewer for Drake to call at every derivative evaluation)."""
+
+    def __init__(self, tests: WatchdogTests, *, period_s: float):
+        super().__init__()
+        self._tests = tests
+        self._x = self.DeclareVectorInputPort("state", 6)
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._check)
+
+    def _check(self, context):
+        return self._tests.check(self, context.get_time(), self._x.Eval(context).tolist())
 
 
 class StepGuard:
@@ -315,20 +391,22 @@ def reaction_forces(arm, context, q, v, u_joint, applied=None):
 @dataclass(frozen=True, eq=False)
 class ClosedLoop:
     """A built closed-loop diagram and the handles a run reads: the arm's plant, the
-    reference, the controller, the energy meter (None: not metered), the loggers of state
-    ``log_x``, motor torque ``log_u``, reference ``log_r`` and the law's memory ``log_m``
-    (None: a law without one, or continuous control), and the watchdog."""
+    reference's source system and its table, the controller, the energy meter (None: not
+    metered), the loggers of state ``log_x``, motor torque ``log_u``, reference ``log_r``
+    and the law's memory ``log_m`` (None: a law without one, or continuous control), and
+    the watchdog."""
 
     diagram: Diagram
     arm: ArmPlant
-    source: ReferenceSource
+    source: LeafSystem
+    reference: ReferenceTable
     controller: LeafSystem
     meter: EnergyMeter | None
     log_x: VectorLogSink
     log_u: VectorLogSink
     log_r: VectorLogSink
     log_m: VectorLogSink | None
-    watchdog: Watchdog
+    watchdog: WatchdogTests
 
 
 def _controller_period_s(rate_Hz: float | None) -> float:
@@ -371,6 +449,21 @@ def _add_logger(builder: DiagramBuilder, port, *, size: int, period_s: float) ->
     return log
 
 
+def _add_controller(builder: DiagramBuilder, plant, model, spec, *, rate_Hz, watch) -> LeafSystem:
+    """The law ``spec`` on ``model``: a SampledController at ``rate_Hz`` that runs the
+    watchdog's tests itself, or (``rate_Hz`` None) a ContinuousController with a Watchdog
+    system on the plant's state; ``watch``: (period_s, WatchdogTests)."""
+    period_s, tests = watch
+    if rate_Hz:
+        return builder.AddSystem(
+            SampledController(model, spec, rate_Hz=rate_Hz, watch=(period_s, tests.check))
+        )
+    controller = builder.AddSystem(ContinuousController(model, spec))
+    watchdog = builder.AddSystem(Watchdog(tests, period_s=period_s))
+    builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
+    return controller
+
+
 def build_closed_loop_diagram(
     *,
     design: ArmDesign,
@@ -388,11 +481,13 @@ def build_closed_loop_diagram(
     builder = DiagramBuilder()
     arm = build_arm_plant(design=design, payload_kg=payload_kg)
     plant = builder.AddSystem(arm.plant)
-    source = builder.AddSystem(ReferenceSource(trajectory, period_s=_controller_period_s(rate_Hz)))
-    if rate_Hz:
-        ctrl = builder.AddSystem(SampledController(model, spec, rate_Hz=rate_Hz))
-    else:
-        ctrl = builder.AddSystem(ContinuousController(model, spec))
+    reference = reference_table(trajectory, period_s=_controller_period_s(rate_Hz))
+    source = builder.AddSystem(
+        _reference_system(reference, rate_Hz=rate_Hz, log_period_s=settings.log_period_s)
+    )
+    watchdog = WatchdogTests(design, settings, reference, trajectory=trajectory)
+    watch_s = max(settings.log_period_s, MIN_WATCH_PERIOD_S)  # the batch engine's too
+    ctrl = _add_controller(builder, plant, model, spec, rate_Hz=rate_Hz, watch=(watch_s, watchdog))
     gain = builder.AddSystem(MatrixGain(arm.actuation_matrix))
     builder.Connect(plant.get_state_output_port(), ctrl.get_input_port(0))
     builder.Connect(source.get_output_port(0), ctrl.get_input_port(1))
@@ -411,14 +506,11 @@ def build_closed_loop_diagram(
         log_m = _add_logger(
             builder, ctrl.GetOutputPort("memory"), size=spec.memory0.size, period_s=period
         )
-    watch_s = max(period, MIN_WATCH_PERIOD_S)  # the batch engine's watchdog period too
-    watchdog = Watchdog(design, settings, source, period_s=watch_s, trajectory=trajectory)
-    builder.AddSystem(watchdog)
-    builder.Connect(plant.get_state_output_port(), watchdog.get_input_port())
     return ClosedLoop(
         diagram=builder.Build(),
         arm=arm,
         source=source,
+        reference=reference,
         controller=ctrl,
         meter=meter,
         log_x=log_x,
@@ -657,17 +749,15 @@ def _simulation_result(
             "energy_end_J": energies["energy_end_J"],
             "t_end_s": float(root.get_time()),
             "controller_memory": memory,
-            **_controller_rate_peaks(loop.controller, root),
+            **_controller_rate_peaks(loop.controller),
         },
     )
 
 
-def _controller_rate_peaks(controller, root) -> dict:
+def _controller_rate_peaks(controller) -> dict:
     """A sampled controller's peaks at its every sample (models/batch/peaks.py), or none."""
     if not isinstance(controller, SampledController):
         return {}
     from models.batch.peaks import as_extras
 
-    return {
-        "controller_rate_peaks": as_extras(controller.peaks(controller.GetMyContextFromRoot(root)))
-    }
+    return {"controller_rate_peaks": as_extras(controller.peaks())}

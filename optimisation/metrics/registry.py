@@ -72,9 +72,14 @@ def worst_item(items: list[tuple], worst: str) -> tuple | None:
 
 
 def worst_of(values: list[float], worst: str) -> float | None:
-    """The worst of ``values`` by ``Metric.worst`` (None for no value)."""
-    found = worst_item(list(enumerate(values)), worst)
-    return None if found is None else found[1]
+    """The worst of ``values`` by ``Metric.worst`` (None for no value): ``worst_item``'s
+    pick (the first of equals), by the builtins that rank the same way."""
+    values = [v for v in values if v is not None]
+    if not values:
+        return None
+    if worst == "max":
+        return max(values)
+    return min(values) if worst == "min" else max(values, key=abs)
 
 
 METRICS: dict[str, Metric] = {}
@@ -94,6 +99,20 @@ def design_metric(name: str, *, unit: str):
 
     def wrap(fn):
         METRICS[name] = Metric(name, _doc(fn), unit, _family(fn), fn)
+        return fn
+
+    return wrap
+
+
+def batched_design_metric(name: str, *, unit: str):
+    """Register ``fn(evaluations) -> list[float | None]`` as metric ``name`` in ``unit``,
+    vectorised over a batch: one value per evaluation of the batch, in order; one
+    design's (``fn``) is the batch of that one.  The docstring is the description."""
+
+    def wrap(fn):
+        METRICS[name] = Metric(
+            name, _doc(fn), unit, _family(fn), lambda ev: fn([ev])[0], batch_fn=fn
+        )
         return fn
 
     return wrap

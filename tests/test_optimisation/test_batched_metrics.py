@@ -4,6 +4,8 @@ designs, computed in one pass over stacked arrays, equals each design's own eval
 plant error's arm; and a batch of perfect-tracking cases gives the rows each case gives
 alone."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -84,11 +86,32 @@ def test_payload_capacities_are_each_designs():
 
 def test_batched_metrics_are_registered_with_both_paths():
     """A batched metric's design value, run value and arm value all come from its batch
-    function (the formula lives once)."""
+    function (the formula lives once); a batched design metric (one value per evaluation)
+    has no run or arm value."""
     batched = [m for m in METRICS.values() if m.batch_fn is not None]
-    assert "payload_capacity_kg" in {m.name for m in batched}
+    assert {"payload_capacity_kg", "gravity_table_error_max_N_m"} <= {m.name for m in batched}
     for m in batched:
-        assert m.run_fn is not None or m.arm_fn is not None, m.name
+        per_design = m.name == "gravity_table_error_max_N_m"
+        assert per_design or m.run_fn is not None or m.arm_fn is not None, m.name
+
+
+def test_gravity_table_errors_of_a_batch_are_each_designs():
+    """gravity_table_error_max_N_m of a batch whose tables differ in size (the elbow's
+    range and the table's resolution differ) equals each design's alone, bit for bit, in
+    the batch's order; a law without a table has none."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    designs = _designs("trallfa", 3, seed=7)
+    designs[1] = set_field(designs[1], "drives.elbow.position_min_rad", -0.2)
+    fine = EvaluationSettings(fidelity="perfect_tracking", payloads_kg=(0.0,))
+    evs = evaluate_designs(designs, task, fine)
+    evs += evaluate_designs(designs[:1], task, replace(fine, controller="computed_torque"))
+    sizes = {ev.controller_model.gravity.t2s_N_m.shape for ev in evs[:3]}
+    assert len(sizes) == 2
+    name = "gravity_table_error_max_N_m"
+    batch = METRICS[name].batch_fn(evs)
+    alone = [METRICS[name].fn(ev) for ev in evs]
+    assert batch == alone and batch[3] is None and all(v > 0.0 for v in batch[:3])
+    assert len(set(batch[:3])) == 3
 
 
 def test_perfect_tracking_cases_batched_give_the_rows_of_each_case():
@@ -131,6 +154,35 @@ def test_rest_poses_solved_together_are_each_set_points(controller):
         alone = static_settled_pose(model, cs, controller, q_ref=ref, payload_kg=m)
         np.testing.assert_allclose(q, alone, rtol=1e-12, atol=1e-15)
         assert np.max(np.abs(q - ref)) > 1e-6  # the payload moved it off the set-point
+
+
+def test_rest_poses_of_several_models_in_one_call_are_each_models():
+    """pd_rest_poses solves the set-points of several controller models (their own
+    gravity tables, of different sizes, gains and true arms) in one compiled call: each
+    model's rest poses equal, bit for bit, those of its model alone."""
+    from models.controllers import build_controller_model
+    from models.perfect_tracking import pd_rest_poses, static_settled_poses
+
+    designs = _designs("trallfa", 3, seed=11)
+    designs[2] = set_field(designs[2], "drives.elbow.position_min_rad", -0.3)
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    settings = EvaluationSettings(fidelity="perfect_tracking")
+    items = []
+    for k, ev in enumerate(evaluate_designs(designs, task, settings)):
+        cs = ev.settings.controller_settings
+        model = build_controller_model(ev.design, cs, q_nominal=ev.trajectory.q_start)
+        stops = np.array([s.q for s in ev.trajectory.stops])
+        items.append((model, np.concatenate([stops, stops]), np.repeat([k, 8.0], len(stops))))
+    assert len({model.gravity.t2s_N_m.shape for model, _, _ in items}) == 2
+    together = pd_rest_poses(items)
+    for (model, q_ref, payloads), q in zip(items, together):
+        cs = settings.controller_settings
+        alone = static_settled_poses(
+            model, cs, "pd_gravity_table", q_ref=q_ref, payload_kg=payloads
+        )
+        np.testing.assert_array_equal(q, alone)
+        assert np.max(np.abs(q - q_ref)) > 1e-6
+    assert not np.array_equal(together[0], together[1])
 
 
 def test_perfect_tracking_runs_stacked_are_each_run():

@@ -25,7 +25,7 @@ from models.perfect_tracking import perfect_tracking_runs
 from models.plant import actuation_matrix
 from models.reactions import joint_reactions
 from models.run_summary import RunSummary
-from models.trajectory import planned_cycle
+from models.trajectory import plan, planned_cycle
 from optimisation.evaluation import Evaluation, evaluate_designs
 from optimisation.metrics.registry import compute_metrics, compute_metrics_batch
 
@@ -64,10 +64,92 @@ def test_compiled_runs_equal_the_numpy_closed_forms(preset):
         _close(run.reaction_moment_N_m, moments, "moments")
         logged = RunSummary.of_log(design, _logged(run))
         for f in fields(RunSummary):
+            if f.name == "log":  # the log's own fold: test_the_compiled_log_summary_...
+                continue
             _close(getattr(run.extras["summary"], f.name), getattr(logged, f.name), f.name)
         folded = peaks.fold(np.zeros(peaks.COLUMNS), run.motor_torque_N_m, v, b).max(0)
         for key, value in peaks.as_extras(folded).items():
             _close(run.extras["controller_rate_peaks"][key], value, key)
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_the_compiled_log_summary_equals_the_closed_forms(preset):
+    """The log summary the compiled pass folds of a perfect-tracking run (its series is
+    its log) equals, to 1e-9, the same quantities of its series from models/closed_form.py
+    and numpy: drive speeds, the first break of a limit (a weak shoulder's), the payload's
+    deflection, |C v|^2 and |M vdot|^2 summed (vdot np.gradient of v), the waist rate's
+    and the inertial torques' peaks (at the reference's acceleration), the reference's
+    peaks and work; the settling windows' error 0."""
+    from models.batch.scalar import payload_deflection
+    from models.drive_limits import first_violation
+    from models.run_summary import deflection_constants
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    designs = _designs(preset, 2, seed=41)
+    designs.append(set_field(designs[0], "drives.shoulder.torque_limit_N_m", 50.0))
+    runs = [
+        (d, planned_cycle(d, task, EvaluationSettings()), m) for d in designs for m in (0.0, 6.0)
+    ]
+    broken = 0
+    for (design, _, payload), run in zip(runs, perfect_tracking_runs(runs)):
+        log, t, q, v = run.extras["summary"].log, run.t_s, run.q_rad, run.v_rad_per_s
+        b = actuation_matrix(design.elbow_actuation)
+        b_inv_t = np.linalg.inv(b).T
+        u, w = run.motor_torque_N_m, v @ b
+        assert log.samples == len(t)
+        _close(log.peak_speed_rad_per_s, np.abs(w).max(0), "speed")
+        expected = first_violation(design, _logged(run))
+        assert (log.first_violation is None) == (expected is None)
+        if expected is not None:
+            broken += 1
+            assert first_violation(design, run) == expected
+        constants = deflection_constants(design, payload)
+        if constants is not None:
+            phi = q[:, 1] + q[:, 2]
+            trig = (np.cos(q[:, 0]), np.sin(q[:, 0]), np.cos(q[:, 1]), np.sin(q[:, 1]))
+            d = np.stack(payload_deflection(*constants, *trig, np.sin(phi), np.cos(phi)), -1)
+            _close(log.payload_deflection_max_m, np.linalg.norm(d, axis=1).max(), "d")
+            _close(log.total_error_max_m, np.linalg.norm(d, axis=1).max(), "e + d")
+        still = v.copy()
+        still[:, 0] = 0.0
+        cv = closed_form.bias(design, q, v, payload_kg=payload)
+        delta = (cv - closed_form.bias(design, q, still, payload_kg=payload)) @ b_inv_t
+        m = closed_form.mass_matrix(design, q, payload_kg=payload)
+        ma = np.einsum("nij,nj->ni", m, np.gradient(v, t, axis=0))
+        inertial = np.einsum("nij,nj->ni", m, run.a_ref_rad_per_s2) @ b_inv_t
+        _close(log.coupling_sums[0], np.sum(cv**2), "|C v|^2")
+        _close(log.coupling_sums[1], np.sum(ma**2), "|M vdot|^2")
+        _close(log.waist_torque_max_N_m, np.abs(delta[:, 1:]).max(), "waist rate")
+        _close(log.waist_inertial_max_N_m, np.abs(inertial[:, 1:]).max(), "inertial")
+        power = np.maximum(u * w, 0.0).sum(1)
+        supply = (np.abs(w) * [j.torque_limit_N_m for j in design.drives.as_tuple()]).sum(1)
+        _close(log.reference_peak_torque_N_m, np.abs(u).max(0), "reference u")
+        _close(log.reference_peak_total_power_W, power.max(), "reference power")
+        _close(log.reference_peak_supply_power_W, supply.max(), "reference supply")
+        _close(log.reference_energy_J, np.trapezoid(power, t), "reference work")
+        assert np.all(log.settled_error_mean_m == 0.0) and np.all(log.settling_spread_m == 0.0)
+        assert len(log.settled_error_mean_m) == len(runs[0][1].stops)
+    assert broken >= 1  # the weak shoulder breaks its limit
+
+
+def test_a_study_case_keeps_no_reaction_series_and_the_same_metrics():
+    """Without logs (a study's cases) perfect tracking's runs keep no reaction series,
+    (0, 3, 3) as the batch engine's, and every metric is the one with them, bit for bit:
+    the structure metrics read the reactions' peaks of the compiled pass's summary."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", payloads_kg=(0.0, 5.0), plant_errors=(HEAVY,)
+    )
+    designs = _designs("trallfa", 2, seed=45)
+    logged = evaluate_designs(designs, task, settings)
+    bare = evaluate_designs(designs, task, settings, logs=False)
+    for ev in bare:
+        for run in ev.runs:
+            assert run.reaction_force_N.shape == run.reaction_moment_N_m.shape == (0, 3, 3)
+            assert len(run.motor_torque_N_m) == len(run.t_s) > 0
+    assert all(r.reaction_force_N.shape[0] > 0 for ev in logged for r in ev.runs)
+    for a, b in zip(compute_metrics_batch(logged), compute_metrics_batch(bare)):
+        assert a == b and "peak_reaction_force_elbow_N" in a
 
 
 def _per_design_path(ev: Evaluation) -> dict:
@@ -133,6 +215,42 @@ def test_the_workspace_inertias_equal_the_closed_forms(preset, elbow):
     _close(m_y_inv, np.linalg.inv(expected), "M_y^-1")
     np.testing.assert_array_equal(m_y == 0.0, expected == 0.0)
     assert np.abs(expected[..., 1, 2]).max() > 0.0  # shoulder and elbow coupled
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_the_workspace_figures_are_the_inertias_reduced(preset):
+    """coupling.workspace_figures (the compiled pass that keeps no M_y) equals, bit for
+    bit, the reductions of actuated_inertias_of's M_y and M_y^-1 at the same poses: the
+    largest pairwise coupling index, M_y's diagonal and M_jj (M^-1)_jj - 1, per run of a
+    batch whose arms, payloads, elbows and joint ranges differ."""
+    from optimisation.metrics.coupling import (
+        actuated_inertias_of,
+        coupling_indices,
+        workspace_figures,
+        workspace_poses,
+    )
+
+    task = load_task(ROOT / f"studies/tasks/{PRESETS[preset]}.yaml")
+    settings = EvaluationSettings(
+        fidelity="perfect_tracking", payloads_kg=(0.0, 5.0), plant_errors=(HEAVY,)
+    )
+    designs = _designs(preset, 2, seed=43)
+    designs[1] = replace(designs[1], elbow_actuation="parallelogram")
+    low = designs[1].drives.elbow.position_min_rad - 0.2  # a wider elbow range: its own grid
+    designs[1] = set_field(designs[1], "drives.elbow.position_min_rad", low)
+    evs = evaluate_designs(designs, task, replace(settings, workspace_grid=7))
+    pairs = [(ev, run) for ev in evs for run in ev.finished_runs]
+    pair_max, diagonal, residual = workspace_figures(pairs)
+    arms = [ev.run_design(run) for ev, run in pairs]
+    poses = np.stack([workspace_poses(ev, run) for ev, run in pairs])
+    m, m_inv = actuated_inertias_of(arms, poses, [run.payload_kg for _, run in pairs])
+    np.testing.assert_array_equal(pair_max, coupling_indices(m).max(axis=-1))
+    np.testing.assert_array_equal(diagonal, np.einsum("...ii->...i", m))
+    np.testing.assert_array_equal(
+        residual, np.einsum("...ii->...i", m) * np.einsum("...ii->...i", m_inv) - 1.0
+    )
+    assert len(pairs) == 8 and len({float(x.max()) for x in pair_max}) == len(pairs)
+    assert pair_max.shape == (len(pairs), 49)
 
 
 @pytest.mark.parametrize("preset", PRESETS)
@@ -237,13 +355,15 @@ def test_the_compiled_rest_poses_balance_the_paper_gravity(preset, controller):
 
 
 def test_designs_planned_alike_share_one_sampling():
-    """Two designs differing only in link 3's mass plan the same cycle (two objects): their
-    runs share one sampling of it, and each run equals the one it gets alone."""
+    """Two designs differing only in link 3's mass plan the same cycle (two objects, planned
+    apart: planned_cycle would share one): their runs share one sampling of it, and each
+    run equals the one it gets alone."""
     task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
     light, heavy = (
         set_field(_designs("trallfa", 1, seed=37)[0], "link3.mass_kg", m) for m in (6.0, 14.0)
     )
-    plans = [planned_cycle(d, task, EvaluationSettings()) for d in (light, heavy)]
+    s = EvaluationSettings()
+    plans = [plan(d, task, schedule=s.schedule, profile=s.profile) for d in (light, heavy)]
     assert plans[0] is not plans[1]
     runs = [(light, plans[0], 2.0), (heavy, plans[1], 2.0)]
     together = perfect_tracking_runs(runs)
