@@ -4,11 +4,11 @@ the ones ``tuning: max_bandwidth`` chose) and what its gravity table costs."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from design.arm import JOINT_NAMES
-from models.batch import scalar
+from models.batch.compiled import kernel
 from models.batch.gravity import GravityTables
+from models.batch.kernel import _mass_and_bias
 from models.batch.loop import _gravity_arrays, gravity_axis, gravity_blend
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import batched_design_metric, design_metric
@@ -61,10 +61,7 @@ def _padded(rows: list[np.ndarray]) -> np.ndarray:
     return out
 
 
-_mass_and_bias = njit(cache=True, inline="always", error_model="numpy")(scalar.mass_and_bias)
-
-
-@njit(cache=True, error_model="numpy")
+@kernel
 def _table_errors(table, coef, a, b, counts):
     """Per design r: max over the poses a[r] x b[r] (theta2, theta3; rad; its first
     counts[r] of each) of |T2s, T3s looked up - G| (N m): its table looked up as the
