@@ -120,7 +120,7 @@ def tracking_kernel(
             fold_tracked_sample(acc[r], k, spans[r, 1], s, (t, v, a), x, u[o], run, tolerance)
 
 
-#: Newton iterations of the rest-pose solve (``rest_poses_kernel``) before it gives up.
+#: Newton iterations of the rest-pose solve (``rest_poses_of_models``) before it gives up.
 REST_ITERATIONS = 30
 
 
@@ -141,22 +141,13 @@ def _rest_residual(coef, table, r, kp, B, B_inv, q_ref, q, looked_up, out):
 
 
 @kernel
-def rest_poses_kernel(coef, table, kp, B, B_inv, q_ref, h, tol, q):
-    """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3): Newton on
-    ``_rest_residual`` (the true arm's coefficients coef[s], the model's gravity ``table``,
-    gains kp (3,), B and B^-1) from q_ref, with the central-difference Jacobian of step h
-    (rad), until max |r| < tol (N m); False if a set-point takes over REST_ITERATIONS:
-    ``rest_poses_of_models`` of the one model."""
-    model = np.zeros(q_ref.shape[0], np.int64)
-    one = (kp.reshape(1, 3), B.reshape(1, 3, 3), B_inv.reshape(1, 3, 3))
-    return rest_poses_of_models(coef, table, model, *one, q_ref, h, np.array([tol]), q)
-
-
-@kernel
 def rest_poses_of_models(coef, table, model, kp, B, B_inv, q_ref, h, tol, q):
-    """``rest_poses_kernel`` for set-points of several models: set-point s is model
-    model[s]'s (its gravity table, run model[s] of ``table``, gains kp, B, B^-1 (models,
-    3), (models, 3, 3) and tolerance tol (models,)), its true arm's coefficients coef[s]."""
+    """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3), for
+    set-points of several models: set-point s is model model[s]'s (its gravity table, run
+    model[s] of ``table``, gains kp, B, B^-1 (models, 3), (models, 3, 3) and tolerance tol
+    (models,)), its true arm's coefficients coef[s].  Newton on ``_rest_residual`` from
+    q_ref, with the central-difference Jacobian of step h (rad), until max |r| < tol[model]
+    (N m); False if a set-point takes over REST_ITERATIONS."""
     r, plus, minus, x, looked_up = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     jac = np.empty((3, 3))
     converged = True
