@@ -50,6 +50,7 @@ from models.controllers import (
     build_controller_model,
     model_payload_kg,
 )
+from models.held_signals import signals_held
 from models.plant import ArmPlant, build_arm_plant
 from models.timing import dynamics_call, dynamics_time
 from models.trajectory import JointTrajectory
@@ -575,7 +576,7 @@ def run(
     failure: list[str] = []
     t_started = time.perf_counter()
     try:
-        with dynamics_time():
+        with dynamics_time(), signals_held():  # a Ctrl-C is handled once Drake returns
             simulator.Initialize()
             simulator.AdvanceTo(duration_s)
     except RuntimeError as exc:  # integrator gave up: the run diverged or stiffened
