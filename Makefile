@@ -18,16 +18,20 @@ $(STAMP): pyproject.toml
 # The suite on every core (pytest-xdist; a module's tests stay on one worker, so its
 # module-scoped fixtures are built once).
 XDIST := -n auto --dist loadscope
+# Bytecode caching on for the suite, whatever the shell says: with PYTHONDONTWRITEBYTECODE
+# set, every xdist worker re-parses and re-rewrites (pytest's asserts) each test module, and
+# every worker process and CLI subprocess recompiles our sources, on every run.
+PYTEST := env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest
 
 test: $(STAMP)
-	$(BIN)/python -m pytest $(XDIST)
+	$(PYTEST) $(XDIST)
 
 # Everything but the slow tests: each that costs 1 CPU-second or more, or uses a fixture that
 # does (whole studies and analyses, Drake closed loops over full cycles, fuzzing, cold
 # compiles, worker pools, the browser), by the measured weights in tests/helpers/scheduling.py
 # (conftest.py marks them), and those marked slow in their files.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest $(XDIST) -m "not slow"
+	$(PYTEST) $(XDIST) -m "not slow"
 
 study: $(STAMP)
 	$(BIN)/armopt run studies/trallfa_counterweight.yaml --workers 2 --resume
