@@ -691,5 +691,9 @@ class ContinuousController(LeafSystem):
         output.SetFromVector(self._envelope.saturate(u, v))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
+        # Drake asks every subsystem for its derivatives, even one without continuous
+        # state: a law without memory has none, so it is not evaluated a second time.
+        if not self._spec.memory0.size:
+            return
         _, rate = self._evaluate(context)
         derivatives.get_mutable_vector().SetFromVector(rate)

@@ -40,6 +40,7 @@ Schedules (how the three joints share a move):
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, field
 from typing import Literal
@@ -191,6 +192,11 @@ class JointTrajectory:
                 out += list(w.t0 + w.timing.breaks_s)
         return np.unique(np.clip(out, 0.0, self.duration_s))
 
+    @functools.cached_property
+    def _y_start(self) -> np.ndarray:
+        """The drives' coordinates y = B^T q at the start (rad), solved once per plan."""
+        return np.linalg.solve(self.to_joint, self.q_start)
+
     def tool_watched(self, t) -> np.ndarray:
         """Whether the watchdog's tool test applies at times ``t`` (s): (len(t),) bool.
         Always, except inside a ``step`` move: there the reference has jumped to the next
@@ -206,10 +212,13 @@ class JointTrajectory:
     def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, v, a) at times ``t`` (s), each shaped (len(t), 3); rad, rad/s, rad/s^2."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        y0 = np.linalg.solve(self.to_joint, self.q_start)
-        q = np.tile(y0, (t.size, 1))
+        q = np.tile(self._y_start, (t.size, 1))
         v = np.zeros_like(q)
         a = np.zeros_like(q)
+        if t.size == 1:  # a continuous loop's one time: the same values, less indexing
+            _sample_one(self.windows, t, q, v, a)
+            m = self.to_joint.T
+            return q @ m, v @ m, a @ m
         for w in self.windows:
             after = np.flatnonzero(t >= w.t0)  # each window sampled from its start only
             if not after.size:
@@ -221,6 +230,21 @@ class JointTrajectory:
             a[after[inside], w.joint] = as_[inside]
         m = self.to_joint.T
         return q @ m, v @ m, a @ m
+
+
+def _sample_one(windows, t: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
+    """``JointTrajectory.sample``'s loop at one time ``t`` (a 1-element array), filling the
+    (1, 3) drive-coordinate rows q, v, a: each window from its start on, its position held
+    past its end, its rates only inside it, the later window of a joint winning."""
+    now = t[0]
+    for w in windows:
+        if not now >= w.t0:
+            continue
+        qs, vs, as_ = w.sample(t)
+        q[0, w.joint] = qs[0]
+        if now <= w.t0 + w.duration:
+            v[0, w.joint] = vs[0]
+            a[0, w.joint] = as_[0]
 
 
 def sample_table(trajectories, t) -> np.ndarray:
