@@ -38,6 +38,14 @@ def closed_loop_study(**more):
     return load_study(SMOKE, overrides={**CLOSED_LOOP, **more})
 
 
+def verified_study(**more):
+    """The small closed-loop study on its heavier payload alone (5 kg), for the tests of the
+    front's verification: each payload is one Drake closed loop per verified design, and the
+    front is the same four of the five cases with one payload as with both.  The engines'
+    agreement on both payloads: ``test_the_batch_engine_agrees_with_drake_on_the_base_design``."""
+    return closed_loop_study(**{"evaluation.payloads_kg": [5.0], **more})
+
+
 # --- the setting ----------------------------------------------------------------------------
 
 
@@ -181,7 +189,7 @@ def test_the_front_is_verified_on_drake(tmp_path):
     difference within the 1% tolerance, in the summary and at the top of the report."""
     from optimisation.study_run import run_study
 
-    study = closed_loop_study(**{"outputs.report": True})
+    study = verified_study(**{"outputs.report": True})
     summary = run_study(study, out_dir=tmp_path, progress=False)
     lines = _verification(tmp_path)
     front = (tmp_path / "pareto.csv").read_text().splitlines()[1:]
@@ -202,7 +210,7 @@ def test_the_front_is_verified_on_drake(tmp_path):
 def test_the_knee_alone_and_a_tolerance_it_exceeds(tmp_path):
     from optimisation.study_run import run_study
 
-    study = closed_loop_study(**{"verification": {"designs": "knee", "tolerance": 1e-300}})
+    study = verified_study(**{"verification": {"designs": "knee", "tolerance": 1e-300}})
     summary = run_study(study, out_dir=tmp_path, progress=False, report=False)
     assert len(_verification(tmp_path)) == 1
     assert not summary.verification.within and "EXCEEDS" in summary.verification.line()
@@ -217,7 +225,7 @@ def test_a_capped_front_verifies_its_knee_and_ends_in_the_fronts_order(tmp_path)
     from optimisation.search.pareto import knee_index
     from optimisation.study_run import run_study
 
-    study = closed_loop_study(**{"verification": {"designs": "front", "max_designs": 3}})
+    study = verified_study(**{"verification": {"designs": "front", "max_designs": 3}})
     summary = run_study(study, out_dir=tmp_path, progress=False, report=False)
     with (tmp_path / "pareto.csv").open(newline="") as fh:
         front = [r["case_id"] for r in csv.DictReader(fh)]
@@ -269,7 +277,7 @@ def test_a_resumed_batch_run_keeps_its_rows_and_gives_the_same_others(tmp_path):
 
     from optimisation.study_run import run_study
 
-    study = closed_loop_study(**{"verification.designs": "knee"})
+    study = verified_study(**{"verification.designs": "knee"})
     run_study(study, out_dir=tmp_path / "whole", progress=False, report=False, batch_size=1)
     shutil.copytree(tmp_path / "whole", tmp_path / "cut")
     cases = tmp_path / "cut" / "cases.csv"
@@ -298,11 +306,13 @@ def test_evaluate_runs_on_the_batch_engine_when_asked(tmp_path):
         "  - {name: a, joints_rad: [0.0, 0.2, 0.8], dwell_s: 0.0}\n"
         "  - {name: b, joints_rad: [0.3, 0.3, 0.7], dwell_s: 0.3}\n"
     )
-    args = ["--task", task, "--controller", "pd_gravity_table", "--payload", "0", "4"]
+    # One payload: each is a Drake closed loop below (the engines' agreement over two is
+    # test_the_batch_engine_agrees_with_drake_on_the_base_design's); no animation: not read here.
+    args = ["--task", task, "--controller", "pd_gravity_table", "--payload", "4", "--no-animation"]
     result = run_cli("evaluate", design, *args, "--engine", "batch", "-o", tmp_path / "o")
     assert result.code == 0, result.err
     got = json.loads((tmp_path / "o" / "metrics.json").read_text())["metrics"]
-    settings = EvaluationSettings(payloads_kg=(0.0, 4.0))
+    settings = EvaluationSettings(payloads_kg=(4.0,))
     expected = compute_metrics(evaluate(load_design(design), load_task(task), settings))
     assert abs(got["tool_error_max_mm"] - expected["tool_error_max_mm"]) < 0.05
 
@@ -313,7 +323,7 @@ def test_a_finished_study_run_again_is_not_verified_again(tmp_path, monkeypatch)
     from optimisation.search import verification
     from optimisation.study_run import run_study
 
-    study = closed_loop_study(**{"verification": {"designs": "knee", "tolerance": 0.01}})
+    study = verified_study(**{"verification": {"designs": "knee", "tolerance": 0.01}})
     run_study(study, out_dir=tmp_path, progress=False, report=False)
     before = (tmp_path / "verification.csv").read_text()
     calls = []
