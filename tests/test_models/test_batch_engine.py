@@ -27,10 +27,16 @@ from models.plant import actuation_matrix, build_arm_plant
 from models.simulation import SimulationSettings, simulate
 from models.trajectory import plan, setpoint_joints
 
-#: The payload cases paired with Drake: none, and the heaviest (where sliding mode's worst
-#: agreements quoted below were measured).  An intermediate payload runs the same code as
-#: the heaviest, and would cost a third more Drake closed loops.
-PAYLOADS = (0.0, 10.0)
+#: The payload cases paired with Drake, per case below: none and the heaviest on trallfa
+#: (where sliding mode's worst agreements quoted below were measured), one of the two on
+#: each other case, so that every law's batch mixes both.  The payload is a number the same
+#: code runs with (no branch on it), and each pairing is a Drake closed loop.
+PAYLOADS = {
+    "trallfa": (0.0, 10.0),
+    "puma560": (10.0,),
+    "trallfa-parallelogram": (0.0,),
+    "trallfa-parallelogram-coulomb": (10.0,),
+}
 #: Two stops per preset (the smoke study's for trallfa; the PUMA cell's first two).
 STOPS = {
     "trallfa": ((1.45, -0.35, 0.85), (0.9, 0.9, 0.8)),
@@ -211,7 +217,7 @@ def paired(request):
     """Per controller: every case x payload in ONE engine batch, and each by simulate."""
     controller = request.param
     cases = {name: _case(name) for name in CASES}
-    runs = [Run(d, t, p) for d, _, t in cases.values() for p in PAYLOADS]
+    runs = [Run(d, t, p) for name, (d, _, t) in cases.items() for p in PAYLOADS[name]]
     # Sliding mode: the report's law, whose drift along its line the tolerances below were
     # measured on; without a disturbance bound (one per design, not shared by a batch) the
     # feed-forward law's switching term holds no unmodelled payload (its engines' agreement:
@@ -294,7 +300,7 @@ def test_the_engine_agrees_with_simulate(paired, case):
     1e-7 relative."""
     controller, pairs = paired
     design = _case(case)[0]
-    for payload in PAYLOADS:
+    for payload in PAYLOADS[case]:
         drake, ours, trajectory = pairs[(case, payload)]
         assert ours.failed == drake.failed and not drake.failed, (drake.reason, ours.reason)
         np.testing.assert_allclose(ours.t_s, drake.t_s, rtol=0, atol=1e-12)

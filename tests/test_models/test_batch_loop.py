@@ -60,12 +60,24 @@ def _runs(name: str, payloads=PAYLOADS):
 #: The kernel's laws, sliding mode with its feed-forward (the default) and without.
 VARIANTS = [(law, True) for law in LAWS] + [("sliding_mode", False)]
 CELLS = [(p, *v) for p in PRESETS for v in VARIANTS]
-#: Each cell's Drake pairing is 2 closed loops (some 6 s of CPU): `make test-fast` pairs
-#: the default law on trallfa only, the others are left to `make test` (marked slow).
+#: Each cell's Drake pairing is 1 closed loop: `make test-fast` pairs the default law on
+#: trallfa only, the others are left to `make test` (marked slow).
 PAIRED_CELLS = [
     pytest.param(c, marks=() if c == ("trallfa", "pd_gravity_table", True) else pytest.mark.slow)
     for c in CELLS
 ]
+#: The payload each law pairs with Drake on each preset (its batch runs both): none for the
+#: default law and for sliding mode with its feed-forward, the heaviest where the law meets
+#: an unmodelled payload (computed torque, MRAC, sliding mode without the feed-forward).
+#: The payload is a number the same code runs with (no branch on it), and each pairing is a
+#: Drake closed loop.
+PAIRED_PAYLOAD_KG = {
+    ("pd_gravity_table", True): 0.0,
+    ("computed_torque", True): 10.0,
+    ("sliding_mode", True): 0.0,
+    ("mrac", True): 10.0,
+    ("sliding_mode", False): 10.0,
+}
 _COMPILED: dict = {}
 
 
@@ -99,6 +111,7 @@ def paired(request):
     """(design, task, trajectory, compiled results, Drake's results, law) of one preset
     and law: the same runs by ``simulate``."""
     design, task, trajectory, ours, law, c, settings = _compiled(request.param)
+    ours = [r for r in ours if r.payload_kg == PAIRED_PAYLOAD_KG[request.param[1:]]]
     drake = [
         simulate(
             design=design,
