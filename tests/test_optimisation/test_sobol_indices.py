@@ -4,6 +4,7 @@ the refusal when a case failed, and a small real study end to end."""
 import csv
 import math
 import random
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -116,9 +117,14 @@ def test_at_the_minimum_sample_the_intervals_hold_their_95_percent():
 
     covered = {"S1": 0, "ST": 0}
     total = 0
+    # The study loaded once, its sampler's seed replaced for each of the 40 (the seed is
+    # all that differs); np.roll(u, -k) as an index permutation, the same numbers.
+    loaded = _study(_default_with(samples=SOBOL_MIN_SAMPLES, seed=0))
+    rolled = [np.roll(np.arange(3), -k) for k in range(3)]
     for seed in range(40):
-        study = _study(_default_with(samples=SOBOL_MIN_SAMPLES, seed=seed))
-        rows = _rows_from(study, sweep_cases(study), lambda u, k: _ishigami(np.roll(u, -k)))
+        sampler = replace(loaded.spec.sampler, seed=seed)
+        study = replace(loaded, spec=replace(loaded.spec, sampler=sampler))
+        rows = _rows_from(study, sweep_cases(study), lambda u, k: _ishigami(u[rolled[k]]))
         result = sobol_indices(study, rows)
         names = [v.name for v in study.space.variables]
         for k, objective in enumerate(study.spec.objectives):
