@@ -144,7 +144,10 @@ def _indices_of(study: Study, metric: str, y: np.ndarray) -> list[dict]:
             calc_second_order=True,
             num_resamples=RESAMPLES,
             conf_level=CONFIDENCE,
-            seed=study.spec.sampler.seed,
+            # A Generator, not the int: SALib seeds its bootstrap only `if seed:`, so seed 0
+            # (the default) drew the intervals from numpy's global state, different each run.
+            # default_rng of a Generator is that Generator: any other seed draws as before.
+            seed=np.random.default_rng(study.spec.sampler.seed),
         )
     return [
         {

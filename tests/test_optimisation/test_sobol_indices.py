@@ -146,6 +146,19 @@ def test_a_linear_objective_splits_its_variance_by_the_squares_of_its_slopes():
     assert [r["ST"] for r in first] == pytest.approx(share, abs=0.03)
 
 
+@pytest.mark.parametrize("seed", [0, 7])
+def test_the_intervals_are_the_same_on_every_run_of_a_seed(seed):
+    """Seed 0 too: SALib seeds its bootstrap only for a truthy seed, so 0 drew from numpy's
+    global state; the intervals of one seed are the same whatever that state is."""
+    study = _study(_default_with(samples=64, seed=seed))
+    rows = _rows_from(study, sweep_cases(study), lambda u, k: u @ [1.0, 2.0, 3.0] + u[0] * u[1])
+    runs = []
+    for state in (1, 2):
+        np.random.seed(state)
+        runs.append([(r["S1_conf"], r["ST_conf"]) for r in sobol_indices(study, rows).rows])
+    assert runs[0] == runs[1]
+
+
 def test_a_failed_case_refuses_the_indices_with_its_reason(tmp_path):
     study = _study(_default_with(samples=64))
     cases = sweep_cases(study)
