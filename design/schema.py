@@ -14,8 +14,10 @@ levels.  Messages show at most ``SHOWN_CHARS`` characters of any value.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
+import functools
 import math
 import os
 import re
@@ -148,6 +150,20 @@ def _type_name(tp: Any) -> str:
     return str(tp)
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """``get_type_hints(cls)``, kept per class: resolving a class's annotations evaluates
+    every one of them, and a study's load walks the same classes for every file.  Callers
+    must not change the dict (``_dataclass`` merges it into a new one)."""
+    return get_type_hints(cls)
+
+
+@functools.cache
+def _init_fields(cls: type) -> dict[str, dataclasses.Field]:
+    """A dataclass's fields that ``__init__`` takes, by name, kept per class (read only)."""
+    return {f.name: f for f in dataclasses.fields(cls) if f.init}
+
+
 class _Loader:
     """Walks a value against a type, collecting problems.  ``lenient``: a dataclass is still
     built past an unknown key or a bad field that has a default (the default stands in), so
@@ -258,8 +274,8 @@ class _Loader:
         # the evaluation's controller picks its settings class) and say why a key it lacks
         # is refused (``unknown_key_reason``: another law's key).
         chosen = cls.schema_hints(value) if hasattr(cls, "schema_hints") else {}
-        hints = get_type_hints(cls) | chosen
-        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+        hints = _type_hints(cls) | chosen
+        fields = _init_fields(cls)
         renamed = getattr(cls, "RENAMED_KEYS", {})
         for key in value:
             if key in renamed:
@@ -497,7 +513,29 @@ def _refuse(source: str, reason: str, path: str = "") -> NoReturn:
     raise ConfigError([Problem(source, path, reason)])
 
 
+#: The most parsed documents kept by their text (``_parsed``), and the longest text kept.
+PARSED_KEPT = 32
+PARSED_KEPT_CHARS = 1 << 16
+
+
 def _load_document(text: str) -> Any:
+    """``yaml.load`` with the shape checked between composing and constructing; a text
+    parsed before (a study's design and task files, loaded for every study that names
+    them, and a study file read twice by ``armopt run``) is not parsed again: its data is
+    copied, so no caller sees another's changes."""
+    if len(text) > PARSED_KEPT_CHARS:
+        return _composed_and_constructed(text)
+    return copy.deepcopy(_parsed(text))
+
+
+@functools.lru_cache(maxsize=PARSED_KEPT)
+def _parsed(text: str) -> Any:
+    """``text``'s document, kept by the text (only a parse that succeeded is kept: an error
+    propagates uncached, so a bad file is parsed, and refused, each time it is read)."""
+    return _composed_and_constructed(text)
+
+
+def _composed_and_constructed(text: str) -> Any:
     """``yaml.load`` with the shape checked between composing and constructing."""
     loader = _Yaml12Loader(text)
     try:
