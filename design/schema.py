@@ -151,10 +151,11 @@ def _type_name(tp: Any) -> str:
 
 
 @functools.cache
-def _type_hints(cls: type) -> dict[str, Any]:
+def type_hints(cls: type) -> dict[str, Any]:
     """``get_type_hints(cls)``, kept per class: resolving a class's annotations evaluates
-    every one of them, and a study's load walks the same classes for every file.  Callers
-    must not change the dict (``_dataclass`` merges it into a new one)."""
+    every one of them, and a study's load and checks walk the same classes for every file
+    and every design path.  Callers must not change the dict (read it or merge it into a
+    new one)."""
     return get_type_hints(cls)
 
 
@@ -274,7 +275,7 @@ class _Loader:
         # the evaluation's controller picks its settings class) and say why a key it lacks
         # is refused (``unknown_key_reason``: another law's key).
         chosen = cls.schema_hints(value) if hasattr(cls, "schema_hints") else {}
-        hints = _type_hints(cls) | chosen
+        hints = type_hints(cls) | chosen
         fields = _init_fields(cls)
         renamed = getattr(cls, "RENAMED_KEYS", {})
         for key in value:
@@ -628,7 +629,13 @@ def _decode_utf8(data: bytes, source: str) -> str:
         )
 
 
+def read_text(path: str | Path) -> str:
+    """A file's UTF-8 text, read as ``read_yaml`` reads it (only a regular file of at most
+    ``MAX_FILE_BYTES``); ConfigError naming the file otherwise."""
+    source = str(path)
+    return _decode_utf8(_read_bytes(Path(path), source), source)
+
+
 def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file, turning I/O, encoding and syntax errors into ConfigError."""
-    source = str(path)
-    return parse_yaml(_decode_utf8(_read_bytes(Path(path), source), source), source=source)
+    return parse_yaml(read_text(path), source=str(path))

@@ -16,24 +16,32 @@ the case's ``EvaluationSettings``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 from dataclasses import dataclass
-from typing import Any, get_type_hints
+from typing import Any
 
 import numpy as np
 
 from design.arm import ArmDesign
 from design.mass_properties import with_link_mass
-from design.schema import Problem
+from design.schema import Problem, type_hints
 from design.settings import EvaluationSettings, repeated, settings_for
 
 #: Evaluation settings a level variable may choose (``evaluation.<name>``).
 LEVEL_SETTINGS = ("controller", "schedule", "profile")
 
 
+@functools.cache
+def _field_names(cls: type) -> frozenset[str]:
+    """A dataclass's field names, kept per class (every override and variable path of a
+    study is resolved through them)."""
+    return frozenset(f.name for f in dataclasses.fields(cls))
+
+
 def _field_type(cls: Any, name: str) -> Any:
-    return get_type_hints(cls)[name]
+    return type_hints(cls)[name]
 
 
 def _numeric(tp: Any) -> bool:
@@ -49,9 +57,7 @@ def resolve_path(design: ArmDesign, path: str) -> str | None:
     node: Any = design
     parts = path.split(".")
     for i, part in enumerate(parts):
-        if not dataclasses.is_dataclass(node) or part not in {
-            f.name for f in dataclasses.fields(node)
-        }:
+        if not dataclasses.is_dataclass(node) or part not in _field_names(type(node)):
             where = ".".join(parts[:i]) or "the design"
             return f"{where} has no field {part!r}"
         if i == len(parts) - 1:
@@ -228,7 +234,7 @@ def _check_level_variable(var: Variable, *, source: str, where: str) -> list[Pro
         out.append(Problem(source, f"{where}.choices", "needs at least one choice"))
     elif len(set(var.choices)) != len(var.choices):
         out.append(Problem(source, f"{where}.choices", "lists a choice twice"))
-    hint = typing.get_type_hints(EvaluationSettings)[setting]
+    hint = type_hints(EvaluationSettings)[setting]
     allowed = typing.get_args(hint)
     for i, name in enumerate(var.choices):
         if allowed and name not in allowed:

@@ -10,6 +10,7 @@ optimisation/ and checks the metric names before any work starts).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import re
@@ -21,7 +22,16 @@ from typing import Any, Literal
 from design.arm import ArmDesign
 from design.loader import ROOT, design_from_mapping, resolve_shipped
 from design.mass_properties import link_mass_properties, with_link3_inertia_error
-from design.schema import ConfigError, Problem, load_partial, read_yaml, shown, unexplained
+from design.schema import (
+    ConfigError,
+    Problem,
+    load_partial,
+    parse_yaml,
+    read_text,
+    read_yaml,
+    shown,
+    unexplained,
+)
 from design.settings import (
     MAX_GRAVITY_NODES,
     RENAMED_FIDELITIES,
@@ -203,16 +213,36 @@ def load_named_file[T](
             why += f" and no shipped {kind} of that name ({shipped})"
         raise ConfigError([Problem(source, key, f"{value}: {why}")])
     try:
-        data = read_yaml(path)
+        return _built(build, read_text(path), str(path))
     except ConfigError as exc:
         raise _at_key(exc, source, key, value) from None
+    except _NotAMapping as exc:
+        reason = f"{value}: not a {kind} file: {_not_a_mapping(exc.data)}"
+        raise ConfigError([Problem(source, key, reason)]) from None
+
+
+class _NotAMapping(Exception):
+    """A named file whose top level is not a mapping (``data``: what it is)."""
+
+    def __init__(self, data: Any):
+        super().__init__("not a mapping")
+        self.data = data
+
+
+#: The most named files kept built (``_built``).
+BUILT_KEPT = 32
+
+
+@functools.lru_cache(maxsize=BUILT_KEPT)
+def _built[T](build: Callable[..., T], text: str, source: str) -> T:
+    """``build(data, source=source)`` of the file ``source`` whose text is ``text``, kept by
+    the three: one design or task file is named by many studies and analysis cases loaded
+    in one process, and what it builds is frozen.  Only a build that
+    succeeded is kept; a file's problems are found again each time it is read."""
+    data = parse_yaml(text, source=source)
     if not isinstance(data, dict):
-        reason = f"{value}: not a {kind} file: {_not_a_mapping(data)}"
-        raise ConfigError([Problem(source, key, reason)])
-    try:
-        return build(data, source=str(path))
-    except ConfigError as exc:
-        raise _at_key(exc, source, key, value) from None
+        raise _NotAMapping(data)
+    return build(data, source=source)
 
 
 def _at_key(exc: ConfigError, source: str, key: str, value: str) -> ConfigError:
@@ -303,11 +333,11 @@ def _culprit(design_path: str, keys: list[str]) -> str | None:
 
 
 def _design_problems(
-    before: ArmDesign, after: ArmDesign, keys: list[str], *, source: str, where: str
+    after: ArmDesign, keys: list[str], old: set[tuple[str, str]], *, source: str, where: str
 ) -> list[Problem]:
     """The physical checks on the overridden design (design.validation), each problem at the
-    override it comes from; problems ``before`` already had are not repeated."""
-    old = {(p.path, p.reason) for p in check_design(before, source=source)}
+    override it comes from; problems the design before had (``old``: ``_known``) are not
+    repeated."""
     out = []
     for p in check_design(after, source=source):
         if (p.path, p.reason) in old:
@@ -335,11 +365,23 @@ def with_overrides(
     return design
 
 
+def _known(design: ArmDesign, source: str) -> set[tuple[str, str]]:
+    """The (key path, reason) of each problem ``design`` has, which an override of it does
+    not repeat."""
+    return {(p.path, p.reason) for p in check_design(design, source=source)}
+
+
 def _with_overrides(
-    base: ArmDesign, overrides: Any, source: str, where: str
+    base: ArmDesign,
+    overrides: Any,
+    source: str,
+    where: str,
+    known: set[tuple[str, str]] | None = None,
 ) -> tuple[ArmDesign, list[Problem]]:
     """``base`` with dotted-path numbers set, and the problems of the paths, the values and
-    the design they give (refused here, not as a failed row in every case)."""
+    the design they give (refused here, not as a failed row in every case).  ``known``:
+    ``_known(base, source)`` when the caller has it already (the box checks one design at
+    each of its points)."""
     if not isinstance(overrides, dict):
         return base, [Problem(source, where, "must be a mapping of dotted paths to numbers")]
     problems: list[Problem] = []
@@ -353,7 +395,8 @@ def _with_overrides(
             problems.append(Problem(source, _at(where, key), reason))
     if not problems:  # a design check of half-applied overrides would blame the wrong key
         keys = [str(k) for k in overrides]
-        problems = _design_problems(base, design, keys, source=source, where=where)
+        old = _known(base, source) if known is None else known
+        problems = _design_problems(design, keys, old, source=source, where=where)
     return design, problems
 
 
@@ -613,10 +656,11 @@ def _box_designs(
     every case there a failed row.  A corner is checked only when every bound alone passed."""
     index = {v.path: i for i, v in enumerate(spec.variables)}
     designs, problems = [("the base design", design)], []
+    known = _known(design, source)
     for point in _box_points(spec):
         if problems and len(point) > 1:
             break
-        at, found = _with_overrides(design, point, source, "variables")
+        at, found = _with_overrides(design, point, source, "variables", known)
         for p in found:
             key = p.path.removeprefix("variables.")
             where = f"variables[{index[key]}].bounds" if key in index else "variables"
