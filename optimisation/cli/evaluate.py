@@ -5,11 +5,18 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import typing
 from pathlib import Path
 
 from design import ConfigError, load_design
 from design.loader import resolve_shipped
-from design.settings import MAX_RATE_HZ, STUDY_DEFAULT_ENGINE
+from design.schema import type_hints
+from design.settings import (
+    CONTROLLER_SETTINGS,
+    MAX_RATE_HZ,
+    STUDY_DEFAULT_ENGINE,
+    EvaluationSettings,
+)
 from optimisation.cli.common import (
     EXIT_FAILURE,
     add_command,
@@ -75,10 +82,16 @@ def add_servo_arguments(cmd) -> None:
     )
 
 
-def register(sub) -> None:
-    from models.controllers import CONTROLLERS
-    from models.trajectory import PROFILES, SCHEDULES
+def setting_choices(name: str) -> tuple[str, ...]:
+    """The names ``EvaluationSettings.<name>`` takes (its Literal type), the same names as
+    the models' registries (models/controllers.CONTROLLERS, models/trajectory's SCHEDULES
+    and PROFILES with ``step``; tests/test_optimisation/test_cli.py holds them together):
+    read from the design layer, so that building the parser for any command does not
+    import pydrake."""
+    return typing.get_args(type_hints(EvaluationSettings)[name])
 
+
+def register(sub) -> None:
     cmd = add_command(
         sub,
         "evaluate",
@@ -92,7 +105,7 @@ def register(sub) -> None:
     cmd.add_argument(
         "--task", required=True, help="task YAML file, or the name of one in studies/tasks/"
     )
-    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLER_SETTINGS))
     cmd.add_argument(
         "--payload",
         type=non_negative_kg,
@@ -100,8 +113,8 @@ def register(sub) -> None:
         metavar="KG",
         help="payload cases, kg (default 0 5 10)",
     )
-    cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
-    cmd.add_argument("--profile", choices=(*PROFILES, "step"), default="trapezoid")
+    cmd.add_argument("--schedule", choices=setting_choices("schedule"), default="decoupled_waist")
+    cmd.add_argument("--profile", choices=setting_choices("profile"), default="trapezoid")
     cmd.add_argument(
         "--engine",
         choices=("batch", "drake"),

@@ -24,14 +24,34 @@ def _run(*args):
 
 
 def test_the_console_entry_point_runs_in_a_fresh_process():
-    """The one subprocess test: `python -m optimisation.cli` is the installed command."""
+    """The one subprocess test: `python -m optimisation.cli` is the installed command.  It
+    starts without pydrake (Python's -X importtime lists every module imported): every
+    command builds the whole parser first, and a design's check, or a bad file's refusal,
+    needs no Drake."""
     proc = subprocess.run(
-        [sys.executable, "-m", "optimisation.cli", "validate", str(TRALLFA)],
+        [sys.executable, "-X", "importtime", "-m", "optimisation.cli", "validate", str(TRALLFA)],
         capture_output=True,
         text=True,
         check=False,
     )
     assert proc.returncode == 0 and proc.stdout.startswith("OK"), proc.stderr
+    imported = [line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines()]
+    assert "optimisation.cli.main" in imported
+    assert not [m for m in imported if m.startswith("pydrake")]
+
+
+def test_the_evaluate_choices_are_the_models_registries():
+    """--controller, --schedule and --profile offer the names models/ runs (read from the
+    design layer's settings, so that the parser needs no pydrake)."""
+    from models.controllers import CONTROLLERS
+    from models.trajectory import PROFILES, SCHEDULES
+    from optimisation.cli.main import build_parser
+
+    commands = next(a for a in build_parser()._actions if a.dest == "command")
+    evaluate = {a.dest: a.choices for a in commands.choices["evaluate"]._actions}
+    assert evaluate["controller"] == sorted(CONTROLLERS)
+    assert evaluate["schedule"] == SCHEDULES
+    assert evaluate["profile"] == (*PROFILES, "step")
 
 
 def test_dynamics_json_drake_and_paper_agree(capsys):
