@@ -201,3 +201,70 @@ def test_a_drive_kind_is_hydraulic_or_electric(tmp_path):
         for name in ("trallfa", "puma560")
     }
     assert kinds == {"trallfa": {"hydraulic"}, "puma560": {"electric"}}
+
+
+# Parsing and building a file once (design/schema.py _parsed, design/study.py _built) ---------
+
+
+def test_a_text_parsed_again_is_not_composed_again_and_each_caller_gets_a_copy(monkeypatch):
+    """The second parse of one text reuses the first (a study's design and task files are
+    read for every study naming them), and what a caller changes in its data is its own."""
+    import uuid
+
+    from design import schema
+
+    composed = []
+    original = schema._Yaml12Loader.get_single_node
+
+    def counted(loader):
+        composed.append(1)
+        return original(loader)
+
+    monkeypatch.setattr(schema._Yaml12Loader, "get_single_node", counted)
+    text = f"# {uuid.uuid4()}\na: [1, 2.0e3]\nb: {{c: x}}\n"  # a text no other test parsed
+    first = parse_yaml(text, source="t.yaml")
+    first["a"].append(3)
+    first["b"]["c"] = "changed"
+    assert parse_yaml(text, source="t.yaml") == {"a": [1, 2000.0], "b": {"c": "x"}}
+    assert len(composed) == 1
+
+
+def test_a_text_refused_once_is_refused_again():
+    """Only a parse that succeeded is kept: a bad text gives the same refusal every time."""
+    text = "a: 1\na: 2\n"
+    messages = []
+    for _ in range(2):
+        with pytest.raises(ConfigError) as exc:
+            parse_yaml(text, source="dup.yaml")
+        messages.append(str(exc.value))
+    assert messages[0] == messages[1]
+    assert "duplicate key 'a' at line 2 (first at line 1)" in messages[0]
+
+
+def test_a_named_file_is_built_once_until_its_text_changes(tmp_path):
+    """A study's design file is built once per text: the same design object while the file
+    is unchanged; its new text as soon as it changes, and its problems when it breaks."""
+    from design.loader import design_from_mapping
+    from design.study import load_named_file
+
+    path = tmp_path / "arm.yaml"
+    path.write_text(TRALLFA.read_text())
+
+    def load():
+        return load_named_file(
+            str(path), tmp_path / "study.yaml", "designs", design_from_mapping,
+            source="study.yaml", key="base_design",
+        )  # fmt: skip
+
+    first = load()
+    assert load() is first
+    data = _base()
+    data["payload_kg"] = 3.0
+    path.write_text(yaml.safe_dump(data))
+    changed = load()
+    assert changed.payload_kg == 3.0 and first.payload_kg == 0.0
+    data["payload_kg"] = -1.0
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError) as exc:
+        load()
+    assert str(exc.value).startswith(f"study.yaml: base_design: {path}: payload_kg: ")
