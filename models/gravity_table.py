@@ -9,6 +9,7 @@ time, as a 1980 controller's memory would hold them.  T1s = 0 everywhere.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,13 +124,27 @@ def gravity_table_from_design(
     """The same table as ``build_gravity_table`` on the design's plant, evaluated in one
     vectorised call of the closed-form static torques (equal at the nodes to 1e-15)."""
 
+    g2, g3, trig = _table_grid(
+        tuple(map(float, theta2_range_rad)), tuple(map(float, theta3_range_rad)), resolution_rad
+    )
+    with dynamics_time():
+        t2s, t3s = paper.static_torques_at(paper_parameters(design, payload_kg=payload_kg), trig)
+    shape = (g2.size, g3.size)
+    return GravityTable(g2, g3, t2s.reshape(shape), t3s.reshape(shape))
+
+
+@functools.lru_cache(maxsize=64)
+def _table_grid(theta2_range_rad, theta3_range_rad, resolution_rad: float) -> tuple:
+    """A table's axes (rad) and the trigonometry of its nodes, theta2-major
+    (``paper.trig``): the same for every design whose joints share the ranges, so taken
+    once (read-only, shared by their tables)."""
     g2 = table_axis(theta2_range_rad, resolution_rad)
     g3 = table_axis(theta3_range_rad, resolution_rad)
     a, b = np.meshgrid(g2, g3, indexing="ij")
-    q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
-    with dynamics_time():
-        tau = paper.static_torque(paper_parameters(design, payload_kg=payload_kg), q)
-    return GravityTable(g2, g3, tau[:, 1].reshape(a.shape), tau[:, 2].reshape(a.shape))
+    trig = paper.trig(np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1))
+    for x in (g2, g3, trig.c2, trig.sp):  # the two static_torques_at reads, taken now
+        x.flags.writeable = False
+    return g2, g3, trig
 
 
 def interpolation_error_N_m(

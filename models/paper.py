@@ -158,10 +158,22 @@ def static_torque(p: PaperParameters, q: np.ndarray) -> np.ndarray:
     T1s = 0, T2s = m3 g (l2 cos theta2 + c3 sin phi) + m2 g c2 cos theta2,
     T3s = m3 c3 g sin phi: the torques that hold the arm still.
     """
-    t = _trig(q)
+    t2s, t3s = static_torques_at(p, _trig(q))
+    return np.stack([np.zeros_like(t2s), t2s, t3s], -1)
+
+
+def trig(q) -> _Trig:
+    """The sines and cosines of states q (..., 3) as the formulas here read them, each
+    taken when first read and then kept: poses shared by many designs (a gravity table's
+    grid) take theirs once."""
+    return _trig(q)
+
+
+def static_torques_at(p: PaperParameters, t: _Trig) -> tuple[np.ndarray, np.ndarray]:
+    """(T2s, T3s) of ``static_torque`` at the poses of ``t`` (``trig``); N m."""
     t2s = p.m3 * p.g * (p.l2 * t.c2 + p.c3 * t.sp) + p.m2 * p.g * p.c2 * t.c2
     t3s = p.m3 * p.c3 * p.g * t.sp
-    return np.stack([np.zeros_like(t2s), t2s, t3s], -1)
+    return t2s, t3s
 
 
 def inverse_dynamics(p: PaperParameters, q, v, vdot) -> np.ndarray:

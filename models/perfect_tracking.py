@@ -25,7 +25,6 @@ from design.settings import ControllerSettings
 from models import dynamics as dy
 from models import paper
 from models.controllers import ControllerModel, computed_torque_stiffness
-from models.reactions import ArmBodies
 from models.simulation import SimulationResult
 from models.timing import dynamics_call
 from models.trajectory import JointTrajectory
@@ -199,7 +198,7 @@ def _plant(runs) -> tuple[tuple, tuple, tuple]:
     coef, friction = packed(ArmDynamics.stack([ArmDynamics.of(d, payload_kg=m) for d, m in arms]))
     still = coef.copy()  # gravity's zeroed: the bias is then C v (the coupling's)
     still[:, [scalar.COEFFICIENTS.index("g_c2"), scalar.COEFFICIENTS.index("g_sp")]] = 0.0
-    bodies = _c(pack(ArmBodies.of_runs(arms)))
+    bodies = _c(pack(arms))
     plant = (coef, friction, b, b_inv, lengths, bodies)
     log = (speed, _c(deflection_rows(arms)), _c(still))
     return plant, (rows, any(e.active for e in envelopes)), log

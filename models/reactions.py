@@ -58,12 +58,44 @@ class BodyInertia:
         )
 
 
+#: A body's mass properties in plain floats, as ``pack`` lays them out: (m (kg), m c (3,
+#: kg m), rotational inertia about the origin (9, row-major, kg m^2)), body frame.
+Parts = tuple[float, tuple[float, ...], tuple[float, ...]]
+
+_EYE = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+#: Link 2's line and links 3's, as floats: (-0.0, -0.0, -1.0) is -_Z to the sign of zero.
+_X_LINE = tuple(float(x) for x in _X)
+_DOWN_LINE = tuple(float(x) for x in -_Z)
+
+
+def line_parts(mp: MassProperties, axis: tuple[float, ...]) -> Parts:
+    """``on_line`` in plain floats: mass, m c axis and I (1 - a a^T) + J a a^T, each
+    entry the same float operation as numpy's on the arrays."""
+    mc = mp.mass_kg * mp.centroid_m
+    outer = tuple(a * b for a in axis for b in axis)
+    i, j = mp.inertia_kg_m2, mp.axial_inertia_kg_m2
+    inertia = tuple(i * (e - o) + j * o for e, o in zip(_EYE, outer))
+    return mp.mass_kg, tuple(mc * a for a in axis), inertia
+
+
+def add_parts(a: Parts, b: Parts) -> Parts:
+    """Two bodies' ``Parts`` summed (``BodyInertia.__add__`` in floats)."""
+    return (
+        a[0] + b[0],
+        tuple(x + y for x, y in zip(a[1], b[1])),
+        tuple(x + y for x, y in zip(a[2], b[2])),
+    )
+
+
+def _body(parts: Parts) -> BodyInertia:
+    m, mc, inertia = parts
+    return BodyInertia(m, np.array(mc), np.array(inertia).reshape(3, 3))
+
+
 def on_line(mp: MassProperties, axis: np.ndarray) -> BodyInertia:
     """An axisymmetric body on the line ``axis`` through its origin: inertia I about every
     perpendicular axis through the origin and J about the line (models/plant.py)."""
-    outer = np.outer(axis, axis)
-    inertia = mp.inertia_kg_m2 * (np.eye(3) - outer) + mp.axial_inertia_kg_m2 * outer
-    return BodyInertia(mp.mass_kg, mp.mass_kg * mp.centroid_m * axis, inertia)
+    return _body(line_parts(mp, tuple(float(a) for a in axis)))
 
 
 def body_inertias(design: ArmDesign, *, payload_kg: float) -> tuple[BodyInertia, ...]:
@@ -73,26 +105,39 @@ def body_inertias(design: ArmDesign, *, payload_kg: float) -> tuple[BodyInertia,
     return link1, link2, link3 + payload_body(design, payload_kg)
 
 
+def unloaded_parts(design: ArmDesign) -> tuple[Parts, Parts, Parts]:
+    """``unloaded_bodies`` in plain floats (``Parts``)."""
+    i1 = design.waist.inertia_kg_m2
+    # As in the plant: only I1 enters the dynamics; the horizontal moments are a disc's.
+    disc = (i1 / 2, 0.0, 0.0, 0.0, i1 / 2, 0.0, 0.0, 0.0, i1)
+    link1 = (design.waist.mass_kg, (0.0, 0.0, 0.0), disc)
+    gripper = point_mass_properties(
+        mass_kg=design.gripper.mass_kg, distance_m=design.gripper.tool_distance_m
+    )
+    link3 = add_parts(
+        add_parts(
+            line_parts(link_mass_properties(design.link3), _DOWN_LINE),
+            line_parts(counterweight_mass_properties(design.counterweight), _DOWN_LINE),
+        ),
+        line_parts(gripper, _DOWN_LINE),
+    )
+    return link1, line_parts(link_mass_properties(design.link2), _X_LINE), link3
+
+
 def unloaded_bodies(design: ArmDesign) -> tuple[BodyInertia, ...]:
     """``body_inertias`` without the payload: what a design's payload cases share."""
-    waist = design.waist
-    # As in the plant: only I1 enters the dynamics; the horizontal moments are a disc's.
-    link1 = BodyInertia(
-        waist.mass_kg, np.zeros(3), np.diag([waist.inertia_kg_m2 / 2] * 2 + [waist.inertia_kg_m2])
-    )
-    l3 = design.gripper.tool_distance_m
-    link3 = (
-        on_line(link_mass_properties(design.link3), -_Z)
-        + on_line(counterweight_mass_properties(design.counterweight), -_Z)
-        + on_line(point_mass_properties(mass_kg=design.gripper.mass_kg, distance_m=l3), -_Z)
-    )
-    return link1, on_line(link_mass_properties(design.link2), _X), link3
+    return tuple(_body(parts) for parts in unloaded_parts(design))
+
+
+def payload_parts(design: ArmDesign, payload_kg: float) -> Parts:
+    """``payload_body`` in plain floats (``Parts``)."""
+    point = point_mass_properties(mass_kg=payload_kg, distance_m=design.gripper.tool_distance_m)
+    return line_parts(point, _DOWN_LINE)
 
 
 def payload_body(design: ArmDesign, payload_kg: float) -> BodyInertia:
     """The payload, a point mass at the tool point on link 3's line (kg)."""
-    point = point_mass_properties(mass_kg=payload_kg, distance_m=design.gripper.tool_distance_m)
-    return on_line(point, -_Z)
+    return _body(payload_parts(design, payload_kg))
 
 
 # The pass in plain scalar arithmetic on triples (vectors) and row-major 9-tuples

@@ -335,17 +335,16 @@ def _settling_windows(runs: list[Run], trajectories, last_step, grid: Grid) -> n
 def _bodies(runs: list[Run], reuse: Reuse | None = None) -> np.ndarray:
     """Each run's bodies carrying its payload, packed (models/batch/reaction_kernel.py)."""
     from models.batch.reaction_kernel import pack
-    from models.reactions import ArmBodies
 
     if reuse is None:
-        return pack(ArmBodies.of_runs([(r.design, r.payload_kg) for r in runs]))
+        return pack([(r.design, r.payload_kg) for r in runs])
 
     def row(r: Run) -> np.ndarray:
         return reuse.get(
             "bodies",
             (r.design,),
             r.payload_kg,
-            lambda: pack([ArmBodies.of(r.design, payload_kg=r.payload_kg)])[0],
+            lambda: pack([(r.design, r.payload_kg)])[0],
         )
 
     return np.array([row(r) for r in runs])

@@ -12,23 +12,30 @@ import numpy as np
 
 from models.batch.compiled import called, inlined, kernel
 from models.batch.kernel import _rates_at
-from models.reactions import ArmBodies, reactions_at
+from models.reactions import add_parts, payload_parts, reactions_at, unloaded_parts
 
 #: Columns of a run's packed bodies (``pack``): per body its mass, first moment (3) and
 #: inertia (9, row-major), then l1, l2 (m) and gravity (3, m/s^2).
 _BODY, _L1, _L2, _G, WIDTH = 13, 39, 40, 41, 44
 
 
-def pack(items: list[ArmBodies]) -> np.ndarray:
-    """Each run's ArmBodies (of one design, ``ArmBodies.of``) as a row (runs, WIDTH)."""
+def pack(runs) -> np.ndarray:
+    """Each (design, payload kg) of ``runs`` as the row (runs, WIDTH) of its bodies
+    (models/reactions.py's ``ArmBodies.of``), in plain floats: the unloaded bodies built
+    once per design object (a design's payload cases share them)."""
+    unloaded: dict[int, tuple] = {}
     rows = []
-    for arm in items:
-        row = []
-        for b in arm.bodies:
-            row += [b.mass_kg, *np.ravel(b.first_moment_kg_m), *np.ravel(b.inertia_kg_m2)]
-        row += [arm.shoulder_offset_m, arm.link2_length_m, *arm.gravity_m_per_s2]
+    for design, payload_kg in runs:
+        if id(design) not in unloaded:
+            unloaded[id(design)] = unloaded_parts(design)
+        link1, link2, link3 = unloaded[id(design)]
+        row: list[float] = []
+        for m, mc, inertia in (link1, link2, add_parts(link3, payload_parts(design, payload_kg))):
+            row += [m, *mc, *inertia]
+        row += [design.waist.shoulder_offset_m, design.link2.length_m]
+        row += [0.0, 0.0, -design.gravity_m_per_s2]  # ArmBodies.gravity_m_per_s2
         rows.append(row)
-    return np.array(rows, float).reshape(len(items), WIDTH)
+    return np.array(rows, float).reshape(len(rows), WIDTH)
 
 
 @called

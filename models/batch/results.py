@@ -16,7 +16,6 @@ import numpy as np
 from models import kinematics, run_summary
 from models.batch import peaks
 from models.controllers import model_payload_kg
-from models.reactions import ArmBodies
 from models.run_summary import RunSummary
 from models.simulation import SimulationResult
 from models.timing import dynamics_time
@@ -155,7 +154,7 @@ def _reactions(runs, logs, counts, initial) -> list[tuple[np.ndarray, np.ndarray
         return []
     q, v, u = (np.ascontiguousarray(np.concatenate([x[i] for x in logs])) for i in range(3))
     run_of = np.repeat(np.arange(len(runs)), counts)
-    bodies = pack(ArmBodies.of_runs([(r.design, r.payload_kg) for r in runs]))
+    bodies = pack([(r.design, r.payload_kg) for r in runs])
     coef, friction = packed(initial.plant)
     forces, moments = np.empty((len(q), 3, 3)), np.empty((len(q), 3, 3))
     with dynamics_time():

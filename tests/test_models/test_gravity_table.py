@@ -158,3 +158,28 @@ def test_the_closed_form_table_is_the_drake_plants(name):
         scale = np.abs(expected).max()
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * scale)
         assert scale > 10.0
+
+
+def test_tables_sharing_joint_ranges_share_the_grid_and_keep_their_torques():
+    """gravity_table_from_design takes a grid's nodes and their trigonometry once for every
+    table whose joints share the ranges: two tables (two payloads) share the node arrays,
+    which are read-only, and each table is still paper.static_torque of its own arm at
+    every node, to the bit."""
+    from models.gravity_table import gravity_table_from_design
+
+    design = preset("trallfa")
+    spans = {
+        f"{k}_range_rad": (d.position_min_rad, d.position_max_rad)
+        for k, d in (("theta2", design.drives.shoulder), ("theta3", design.drives.elbow))
+    }
+    payloads = (2.0, 6.0)
+    tables = [gravity_table_from_design(design, payload_kg=m, **spans) for m in payloads]
+    assert tables[0].theta2_rad is tables[1].theta2_rad
+    assert not tables[0].theta2_rad.flags.writeable
+    assert not np.array_equal(tables[0].t2s_N_m, tables[1].t2s_N_m)
+    for m, table in zip(payloads, tables):
+        a, b = np.meshgrid(table.theta2_rad, table.theta3_rad, indexing="ij")
+        q = np.stack([np.zeros(a.size), a.ravel(), b.ravel()], -1)
+        tau = paper.static_torque(paper_parameters(design, payload_kg=m), q)
+        assert np.array_equal(table.t2s_N_m, tau[:, 1].reshape(a.shape))
+        assert np.array_equal(table.t3s_N_m, tau[:, 2].reshape(a.shape))

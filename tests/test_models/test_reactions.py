@@ -62,3 +62,56 @@ def test_at_rest_the_reactions_carry_the_weight_by_hand():
     t3s = link3.mass_kg * g * link3.centroid_m * np.sin(phi)
     # The elbow axis is -y of link 3's frame: the parent holds the link with -T3s about y.
     assert m[0, 2, 1] == pytest.approx(-t3s, rel=1e-12, abs=1e-12)
+
+
+def _numpy_on_line(mp, axis) -> tuple:
+    """An axisymmetric body on ``axis`` by numpy's arrays, as the pass read it before its
+    bodies were packed in plain floats: (m, m c axis, I (1 - a a^T) + J a a^T)."""
+    outer = np.outer(axis, axis)
+    inertia = mp.inertia_kg_m2 * (np.eye(3) - outer) + mp.axial_inertia_kg_m2 * outer
+    return mp.mass_kg, mp.mass_kg * mp.centroid_m * axis, inertia
+
+
+def _numpy_row(design, payload_kg) -> np.ndarray:
+    """A run's packed bodies (reaction_kernel.WIDTH) by numpy, body by body."""
+    from design.mass_properties import (
+        counterweight_mass_properties,
+        link_mass_properties,
+        point_mass_properties,
+    )
+
+    down, l3 = -np.array([0.0, 0.0, 1.0]), design.gripper.tool_distance_m
+    i1 = design.waist.inertia_kg_m2
+    link1 = (design.waist.mass_kg, np.zeros(3), np.diag([i1 / 2, i1 / 2, i1]))
+    link2 = _numpy_on_line(link_mass_properties(design.link2), np.array([1.0, 0.0, 0.0]))
+    parts = [
+        _numpy_on_line(link_mass_properties(design.link3), down),
+        _numpy_on_line(counterweight_mass_properties(design.counterweight), down),
+        _numpy_on_line(point_mass_properties(mass_kg=design.gripper.mass_kg, distance_m=l3), down),
+        _numpy_on_line(point_mass_properties(mass_kg=payload_kg, distance_m=l3), down),
+    ]
+    link3 = parts[0]
+    for p in parts[1:]:  # summed in this order: link 3, counterweight, gripper, payload
+        link3 = tuple(a + b for a, b in zip(link3, p))
+    row = []
+    for m, mc, inertia in (link1, link2, link3):
+        row += [m, *np.ravel(mc), *np.ravel(inertia)]
+    row += [design.waist.shoulder_offset_m, design.link2.length_m, 0.0, 0.0]
+    return np.array([*row, -design.gravity_m_per_s2])
+
+
+@pytest.mark.parametrize(
+    ("label", "design"), list(_designs()), ids=lambda x: x if isinstance(x, str) else ""
+)
+def test_packed_bodies_are_numpys_to_the_bit(label, design):
+    """reaction_kernel.pack builds each run's bodies in plain floats, every entry the float
+    operation numpy's arrays take, so the compiled passes read the very bits they read of
+    numpy's bodies, signed zeros included (a payload of -0.0 kg, a centroid behind the
+    joint)."""
+    from models.batch.reaction_kernel import WIDTH, pack
+
+    runs = [(design, m) for m in (0.0, -0.0, 2.5, 7.0)]
+    ours = pack(runs)
+    expected = np.stack([_numpy_row(d, m) for d, m in runs])
+    assert ours.shape == (len(runs), WIDTH)
+    assert (ours.view(np.int64) == expected.view(np.int64)).all()
