@@ -32,7 +32,7 @@ from models.batch import scalar
 from models.batch.compiled import called, inlined, kernel
 from models.batch.kernel import _friction, _mass_and_bias
 from models.batch.log_summary import fold_tracked_sample
-from models.batch.loop import _gravity, _peaks, fold_reaction_peaks, fold_series
+from models.batch.loop import _borrowed, _gravity, _peaks, fold_reaction_peaks, fold_series
 from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
 from models.reactions import reactions_at
 
@@ -75,11 +75,31 @@ def tracking_kernel(
     constants (runs, log_summary.DEFLECTION_WIDTH), the coefficients with gravity's zeroed
     (runs, 12), 1.0 where a run's time steps are all equal (runs,)), what
     ``fold_tracked_sample`` reads.  The tool error is 0: the run is its reference."""
-    coef, friction, B, B_inv, lengths, bodies = plant
-    env, active = envelope
-    t, _, v, a, tr = samples
-    tau, u, tool, forces, moments, peaks, acc = out
-    speed, deflect, still, uniform = log
+    # Every array borrowed (loop.py's ``_borrowed``): the views the loop takes of them
+    # count no references, which would otherwise cost an atomic add at each binding.
+    coef, friction, B, B_inv = (
+        _borrowed(plant[0]),
+        _borrowed(plant[1]),
+        _borrowed(plant[2]),
+        _borrowed(plant[3]),
+    )
+    lengths, bodies = _borrowed(plant[4]), _borrowed(plant[5])
+    env, active, spans = _borrowed(envelope[0]), envelope[1], _borrowed(spans)
+    t, v, a, tr = (
+        _borrowed(samples[0]),
+        _borrowed(samples[2]),
+        _borrowed(samples[3]),
+        _borrowed(samples[4]),
+    )
+    tau, u, tool = _borrowed(out[0]), _borrowed(out[1]), _borrowed(out[2])
+    forces, moments = _borrowed(out[3]), _borrowed(out[4])
+    peaks, acc = _borrowed(out[5]), _borrowed(out[6])
+    speed, deflect, still, uniform = (
+        _borrowed(log[0]),
+        _borrowed(log[1]),
+        _borrowed(log[2]),
+        _borrowed(log[3]),
+    )
     for r in range(spans.shape[0]):
         cr, fr, Br, Bi, lr, p = coef[r], friction[r], B[r], B_inv[r], lengths[r], bodies[r]
         run = (Br, Bi, env[r], active, speed[r], deflect[r], still[r], uniform[r] != 0.0)
