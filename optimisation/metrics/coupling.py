@@ -18,6 +18,7 @@ from design.arm import JOINT_NAMES
 from models.batch import scalar
 from models.batch.compiled import called, inlined, kernel
 from models.batch.kernel import _mass_and_bias, _solve
+from models.batch.loop import _borrowed
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
 from optimisation.metrics.registry import (
@@ -136,17 +137,23 @@ def _workspace_kernel(coef, b_inv, b_t, poses, m_y, m_y_inv):
 
 
 @kernel
-def _figures_kernel(coef, b_inv, b_t, poses, pair_max, diagonal, residual):
+def _figures_kernel(coef, b_inv, b_t, poses, pair_max, diagonal, residual, work):
     """``_workspace_kernel``'s M_y and M_y^-1 at pose k of run r reduced to what the
     workspace's metrics read, into pair_max[r, k] the largest coupling index |M_ij| /
     sqrt(M_ii M_jj) over the pairs (``coupling_indices``' arithmetic), diagonal[r, k] the
-    M_y,jj (3,) and residual[r, k] the M_y,jj (M_y^-1)_jj - 1 (3,)."""
-    m, m_inv, scratch = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    m_y, m_y_inv = np.empty((3, 3)), np.empty((3, 3))
+    M_y,jj (3,) and residual[r, k] the M_y,jj (M_y^-1)_jj - 1 (3,); ``work`` (5, 3, 3) is
+    scratch."""
+    # Every array borrowed (models/batch/loop.py's ``_borrowed``: arguments, alive for the
+    # call): the views the pose loop binds count no references (an atomic add each).
+    work = _borrowed(work)
+    m, m_inv, scratch, m_y, m_y_inv = work[0], work[1], work[2], work[3], work[4]
+    coef, b_inv, b_t, poses = _borrowed(coef), _borrowed(b_inv), _borrowed(b_t), _borrowed(poses)
+    pair_max, diagonal, residual = _borrowed(pair_max), _borrowed(diagonal), _borrowed(residual)
     for r in range(poses.shape[0]):
+        cr, bir, btr = coef[r], b_inv[r], b_t[r]
         for k in range(poses.shape[1]):
             t2, t3 = poses[r, k, 1], poses[r, k, 2]
-            _pose_inertias(coef[r], t2, t3, b_inv[r], b_t[r], m, m_inv, scratch, m_y, m_y_inv)
+            _pose_inertias(cr, t2, t3, bir, btr, m, m_inv, scratch, m_y, m_y_inv)
             d0, d1, d2 = np.sqrt(m_y[0, 0]), np.sqrt(m_y[1, 1]), np.sqrt(m_y[2, 2])
             a = np.abs(m_y[0, 1]) / (d0 * d1)
             b = np.abs(m_y[0, 2]) / (d0 * d2)
@@ -207,7 +214,7 @@ def workspace_figures(pairs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         arms = [ev.run_design(run) for ev, run in pairs]
         inputs = _workspace_inputs(arms, [run.payload_kg for _, run in pairs])
         out = (np.empty(poses.shape[:2]), np.empty(poses.shape), np.empty(poses.shape))
-        _figures_kernel(*inputs, poses, *out)
+        _figures_kernel(*inputs, poses, *out, np.empty((5, 3, 3)))
         return out
 
     if len(pairs) == 1:
