@@ -72,13 +72,15 @@ def perfect_tracking_runs(
     *,
     sample_period_s: float = 0.02,
     reaction_series: bool = True,
+    extras: list[dict] | None = None,
 ) -> list[SimulationResult]:
     """The SimulationResult of perfect tracking of each (design, trajectory, payload kg),
     sampled every ``sample_period_s``: each distinct trajectory sampled once, and every run's
     torques, tool point and joint reactions, with its peaks and RunSummary (what the
     metrics read), in one compiled pass (models/batch/tracking.py).  Without
     ``reaction_series`` the reactions' series are empty (0, 3, 3), as the batch engine's
-    without them: their peaks are in the RunSummary, which is all a study's case reads."""
+    without them: their peaks are in the RunSummary, which is all a study's case reads.
+    ``extras``: per run, entries added to its ``extras`` (a caller's tags of the run)."""
     if not runs:
         return []
     samples: dict[tuple, tuple] = {}
@@ -87,6 +89,8 @@ def perfect_tracking_runs(
             samples[_same_samples(trajectory)] = _samples(trajectory, sample_period_s)
     states = [samples[_same_samples(trajectory)] for _, trajectory, _ in runs]
     series = _tracked(runs, samples, states, reaction_series)
+    for (*_, own), tags in zip(series, extras or ()):
+        own.update(tags)
     return [
         SimulationResult(
             t_s=t,
@@ -302,7 +306,10 @@ def pd_rest_poses(items: list[tuple[ControllerModel, np.ndarray, np.ndarray]]) -
 
     rows = [(j, float(m)) for j, (_, _, loads) in enumerate(items) for m in loads]
     models = [model for model, _, _ in items]
-    coef = _c([ArmDynamics.of(models[j].design, payload_kg=m).coefficients() for j, m in rows])
+    arms: dict[tuple, int] = {}  # each (model, payload) once: its set-points share it
+    at = [arms.setdefault(row, len(arms)) for row in rows]
+    each = [ArmDynamics.of(models[j].design, payload_kg=m).coefficients() for j, m in arms]
+    coef = _c(np.array(each, float)[at])
     q_ref = _c(np.concatenate([np.asarray(q, float) for _, q, _ in items]))
     q = np.empty_like(q_ref)
     tol = _c([1e-9 * (1.0 + np.max(np.abs(model.kp))) for model in models])

@@ -382,10 +382,11 @@ def _perfect_tracking_runs(
         perfect_tracking_runs(
             [(plant, p.trajectory, payload) for p in plans for plant, payload, _ in p.cases],
             reaction_series=logs,
+            extras=[{"plant_error": error} for p in plans for _, _, error in p.cases],
         )
     )
     share = (time.perf_counter() - t0) / len(plans)
-    return [([_tagged(next(results), error) for _, _, error in p.cases], share) for p in plans]
+    return [([next(results) for _ in p.cases], share) for p in plans]
 
 
 def _single_runs(p: _Plan, settings: EvaluationSettings) -> tuple[list[SimulationResult], float]:

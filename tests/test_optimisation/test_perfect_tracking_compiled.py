@@ -372,3 +372,27 @@ def test_designs_planned_alike_share_one_sampling():
         np.testing.assert_array_equal(run.q_rad, alone.q_rad)
         np.testing.assert_array_equal(run.motor_torque_N_m, alone.motor_torque_N_m)
     assert not np.array_equal(together[0].motor_torque_N_m, together[1].motor_torque_N_m)
+
+
+def test_a_runs_tags_join_its_extras_and_change_nothing_else():
+    """perfect_tracking_runs' ``extras``: each run's tags join its own extras (the study's
+    plant error name, given in the call rather than by copying every result), beside the
+    compiled pass's summary and peaks, and every series and summary is the untagged run's."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    design = _designs("trallfa", 1, seed=53)[0]
+    trajectory = planned_cycle(design, task, EvaluationSettings())
+    runs = [(design, trajectory, m) for m in (0.0, 4.0)]
+    tags = [{"plant_error": ""}, {"plant_error": "heavy"}]
+    tagged = perfect_tracking_runs(runs, extras=tags)
+    for run, alone, tag in zip(tagged, perfect_tracking_runs(runs), tags):
+        assert list(run.extras) == [*alone.extras, "plant_error"]
+        assert run.extras["plant_error"] == tag["plant_error"]
+        assert "plant_error" not in alone.extras
+        peaks_of = (run.extras["controller_rate_peaks"], alone.extras["controller_rate_peaks"])
+        for key in peaks_of[1]:
+            np.testing.assert_array_equal(peaks_of[0][key], peaks_of[1][key])
+        summary, expected = run.extras["summary"], alone.extras["summary"]
+        for f in fields(expected):
+            if f.name != "log":
+                np.testing.assert_array_equal(getattr(summary, f.name), getattr(expected, f.name))
+        np.testing.assert_array_equal(run.motor_torque_N_m, alone.motor_torque_N_m)
