@@ -18,6 +18,7 @@ with a matching leading axis broadcast against them.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import threading
 from collections import OrderedDict
@@ -121,7 +122,12 @@ class ArmDynamics:
         return stack_fields(cls, items)
 
     def coefficients(self) -> tuple:
-        """The scalar coefficients in models/batch/scalar.py's ``COEFFICIENTS`` order."""
+        """The scalar coefficients in models/batch/scalar.py's ``COEFFICIENTS`` order (taken
+        once: a shared closed form, ``of``, is asked for them by every metric's pass)."""
+        return self._coefficients
+
+    @functools.cached_property
+    def _coefficients(self) -> tuple:
         return tuple(getattr(self, name) for name in scalar.COEFFICIENTS)
 
     def _terms(self, q, v, friction_rate=None):

@@ -88,3 +88,20 @@ def test_retuned_is_the_model_built_at_that_bandwidth():
         ):
             assert np.array_equal(getattr(model, name), getattr(built, name)), (law, name)
         assert not np.array_equal(model.kp, build_controller_model(design, at_10, q_nominal=q0).kp)
+
+
+def test_a_shared_closed_forms_coefficients_are_taken_once():
+    """ArmDynamics.of shares one closed form per design object and payload, and its
+    coefficients are taken once: every pass that packs them (perfect tracking, the rest
+    poses, the workspace's and the table's metrics) reads the same tuple, which is the
+    fields in scalar.COEFFICIENTS order."""
+    from models.batch import scalar
+    from models.batch.arm import ArmDynamics
+
+    design = preset("trallfa")
+    arm = ArmDynamics.of(design, payload_kg=3.0)
+    first = arm.coefficients()
+    assert ArmDynamics.of(design, payload_kg=3.0).coefficients() is first
+    assert first == tuple(getattr(arm, name) for name in scalar.COEFFICIENTS)
+    other = ArmDynamics.of(design, payload_kg=5.0).coefficients()
+    assert other is not first and other != first
