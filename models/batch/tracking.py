@@ -77,29 +77,14 @@ def tracking_kernel(
     ``fold_tracked_sample`` reads.  The tool error is 0: the run is its reference."""
     # Every array borrowed (loop.py's ``_borrowed``): the views the loop takes of them
     # count no references, which would otherwise cost an atomic add at each binding.
-    coef, friction, B, B_inv = (
-        _borrowed(plant[0]),
-        _borrowed(plant[1]),
-        _borrowed(plant[2]),
-        _borrowed(plant[3]),
-    )
-    lengths, bodies = _borrowed(plant[4]), _borrowed(plant[5])
+    coef, friction, B = _borrowed(plant[0]), _borrowed(plant[1]), _borrowed(plant[2])
+    B_inv, lengths, bodies = _borrowed(plant[3]), _borrowed(plant[4]), _borrowed(plant[5])
     env, active, spans = _borrowed(envelope[0]), envelope[1], _borrowed(spans)
-    t, v, a, tr = (
-        _borrowed(samples[0]),
-        _borrowed(samples[2]),
-        _borrowed(samples[3]),
-        _borrowed(samples[4]),
-    )
-    tau, u, tool = _borrowed(out[0]), _borrowed(out[1]), _borrowed(out[2])
-    forces, moments = _borrowed(out[3]), _borrowed(out[4])
-    peaks, acc = _borrowed(out[5]), _borrowed(out[6])
-    speed, deflect, still, uniform = (
-        _borrowed(log[0]),
-        _borrowed(log[1]),
-        _borrowed(log[2]),
-        _borrowed(log[3]),
-    )
+    t, v, a = _borrowed(samples[0]), _borrowed(samples[2]), _borrowed(samples[3])
+    tr, tau, u = _borrowed(samples[4]), _borrowed(out[0]), _borrowed(out[1])
+    tool, forces, moments = _borrowed(out[2]), _borrowed(out[3]), _borrowed(out[4])
+    peaks, acc, speed = _borrowed(out[5]), _borrowed(out[6]), _borrowed(log[0])
+    deflect, still, uniform = _borrowed(log[1]), _borrowed(log[2]), _borrowed(log[3])
     for r in range(spans.shape[0]):
         cr, fr, Br, Bi, lr, p = coef[r], friction[r], B[r], B_inv[r], lengths[r], bodies[r]
         run = (Br, Bi, env[r], active, speed[r], deflect[r], still[r], uniform[r] != 0.0)
