@@ -113,6 +113,24 @@ def _pose_inertias(c, t2, t3, b_inv, b_t, m, m_inv, scratch, m_y, m_y_inv):
     M^-1 B into m_y_inv (3, 3) each, M the closed form's at rest (coefficients ``c``);
     m, m_inv and scratch (3, 3) are work space."""
     s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
+    _trig_inertias(c, s2, c2, s3, c3, b_inv, b_t, m, m_inv, scratch, m_y, m_y_inv)
+
+
+@kernel
+def _pose_trig(poses, out):
+    """sin, cos of theta2 and of theta3 at every pose k of grid g (poses (g, n, 3)) into
+    out[g, k] (4,), as ``_pose_inertias`` takes them."""
+    for g in range(poses.shape[0]):
+        for k in range(poses.shape[1]):
+            t2, t3 = poses[g, k, 1], poses[g, k, 2]
+            out[g, k, 0], out[g, k, 1] = np.sin(t2), np.cos(t2)
+            out[g, k, 2], out[g, k, 3] = np.sin(t3), np.cos(t3)
+
+
+@inlined
+def _trig_inertias(c, s2, c2, s3, c3, b_inv, b_t, m, m_inv, scratch, m_y, m_y_inv):
+    """``_pose_inertias`` at the pose of sines and cosines s2, c2 (theta2), s3, c3
+    (theta3)."""
     t = _mass_and_bias(c, s2, c2, s3, c3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     _block_into(t[0], t[1], t[2], t[3], m)
     for j in range(3):  # column j of M^-1: M^-1 e_j
@@ -137,23 +155,24 @@ def _workspace_kernel(coef, b_inv, b_t, poses, m_y, m_y_inv):
 
 
 @kernel
-def _figures_kernel(coef, b_inv, b_t, poses, pair_max, diagonal, residual, work):
+def _figures_kernel(coef, b_inv, b_t, trig, grid_of, pair_max, diagonal, residual, work):
     """``_workspace_kernel``'s M_y and M_y^-1 at pose k of run r reduced to what the
     workspace's metrics read, into pair_max[r, k] the largest coupling index |M_ij| /
     sqrt(M_ii M_jj) over the pairs (``coupling_indices``' arithmetic), diagonal[r, k] the
-    M_y,jj (3,) and residual[r, k] the M_y,jj (M_y^-1)_jj - 1 (3,); ``work`` (5, 3, 3) is
-    scratch."""
+    M_y,jj (3,) and residual[r, k] the M_y,jj (M_y^-1)_jj - 1 (3,); run r's poses are
+    those of grid grid_of[r], given by their ``_pose_trig`` (g, n, 4), which the runs
+    sharing a grid share; ``work`` (5, 3, 3) is scratch."""
     # Every array borrowed (models/batch/loop.py's ``_borrowed``: arguments, alive for the
     # call): the views the pose loop binds count no references (an atomic add each).
     work = _borrowed(work)
     m, m_inv, scratch, m_y, m_y_inv = work[0], work[1], work[2], work[3], work[4]
-    coef, b_inv, b_t, poses = _borrowed(coef), _borrowed(b_inv), _borrowed(b_t), _borrowed(poses)
+    coef, b_inv, b_t, trig = _borrowed(coef), _borrowed(b_inv), _borrowed(b_t), _borrowed(trig)
     pair_max, diagonal, residual = _borrowed(pair_max), _borrowed(diagonal), _borrowed(residual)
-    for r in range(poses.shape[0]):
-        cr, bir, btr = coef[r], b_inv[r], b_t[r]
-        for k in range(poses.shape[1]):
-            t2, t3 = poses[r, k, 1], poses[r, k, 2]
-            _pose_inertias(cr, t2, t3, bir, btr, m, m_inv, scratch, m_y, m_y_inv)
+    for r in range(pair_max.shape[0]):
+        cr, bir, btr, x = coef[r], b_inv[r], b_t[r], trig[grid_of[r]]
+        for k in range(pair_max.shape[1]):
+            s2, c2, s3, c3 = x[k, 0], x[k, 1], x[k, 2], x[k, 3]
+            _trig_inertias(cr, s2, c2, s3, c3, bir, btr, m, m_inv, scratch, m_y, m_y_inv)
             d0, d1, d2 = np.sqrt(m_y[0, 0]), np.sqrt(m_y[1, 1]), np.sqrt(m_y[2, 2])
             a = np.abs(m_y[0, 1]) / (d0 * d1)
             b = np.abs(m_y[0, 2]) / (d0 * d2)
@@ -187,19 +206,20 @@ def workspace_inertias(pairs) -> tuple[np.ndarray, np.ndarray]:
     return batch_cached("workspace_inertias", pairs, compute)
 
 
-def _stacked_poses(pairs) -> np.ndarray:
-    """``workspace_poses`` of every (evaluation, run) of a batch, (r, n^2, 3): each
-    distinct grid (joint ranges and size) built once."""
-    grids: dict[tuple, np.ndarray] = {}
-    out = []
+def _distinct_poses(pairs) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct ``workspace_poses`` grids (joint ranges and size) of the (evaluation,
+    run) pairs of a batch, (g, n^2, 3), each built once, and each pair's grid (r,)."""
+    grids: dict[tuple, int] = {}
+    out, grid_of = [], []
     for ev, run in pairs:
         d, n = ev.run_design(run).drives, ev.settings.workspace_grid
         key = (d.shoulder.position_min_rad, d.shoulder.position_max_rad)
         key += (d.elbow.position_min_rad, d.elbow.position_max_rad, n)
         if key not in grids:
-            grids[key] = workspace_poses(ev, run)
-        out.append(grids[key])
-    return np.stack(out)
+            grids[key] = len(out)
+            out.append(workspace_poses(ev, run))
+        grid_of.append(grids[key])
+    return np.stack(out), np.array(grid_of, np.int64)
 
 
 def workspace_figures(pairs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -210,11 +230,14 @@ def workspace_figures(pairs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ``batch_cached``)."""
 
     def compute(pairs):
-        poses = _stacked_poses(pairs)
+        poses, grid_of = _distinct_poses(pairs)
+        trig = np.empty((*poses.shape[:2], 4))
+        _pose_trig(_c(poses), trig)  # each grid's sines and cosines once, not once per run
         arms = [ev.run_design(run) for ev, run in pairs]
         inputs = _workspace_inputs(arms, [run.payload_kg for _, run in pairs])
-        out = (np.empty(poses.shape[:2]), np.empty(poses.shape), np.empty(poses.shape))
-        _figures_kernel(*inputs, poses, *out, np.empty((5, 3, 3)))
+        shape = (len(pairs), poses.shape[1])
+        out = (np.empty(shape), np.empty((*shape, 3)), np.empty((*shape, 3)))
+        _figures_kernel(*inputs, trig, grid_of, *out, np.empty((5, 3, 3)))
         return out
 
     if len(pairs) == 1:

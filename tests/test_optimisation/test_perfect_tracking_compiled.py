@@ -222,8 +222,10 @@ def test_the_workspace_figures_are_the_inertias_reduced(preset):
     """coupling.workspace_figures (the compiled pass that keeps no M_y) equals, bit for
     bit, the reductions of actuated_inertias_of's M_y and M_y^-1 at the same poses: the
     largest pairwise coupling index, M_y's diagonal and M_jj (M^-1)_jj - 1, per run of a
-    batch whose arms, payloads, elbows and joint ranges differ."""
+    batch whose arms, payloads, elbows and joint ranges differ (each distinct grid's sines
+    and cosines taken once, every other pass taking its own)."""
     from optimisation.metrics.coupling import (
+        _distinct_poses,
         actuated_inertias_of,
         coupling_indices,
         workspace_figures,
@@ -251,6 +253,9 @@ def test_the_workspace_figures_are_the_inertias_reduced(preset):
     )
     assert len(pairs) == 8 and len({float(x.max()) for x in pair_max}) == len(pairs)
     assert pair_max.shape == (len(pairs), 49)
+    # Two grids, each's sines and cosines taken once for the runs that share it.
+    grids, grid_of = _distinct_poses(pairs)
+    assert len(grids) == 2 and grid_of.tolist() == [0] * 4 + [1] * 4
 
 
 @pytest.mark.parametrize("preset", PRESETS)
