@@ -222,8 +222,10 @@ def test_the_workspace_figures_are_the_inertias_reduced(preset):
     """coupling.workspace_figures (the compiled pass that keeps no M_y) equals, bit for
     bit, the reductions of actuated_inertias_of's M_y and M_y^-1 at the same poses: the
     largest pairwise coupling index, M_y's diagonal and M_jj (M^-1)_jj - 1, per run of a
-    batch whose arms, payloads, elbows and joint ranges differ."""
+    batch whose arms, payloads, elbows and joint ranges differ (each distinct grid's sines
+    and cosines taken once, every other pass taking its own)."""
     from optimisation.metrics.coupling import (
+        _distinct_poses,
         actuated_inertias_of,
         coupling_indices,
         workspace_figures,
@@ -251,6 +253,9 @@ def test_the_workspace_figures_are_the_inertias_reduced(preset):
     )
     assert len(pairs) == 8 and len({float(x.max()) for x in pair_max}) == len(pairs)
     assert pair_max.shape == (len(pairs), 49)
+    # Two grids, each's sines and cosines taken once for the runs that share it.
+    grids, grid_of = _distinct_poses(pairs)
+    assert len(grids) == 2 and grid_of.tolist() == [0] * 4 + [1] * 4
 
 
 @pytest.mark.parametrize("preset", PRESETS)
@@ -372,3 +377,27 @@ def test_designs_planned_alike_share_one_sampling():
         np.testing.assert_array_equal(run.q_rad, alone.q_rad)
         np.testing.assert_array_equal(run.motor_torque_N_m, alone.motor_torque_N_m)
     assert not np.array_equal(together[0].motor_torque_N_m, together[1].motor_torque_N_m)
+
+
+def test_a_runs_tags_join_its_extras_and_change_nothing_else():
+    """perfect_tracking_runs' ``extras``: each run's tags join its own extras (the study's
+    plant error name, given in the call rather than by copying every result), beside the
+    compiled pass's summary and peaks, and every series and summary is the untagged run's."""
+    task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
+    design = _designs("trallfa", 1, seed=53)[0]
+    trajectory = planned_cycle(design, task, EvaluationSettings())
+    runs = [(design, trajectory, m) for m in (0.0, 4.0)]
+    tags = [{"plant_error": ""}, {"plant_error": "heavy"}]
+    tagged = perfect_tracking_runs(runs, extras=tags)
+    for run, alone, tag in zip(tagged, perfect_tracking_runs(runs), tags):
+        assert list(run.extras) == [*alone.extras, "plant_error"]
+        assert run.extras["plant_error"] == tag["plant_error"]
+        assert "plant_error" not in alone.extras
+        peaks_of = (run.extras["controller_rate_peaks"], alone.extras["controller_rate_peaks"])
+        for key in peaks_of[1]:
+            np.testing.assert_array_equal(peaks_of[0][key], peaks_of[1][key])
+        summary, expected = run.extras["summary"], alone.extras["summary"]
+        for f in fields(expected):
+            if f.name != "log":
+                np.testing.assert_array_equal(getattr(summary, f.name), getattr(expected, f.name))
+        np.testing.assert_array_equal(run.motor_torque_N_m, alone.motor_torque_N_m)
