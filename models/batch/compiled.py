@@ -20,6 +20,10 @@ operation as written, so the results are the same to the bit.
   (loop.py's ``_cycle``: compiled on its own, its machine code would be optimised and
   emitted twice, alone and again inside the kernel).
 
+A constant argument is typed as a literal (``Literal[int](0)``), so a helper called with a
+constant at one place and a variable at another compiles twice; ``runtime(constant)``
+passes the constant as a run-time value, and the helper compiles once.
+
 ``forceinline`` is set either way: numba otherwise inherits it from the caller that
 first compiles a function.  Every function is cached beside its module (``cache=True``)
 and divides as numpy does (``error_model="numpy"``: no zero-division checks).
@@ -27,7 +31,8 @@ and divides as numpy does (``error_model="numpy"``: no zero-division checks).
 
 from __future__ import annotations
 
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 _COMMON = {"cache": True, "error_model": "numpy"}
 _NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
@@ -38,3 +43,15 @@ called = njit(**_COMMON, **_NO_WRAPPERS, forceinline=False)
 #: ``inlined`` with its Python wrapper, for a helper a test calls from Python.
 inlined_callable = njit(**_COMMON, forceinline=True)
 ir_inlined = njit(**_COMMON, inline="always")
+
+
+@intrinsic
+def runtime(typingctx, value):
+    """``value`` typed as a run-time value (int64, bool), not a literal (the module's
+    docstring says why)."""
+    general = types.unliteral(value)
+
+    def codegen(context, builder, signature, args):
+        return args[0]
+
+    return general(general), codegen

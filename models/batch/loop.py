@@ -42,7 +42,7 @@ from numba.extending import intrinsic
 from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
-from models.batch.compiled import called, inlined, inlined_callable, ir_inlined, kernel
+from models.batch.compiled import called, inlined, inlined_callable, ir_inlined, kernel, runtime
 from models.batch.kernel import _friction, _mass_and_bias, step_run
 from models.batch.log_summary import (
     ANGLES,
@@ -664,7 +664,6 @@ def _cycle(
     scratch, u, tau, pose = _borrowed(scratch), _borrowed(u), _borrowed(tau), _borrowed(pose)
     work = (_borrowed(work[0]), _borrowed(work[1]))
     ref_k = (_borrowed(ref_k[0]), _borrowed(ref_k[1]), _borrowed(ref_k[2]))
-    work3 = work[0]
     summarised = acc.shape[0] == state[0].shape[0]
     logged = log_q.shape[0] == state[0].shape[0]
     j = trajectory[r]
@@ -677,18 +676,19 @@ def _cycle(
     active, last, duration = envelope[1], last_step[r], duration_s[r]
     acc_r = _borrowed(acc[r] if summarised else acc[0])
     limits, tolerance, stop = _with_deadline(limits), limits[2], limits[3]
-    structure = (_borrowed(bodies[r]), cr, fr, lim, work3[0], pose)
+    structure = (_borrowed(bodies[r]), cr, fr, lim, work[0][0], pose)
     runs = (u, vr, qr, Br, er, active, lengths_r, acc_r, ref_j, watch_j, nearest, speed, structure)
     logs = _log_run(fold, plant, limits, r, j, summarised, Br, er, active)
     # The initialization event, log sample 0 and the watchdog at t = 0.
-    _take(ref_j, 0, ref_k)
+    zero = runtime(0)  # a helper called here and in the loop compiles once (compiled.py)
+    _take(ref_j, zero, ref_k)
     _law(law, r, qr, vr, ref_k, pr, g, mr, period_s, u, work)
     _saturate(u, vr, Br, er, active)
     if logged:
-        _record(log_q, log_v, log_u, log_memory, r, 0, qr, vr, u, mr)
+        _record(log_q, log_v, log_u, log_memory, r, zero, qr, vr, u, mr)
     _peaks(u, vr, Br, peak)
     s = 0 if summarised else -1  # the log's sample the summary folds, or none
-    code, error = _sample_tests(r, 0, 0.0, s, summarised, True, runs, logs, limits)
+    code, error = _sample_tests(r, zero, 0.0, s, summarised, runtime(True), runs, logs, limits)
     if code == FINISHED and stop and _saturated(u, vr, Br, er, active, tolerance):
         code = SATURATED
     if code != FINISHED:

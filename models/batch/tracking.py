@@ -27,6 +27,8 @@ first use and cached beside this file.
 from __future__ import annotations
 
 import numpy as np
+from numba import types
+from numba.np.linalg import _LAPACK
 
 from models.batch import scalar
 from models.batch.compiled import called, inlined, kernel
@@ -140,6 +142,32 @@ def _rest_residual(coef, table, r, kp, B, B_inv, q_ref, q, looked_up, out):
         out[i] = (kp[i] * e + db) - true
 
 
+#: LAPACK's dgesv as numba's ``np.linalg.solve`` calls it (numba's C helper, which calls
+#: scipy's LAPACK), called here directly: ``np.linalg.solve`` copies its right-hand side
+#: by slice assignment, whose shape-mismatch message (numba's f-string of both shapes)
+#: compiles numba's string machinery, most of this kernel's cold compile.  The same
+#: routine on the same arguments gives the same solution to the bit.
+_XGESV = _LAPACK().numba_xgesv(types.float64)
+_DOUBLE = ord("d")  # LAPACK's kind: float64
+
+
+@called
+def _solve(jac_t, r, pivots, step):
+    """step = J^-1 r for the 3 x 3 Jacobian J given transposed (``jac_t[i, m]`` =
+    J[m, i]: J in LAPACK's column order), which dgesv overwrites with its LU factors;
+    ``pivots`` (3,) int32 its workspace.  Raises numpy's LinAlgError as np.linalg.solve
+    does, for a non-finite system or a singular J."""
+    for i in range(3):
+        step[i] = r[i]
+        for m in range(3):
+            if not np.isfinite(jac_t[i, m]):
+                raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+        if not np.isfinite(r[i]):
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+    if _XGESV(_DOUBLE, 3, 1, jac_t.ctypes, 3, pivots.ctypes, step.ctypes, 3) != 0:
+        raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+
+
 @kernel
 def rest_poses_of_models(coef, table, model, kp, B, B_inv, q_ref, h, tol, q):
     """The PD servo's rest pose of each set-point q_ref[s] (k, 3) into q (k, 3), for
@@ -147,14 +175,16 @@ def rest_poses_of_models(coef, table, model, kp, B, B_inv, q_ref, h, tol, q):
     model[s] of ``table``, gains kp, B, B^-1 (models, 3), (models, 3, 3) and tolerance tol
     (models,)), its true arm's coefficients coef[s].  Newton on ``_rest_residual`` from
     q_ref, with the central-difference Jacobian of step h (rad), until max |r| < tol[model]
-    (N m); False if a set-point takes over REST_ITERATIONS."""
+    (N m); False if a set-point takes over REST_ITERATIONS.  Vectors are copied element by
+    element: a slice assignment compiles numba's shape-mismatch message (``_solve``)."""
     r, plus, minus, x, looked_up = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    jac = np.empty((3, 3))
+    jac_t, pivots, step = np.empty((3, 3)), np.empty(3, np.int32), np.empty(3)
     converged = True
     for s in range(q_ref.shape[0]):
         qs, c, j = q[s], coef[s], model[s]
         kj, bj, bij = kp[j], B[j], B_inv[j]
-        qs[:] = q_ref[s]
+        for i in range(3):
+            qs[i] = q_ref[s, i]
         done = False
         for _ in range(REST_ITERATIONS):
             _rest_residual(c, table, j, kj, bj, bij, q_ref[s], qs, looked_up, r)
@@ -162,14 +192,15 @@ def rest_poses_of_models(coef, table, model, kp, B, B_inv, q_ref, h, tol, q):
                 done = True
                 break
             for i in range(3):
-                x[:] = qs
+                for m in range(3):
+                    x[m] = qs[m]
                 x[i] = qs[i] + h
                 _rest_residual(c, table, j, kj, bj, bij, q_ref[s], x, looked_up, plus)
                 x[i] = qs[i] + -h
                 _rest_residual(c, table, j, kj, bj, bij, q_ref[s], x, looked_up, minus)
                 for m in range(3):
-                    jac[m, i] = (plus[m] - minus[m]) / (2 * h)
-            step = np.linalg.solve(jac, r)
+                    jac_t[i, m] = (plus[m] - minus[m]) / (2 * h)
+            _solve(jac_t, r, pivots, step)
             for i in range(3):
                 qs[i] = qs[i] - step[i]
         converged = converged and done

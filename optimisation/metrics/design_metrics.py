@@ -13,7 +13,7 @@ from design.mass_properties import (
     total_moving_mass_kg,
 )
 from models.batch import scalar
-from models.batch.compiled import called, inlined, kernel
+from models.batch.compiled import called, inlined, kernel, runtime
 from models.batch.kernel import _mass_and_bias
 from models.plant import actuation_matrix
 from optimisation.evaluation import Evaluation
@@ -197,7 +197,7 @@ def _capacity_kernel(coef, slope, b_inv, lo, hi, limits, grid, levels, value, po
         a, b = np.linspace(lo[n, 0], hi[n, 0], grid), np.linspace(lo[n, 1], hi[n, 1], grid)
         best, at = np.full(3, np.inf), np.empty((3, 2))
         at[:, 0], at[:, 1] = a[0], b[0]
-        _worst_on_grid(c, cp, bi, limit, a, b, best, at, -1)
+        _worst_on_grid(c, cp, bi, limit, a, b, best, at, runtime(-1))
         for j in range(3):
             if not np.isfinite(best[j]):
                 continue
