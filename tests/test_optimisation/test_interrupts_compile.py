@@ -28,3 +28,16 @@ def test_a_signal_outside_a_compile_runs_its_handler_at_once():
     handler = deferred_while_compiling(signal.default_int_handler)
     with pytest.raises(KeyboardInterrupt):
         handler(signal.SIGINT, None)
+
+
+def test_the_command_line_starts_without_numba():
+    """Commands that compile nothing (`armopt --help`, `validate`) do not pay numba's
+    import: the CLI's start asks for numba's lock only once numba is imported."""
+    import subprocess
+    import sys
+
+    from design.loader import ROOT
+
+    code = "import sys, optimisation.cli; print(sorted(m for m in sys.modules if 'numba' in m))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", (out.stdout, out.stderr)
