@@ -151,7 +151,7 @@ _XGESV = _LAPACK().numba_xgesv(types.float64)
 _DOUBLE = ord("d")  # LAPACK's kind: float64
 
 
-@called
+@kernel  # a test calls it
 def _solve(jac_t, r, pivots, step):
     """step = J^-1 r for the 3 x 3 Jacobian J given transposed (``jac_t[i, m]`` =
     J[m, i]: J in LAPACK's column order), which dgesv overwrites with its LU factors;

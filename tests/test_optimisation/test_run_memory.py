@@ -63,15 +63,29 @@ def test_available_memory_is_read_from_proc_meminfo():
 
 #: The child's own peak: VmHWM (reset by exec), not getrusage's ru_maxrss, which Linux
 #: carries over from the parent at fork, so under pytest-xdist it read the worker's 0.9 GB.
+#: And what its cold compile compiled: each numba function's compiles, by name.
 MEASURE = """
-import json, sys
+import collections, json, sys
+from numba.core import event
+compiles = collections.Counter()
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        pass
+    def on_end(self, ev):
+        compiles[getattr(ev.data["dispatcher"].py_func, "__qualname__", "?")] += 1
+event.register("numba:compile", Compiles())
 from design.study import load_study
 from optimisation.search.cases import evaluate_cases, sweep_cases
 study = load_study(sys.argv[1])
 evaluate_cases(study, sweep_cases(study), None)
 status = open("/proc/self/status").read().split("VmHWM:")[1].split()
-print(json.dumps(int(status[0]) * 1024))
+print(json.dumps({"peak": int(status[0]) * 1024, "compiles": compiles}))
 """
+
+#: Helpers the closed loop and the metrics call with a constant at one place and a variable
+#: at another: compiled once (models/batch/compiled.py's ``runtime``), not again for the
+#: literal.
+ONCE = ("_sample_tests", "_take", "_record", "_worst_on_grid")
 
 
 @pytest.mark.slow  # a real batch of closed loops in its own process, numba compiling
@@ -79,7 +93,10 @@ def test_the_memory_estimate_covers_a_measured_run(tmp_path):
     """A worker's batch of 4 closed-loop designs x 2 payloads logged every 0.25 ms, in a
     process whose numba cache is cold (its own empty NUMBA_CACHE_DIR: the compile a fresh
     checkout pays, which the estimate covers): the estimate is at least the process's
-    measured peak, and not above twice it."""
+    measured peak, and not above twice it.  The compile is the one a fresh checkout pays
+    once, so it stays lean: numba's shape-mismatch message (and with it numba's string
+    machinery), which any slice assignment of an array compiles, is not in it, and
+    ``ONCE``'s helpers compile once each."""
     import os
 
     from optimisation.search.memory import estimate
@@ -89,9 +106,13 @@ def test_the_memory_estimate_covers_a_measured_run(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba_cache")}
     out = subprocess.run([sys.executable, "-c", MEASURE, str(path)], capture_output=True,
                          text=True, check=True, cwd=ROOT, env=env)  # fmt: skip
-    peak = json.loads(out.stdout.strip().splitlines()[-1])
+    found = json.loads(out.stdout.strip().splitlines()[-1])
+    peak, compiles = found["peak"], found["compiles"]
     predicted = estimate(load_study(path), workers=1, batch_size=None).total
     assert peak <= predicted <= 2 * peak, (peak, predicted)
+    assert compiles.get("closed_loop_kernel") == 1, compiles  # the compile was cold
+    assert not [name for name in compiles if "raise_with_shape_context" in name], compiles
+    assert {name: compiles.get(name) for name in ONCE} == dict.fromkeys(ONCE, 1), compiles
 
 
 def test_a_study_within_memory_passes_the_check():
