@@ -394,8 +394,12 @@ def test_sigterm_ends_the_workers_with_one_line(tmp_path):
 
 @pytest.mark.slow  # two runs of 250 cases
 def test_ctrl_c_says_how_to_resume_and_resume_completes(tmp_path):
+    """Interrupted on two workers and resumed on two, the rows are those of one run
+    without a break: a serial one, here in this process, which spares two workers'
+    start-up (a pool's rows are a serial run's: test_study.py's
+    test_two_workers_give_the_same_rows)."""
     reference = tmp_path / "reference"
-    assert _smoke(reference, "--workers", "2", *LONG_ARGS).code == 0
+    assert _smoke(reference, *LONG_ARGS).code == 0
     out = tmp_path / "out"
     proc, children, err = _interrupted(
         out,
