@@ -220,6 +220,13 @@ class MracSettings(GravityTableSettings):
     adaptation_error_scale_rad: float = 0.01
 
 
+#: The profiles models/trajectory.py plans (a step command plans no motion: tests of
+#: profile shapes loop over these) and its schedules, named here so that the command
+#: line lists them without importing models/.
+PROFILES: tuple[str, ...] = ("trapezoid", "quintic")
+SCHEDULES: tuple[str, ...] = ("simultaneous", "decoupled_waist", "uncoordinated")
+
+
 #: Each controller's settings, in models/controllers.CONTROLLERS' order (a test holds the
 #: two together: design/ never imports models/).
 CONTROLLER_SETTINGS: dict[str, type[ControllerSettings]] = {

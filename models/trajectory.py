@@ -47,6 +47,8 @@ from typing import Literal
 import numpy as np
 
 from design.arm import ArmDesign
+from design.settings import PROFILES as PROFILES  # the planned profiles, named in design/
+from design.settings import SCHEDULES as SCHEDULES
 from design.settings import EvaluationSettings
 from design.task import Task
 from models.kinematics import inverse_kinematics
@@ -55,9 +57,6 @@ from models.plant import actuation_matrix
 
 Profile = Literal["trapezoid", "quintic", "step"]
 Schedule = Literal["simultaneous", "decoupled_waist", "uncoordinated"]
-# The planned profiles (a step command plans no motion: tests of profile shapes loop over these).
-PROFILES: tuple[str, ...] = ("trapezoid", "quintic")
-SCHEDULES: tuple[str, ...] = ("simultaneous", "decoupled_waist", "uncoordinated")
 
 
 def fastest_time_s(distance: float, *, v_max: float, a_max: float, profile: Profile) -> float:

@@ -9,7 +9,13 @@ from pathlib import Path
 
 from design import ConfigError, load_design
 from design.loader import resolve_shipped
-from design.settings import MAX_RATE_HZ, STUDY_DEFAULT_ENGINE
+from design.settings import (
+    CONTROLLER_SETTINGS,
+    MAX_RATE_HZ,
+    PROFILES,
+    SCHEDULES,
+    STUDY_DEFAULT_ENGINE,
+)
 from optimisation.cli.common import (
     EXIT_FAILURE,
     add_command,
@@ -76,9 +82,6 @@ def add_servo_arguments(cmd) -> None:
 
 
 def register(sub) -> None:
-    from models.controllers import CONTROLLERS
-    from models.trajectory import PROFILES, SCHEDULES
-
     cmd = add_command(
         sub,
         "evaluate",
@@ -92,7 +95,7 @@ def register(sub) -> None:
     cmd.add_argument(
         "--task", required=True, help="task YAML file, or the name of one in studies/tasks/"
     )
-    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    cmd.add_argument("--controller", required=True, choices=sorted(CONTROLLER_SETTINGS))
     cmd.add_argument(
         "--payload",
         type=non_negative_kg,
