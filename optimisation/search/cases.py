@@ -512,6 +512,19 @@ def saltelli_points(study: Study) -> np.ndarray:
     )
 
 
+def latin_hypercube(d: int, n: int, seed: int | None) -> np.ndarray:
+    """n points of the unit cube [0, 1)^d, scipy.stats.qmc.LatinHypercube(d, seed=seed)'s
+    random(n) to the bit (scrambled, strength 1, not optimised), without importing
+    scipy.stats, the largest import of a run's start-up: each column a seeded permutation
+    of the n strata, each point uniform within its stratum."""
+    rng = np.random.default_rng(seed)
+    within = rng.uniform(size=(n, d))
+    strata = np.tile(np.arange(1, n + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(strata[i, :])
+    return (strata.T - within) / n
+
+
 def sweep_cases(study: Study) -> list[Case]:
     """The sampler's cases: the full-factorial grid, Sobol / Latin-hypercube points, or
     Saltelli's sample for Sobol' indices (case ``s<i>`` is the sample's row i)."""
@@ -525,15 +538,13 @@ def sweep_cases(study: Study) -> list[Case]:
     elif sampler.kind == "sobol_indices":
         points = saltelli_points(study)
     else:
-        from scipy.stats import qmc
-
         d = len(variables)
-        engine = (
-            qmc.Sobol(d, scramble=True, seed=sampler.seed)
-            if sampler.kind == "sobol"
-            else qmc.LatinHypercube(d, seed=sampler.seed)
-        )
-        unit = engine.random(sampler.samples)
+        if sampler.kind == "sobol":
+            from scipy.stats import qmc
+
+            unit = qmc.Sobol(d, scramble=True, seed=sampler.seed).random(sampler.samples)
+        else:
+            unit = latin_hypercube(d, sampler.samples, sampler.seed)
         # qmc.scale's arithmetic, but a variable of one value (a level variable with one
         # choice) is a constant column instead of "Bounds are not consistent".
         lo, hi = study.space.lower, study.space.upper

@@ -9,7 +9,7 @@ import numpy as np
 from design.study import Study
 from optimisation.results.recorder import CaseRecorder
 from optimisation.results.rows import CaseRow
-from optimisation.search.cases import Case, margin_column, objective_matrix
+from optimisation.search.cases import Case, latin_hypercube, margin_column, objective_matrix
 from optimisation.search.executors import Executor, Progress, record_cases
 
 
@@ -36,8 +36,6 @@ def initial_population(study: Study) -> np.ndarray:
     the rest."""
     from itertools import product
 
-    from scipy.stats import qmc
-
     spec = study.spec.optimiser
     free = free_variables(study)
     lo, hi = study.space.lower[free], study.space.upper[free]
@@ -46,9 +44,8 @@ def initial_population(study: Study) -> np.ndarray:
         rng = np.random.default_rng(spec.seed)
         corners = corners[rng.choice(len(corners), spec.population // 2, replace=False)]
     rest = spec.population - len(corners)
-    lhs = (
-        qmc.scale(qmc.LatinHypercube(len(lo), seed=spec.seed).random(rest), lo, hi) if rest else []
-    )
+    # qmc.scale's arithmetic (a free variable's bounds differ: free_variables)
+    lhs = latin_hypercube(len(lo), rest, spec.seed) * (hi - lo) + lo if rest else []
     return np.vstack([corners, lhs]) if rest else corners
 
 
