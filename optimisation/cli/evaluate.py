@@ -5,17 +5,16 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import typing
 from pathlib import Path
 
 from design import ConfigError, load_design
 from design.loader import resolve_shipped
-from design.schema import type_hints
 from design.settings import (
     CONTROLLER_SETTINGS,
     MAX_RATE_HZ,
+    PROFILES,
+    SCHEDULES,
     STUDY_DEFAULT_ENGINE,
-    EvaluationSettings,
 )
 from optimisation.cli.common import (
     EXIT_FAILURE,
@@ -82,15 +81,6 @@ def add_servo_arguments(cmd) -> None:
     )
 
 
-def setting_choices(name: str) -> tuple[str, ...]:
-    """The names ``EvaluationSettings.<name>`` takes (its Literal type), the same names as
-    the models' registries (models/controllers.CONTROLLERS, models/trajectory's SCHEDULES
-    and PROFILES with ``step``; tests/test_optimisation/test_cli.py holds them together):
-    read from the design layer, so that building the parser for any command does not
-    import pydrake."""
-    return typing.get_args(type_hints(EvaluationSettings)[name])
-
-
 def register(sub) -> None:
     cmd = add_command(
         sub,
@@ -113,8 +103,8 @@ def register(sub) -> None:
         metavar="KG",
         help="payload cases, kg (default 0 5 10)",
     )
-    cmd.add_argument("--schedule", choices=setting_choices("schedule"), default="decoupled_waist")
-    cmd.add_argument("--profile", choices=setting_choices("profile"), default="trapezoid")
+    cmd.add_argument("--schedule", choices=SCHEDULES, default="decoupled_waist")
+    cmd.add_argument("--profile", choices=(*PROFILES, "step"), default="trapezoid")
     cmd.add_argument(
         "--engine",
         choices=("batch", "drake"),
