@@ -50,6 +50,7 @@ from optimisation.tuning import (
     Bandwidth,
     Infeasibility,
     TuningCase,
+    chosen_runs,
     infeasibility,
     max_bandwidths,
     with_frequency,
@@ -417,10 +418,28 @@ def _batch_runs(
     plans: list[_Plan], settings: EvaluationSettings, *, logs: bool
 ) -> list[tuple[list[SimulationResult], float]]:
     """Every plan's payload cases in one ``simulate_batch`` call (with time series when
-    ``logs``); per plan its results and its share of the batch's time (s)."""
+    ``logs``); per plan its results and its share of the batch's time (s).  Without
+    ``logs``, a plan the max_bandwidth search tuned takes the search's own runs at the
+    chosen w (optimisation/tuning.chosen_runs: the same runs, so not run twice)."""
+    kept = {} if logs else {id(p): chosen_runs(p.bandwidth) for p in plans}
+    fresh = iter(_simulated([p for p in plans if not kept.get(id(p))], settings, logs=logs))
+    out = []
+    for p in plans:
+        if kept.get(id(p)):
+            runs = [_tagged(r, c[2]) for (_, r), c in zip(kept[id(p)], p.cases)]
+            out.append((runs, 0.0))
+        else:
+            out.append(next(fresh))
+    return out
+
+
+def _simulated(
+    todo: list[_Plan], settings: EvaluationSettings, *, logs: bool
+) -> list[tuple[list[SimulationResult], float]]:
+    """``todo``'s payload cases (``_batch_runs``) in one ``simulate_batch`` call."""
     from models.batch.engine import EngineSettings, Run, simulate_batch
 
-    if not plans:
+    if not todo:
         return []
     # The structure metrics read the reactions' peaks from the compiled loop's summary
     # (models/run_summary.py), and without ``logs`` every metric reads it: no reaction
@@ -435,7 +454,7 @@ def _batch_runs(
             model_design=None if plant is p.design else p.design,
             controller_settings=p.settings.controller_settings,
         )
-        for p in plans
+        for p in todo
         for plant, payload, _ in p.cases
     ]
     results = simulate_batch(
@@ -445,9 +464,9 @@ def _batch_runs(
         settings=settings.simulation,
         engine=engine,
     )
-    share = (time.perf_counter() - t0) / len(plans)
+    share = (time.perf_counter() - t0) / len(todo)
     out, start = [], 0
-    for p in plans:
+    for p in todo:
         done = results[start : start + len(p.cases)]
         out.append(([_tagged(r, c[2]) for r, c in zip(done, p.cases)], share))
         start += len(p.cases)

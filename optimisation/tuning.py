@@ -66,7 +66,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from design.arm import JOINT_NAMES, ArmDesign
 from design.settings import (
@@ -101,7 +101,9 @@ class Bandwidth:
     on alpha, each drive's ceiling c_i (rad/s) and what sets it, the floor w_min (rad/s), the
     drives' resonances (models/resonance.py), the limit that set w (the module docstring)
     and, when none is feasible, the reason and the runs at alpha_min and at alpha = 1 as
-    (simulated design, result) (empty when the lowest ceiling is below w_min)."""
+    (simulated design, result) (empty when the lowest ceiling is below w_min).
+    ``runs_at_choice``: a tuned design's runs at the chosen w as (simulated design,
+    result), the search's own feasible probe there, run to its end (``chosen_runs``)."""
 
     bandwidth_rad_per_s: Vector3 | None
     scale: float | None
@@ -114,6 +116,7 @@ class Bandwidth:
     resonance: Resonance | None = None
     runs_at_min: tuple = ()
     runs_at_ceiling: tuple = ()
+    runs_at_choice: tuple = field(default=(), compare=False, repr=False)
 
 
 def _resonance(case: TuningCase) -> Resonance:
@@ -181,6 +184,7 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
     ceilings = [_ceilings(c, case.design, r) for case, r in zip(cases, res)]
     floors = [w_min / min(ceil) for ceil, _ in ceilings]
     kept: dict[tuple[int, float], list] = {}
+    best: dict[int, tuple[float, list]] = {}  # each design's highest feasible scale's runs
     reuse = _reuse()  # the rounds simulate the same designs and trajectories
 
     def probe(pairs: list[tuple[int, float]], keep: bool) -> list[bool]:
@@ -188,7 +192,11 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
         runs = _simulate([cases[i] for i, _ in pairs], ws, settings, reuse=reuse)
         if keep:
             kept.update(zip(pairs, runs))
-        return [_verdict(r) for r in runs]
+        verdicts = [_verdict(r) for r in runs]
+        for (i, a), r, good in zip(pairs, runs, verdicts):
+            if good and a >= best.get(i, (-math.inf,))[0]:
+                best[i] = (a, r)
+        return verdicts
 
     out = []
     for i, found in enumerate(search_scales(floors, probe, c)):
@@ -209,8 +217,22 @@ def max_bandwidths(cases: Sequence[TuningCase], *, settings: EvaluationSettings)
             continue
         w = tuple(found.alpha * x for x in ceiling)
         by = "drive_limits" if not found.at_top else _ceiling_limit(limits)
-        out.append(Bandwidth(w, found.alpha, found.bracket, limit=by, **common))
+        scale, runs = best.get(i, (None, ()))
+        chosen = tuple(runs) if scale == found.alpha else ()
+        out.append(
+            Bandwidth(w, found.alpha, found.bracket, limit=by, runs_at_choice=chosen, **common)
+        )
     return out
+
+
+def chosen_runs(bandwidth: Bandwidth | None) -> tuple:
+    """A tuned design's runs at its chosen w, (simulated design, result) in its cases'
+    order, or () when the search kept none.  They are the final runs themselves, with no
+    log: the probe that found the scale feasible ran at the same gains, and a feasible
+    probe is one neither early stop cut (the watchdog's speed test at ``within_limits``'
+    own limit, the stop at a saturated drive: ``_simulate``), so it ran every step of the
+    final run's arithmetic (every batched operation is per run: its batch does not matter)."""
+    return () if bandwidth is None else bandwidth.runs_at_choice
 
 
 def _ceiling_limit(limits: tuple[str, str, str]) -> str:

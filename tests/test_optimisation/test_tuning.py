@@ -572,3 +572,38 @@ def test_the_bandwidth_is_reported_only_where_it_sets_something(law, changes, re
     names = [f"bandwidth_{j}_rad_per_s" for j in ("waist", "shoulder", "elbow")]
     m = compute_metrics(ev, names)  # a None metric is left out (a blank column)
     assert [m.get(n) for n in names] == ([14.0, 15.0, 16.0] if reported else [None] * 3)
+
+
+def test_a_tuned_design_keeps_the_searchs_runs_at_its_choice_bit_for_bit(monkeypatch):
+    """A study's evaluation (no logs) takes the search's own feasible runs at the chosen w
+    as its final runs, simulating nothing more, and every metric is bit for bit that of a
+    fresh run at that w as a fixed tuning: at the ceiling (the first probe) and inside the
+    bracket (a bisection's midpoint)."""
+    from models.batch import engine
+    from optimisation.metrics.registry import compute_metrics_batch
+
+    designs = [preset("trallfa"), _without_planning_margin(preset("trallfa"))]
+    settings = _settings()
+    calls = []
+    simulate_batch = engine.simulate_batch
+
+    def counted(runs, **kw):
+        calls.append((len(runs), kw["engine"].stop_at_saturation))
+        return simulate_batch(runs, **kw)
+
+    monkeypatch.setattr(engine, "simulate_batch", counted)
+    tuned = evaluate_designs(designs, TASK, settings, logs=False)
+    assert [ev.bandwidth.limit for ev in tuned] == ["sampling", "drive_limits"]
+    assert calls and all(probe for _, probe in calls)  # no final runs after the search
+    monkeypatch.setattr(engine, "simulate_batch", simulate_batch)
+    again = [
+        evaluate_designs(
+            [d], TASK, tuning.as_tuned(settings, ev.bandwidth.bandwidth_rad_per_s), logs=False
+        )[0]
+        for d, ev in zip(designs, tuned)
+    ]
+    for a, b in zip(compute_metrics_batch(tuned), compute_metrics_batch(again)):
+        # The search's own figures (scale, bracket, ceilings, resonances) are the tuned
+        # evaluation's only; every metric of the runs is both's.
+        assert len(b) > 50
+        assert {k: repr(a[k]) for k in b} == {k: repr(v) for k, v in b.items()}
