@@ -149,7 +149,10 @@ class TorqueEnvelope:
         out = []
         for i, (ui, (limit, corner, slope)) in enumerate(zip(u, drives)):
             w = b[0][i] * v[0] + b[1][i] * v[1] + b[2][i] * v[2]
-            lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
+            if w - corner > 0.0 or -w - corner > 0.0 or w != w or slope - slope != 0.0:
+                lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
+            else:  # below the corner both ways (slope finite): what envelope_bounds gives
+                lo, hi = -limit, limit
             out.append(min(max(ui, lo), hi))
         return out
 

@@ -9,6 +9,7 @@ time, as a 1980 controller's memory would hold them.  T1s = 0 everywhere.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,19 +44,32 @@ class GravityTable:
         return np.array(self.at_floats(float(q[1]), float(q[2])))
 
     def at_floats(self, theta2: float, theta3: float) -> tuple[float, float, float]:
-        """``at`` of the pose (theta2, theta3) (rad) in Python floats: (T1s, T2s, T3s), N m."""
-        g2, g3 = self.theta2_rad, self.theta3_rad
+        """``at`` of the pose (theta2, theta3) (rad) in Python floats: (T1s, T2s, T3s), N m.
+        SampledController calls it at every sample: the grids as Python floats
+        (``_float_grids``), since numpy's scalar arithmetic costs several times the same
+        IEEE operations on floats, which give the same numbers."""
+        g2, g3, t2, t3 = self._float_grids
         a, b = theta2, theta3
         h2, h3 = g2[1] - g2[0], g3[1] - g3[0]
-        i = min(max(int((a - g2[0]) // h2), 0), g2.size - 2)
-        k = min(max(int((b - g3[0]) // h3), 0), g3.size - 2)
+        i = min(max(int((a - g2[0]) // h2), 0), len(g2) - 2)
+        k = min(max(int((b - g3[0]) // h3), 0), len(g3) - 2)
         u = (a - g2[i]) / h2
         w = (b - g3[k]) / h3
-        t2, t3 = self.t2s_N_m, self.t3s_N_m
+        r2, r2n, r3, r3n = t2[i], t2[i + 1], t3[i], t3[i + 1]
         return (
             0.0,
-            float(bilinear(u, w, t2[i, k], t2[i + 1, k], t2[i, k + 1], t2[i + 1, k + 1])),
-            float(bilinear(u, w, t3[i, k], t3[i + 1, k], t3[i, k + 1], t3[i + 1, k + 1])),
+            float(bilinear(u, w, r2[k], r2n[k], r2[k + 1], r2n[k + 1])),
+            float(bilinear(u, w, r3[k], r3n[k], r3[k + 1], r3n[k + 1])),
+        )
+
+    @functools.cached_property
+    def _float_grids(self) -> tuple[list, list, list, list]:
+        """The nodes and the tables as (nested) lists of Python floats, converted once."""
+        return (
+            self.theta2_rad.tolist(),
+            self.theta3_rad.tolist(),
+            self.t2s_N_m.tolist(),
+            self.t3s_N_m.tolist(),
         )
 
     def __call__(self, q) -> np.ndarray:

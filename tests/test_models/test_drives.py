@@ -133,3 +133,20 @@ def test_the_actuator_metrics_judge_torque_against_the_envelope():
     np.testing.assert_allclose(torque_margin(ev(), run(u, 0.8 * v)), [0.25, 1.0, 1.0], rtol=1e-12)
     assert within_drive_limits(ev(), run(u, v)) == 0.0
     assert within_drive_limits(ev(), run(u, 0.8 * v)) == 1.0
+
+
+@pytest.mark.parametrize("actuation", ["relative", "parallelogram"])
+def test_one_states_saturation_is_the_arrays_bit_for_bit(actuation):
+    """SampledController's float saturation (its short cut below the corner speed too)
+    gives the numpy envelope's clip exactly, at rates below, at and above each drive's
+    corner speed both ways."""
+    env = TorqueEnvelope.of(_design(actuation))
+    rng = np.random.default_rng(3)
+    corner = env.corner_speed_rad_per_s
+    for _ in range(400):
+        v = rng.choice([-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5], 3) * corner.max() * rng.random()
+        u = rng.normal(0.0, 2.0, 3) * env.torque_limit_N_m
+        lo, hi = env.bounds(v)
+        expected = np.minimum(np.maximum(u, lo), hi)
+        floats = env.saturate_floats(u.tolist(), v.tolist())
+        assert [repr(float(x)) for x in expected] == [repr(x) for x in floats]
