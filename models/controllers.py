@@ -630,7 +630,8 @@ class SampledController(DiscreteLeafSystem):
         ).max(axis=0)
 
     def _watch(self, context):
-        return self._watch_check(self, context.get_time(), self._state_in.Eval(context).tolist())
+        x = self._state_in.EvalBasicVector(context).value().tolist()
+        return self._watch_check(self, context.get_time(), x)
 
     def _initialize(self, context, discrete_state):
         self._samples = array("d")
@@ -638,8 +639,9 @@ class SampledController(DiscreteLeafSystem):
 
     def _update(self, context, discrete_state):
         # Python floats throughout (models/sampled_laws.py): the same law as sample_law's.
-        x = self._state_in.Eval(context).tolist()
-        ref = self._ref_in.Eval(context).tolist()
+        # EvalBasicVector's value is a view: Eval would copy it into an array first.
+        x = self._state_in.EvalBasicVector(context).value().tolist()
+        ref = self._ref_in.EvalBasicVector(context).value().tolist()
         self._samples.extend(context.get_discrete_state(self._u).get_value().tolist())
         self._samples.extend(x[3:])
         memory = (
