@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from optimisation.results.files import write_bytes_atomically
@@ -24,25 +25,46 @@ def save_figure(
     fig: Figure, path: str | Path, *, tight_layout: bool = False, palette: bool = False
 ) -> Path:
     """Write ``fig`` as a PNG at ``path`` (folders created, atomically), laid out first
-    when ``tight_layout``; return the path.  ``palette``: an optimised 8-bit palette PNG of
+    when ``tight_layout``; return the path.  ``palette``: an 8-bit palette PNG of
     ``PALETTE_COLOURS`` colours (the study report inlines its PNGs, so their size is the
     page's)."""
+    canvas = _agg_canvas(fig)
     if tight_layout:
         fig.tight_layout()
+    if palette:
+        return write_bytes_atomically(path, _palette_png(canvas))
     # Rendered in memory, then written atomically: a full disk leaves no torn PNG.
     buf = io.BytesIO()
     fig.savefig(buf, dpi=DPI, format="png")
-    if palette:
-        from PIL import Image
-
-        buf.seek(0)
-        with Image.open(buf) as im:
-            quantised = im.convert("RGB").quantize(
-                colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
-            )
-        buf = io.BytesIO()
-        quantised.save(buf, format="PNG", optimize=True)
     return write_bytes_atomically(path, buf.getvalue())
+
+
+def _agg_canvas(fig: Figure) -> FigureCanvasAgg:
+    """``fig`` on an Agg canvas at the PNG's resolution, before anything is laid out: the
+    layout then measures its texts with the renderer that draws them, whose cache of text
+    extents the draw reuses (a figure without a canvas measures with a throwaway renderer
+    at another resolution, and every text is measured again)."""
+    fig.set_dpi(DPI)
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    return fig.canvas
+
+
+def _palette_png(canvas: FigureCanvasAgg) -> bytes:
+    """The canvas drawn once and quantised from its pixels (no full-colour PNG encoded
+    and decoded on the way), without dithering, so flat colours stay flat."""
+    from PIL import Image
+
+    canvas.draw()
+    rgba = canvas.buffer_rgba()
+    size = (rgba.shape[1], rgba.shape[0])
+    with Image.frombuffer("RGBA", size, rgba, "raw", "RGBA", 0, 1) as im:
+        quantised = im.convert("RGB").quantize(
+            colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+        )
+    buf = io.BytesIO()
+    quantised.save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
 
 
 def footnote(
