@@ -52,7 +52,8 @@ def _agg_canvas(fig: Figure) -> FigureCanvasAgg:
 
 def _palette_png(canvas: FigureCanvasAgg) -> bytes:
     """The canvas drawn once and quantised from its pixels (no full-colour PNG encoded
-    and decoded on the way), without dithering, so flat colours stay flat."""
+    and decoded on the way), without dithering, so flat colours stay flat; zlib's
+    default level packs the file nearly as tight as its slowest one does."""
     from PIL import Image
 
     canvas.draw()
@@ -63,7 +64,7 @@ def _palette_png(canvas: FigureCanvasAgg) -> bytes:
             colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
         )
     buf = io.BytesIO()
-    quantised.save(buf, format="PNG", optimize=True)
+    quantised.save(buf, format="PNG", compress_level=6)
     return buf.getvalue()
 
 
