@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from optimisation.reporting.axes_window import front_window, outside
 from optimisation.reporting.figures import placeholder_figure, save_figure
 from optimisation.reporting.study_results import StudyResults, number_of
-from optimisation.reporting.units import fmt, shown
+from optimisation.reporting.units import display_unit, fmt, shown
 from optimisation.results.rows import CaseRow
 
 _FEASIBLE = "#6baed6"
@@ -29,11 +29,15 @@ _KNEE = "tab:red"
 _BASELINE = "black"
 
 
+def _shown(rows: list[CaseRow], column: str) -> np.ndarray:
+    """The rows' values of ``column`` in its display unit (a stress in MPa), NaN where a
+    row has none."""
+    return np.array([number_of(r, column) for r in rows], dtype=float) * display_unit(column)[1]
+
+
 def _xy(rows: list[CaseRow], a: str, b: str) -> np.ndarray:
     """The rows' (a, b) values with both finite, in display units (a stress in MPa)."""
-    pts = np.array(
-        [[shown(number_of(r, a), a), shown(number_of(r, b), b)] for r in rows], dtype=float
-    ).reshape(-1, 2)
+    pts = np.column_stack([_shown(rows, a), _shown(rows, b)])
     return pts[np.isfinite(pts).all(axis=1)]
 
 
@@ -194,6 +198,35 @@ def plot_parallel_coordinates(res: StudyResults, path: Path) -> Path:
     return save_figure(fig, path, tight_layout=True, palette=True)
 
 
+def _diagonal_panel(ax, res: StudyResults, evaluated: list[CaseRow], column: str) -> None:
+    """A diagonal panel of the scatter matrix: histograms of ``column`` over the feasible
+    cases and the front, drawn within the panel's own axes, which keep the column's scale
+    (their tick labels serve the whole row and column)."""
+    values = _shown(evaluated, column)
+    values = values[np.isfinite(values)]
+    if not len(values):
+        return
+    lo, hi = values.min(), values.max()
+    pad = 0.05 * (hi - lo) if hi > lo else 0.5
+    ax.set_xlim(lo - pad, hi + pad)
+    ax.set_ylim(lo - pad, hi + pad)
+    bins = np.linspace(lo - pad, hi + pad, min(15, max(4, len(values) // 2)) + 1)
+    counts = []
+    for rows, colour in ((res.feasible, "0.75"), (res.front, _FRONT)):
+        v = _shown(rows, column)
+        v = v[np.isfinite(v)]
+        if len(v):
+            counts.append((np.histogram(v, bins)[0], colour))
+    tallest = max((c.max() for c, _ in counts), default=0)
+    if not tallest:
+        return
+    # Scaled as a histogram's own axes would show it (its tallest bar under the axes'
+    # 5% margin), without the cost of a twin axes in every diagonal panel.
+    scale = (bins[-1] - bins[0]) / (1.05 * tallest)
+    for c, colour in counts:
+        ax.bar(bins[:-1], c * scale, np.diff(bins), bins[0], align="edge", color=colour, alpha=0.8)
+
+
 def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
     """Every pair of variables and objectives; diagonal: histograms of the feasible cases."""
     cols = _columns(res)
@@ -212,41 +245,24 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
         (res.front, dict(s=14, color=_FRONT)),
         ([res.knee_row] if res.knee_row else [], dict(marker="*", s=90, color=_KNEE)),
     ]
+    # Each group's columns once, not once per panel.
+    shown_groups = [({c: _shown(rows, c) for c in cols}, style) for rows, style in groups]
     for i, yc in enumerate(cols):
         for j, xc in enumerate(cols):
             ax = axes[i, j]
             if i == j:
-                # Histogram on a twin axis, so this panel's own axes keep the variable's
-                # scale (its tick labels serve the whole row and column).
-                values = np.array([shown(number_of(r, xc), xc) for r in evaluated], float)
-                values = values[np.isfinite(values)]
-                if len(values):
-                    lo, hi = values.min(), values.max()
-                    pad = 0.05 * (hi - lo) if hi > lo else 0.5
-                    ax.set_xlim(lo - pad, hi + pad)
-                    ax.set_ylim(lo - pad, hi + pad)
-                    bins = np.linspace(lo - pad, hi + pad, min(15, max(4, len(values) // 2)) + 1)
-                    hax = ax.twinx()
-                    feas = np.array([shown(number_of(r, xc), xc) for r in res.feasible], float)
-                    front = np.array([shown(number_of(r, xc), xc) for r in res.front], float)
-                    for v, colour in ((feas, "0.75"), (front, _FRONT)):
-                        v = v[np.isfinite(v)]
-                        if len(v):
-                            hax.hist(v, bins=bins, color=colour, alpha=0.8)
-                    hax.set_yticks([])
+                _diagonal_panel(ax, res, evaluated, xc)
             else:
-                for rows, style in groups:
-                    pts = _xy(rows, xc, yc)
-                    if len(pts):
-                        ax.scatter(*pts.T, linewidths=0.8, **style)
-            ax.tick_params(labelsize=6)
-            if i < n - 1:
-                ax.set_xticklabels([])
-            else:
+                for values, style in shown_groups:
+                    x, y = values[xc], values[yc]
+                    ok = np.isfinite(x) & np.isfinite(y)
+                    if ok.any():
+                        ax.scatter(x[ok], y[ok], linewidths=0.8, **style)
+            # Inner panels' tick labels hidden, not set empty: no labels to make and lay out.
+            ax.tick_params(labelsize=6, labelbottom=i == n - 1, labelleft=j == 0)
+            if i == n - 1:
                 ax.set_xlabel(res.label(xc), fontsize=7, rotation=20, ha="right")
-            if j > 0:
-                ax.set_yticklabels([])
-            else:
+            if j == 0:
                 ax.set_ylabel(res.label(yc), fontsize=7, rotation=70, ha="right", va="center")
     fig.suptitle(title, fontsize="medium")
     return save_figure(fig, path, tight_layout=True, palette=True)
