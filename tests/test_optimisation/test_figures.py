@@ -1,0 +1,59 @@
+"""The PNG writer: each text of a figure measured once, palette PNGs from the drawn pixels."""
+
+import collections
+
+import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import RendererAgg
+from matplotlib.figure import Figure
+from PIL import Image
+
+from optimisation.reporting.figures import DPI, save_figure
+
+
+def _figure() -> Figure:
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
+    ax.plot(np.linspace(0, 1, 50), np.linspace(0, 1, 50) ** 2, label="a curve")
+    ax.set_xlabel("a variable, kg")
+    ax.set_ylabel("an objective, W")
+    ax.set_title("a title")
+    ax.legend(loc="best")
+    return fig
+
+
+@pytest.mark.parametrize("palette", [False, True], ids=["full colour", "palette"])
+def test_each_text_is_measured_once(tmp_path, monkeypatch, palette):
+    """The layout measures the texts with the renderer that draws them (at the PNG's
+    resolution), whose cache the draw then reuses: no text is measured twice."""
+    measured, resolutions = collections.Counter(), set()
+    measure = RendererAgg.get_text_width_height_descent
+
+    def counting(self, s, prop, ismath):
+        measured[(s, prop.get_size_in_points())] += 1
+        resolutions.add(self.dpi)
+        return measure(self, s, prop, ismath)
+
+    monkeypatch.setattr(RendererAgg, "get_text_width_height_descent", counting)
+    path = save_figure(_figure(), tmp_path / "f.png", tight_layout=True, palette=palette)
+    assert ("a title", 12.0) in measured
+    assert resolutions == {DPI}  # at the PNG's resolution only
+    twice = {k: n for k, n in measured.items() if n > 1}
+    assert not twice, twice
+    with Image.open(path) as im:
+        assert im.size == (6 * DPI, 4 * DPI)
+        assert im.mode == ("P" if palette else "RGBA")
+
+
+def test_a_palette_png_keeps_the_drawn_colours(tmp_path):
+    """Quantised from the canvas's own pixels: the white background stays white and the
+    line's colour is within a few levels of the full-colour PNG's."""
+    full = save_figure(_figure(), tmp_path / "full.png")
+    small = save_figure(_figure(), tmp_path / "small.png", palette=True)
+    with Image.open(full) as a, Image.open(small) as b:
+        x = np.asarray(a.convert("RGB"), int)
+        y = np.asarray(b.convert("RGB"), int)
+    assert x.shape == y.shape
+    white = (x == 255).all(axis=2)
+    assert white.mean() > 0.5 and (y[white] == 255).all()
+    assert np.abs(x - y).mean() < 1.0
