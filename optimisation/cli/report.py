@@ -1,4 +1,4 @@
-"""`armopt report RESULTS_DIR`: rebuild pareto.csv, the plots and report.html."""
+"""`armopt report RESULTS_DIR`: rebuild pareto.csv, sensitivity.csv, the plots and report.html."""
 
 from __future__ import annotations
 
@@ -18,8 +18,9 @@ def register(sub) -> None:
         sub,
         "report",
         help="rebuild plots and report.html from a results folder",
-        description="Rebuild pareto.csv, the plots and report.html from the recorded cases, "
-        "without evaluating anything.",
+        description="Rebuild pareto.csv, sensitivity.csv, the plots and report.html from the "
+        "recorded cases, without running a case again (only the front's sensitivities are "
+        "computed afresh).",
         epilog="example:\n  armopt report results/trallfa_counterweight",
     )
     cmd.add_argument("results", metavar="RESULTS_DIR")
