@@ -91,7 +91,9 @@ def canonical(e: sp.Expr) -> sp.Expr:
 
 
 def is_zero(e: sp.Expr) -> bool:
-    return canonical(e) == 0
+    # An expression that expands to 0 is zero without the trigonometric reduction (most
+    # residuals between equal coefficients are), so canonical() is left for the others.
+    return sp.expand(e) == 0 or canonical(e) == 0
 
 
 def tidy(e: sp.Expr) -> sp.Expr:

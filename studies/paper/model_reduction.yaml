@@ -27,4 +27,6 @@ parameters:
   waist_rate_threshold: 0.02    # theta1' = 0 holds where |theta1'| <= 2 % of the peak planned waist rate
   replay_horizon_steps: 50      # scored replay: 50 controller periods (0.1 s at 500 Hz) ...
   replay_stride_steps: 25       # ... started every 25 periods through each stretch of motion
-quick: {setpoints: 2, timing_repeats: 500, batch_states: 512, batch_trajectories: 32, timing_span_s: 0.2}
+# quick (the tests): the accuracy of the full study on two set-points; the timings only
+# reported (tests never time), so their blocks are short.
+quick: {setpoints: 2, timing_repeats: 100, batch_states: 128, batch_trajectories: 8, timing_span_s: 0.05}

@@ -286,12 +286,14 @@ def replay_batch(rows: list, h: float) -> ReplayBatch:
     by the same integrator (step h, s): the reference."""
     x0, u, lengths = segment_batch([(c.run, s) for c, s in rows])
     p_rows = stack_parameters([c.p for c, _ in rows])
-    ref = np.stack(
-        [rk4_replay(c.drake, x0[j : j + 1], u[j : j + 1], h)[0] for j, (c, _) in enumerate(rows)]
-    )
-    tool_ref = np.stack(
-        [kinematics.tool_position(c.design, ref[j]) for j, (c, _) in enumerate(rows)]
-    )
+    ref = np.empty((len(rows), u.shape[1] + 1, 3))
+    tool_ref = np.empty_like(ref)
+    # One replay per condition (its Drake plant evaluates its rows one state at a time, so
+    # a row's replay is the same as alone; the numpy RK4 steps once for all of them).
+    for c in {id(c): c for c, _ in rows}.values():
+        mine = [j for j, (cj, _) in enumerate(rows) if cj is c]
+        ref[mine] = rk4_replay(c.drake, x0[mine], u[mine], h)
+        tool_ref[mine] = kinematics.tool_position(c.design, ref[mine])
     return ReplayBatch(rows, x0, u, lengths, p_rows, ref, tool_ref)
 
 

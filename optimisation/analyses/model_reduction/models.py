@@ -14,6 +14,11 @@ from design import PaperParameters
 from models import paper
 from models.batch.arm import stack_fields
 from models.batch.integrate import integrate
+from models.drives import (
+    coulomb_friction_N_m,
+    coulomb_smoothing_speed_rad_per_s,
+    coulomb_torque_N_m,
+)
 from models.plant import build_arm_plant
 
 #: The models compared, in order.  All but the first carry the drives' R and D.
@@ -77,8 +82,6 @@ class DrakeDerivatives:
     one state per call (its continuous time derivatives, with the actuation input fixed)."""
 
     def __init__(self, design, payload_kg: float):
-        from models.drives import coulomb_friction_N_m, coulomb_smoothing_speed_rad_per_s
-
         self.arm = build_arm_plant(design=design, payload_kg=payload_kg)
         # The plant carries the viscous friction (joint damping) but not the Coulomb friction,
         # which the closed-loop diagram applies as a force: subtract it from the torque here.
@@ -89,19 +92,24 @@ class DrakeDerivatives:
 
     def one(self, x: np.ndarray, joint_torque: np.ndarray) -> np.ndarray:
         """Accelerations at one state x = (q, v) (6,)."""
-        plant = self.arm.plant
-        from models.drives import coulomb_torque_N_m
+        return self._evaluate(x, joint_torque - self._coulomb_torque(x[3:]))
 
-        plant.SetPositionsAndVelocities(self.context, x)
-        tau = joint_torque - coulomb_torque_N_m(self._coulomb, self._smoothing, x[3:])
+    def _coulomb_torque(self, v) -> np.ndarray:
+        """The Coulomb friction torque (N m) at joint rates v (..., 3), elementwise."""
+        return coulomb_torque_N_m(self._coulomb, self._smoothing, v)
+
+    def _evaluate(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The plant's accelerations at state x (6,) under the actuation tau (3,), N m."""
+        self.arm.plant.SetPositionsAndVelocities(self.context, x)
         self._fixed.GetMutableData().get_mutable_value().SetFromVector(tau)
-        return plant.EvalTimeDerivatives(self.context).CopyToVector()[3:]
+        return self.arm.plant.EvalTimeDerivatives(self.context).CopyToVector()[3:]
 
     def __call__(self, q, v, joint_torque) -> np.ndarray:
-        """Accelerations at a batch of states (n, 3), one at a time."""
+        """Accelerations at a batch of states (n, 3), one at a time (the friction, being
+        elementwise, for all of them at once)."""
         x = np.hstack([np.atleast_2d(q), np.atleast_2d(v)])
-        tau = np.atleast_2d(joint_torque)
-        return np.array([self.one(x[i], tau[i]) for i in range(len(x))])
+        tau = np.atleast_2d(joint_torque) - self._coulomb_torque(x[:, 3:])
+        return np.array([self._evaluate(x[i], tau[i]) for i in range(len(x))])
 
 
 def rk4_replay(accel, x0: np.ndarray, torques: np.ndarray, h: float) -> np.ndarray:
