@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,8 +59,20 @@ def design_coulomb_torque_N_m(design: ArmDesign, v) -> np.ndarray:
 
 def friction_torque_N_m(design: ArmDesign, v) -> np.ndarray:
     """D v + tau_c tanh(v / v_s) at joint rates v (rad/s), (..., 3); N m."""
-    v = np.asarray(v, float)
-    return viscous_friction_N_m_s_per_rad(design) * v + design_coulomb_torque_N_m(design, v)
+    return friction_torque_function(design)(v)
+
+
+def friction_torque_function(design: ArmDesign) -> Callable[[np.ndarray], np.ndarray]:
+    """``friction_torque_N_m`` of one design as a function of v alone, its coefficients
+    read from the design once (for a caller that evaluates it at every integrator stage)."""
+    viscous = viscous_friction_N_m_s_per_rad(design)
+    coulomb, smoothing = coulomb_friction_N_m(design), coulomb_smoothing_speed_rad_per_s(design)
+
+    def friction(v) -> np.ndarray:
+        v = np.asarray(v, float)
+        return viscous * v + coulomb_torque_N_m(coulomb, smoothing, v)
+
+    return friction
 
 
 def has_coulomb_friction(design: ArmDesign) -> bool:

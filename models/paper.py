@@ -75,7 +75,11 @@ def waist_inertia(p: PaperParameters, q: np.ndarray) -> np.ndarray:
     + 2 l1 (m2 c2 + m3 l2) cos(theta2) + 2 m3 l1 c3 sin(phi)
     + 2 m3 l2 c3 cos(theta2) sin(phi).
     """
-    t = _trig(q)
+    return _waist_inertia(p, _trig(q))
+
+
+def _waist_inertia(p: PaperParameters, t: _Trig) -> np.ndarray:
+    """``waist_inertia`` from the state's sines and cosines."""
     i1, i2, i3 = p.I1 + p.J2 + p.J3, p.I2 - p.J2, p.I3 - p.J3
     return (
         i1
@@ -136,7 +140,11 @@ def bias(
     ``waist_coupling=False`` drops every term that needs the waist and the arm to
     move at once, the paper's decoupled schedule of section 4(b).
     """
-    t = _trig(q)
+    return _bias(p, _trig(q), v, waist_coupling=waist_coupling)
+
+
+def _bias(p: PaperParameters, t: _Trig, v, *, waist_coupling: bool = True) -> np.ndarray:
+    """``bias`` from the state's sines and cosines."""
     v = np.asarray(v, dtype=float)
     w1, w2, w3 = v[..., 0], v[..., 1], v[..., 2]
     d2, d3 = _waist_inertia_derivatives(p, t)
@@ -158,7 +166,11 @@ def static_torque(p: PaperParameters, q: np.ndarray) -> np.ndarray:
     T1s = 0, T2s = m3 g (l2 cos theta2 + c3 sin phi) + m2 g c2 cos theta2,
     T3s = m3 c3 g sin phi: the torques that hold the arm still.
     """
-    t = _trig(q)
+    return _static_torque(p, _trig(q))
+
+
+def _static_torque(p: PaperParameters, t: _Trig) -> np.ndarray:
+    """``static_torque`` from the state's sines and cosines."""
     t2s = p.m3 * p.g * (p.l2 * t.c2 + p.c3 * t.sp) + p.m2 * p.g * p.c2 * t.c2
     t3s = p.m3 * p.c3 * p.g * t.sp
     return np.stack([np.zeros_like(t2s), t2s, t3s], -1)
@@ -174,22 +186,22 @@ def inverse_dynamics(p: PaperParameters, q, v, vdot) -> np.ndarray:
     )
 
 
-def _solve(p: PaperParameters, q, rhs: np.ndarray) -> np.ndarray:
+def _solve(p: PaperParameters, t: _Trig, rhs: np.ndarray) -> np.ndarray:
     """Accelerations from M vdot = rhs in the paper's explicit form.
 
     theta1'' = rhs1 / M11 and, with D = (I2 + m3 l2^2) I3 - m3^2 l2^2 c3^2 sin^2(theta3),
     D theta2'' = I3 rhs2 - (I3 + m3 l2 c3 sin theta3) rhs3,
     D theta3'' = -(I3 + m3 l2 c3 sin theta3) rhs2
                  + (I2 + I3 + m3 l2^2 + 2 m3 l2 c3 sin theta3) rhs3.
+    ``t``: the sines and cosines of the state, computed once per model call.
     """
-    t = _trig(q)
     a = p.I2 + p.m3 * p.l2**2
     b = p.m3 * p.l2 * p.c3 * t.s3
     det = a * p.I3 - b**2
     r1, r2, r3 = rhs[..., 0], rhs[..., 1], rhs[..., 2]
     return np.stack(
         [
-            r1 / waist_inertia(p, q),
+            r1 / _waist_inertia(p, t),
             (p.I3 * r2 - (p.I3 + b) * r3) / det,
             (-(p.I3 + b) * r2 + (a + p.I3 + 2.0 * b) * r3) / det,
         ],
@@ -199,12 +211,14 @@ def _solve(p: PaperParameters, q, rhs: np.ndarray) -> np.ndarray:
 
 def full_dynamics(p: PaperParameters, q, v, torque) -> np.ndarray:
     """Eqs. (1)-(3): accelerations under the total joint torques T; rad/s^2."""
-    return _solve(p, q, np.asarray(torque, float) - bias(p, q, v) - static_torque(p, q))
+    t = _trig(q)
+    return _solve(p, t, np.asarray(torque, float) - _bias(p, t, v) - _static_torque(p, t))
 
 
 def gravity_compensated_dynamics(p: PaperParameters, q, v, dynamic_torque) -> np.ndarray:
     """Eqs. (4)-(6): accelerations under the dynamic torques Td = T - Ts; rad/s^2."""
-    return _solve(p, q, np.asarray(dynamic_torque, float) - bias(p, q, v))
+    t = _trig(q)
+    return _solve(p, t, np.asarray(dynamic_torque, float) - _bias(p, t, v))
 
 
 def decoupled_waist_dynamics(p: PaperParameters, q, v, dynamic_torque) -> np.ndarray:
@@ -219,8 +233,9 @@ def decoupled_waist_dynamics(p: PaperParameters, q, v, dynamic_torque) -> np.nda
     v = np.asarray(v, dtype=float)
     arm_only = v.copy()
     arm_only[..., 0] = 0.0
-    rhs = np.asarray(dynamic_torque, float) - bias(p, q, arm_only, waist_coupling=False)
-    return _solve(p, q, rhs)
+    t = _trig(q)
+    rhs = np.asarray(dynamic_torque, float) - _bias(p, t, arm_only, waist_coupling=False)
+    return _solve(p, t, rhs)
 
 
 def reduced_dynamics(p: PaperParameters, q, x, dynamic_torque) -> np.ndarray:
@@ -247,7 +262,7 @@ def reduced_dynamics(p: PaperParameters, q, x, dynamic_torque) -> np.ndarray:
     x3dot = (
         -k * t.s3 * t2d + (a + k * t.s3) * t3d + x2**2 * k * a * t.c3 + x3**2 * k**2 * t.s3 * t.c3
     ) / det
-    return np.stack([td[..., 0] / waist_inertia(p, q), x2dot, x3dot], -1)
+    return np.stack([td[..., 0] / _waist_inertia(p, t), x2dot, x3dot], -1)
 
 
 def balanced_dynamics(p: PaperParameters, q, v, dynamic_torque) -> np.ndarray:

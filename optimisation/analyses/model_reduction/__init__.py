@@ -60,7 +60,6 @@ fields of ``Parameters``.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import partial
 
 import numpy as np
 
@@ -68,7 +67,7 @@ from design import PaperParameters, balanced, paper_parameters
 from design.settings import ControllerSettings, SimulationSettings
 from models import kinematics
 from models.closed_form import reflected_inertia_kg_m2
-from models.drives import friction_torque_N_m
+from models.drives import friction_torque_function
 from models.simulation import simulate
 from models.trajectory import plan
 from optimisation.analyses import AnalysisDef, register
@@ -495,7 +494,7 @@ def arm_accuracy(label, base, task, par: Parameters, h: float):
     conditions, c3_m = arm_conditions(label, base, task, par, h)
     reflected = reflected_inertia_kg_m2(base)  # the counterweight leaves the drives alone
     # Viscous plus Coulomb friction (models/drives.py), as the closed loop's plant has it.
-    damping = partial(friction_torque_N_m, base)
+    damping = friction_torque_function(base)
     b = replay_batch([(c, s) for c in conditions for s in c.segments], h)
     w = replay_batch(window_rows(conditions, par.replay_horizon_steps, par.replay_stride_steps), h)
     accuracy, bars, curves = model_accuracy(
