@@ -39,6 +39,7 @@ The script exits non-zero if any corrected transcription fails to match the deri
 from __future__ import annotations
 
 import argparse
+import functools
 import random
 import sys
 from dataclasses import dataclass, field
@@ -77,6 +78,7 @@ GENS = (T1, T2, T3, T1d, T2d, T3d, g, w1, w2, w3, X2, X3, a1, a2, a3)
 _s2, _k2, _s3, _k3 = sp.symbols("_s2 _k2 _s3 _k3")
 
 
+@functools.cache  # the same expressions recur across the report's sections
 def canonical(e: sp.Expr) -> sp.Expr:
     """A canonical polynomial form: sin/cos of θ2, θ3 only, degree <= 1 in each cosine.
 
@@ -96,6 +98,7 @@ def is_zero(e: sp.Expr) -> bool:
     return sp.expand(e) == 0 or canonical(e) == 0
 
 
+@functools.cache  # the same expressions recur across the report's sections
 def tidy(e: sp.Expr) -> sp.Expr:
     """A short display form of e (display only, never used for zero tests)."""
     e = sp.expand(e)
@@ -104,6 +107,7 @@ def tidy(e: sp.Expr) -> sp.Expr:
     return min((e, sp.factor(e)), key=sp.count_ops)
 
 
+@functools.cache  # the same expressions recur across the report's sections
 def nice(e: sp.Expr) -> sp.Expr:
     """tidy() after sin² + cos² = 1 (for small expressions; display only)."""
     e = sp.expand(e)
