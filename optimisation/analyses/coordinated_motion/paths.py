@@ -22,14 +22,27 @@ SERVO = "pd_gravity_table"  # the paper's independent joint servos
 # --- Path geometry (pure) ---------------------------------------------------------------
 
 
+#: Point-segment pairs per block of ``point_to_polyline_m``: its (points, segments, 3)
+#: temporaries stay in cache instead of spanning hundreds of megabytes.
+POLYLINE_BLOCK_PAIRS = 1 << 15
+
+
 def point_to_polyline_m(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance of each point (n, 3) from the polyline through ``line`` (m, 3), m."""
+    """Distance of each point (n, 3) from the polyline through ``line`` (m, 3), m; the
+    points taken in blocks (each point's distance is computed alone, so the same)."""
     a, b = line[:-1], line[1:]
     ab = b - a
     length2 = np.maximum((ab * ab).sum(1), 1e-24)
-    rel = points[:, None, :] - a[None]
-    s = np.clip((rel * ab[None]).sum(2) / length2, 0.0, 1.0)
-    return np.linalg.norm(rel - s[..., None] * ab[None], axis=2).min(1)
+    step = max(1, POLYLINE_BLOCK_PAIRS // len(a))
+    out = np.empty(len(points))
+    for i in range(0, len(points), step):
+        rel = points[i : i + step, None, :] - a[None]
+        s = np.clip((rel * ab[None]).sum(2) / length2, 0.0, 1.0)
+        d = rel - s[..., None] * ab[None]
+        out[i : i + step] = (d * d).sum(2).min(1)
+    # sqrt is correctly rounded and monotonic: the root of the least square is the least
+    # of the roots (np.linalg.norm's), taken once per point instead of once per pair.
+    return np.sqrt(out)
 
 
 def densified(path: np.ndarray, spacing_m: float = DENSE_SPACING_M) -> np.ndarray:
