@@ -76,3 +76,19 @@ def test_uncoordinated_plan_is_uncontrolled_and_pd_paths_move_with_gain(quick_an
         "step_commands.png",
     ):
         assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_distance_from_a_polyline_by_hand_in_blocks(monkeypatch):
+    """Points above an L-shaped polyline (0,0,0)-(1,0,0)-(1,1,0), taken a few per block:
+    each distance is the hand value (height over a leg, or to the corner or an end)."""
+    import numpy as np
+
+    from optimisation.analyses.coordinated_motion import paths
+
+    monkeypatch.setattr(paths, "POLYLINE_BLOCK_PAIRS", 4)  # 2 segments: 2 points a block
+    line = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0]])
+    points = np.array(
+        [[0.5, 0, 2], [1, 0.5, 3], [-3, 0, 4], [1, 5, 0], [2, -1, 0], [0.25, 0.5, 0], [1, 1, 1]]
+    )
+    want = [2.0, 3.0, 5.0, 4.0, np.sqrt(2.0), 0.5, 1.0]
+    np.testing.assert_allclose(paths.point_to_polyline_m(points, line), want, rtol=1e-15)
