@@ -60,7 +60,6 @@ fields of ``Parameters``.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import partial
 
 import numpy as np
 
@@ -68,7 +67,7 @@ from design import PaperParameters, balanced, paper_parameters
 from design.settings import ControllerSettings, SimulationSettings
 from models import kinematics
 from models.closed_form import reflected_inertia_kg_m2
-from models.drives import friction_torque_N_m
+from models.drives import friction_torque_function
 from models.simulation import simulate
 from models.trajectory import plan
 from optimisation.analyses import AnalysisDef, register
@@ -286,12 +285,14 @@ def replay_batch(rows: list, h: float) -> ReplayBatch:
     by the same integrator (step h, s): the reference."""
     x0, u, lengths = segment_batch([(c.run, s) for c, s in rows])
     p_rows = stack_parameters([c.p for c, _ in rows])
-    ref = np.stack(
-        [rk4_replay(c.drake, x0[j : j + 1], u[j : j + 1], h)[0] for j, (c, _) in enumerate(rows)]
-    )
-    tool_ref = np.stack(
-        [kinematics.tool_position(c.design, ref[j]) for j, (c, _) in enumerate(rows)]
-    )
+    ref = np.empty((len(rows), u.shape[1] + 1, 3))
+    tool_ref = np.empty_like(ref)
+    # One replay per condition (its Drake plant evaluates its rows one state at a time, so
+    # a row's replay is the same as alone; the numpy RK4 steps once for all of them).
+    for c in {id(c): c for c, _ in rows}.values():
+        mine = [j for j, (cj, _) in enumerate(rows) if cj is c]
+        ref[mine] = rk4_replay(c.drake, x0[mine], u[mine], h)
+        tool_ref[mine] = kinematics.tool_position(c.design, ref[mine])
     return ReplayBatch(rows, x0, u, lengths, p_rows, ref, tool_ref)
 
 
@@ -493,7 +494,7 @@ def arm_accuracy(label, base, task, par: Parameters, h: float):
     conditions, c3_m = arm_conditions(label, base, task, par, h)
     reflected = reflected_inertia_kg_m2(base)  # the counterweight leaves the drives alone
     # Viscous plus Coulomb friction (models/drives.py), as the closed loop's plant has it.
-    damping = partial(friction_torque_N_m, base)
+    damping = friction_torque_function(base)
     b = replay_batch([(c, s) for c in conditions for s in c.segments], h)
     w = replay_batch(window_rows(conditions, par.replay_horizon_steps, par.replay_stride_steps), h)
     accuracy, bars, curves = model_accuracy(
