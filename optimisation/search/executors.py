@@ -3,9 +3,11 @@
 Each worker loads the study once and keeps its plants; it is handed a batch of cases at
 a time (``evaluate_cases``: on the batch engine one ``simulate_batch`` call), and the rows
 come back as their batches finish and the main process appends them to the recorder one
-by one, so memory stays flat.  Pool workers
-leave Ctrl-C to the main process (which reports it once) and end with it: ``close(abort=
-True)`` ends them at once, and a worker whose parent died without doing so ends itself.
+by one, so memory stays flat.  Pool workers fork from a forkserver that has imported what
+they need (``WORKER_MODULES``) once per main process, so every later pool of that process
+starts without paying the imports again.  Pool workers leave Ctrl-C to the main process
+(which reports it once) and end with it: ``close(abort=True)`` ends them at once, and a
+worker whose parent died without doing so ends itself.
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ import contextlib
 import itertools
 import os
 import signal
+import sys
 import threading
-import time
 from collections.abc import Iterator
 
 from design.study import Study
@@ -25,8 +27,10 @@ from optimisation.search.cases import Case, evaluate_cases, on_engine
 #: How long to wait for a Dask scheduler to answer: an address that does not answer
 #: fails the run in seconds, not after Dask's default of 30.
 DASK_CONNECT_SECONDS = 5
-#: How often a pool worker checks that its parent is alive.
-PARENT_POLL_SECONDS = 1.0
+#: What a pool worker needs before its first case (numpy, numba's engine, pydrake, scipy,
+#: the metrics, through these): imported once in the forkserver that every pool worker of a
+#: process forks from, instead of in every worker.
+WORKER_MODULES = ("optimisation.search.executors", "optimisation.search.cases")
 #: Cases a worker evaluates together on the batch engine (one ``simulate_batch`` call of
 #: cases x payload runs: large enough to amortise numpy's per-step overhead, small enough
 #: that a batch's rows arrive often; at perfect tracking, one pass of the batched metrics);
@@ -46,15 +50,18 @@ def _init_worker(study: Study) -> None:
     global _WORKER_STUDY
     _WORKER_STUDY = study
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    watch = threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True)
+    watch = threading.Thread(target=_watch_parent, daemon=True)
     watch.start()
 
 
-def _watch_parent(parent: int) -> None:
-    """End this worker once its parent is gone (killed without a chance to stop it): the
-    worker is then re-parented, and nobody would read its rows."""
-    while os.getppid() == parent:
-        time.sleep(PARENT_POLL_SECONDS)
+def _watch_parent() -> None:
+    """End this worker once the main process is gone (killed without a chance to stop it):
+    nobody would read its rows.  The worker's own parent is the forkserver, which lives as
+    long as any worker does, so what is watched is multiprocessing's pipe from the main
+    process, which ends with it."""
+    import multiprocessing as mp
+
+    mp.parent_process().join()
     os._exit(1)
 
 
@@ -127,13 +134,13 @@ class Executor:
         self._study_future = self._client.scatter(self.study, broadcast=True)
 
     def _start_pool(self) -> None:
-        """N spawned processes, each loading the study once (``_init_worker``)."""
-        import multiprocessing as mp
+        """N processes forked from the forkserver, each loading the study once
+        (``_init_worker``)."""
         from concurrent.futures import ProcessPoolExecutor
 
         self._pool = ProcessPoolExecutor(
             max_workers=self.workers,
-            mp_context=mp.get_context("spawn"),
+            mp_context=_forkserver(),
             initializer=_init_worker,
             initargs=(self.study,),
         )
@@ -196,7 +203,7 @@ class Executor:
             except Exception as exc:
                 raise _lost(exc) from None
 
-        with _sigint_ignored():  # the first submits spawn the workers
+        with _stops_held():  # the first submits start the workers
             running = {submit(b) for b in itertools.islice(pending, window)}
         while running:
             done, running = wait(running, return_when=FIRST_COMPLETED)
@@ -224,11 +231,64 @@ class Executor:
             self._cluster = None
 
 
+def _forkserver():
+    """The forkserver context, its server running (started once per process, a fresh
+    interpreter that imports ``WORKER_MODULES`` and forks each worker of every later pool).
+    It starts with SIGINT ignored, which it keeps and hands to every worker it forks (from
+    its first instruction), so a Ctrl-C while it imports or while workers start gives no
+    traceback from any of them; it ends once the main process and its workers have."""
+    import multiprocessing as mp
+    from multiprocessing import forkserver
+
+    context = mp.get_context("forkserver")
+    context.set_forkserver_preload(list(WORKER_MODULES))
+    with _sigint_ignored(), _parent_sys_path():
+        forkserver.ensure_running()
+    return context
+
+
+@contextlib.contextmanager
+def _parent_sys_path() -> Iterator[None]:
+    """PYTHONPATH set to this process's ``sys.path`` while the forkserver starts: Python
+    3.12's forkserver imports its preloads with its own path (the one of a fresh ``python
+    -c``), where they could resolve to another copy of the package than this process's."""
+    previous = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+    try:
+        yield
+    finally:
+        if previous is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = previous
+
+
+@contextlib.contextmanager
+def _stops_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held while pool workers start, and raised once they have: a start
+    cut off halfway would leave a worker forked but not yet known to its pool, which no
+    abort ends.  (The first pool's starts wait for the forkserver's imports, so ignoring
+    the signals instead would lose a Ctrl-C.)  Outside the main thread: unchanged."""
+    stops = [s for s in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(s) is not None]
+    if threading.current_thread() is not threading.main_thread():
+        stops = []
+    held = []
+    previous = {s: signal.signal(s, lambda signum, _: held.append(signum)) for s in stops}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
+
+
 @contextlib.contextmanager
 def _sigint_ignored() -> Iterator[None]:
-    """Ignore SIGINT while pool workers are spawned: they inherit it, so a Ctrl-C while they
-    still import (before ``_init_worker`` runs) gives no traceback from each of them.  The
-    parent's own handler is back a moment later."""
+    """Ignore SIGINT while the forkserver starts: it inherits it (and hands it to every
+    worker it forks), so a Ctrl-C while it or the workers still import (before
+    ``_init_worker`` runs) gives no traceback from any of them.  The parent's own handler is
+    back a moment later (starting the server does not wait for its imports)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return

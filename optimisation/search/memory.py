@@ -14,7 +14,8 @@ batch's cases x payloads x (1 + plant errors)):
 * the coupling metrics' workspace grid: 72 B a node and payload case, about 5 times that
   at its peak (design/settings.py);
 * each process's own baseline: Python, numpy, Drake and the study (``PROCESS_BYTES``),
-  and numba's compiled engine where the batch engine runs (``BATCH_ENGINE_BYTES``);
+  and numba's compiled engine where the batch engine runs (``BATCH_ENGINE_BYTES``); a
+  process pool's forkserver (the workers' imports, no arrays) counts as one more baseline;
 * the main process's rows of cases.csv, all read back by ``finish`` (``ROW_VALUE_BYTES``
   a value).
 
@@ -134,8 +135,8 @@ def estimate(
 ) -> MemoryEstimate:
     """The run's peak memory on this machine by part: ``workers`` processes each holding
     one batch of ``batch_size`` cases (default the executor's), plus the main process when
-    the workers are apart from it (a process pool, a local Dask cluster); on a remote Dask
-    cluster (``dask`` an address) only the main process is here."""
+    the workers are apart from it (a process pool, a local Dask cluster) and a process pool's
+    forkserver; on a remote Dask cluster (``dask`` an address) only the main process is here."""
     from optimisation.evaluation import batches_designs
     from optimisation.search.cases import columns
     from optimisation.search.executors import default_batch_size
@@ -149,6 +150,7 @@ def estimate(
     batch = batches_designs(ev)
     here = 0 if dask not in (None, "local") else workers  # workers on this machine
     processes = here + (1 if here != 1 or dask else 0)  # and the main process, if apart
+    forkserver = PROCESS_BYTES if dask is None and workers > 1 else 0  # a pool forks from it
     per_process = PROCESS_BYTES + (BATCH_ENGINE_BYTES if batch else 0)
     key = "evaluation.controller_settings"
     parts = {
@@ -164,7 +166,7 @@ def estimate(
             "evaluation.workspace_grid",
             here * ev.workspace_grid**2 * len(ev.payloads_kg) * WORKSPACE_BYTES,
         ),
-        "processes": ("--workers", processes * per_process),
+        "processes": ("--workers", processes * per_process + forkserver),
         "cases.csv rows": ("sampler", total_cases * len(columns(study)) * ROW_VALUE_BYTES),
     }
     if batch and c.rate_Hz:

@@ -352,7 +352,7 @@ def _children_once_running(proc: subprocess.Popen, cases: Path) -> list:
         time.sleep(0.01)
     assert proc.poll() is None, "the run ended before it could be signalled"
     children = psutil.Process(proc.pid).children(recursive=True)
-    assert len(children) >= 2, children  # the two workers (and the resource tracker)
+    assert len(children) >= 3, children  # the two workers, their forkserver (and the tracker)
     return children
 
 
@@ -418,8 +418,9 @@ def test_ctrl_c_says_how_to_resume_and_resume_completes(tmp_path):
 
 @pytest.mark.slow  # a two-worker run in a subprocess
 def test_a_worker_killed_midway_ends_the_run_in_one_line(tmp_path):
-    def kill_a_worker(_, children):
-        next(p for p in children if "spawn_main" in " ".join(p.cmdline())).kill()
+    def kill_a_worker(proc, children):
+        # a worker: forked by the forkserver, the run's child (as is the resource tracker)
+        next(p for p in children if p.ppid() != proc.pid).kill()
 
     out = tmp_path / "out"
     proc, children, err = _interrupted(out, tmp_path, kill_a_worker)
@@ -427,6 +428,16 @@ def test_a_worker_killed_midway_ends_the_run_in_one_line(tmp_path):
     assert proc.returncode == 1, (proc.returncode, err)
     assert "--resume" in _one_line(err)
     assert _data_lines(out / "cases.csv") == len(read_cases(out))  # whole rows only
+
+
+@pytest.mark.slow  # a two-worker run in a subprocess
+def test_a_run_killed_outright_leaves_no_process_behind(tmp_path):
+    """SIGKILL: the main process cannot stop its workers; each notices that it is gone and
+    ends, and with them their forkserver (which lives while any worker does)."""
+    out = tmp_path / "out"
+    proc, children, _ = _interrupted(out, tmp_path, lambda proc, _: proc.kill())
+    assert proc.returncode == -signal.SIGKILL
+    _assert_all_gone(children)
 
 
 # --- 7. a worker count that is not one ------------------------------------------------------

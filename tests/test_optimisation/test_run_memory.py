@@ -134,7 +134,8 @@ def test_config_error_is_what_the_memory_check_raises(monkeypatch):
 
 def test_the_estimate_counts_the_processes_on_this_machine(tmp_path):
     """Serial: one process holds everything; a pool of 3: three workers and the main
-    process, each worker with its batch; a remote Dask cluster: only the main process here."""
+    process, each worker with its batch, and the forkserver the workers fork from (its
+    imports only); a remote Dask cluster: only the main process here."""
     from optimisation.search.memory import BATCH_ENGINE_BYTES, PROCESS_BYTES, estimate
 
     study = load_study(_write(tmp_path, _closed_loop(_smoke_data())))
@@ -142,6 +143,7 @@ def test_the_estimate_counts_the_processes_on_this_machine(tmp_path):
     serial = estimate(study, workers=1, batch_size=1)
     pool = estimate(study, workers=3, batch_size=1)
     remote = estimate(study, workers=3, batch_size=1, dask="tcp://cluster:8786")
-    assert serial.parts["processes"][1] == one and pool.parts["processes"][1] == 4 * one
+    assert serial.parts["processes"][1] == one
+    assert pool.parts["processes"][1] == 4 * one + PROCESS_BYTES
     assert pool.parts["logged runs"][1] == 3 * serial.parts["logged runs"][1] > 0
     assert remote.parts["processes"][1] == one and remote.parts["logged runs"][1] == 0

@@ -512,6 +512,29 @@ def _dies() -> None:
     os._exit(1)
 
 
+def _worker_start() -> tuple[int, float, object]:
+    """A pool worker's parent, the CPU-s it has spent so far, its SIGINT handler."""
+    times = os.times()
+    return os.getppid(), times.user + times.system, signal.getsignal(signal.SIGINT)
+
+
+def test_the_pools_of_a_process_fork_their_workers_from_one_server_that_imported_once():
+    """Two pools in turn: every worker is forked by one process (not this one) that has
+    imported what a worker needs (numpy, numba's engine, pydrake, about 2 CPU-s in a fresh
+    interpreter), so a worker has spent a fraction of that by its first task, and it
+    ignores Ctrl-C (left to this process)."""
+    study = load_study(SMOKE, overrides=QUIET)
+    found = []
+    for _ in range(2):
+        executor = Executor(study, workers=2)
+        found += [executor._pool.submit(_worker_start).result() for _ in range(2)]
+        executor.close()
+    assert len({parent for parent, _, _ in found}) == 1, found
+    assert found[0][0] != os.getpid()
+    assert all(cpu < 0.5 for _, cpu, _ in found), found
+    assert all(handler == signal.SIG_IGN for _, _, handler in found), found
+
+
 def test_a_pool_that_refuses_new_work_is_an_executor_error(tmp_path):
     """A pool whose worker died refuses the next submit (BrokenProcessPool) before any
     future reports the loss: ``map`` says so in its one-line ExecutorError, as when a
