@@ -1,4 +1,5 @@
-"""SIGINT and SIGTERM held back while Drake advances a simulation.
+"""SIGINT and SIGTERM held back while Drake advances a simulation (and while a process
+pool's first workers start: optimisation/search/executors.py).
 
 Drake calls the Python systems back from C++; a signal handler that raises there (Ctrl-C's
 KeyboardInterrupt) can land inside pybind11's conversion of a callback's argument, which

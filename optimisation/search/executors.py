@@ -21,6 +21,7 @@ import threading
 from collections.abc import Iterator
 
 from design.study import Study
+from models.held_signals import signals_held
 from optimisation.results.recorder import CaseRecorder
 from optimisation.search.cases import Case, evaluate_cases, on_engine
 
@@ -203,7 +204,10 @@ class Executor:
             except Exception as exc:
                 raise _lost(exc) from None
 
-        with _stops_held():  # the first submits start the workers
+        # The first submits start the workers: SIGINT/SIGTERM noted and handled once they
+        # have (a start cut off halfway leaves a worker its pool does not know, and they
+        # wait for the forkserver's imports, so ignoring the signals would lose a Ctrl-C).
+        with signals_held():
             running = {submit(b) for b in itertools.islice(pending, window)}
         while running:
             done, running = wait(running, return_when=FIRST_COMPLETED)
@@ -261,26 +265,6 @@ def _parent_sys_path() -> Iterator[None]:
             del os.environ["PYTHONPATH"]
         else:
             os.environ["PYTHONPATH"] = previous
-
-
-@contextlib.contextmanager
-def _stops_held() -> Iterator[None]:
-    """SIGINT and SIGTERM held while pool workers start, and raised once they have: a start
-    cut off halfway would leave a worker forked but not yet known to its pool, which no
-    abort ends.  (The first pool's starts wait for the forkserver's imports, so ignoring
-    the signals instead would lose a Ctrl-C.)  Outside the main thread: unchanged."""
-    stops = [s for s in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(s) is not None]
-    if threading.current_thread() is not threading.main_thread():
-        stops = []
-    held = []
-    previous = {s: signal.signal(s, lambda signum, _: held.append(signum)) for s in stops}
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-        for signum in dict.fromkeys(held):
-            signal.raise_signal(signum)
 
 
 @contextlib.contextmanager
