@@ -161,10 +161,7 @@ class TorqueEnvelope:
         out = []
         for i, (ui, (limit, corner, slope)) in enumerate(zip(u, drives)):
             w = b[0][i] * v[0] + b[1][i] * v[1] + b[2][i] * v[2]
-            if w - corner > 0.0 or -w - corner > 0.0 or w != w or slope - slope != 0.0:
-                lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
-            else:  # below the corner both ways (slope finite): what envelope_bounds gives
-                lo, hi = -limit, limit
+            lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
             out.append(min(max(ui, lo), hi))
         return out
 
