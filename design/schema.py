@@ -216,6 +216,8 @@ class _Loader:
         if tp is str:
             if not isinstance(value, str):
                 self.fail(path, f"must be a string (got {shown(value)})")
+            elif "\0" in value:  # no file name, CSV cell or page carries it
+                self.fail(path, f"must not hold a NUL byte (got {shown(value)})")
             return value
         if tp is bool:
             if not isinstance(value, bool):

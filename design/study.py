@@ -205,6 +205,8 @@ def load_named_file[T](
     Every problem is reported at the study file's ``key`` with ``value`` as written: the
     resolved path means little to the reader, and the file may not be a design at all."""
     kind = folder.removesuffix("s")  # designs -> design
+    if "\0" in value:  # read before the schema's check of strings; pathlib raises on it
+        raise ConfigError([Problem(source, key, f"{shown(value)}: a file name holds no NUL byte")])
     path = resolve_shipped(value, study_path, folder)
     if not path.is_file():
         why = "is not a regular file" if path.exists() else "no such file"

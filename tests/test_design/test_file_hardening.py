@@ -502,3 +502,20 @@ def test_fuzz_a_leaf_of_the_shipped_design(run_cli, leaf, value):
         assert len(result.err) < 5000
     else:
         assert result.out == f"OK {path} (design)\n"
+
+
+@pytest.mark.parametrize("key", ["base_design", "task", "outputs.dir"])
+def test_a_nul_byte_in_a_file_name_is_refused_at_its_key(tmp_path, run_cli, key):
+    """A NUL byte, which no file system takes (pathlib raises ValueError on it), in a file a
+    study names or the folder it writes: exit 2 at that key, no traceback.  The fuzzer found
+    it in an analysis case's ``design``."""
+    data = yaml.safe_load((ROOT / "studies" / "smoke.yaml").read_text())
+    data["base_design"] = str(ROOT / "studies" / "designs" / "trallfa.yaml")
+    head, _, leaf = key.rpartition(".")
+    (data[head] if head else data)[leaf] = "a\0b"
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = run_cli("run", path, "--quiet", "--quick")
+    assert result.code == 2, result.err
+    assert f"error: {path}: {key}: " in result.err and "NUL byte" in result.err
+    assert "Traceback" not in result.err
