@@ -219,9 +219,13 @@ def test_dask_address_that_is_not_one_is_refused(tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.slow  # waits for the connection timeout (a few seconds)
-def test_dask_scheduler_that_does_not_answer_writes_nothing(tmp_path):
+@pytest.mark.slow  # waits for the connection timeout, twice
+def test_dask_scheduler_that_does_not_answer_writes_nothing(tmp_path, monkeypatch):
     pytest.importorskip("dask.distributed")
+    from optimisation.search import executors
+
+    # The refusal is the same at any timeout; the shipped 5 s would idle a core for 10 s.
+    monkeypatch.setattr(executors, "DASK_CONNECT_SECONDS", 1)
     out = tmp_path / "out"
     result = _smoke(out, "--dask", "tcp://127.0.0.1:1")
     assert result.code == 1
