@@ -146,10 +146,44 @@ def dump_dom(
     at ``html_path#fragment``.  ``virtual_time_ms``: how long the page's clock may run
     (timers and promises settle in virtual time, so this is not a wall-clock wait); None:
     the DOM at the load event, on the real clock (for timing the page).
-    BrowserNotFound without a browser, RenderError if it prints no document."""
+    BrowserNotFound without a browser, RenderError if it prints no document.
+
+    A virtual-time dump of a page whose folder has not changed since it was dumped is the
+    one already made (``_DUMPS``): its scripts run on virtual time, so a second browser
+    would print the same document, and one costs some 5 CPU-s.  A real-clock dump is
+    always a fresh browser."""
     html_path = Path(html_path).resolve()
     if not html_path.is_file():
         raise FileNotFoundError(f"no such page: {html_path}")
+    if virtual_time_ms is None:
+        return _dump_dom(html_path, fragment, width, height, virtual_time_ms, timeout_s)
+    key = (html_path, fragment, width, height, virtual_time_ms, _folder_state(html_path))
+    if key not in _DUMPS:
+        _DUMPS[key] = _dump_dom(html_path, fragment, width, height, virtual_time_ms, timeout_s)
+    return _DUMPS[key]
+
+
+#: Virtual-time dumps already made in this process, by page, arguments and folder state.
+_DUMPS: dict[tuple, str] = {}
+
+
+def _folder_state(html_path: Path) -> tuple:
+    """What the page loads from: every file beside it, by name, size and modification
+    time (a sidecar such as plotly.min.js changes the document as the page does)."""
+    return tuple(
+        sorted((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in html_path.parent.iterdir())
+    )
+
+
+def _dump_dom(
+    html_path: Path,
+    fragment: str,
+    width: int,
+    height: int,
+    virtual_time_ms: int | None,
+    timeout_s: float,
+) -> str:
+    """One headless browser's ``--dump-dom`` of ``html_path#fragment`` (see dump_dom)."""
     browser = find_browser()
     if browser is None:
         raise BrowserNotFound("no Chromium found (looked for $ARMOPT_BROWSER, chromium, ...)")

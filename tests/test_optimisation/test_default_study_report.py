@@ -11,7 +11,7 @@ import re
 
 import pytest
 from helpers.browser import dump_dom, find_browser
-from test_optimisation.test_interactive_report import _load_ms, _results, _self_test
+from test_optimisation.test_interactive_report import LOAD_LIMIT_MS, _load_ms, _results, _self_test
 
 from optimisation.metrics import METRICS
 from optimisation.reporting.recommendation import LIMIT_WORDS, recommend
@@ -80,7 +80,7 @@ def test_the_report_is_small_and_loads_quickly(default_study):
     _, out, _ = default_study
     page = out / "report.html"
     assert page.stat().st_size <= 2.5e6
-    assert _load_ms(page) <= 2000
+    assert _load_ms(page) <= LOAD_LIMIT_MS
 
 
 @pytest.mark.slow

@@ -238,11 +238,18 @@ def test_repeated_reasons_are_grouped_with_their_counts(tight):
     assert "feasibility_map.png" in text
 
 
+#: Openings of a page ``_load_ms`` makes at most, and the load time it stops at.
+LOAD_OPENINGS = 3
+LOAD_LIMIT_MS = 2000.0
+
+
 def _load_ms(page) -> float:
     """The page's load event (ms from navigation, its own performance timing), on the real
-    clock: the best of three openings, so another process's burst does not count."""
+    clock: the best of up to three openings, so another process's burst does not count.
+    It stops at the first opening within LOAD_LIMIT_MS: the best of three is within the
+    limit exactly when one of them is, and each opening is a browser's 5 CPU-s."""
     times = []
-    for _ in range(3):
+    while len(times) < LOAD_OPENINGS and not (times and min(times) <= LOAD_LIMIT_MS):
         dom = dump_dom(page, virtual_time_ms=None)
         found = re.search(r'id="armopt-plots-status" data-load-ms="([0-9.]+)"', dom)
         assert found, "the page recorded no load time"
@@ -265,4 +272,4 @@ def test_report_size_and_load_time(tight):
     assert set(sidecars) <= {"plotly.min.js", "knee_animation.html"}
     load = _load_ms(page)
     print(f"load event {load:.0f} ms")
-    assert load <= 2000
+    assert load <= LOAD_LIMIT_MS
