@@ -642,19 +642,28 @@ class SampledController(DiscreteLeafSystem):
         # EvalBasicVector's value is a view: Eval would copy it into an array first.
         x = self._state_in.EvalBasicVector(context).value().tolist()
         ref = self._ref_in.EvalBasicVector(context).value().tolist()
-        self._samples.extend(context.get_discrete_state(self._u).get_value().tolist())
-        self._samples.extend(x[3:])
+        v = x[3:]
+        self._samples.fromlist(context.get_discrete_state(self._u).get_value().tolist() + v)
         memory = (
             []
             if self._memory is None
             else context.get_discrete_state(self._memory).get_value().tolist()
         )
         u, memory = sampled_laws.sample(self._one_state, self._bounds, self._period, x, ref, memory)
-        discrete_state.get_mutable_vector(self._u).SetFromVector(
-            self._envelope.saturate_floats(u, x[3:])
+        _set_floats(
+            discrete_state.get_mutable_vector(self._u), self._envelope.saturate_floats(u, v)
         )
         if self._memory is not None:
-            discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
+            _set_floats(discrete_state.get_mutable_vector(self._memory), memory)
+
+
+def _set_floats(vector: BasicVector, values: list) -> None:
+    """``vector.SetFromVector(values)`` for a list of Python floats, element by element: the
+    same values, without pybind's conversion of the list to an array (several times the
+    cost of a few SetAtIndex calls)."""
+    set_at = vector.SetAtIndex
+    for i, value in enumerate(values):
+        set_at(i, value)
 
 
 class ContinuousController(LeafSystem):
@@ -673,6 +682,7 @@ class ContinuousController(LeafSystem):
         self._ref_in = self.DeclareVectorInputPort("reference", 9)
         if spec.memory0.size:
             self.DeclareContinuousState(BasicVector(spec.memory0))
+        self._last_key, self._last = None, None  # _evaluate's last inputs and result
         self.DeclareVectorOutputPort("motor_torque", 3, self._output)
 
     def _memory(self, context) -> np.ndarray:
@@ -680,22 +690,33 @@ class ContinuousController(LeafSystem):
             return self._spec.memory0
         return context.get_continuous_state_vector().CopyToVector()
 
-    def _evaluate(self, context):
+    def _evaluate(self, context) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """The state x and the law's (u, rates) at the context's time, state, reference and
+        memory.  A law with memory is asked twice per integrator stage with the same inputs
+        (the output port, then the derivatives): the law is a function of them alone, so
+        the last evaluation's arrays are returned again for equal inputs (bit for bit)."""
         x = self._state_in.Eval(context)
         ref = self._ref_in.Eval(context)
-        return self._spec.law(
-            context.get_time(), x[:3], x[3:], ref[:3], ref[3:6], ref[6:], self._memory(context)
-        )
+        memory = self._memory(context)
+        t = context.get_time()
+        if not memory.size:
+            return x, self._law(t, x, ref, memory)
+        key = (t, x.tobytes(), ref.tobytes(), memory.tobytes())
+        if key != self._last_key:
+            self._last_key, self._last = key, self._law(t, x, ref, memory)
+        return x, self._last
+
+    def _law(self, t, x, ref, memory):
+        return self._spec.law(t, x[:3], x[3:], ref[:3], ref[3:6], ref[6:], memory)
 
     def _output(self, context, output):
-        u, _ = self._evaluate(context)
-        v = self._state_in.Eval(context)[3:]
-        output.SetFromVector(self._envelope.saturate(u, v))
+        x, (u, _) = self._evaluate(context)
+        output.SetFromVector(self._envelope.saturate(u, x[3:]))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         # Drake asks every subsystem for its derivatives, even one without continuous
         # state: a law without memory has none, so it is not evaluated a second time.
         if not self._spec.memory0.size:
             return
-        _, rate = self._evaluate(context)
+        _, (_, rate) = self._evaluate(context)
         derivatives.get_mutable_vector().SetFromVector(rate)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from design.arm import ArmDesign
+from models import floats
 from models.batch import scalar
 from models.plant import actuation_matrix
 
@@ -155,26 +156,27 @@ class TorqueEnvelope:
         """``saturate`` of one design for one state in Python floats (SampledController
         calls it at every sample, where numpy's per-call overhead is eight times the
         arithmetic): the same ``envelope_bounds``, so the same numbers."""
-        b, drives = self._one_design
+        columns, drives = self._one_design
         if not self.active:
-            return [min(max(ui, -limit), limit) for ui, (limit, _, _) in zip(u, drives)]
+            return [floats.clip(ui, -limit, limit) for ui, (limit, _, _) in zip(u, drives)]
+        v0, v1, v2 = v
         out = []
-        for i, (ui, (limit, corner, slope)) in enumerate(zip(u, drives)):
-            w = b[0][i] * v[0] + b[1][i] * v[1] + b[2][i] * v[2]
-            lo, hi = scalar.envelope_bounds(limit, corner, slope, w, max, min)
-            out.append(min(max(ui, lo), hi))
+        for ui, (b0, b1, b2), (limit, corner, slope) in zip(u, columns, drives):
+            w = b0 * v0 + b1 * v1 + b2 * v2  # y'_i = (B^T v)_i, summed left to right
+            lo, hi = scalar.envelope_bounds(limit, corner, slope, w, floats.maximum, floats.minimum)
+            out.append(floats.clip(ui, lo, hi))
         return out
 
     @functools.cached_property
-    def _one_design(self) -> tuple[list, tuple]:
-        """One design's B and (limit, corner, slope) per drive as Python floats, converted
-        once (``_saturate_one`` reads them at every sample)."""
+    def _one_design(self) -> tuple[tuple, tuple]:
+        """One design's B by columns (the rows of B^T) and (limit, corner, slope) per drive
+        as Python floats, converted once (``saturate_floats`` reads them at every sample)."""
         limits = zip(
             self.torque_limit_N_m.tolist(),
             self.corner_speed_rad_per_s.tolist(),
             self.slope_per_rad_per_s.tolist(),
         )
-        return self.B.tolist(), tuple(limits)
+        return tuple(map(tuple, self.B.T.tolist())), tuple(limits)
 
     def available_N_m(self, u, v) -> np.ndarray:
         """The torque limit in the direction of u at joint rates v (N m): the full limit

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models import floats
 from models.batch import scalar
 
 OneStateLaw = Callable[[list, list, list], tuple[list, list]]
@@ -77,13 +78,13 @@ class OneModel:
         return _apply(self.b_inv, self.gravity.at_floats(x[1], x[2]))
 
     def to_motor(self, tau) -> list[float]:
-        """Joint torques tau (N m, an array of 3) as motor torques, B^-1 tau."""
-        return _apply(self.b_inv, tau.tolist())
+        """Joint torques tau (N m, 3 floats) as motor torques, B^-1 tau."""
+        return _apply(self.b_inv, tau)
 
 
 def _clip_unit(x: float) -> float:
     """x clipped to [-1, 1], NaN kept (as numpy's clip)."""
-    return min(max(x, -1.0), 1.0)
+    return floats.clip(x, -1.0, 1.0)
 
 
 def pd_gravity_table(m: OneModel) -> OneStateLaw:
@@ -107,7 +108,7 @@ def computed_torque(m: OneModel, w, z: float) -> OneStateLaw:
         a_y = [scalar.computed_torque_acceleration(0.0, e[i], ed[i], w[i], z) for i in range(3)]
         back = _apply(m.b_inv_t, a_y)
         a_cmd = [ref[6] + back[0], ref[7] + back[1], ref[8] + back[2]]
-        return m.to_motor(m.dynamics.inverse_dynamics(x[:3], x[3:], a_cmd)), memory
+        return m.to_motor(m.dynamics.inverse_dynamics_floats(x[:3], x[3:], a_cmd)), memory
 
     return law
 
@@ -145,7 +146,8 @@ def slotine_li(m: OneModel, c, u1, phi) -> OneStateLaw:
         dv = per_drive([ref[3] - x[3], ref[4] - x[4], ref[5] - x[5]])
         v_r = [ref[3] + dq[0], ref[4] + dq[1], ref[5] + dq[2]]
         a_r = [ref[6] + dv[0], ref[7] + dv[1], ref[8] + dv[2]]
-        ff = m.to_motor(m.dynamics.inverse_dynamics(x[:3], v_r, a_r, friction_rate=ref[3:6]))
+        tau = m.dynamics.inverse_dynamics_floats(x[:3], v_r, a_r, friction_rate=ref[3:6])
+        ff = m.to_motor(tau)
         return [
             scalar.slotine_li_torque(
                 _clip_unit(scalar.sliding_layer_ratio(e[i], -ed[i], c[i], phi[i])), u1[i], ff[i]
@@ -193,5 +195,5 @@ def sample(
     if memory:
         memory = [mi + period_s * r for mi, r in zip(memory, rates)]
         if bounds is not None:
-            memory = [min(max(mi, lo), hi) for mi, lo, hi in zip(memory, *bounds)]
+            memory = [floats.clip(mi, lo, hi) for mi, lo, hi in zip(memory, *bounds)]
     return u, memory

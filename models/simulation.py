@@ -91,7 +91,11 @@ class ReferenceTable:
 
     def nearest(self, t: float) -> np.ndarray:
         """The grid sample nearest to t (for the cheap divergence check)."""
-        return self._table[min(max(round(t / self._period), 0), len(self._table) - 1)]
+        return self._table[self.nearest_index(t)]
+
+    def nearest_index(self, t: float) -> int:
+        """The index of ``nearest``'s grid sample."""
+        return min(max(round(t / self._period), 0), len(self._table) - 1)
 
     @functools.cached_property
     def held(self) -> PiecewisePolynomial:
@@ -240,10 +244,14 @@ class EnergyMeter(LeafSystem):
         self.DeclareVectorOutputPort("work", 2, self._out, {self.all_state_ticket()})
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        w = self._x.Eval(context)[3:]
-        tau = self._tau.Eval(context)
+        # The inputs' values as views (Eval would copy them); the derivatives set element
+        # by element (SetFromVector of a list converts it to an array first).
+        w = self._x.EvalBasicVector(context).value()[3:]
+        tau = self._tau.EvalBasicVector(context).value()
         friction = self._damping * w + self._coulomb * np.tanh(w * self._scale)
-        derivatives.get_mutable_vector().SetFromVector([float(tau @ w), float(friction @ w)])
+        out = derivatives.get_mutable_vector()
+        out.SetAtIndex(0, float(tau @ w))
+        out.SetAtIndex(1, float(friction @ w))
 
     def _out(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
@@ -263,7 +271,12 @@ class WatchdogTests:
         self._trajectory = trajectory if step else None
         self._settings = settings
         self._reference = reference
-        self._speed_limit = [d.speed_limit_rad_per_s for d in design.drives.as_tuple()]
+        # The fastest each joint may turn (rad/s), max_speed_factor times its limit.
+        self._fastest = [
+            settings.max_speed_factor * d.speed_limit_rad_per_s for d in design.drives.as_tuple()
+        ]
+        self._lengths = _tool_lengths_m(design)
+        self._reference_points: dict[int, tuple] = {}  # grid index -> the tool there (m)
         self.reason = ""
 
     def check(self, system, t: float, x: list) -> EventStatus:
@@ -277,19 +290,29 @@ class WatchdogTests:
 
     def _failure(self, t: float, x: list) -> str:
         # Python floats: numpy's per-call overhead on a 6-vector is most of this check's cost.
-        s = self._settings
+        s, fastest = self._settings, self._fastest
         if not all(map(math.isfinite, x)):
             return f"state became non-finite at t = {t:.3f} s"
-        if any(abs(w) > s.max_speed_factor * c for w, c in zip(x[3:], self._speed_limit)):
+        if abs(x[3]) > fastest[0] or abs(x[4]) > fastest[1] or abs(x[5]) > fastest[2]:
             return (
                 f"joint speed {np.abs(x[3:]).round(2).tolist()} rad/s exceeded "
                 f"{s.max_speed_factor} times the speed limits at t = {t:.3f} s"
             )
         if self._trajectory is None or self._trajectory.tool_watched(t)[0]:
-            err = _tool_distance_m(self._design, x[:3], self._reference.nearest(t)[:3])
+            err = math.dist(_tool_point_m(self._lengths, x), self._reference_point_m(t))
             if err > s.max_tool_error_m:
                 return f"tool strayed {err:.3f} m from its reference at t = {t:.3f} s"
         return ""
+
+    def _reference_point_m(self, t: float) -> tuple[float, float, float]:
+        """The tool at the reference's grid sample nearest to t, computed once per sample."""
+        k = self._reference.nearest_index(t)
+        point = self._reference_points.get(k)
+        if point is None:
+            point = self._reference_points[k] = _tool_point_m(
+                self._lengths, self._reference.nearest(t).tolist()
+            )
+        return point
 
 
 class Watchdog(DiscreteLeafSystem):
@@ -341,20 +364,20 @@ class StepGuard:
         return EventStatus.Succeeded()
 
 
-def _tool_distance_m(design: ArmDesign, q, q_ref) -> float:
-    """|p_tool(q) - p_tool(q_ref)| (m), in scalar math: this runs after every integrator step."""
-    l1, l2 = design.waist.shoulder_offset_m, design.link2.length_m
-    l3 = design.gripper.tool_distance_m
+def _tool_lengths_m(design: ArmDesign) -> tuple[float, float, float]:
+    """(l1, l2, l3): the shoulder offset, link 2 and the tool distance (m)."""
+    return design.waist.shoulder_offset_m, design.link2.length_m, design.gripper.tool_distance_m
 
-    def point(a):
-        r = l1 + l2 * math.cos(a[1]) + l3 * math.sin(a[1] + a[2])
-        return (
-            r * math.cos(a[0]),
-            r * math.sin(a[0]),
-            l2 * math.sin(a[1]) - l3 * math.cos(a[1] + a[2]),
-        )
 
-    return math.dist(point(q), point(q_ref))
+def _tool_point_m(lengths: tuple[float, float, float], a) -> tuple[float, float, float]:
+    """p_tool at the joint angles a[:3] (rad), in scalar math (the watchdog's tool test)."""
+    l1, l2, l3 = lengths
+    r = l1 + l2 * math.cos(a[1]) + l3 * math.sin(a[1] + a[2])
+    return (
+        r * math.cos(a[0]),
+        r * math.sin(a[0]),
+        l2 * math.sin(a[1]) - l3 * math.cos(a[1] + a[2]),
+    )
 
 
 @dynamics_call

@@ -178,6 +178,41 @@ class ArmDynamics:
         a1, a2, a3 = _split(vdot, 0, 1, 2)
         return _pack(*scalar.inverse(m11, m22, m23, m33, h1, h2, h3, a1, a2, a3))
 
+    def inverse_dynamics_floats(self, q, v, vdot, friction_rate=None) -> list[float]:
+        """``inverse_dynamics`` of one state in Python floats: q, v, vdot (and
+        ``friction_rate``) sequences of 3 floats, the joint torques a list of 3 (N m).  The
+        same formulas on the same floats as ``_split``'s one-state path, without its array
+        round trips (SampledController's laws call it at every sample); a non-finite state
+        takes ``inverse_dynamics`` itself, whose arrays carry NaN where math.sin raises."""
+        rate = v if friction_rate is None else friction_rate
+        if not all(map(math.isfinite, (q[1], q[2], *v, *vdot, *rate))):
+            return self.inverse_dynamics(q, v, vdot, friction_rate).tolist()
+        t2, t3 = float(q[1]), float(q[2])
+        w1, w2, w3 = float(v[0]), float(v[1]), float(v[2])
+        r = (w1, w2, w3) if friction_rate is None else [float(x) for x in friction_rate]
+        f1, f2, f3 = (
+            scalar.friction(d, c, math.tanh(w / s), w)
+            for (d, c, s), w in zip(self._friction_floats, r)
+        )
+        *m, h1, h2, h3 = scalar.mass_and_bias(
+            self.coefficients(),
+            math.sin(t2), math.cos(t2), math.sin(t3), math.cos(t3),
+            w1, w2, w3, f1, f2, f3,
+        )  # fmt: skip
+        a1, a2, a3 = float(vdot[0]), float(vdot[1]), float(vdot[2])
+        return [float(x) for x in scalar.inverse(*m, h1, h2, h3, a1, a2, a3)]
+
+    @functools.cached_property
+    def _friction_floats(self) -> tuple:
+        """(D, tau_c, v_s) per joint as Python floats (one design), converted once."""
+        return tuple(
+            zip(
+                _split(self.damping_N_m_s_per_rad, 0, 1, 2),
+                _split(self.coulomb_N_m, 0, 1, 2),
+                _split(self.coulomb_smoothing_speed_rad_per_s, 0, 1, 2),
+            )
+        )
+
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) with the reflected inertia, (..., 3, 3); kg m^2."""
         q = np.asarray(q, float)

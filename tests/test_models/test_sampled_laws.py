@@ -69,3 +69,33 @@ def test_the_one_state_law_is_the_array_law(law, changes, actuation):
         )
     if law == "mrac":  # the projection held some gains at their bounds
         assert np.any(rates == 0.0) or np.any(after == spec.bounds[0])
+
+
+@pytest.mark.parametrize("actuation", ["relative", "parallelogram"])
+def test_the_float_inverse_dynamics_is_the_array_one_bit_for_bit(actuation):
+    """ArmDynamics.inverse_dynamics_floats (the one-state laws' model) gives the very floats
+    of inverse_dynamics on one state, with and without a friction rate, and on states with
+    a non-finite component (where inverse_dynamics carries NaN instead of raising)."""
+    model, _ = _model_and_spec("computed_torque", {}, actuation)
+    dynamics = model.dynamics
+    rng = np.random.default_rng(5)
+    q, v, ref = _states(rng, 300)
+    a, rate = ref[:, 6:], ref[:, 3:6]
+    for k in range(300):
+        args = (q[k], v[k], a[k])
+        assert dynamics.inverse_dynamics_floats(*(x.tolist() for x in args)) == (
+            dynamics.inverse_dynamics(*args).tolist()
+        )
+        with_rate = dynamics.inverse_dynamics(*args, friction_rate=rate[k]).tolist()
+        floats = dynamics.inverse_dynamics_floats(
+            *(x.tolist() for x in args), friction_rate=rate[k].tolist()
+        )
+        assert floats == with_rate
+    for bad in (np.nan, np.inf):
+        for i in range(3):
+            v_bad = v[0].copy()
+            v_bad[i] = bad
+            with np.errstate(invalid="ignore"):  # inf - inf in the array path: NaN
+                expected = dynamics.inverse_dynamics(q[0], v_bad, a[0]).tolist()
+                got = dynamics.inverse_dynamics_floats(q[0].tolist(), v_bad.tolist(), a[0].tolist())
+            np.testing.assert_array_equal(got, expected)  # NaN where NaN
