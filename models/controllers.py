@@ -630,7 +630,7 @@ class SampledController(DiscreteLeafSystem):
         ).max(axis=0)
 
     def _watch(self, context):
-        x = self._state_in.EvalBasicVector(context).value().tolist()
+        x = _six_floats(self._state_in.EvalBasicVector(context))
         return self._watch_check(self, context.get_time(), x)
 
     def _initialize(self, context, discrete_state):
@@ -639,11 +639,13 @@ class SampledController(DiscreteLeafSystem):
 
     def _update(self, context, discrete_state):
         # Python floats throughout (models/sampled_laws.py): the same law as sample_law's.
-        # EvalBasicVector's value is a view: Eval would copy it into an array first.
-        x = self._state_in.EvalBasicVector(context).value().tolist()
-        ref = self._ref_in.EvalBasicVector(context).value().tolist()
+        # The short vectors read element by element (cheaper than a view and its tolist),
+        # the reference as a view (EvalBasicVector: Eval would copy it into an array first).
+        x = _six_floats(self._state_in.EvalBasicVector(context))
+        ref = self._ref_in.EvalBasicVector(context).get_value().tolist()
         v = x[3:]
-        self._samples.fromlist(context.get_discrete_state(self._u).get_value().tolist() + v)
+        held = context.get_discrete_state(self._u).GetAtIndex
+        self._samples.fromlist([held(0), held(1), held(2), *v])
         memory = (
             []
             if self._memory is None
@@ -655,6 +657,12 @@ class SampledController(DiscreteLeafSystem):
         )
         if self._memory is not None:
             _set_floats(discrete_state.get_mutable_vector(self._memory), memory)
+
+
+def _six_floats(vector: BasicVector) -> list[float]:
+    """The 6 values of ``vector`` (the arm's state) as Python floats."""
+    at = vector.GetAtIndex
+    return [at(0), at(1), at(2), at(3), at(4), at(5)]
 
 
 def _set_floats(vector: BasicVector, values: list) -> None:

@@ -18,7 +18,7 @@ from design.arm import ArmDesign
 from design.mass_properties import paper_parameters
 from design.settings import gravity_table_nodes
 from models import dynamics as dy
-from models import paper
+from models import floats, paper
 from models.batch.scalar import bilinear
 from models.plant import ArmPlant
 from models.timing import dynamics_time
@@ -51,8 +51,8 @@ class GravityTable:
         g2, g3, t2, t3 = self._float_grids
         a, b = theta2, theta3
         h2, h3 = g2[1] - g2[0], g3[1] - g3[0]
-        i = min(max(int((a - g2[0]) // h2), 0), len(g2) - 2)
-        k = min(max(int((b - g3[0]) // h3), 0), len(g3) - 2)
+        i = floats.clip(int((a - g2[0]) // h2), 0, len(g2) - 2)
+        k = floats.clip(int((b - g3[0]) // h3), 0, len(g3) - 2)
         u = (a - g2[i]) / h2
         w = (b - g3[k]) / h3
         r2, r2n, r3, r3n = t2[i], t2[i + 1], t3[i], t3[i + 1]

@@ -64,6 +64,10 @@ MAX_STEPS_PER_PERIOD = 200
 MIN_STEP_BUDGET = 10_000
 
 
+#: The status of a check that passed: one object, returned by value (Drake copies it).
+SUCCEEDED = EventStatus.Succeeded()
+
+
 def step_budget(duration_s: float, period_s: float) -> int:
     """The integrator steps a run of ``duration_s`` may take at ``period_s`` per period."""
     return max(MIN_STEP_BUDGET, math.ceil(MAX_STEPS_PER_PERIOD * duration_s / period_s))
@@ -286,7 +290,7 @@ class WatchdogTests:
         if reason:
             self.reason = reason
             return EventStatus.ReachedTermination(system, reason)
-        return EventStatus.Succeeded()
+        return SUCCEEDED
 
     def _failure(self, t: float, x: list) -> str:
         # Python floats: numpy's per-call overhead on a 6-vector is most of this check's cost.
@@ -338,7 +342,7 @@ class StepGuard:
     it only reads two counters, so it costs little (one step per controller period)."""
 
     def __init__(self, simulator, diagram, *, budget: int, max_wall_time_s, wall0: float):
-        self._integrator = simulator.get_integrator()
+        self._steps_taken = simulator.get_integrator().get_num_steps_taken  # bound once
         self._diagram = diagram
         self._budget = budget
         self._max_wall_time_s = max_wall_time_s
@@ -346,8 +350,8 @@ class StepGuard:
         self.reason = ""
 
     def __call__(self, root_context) -> EventStatus:
-        t = root_context.get_time()
-        if self._integrator.get_num_steps_taken() > self._budget:
+        if self._steps_taken() > self._budget:
+            t = root_context.get_time()
             self.reason = (
                 f"integrator step budget of {self._budget} steps ({MAX_STEPS_PER_PERIOD} per "
                 f"controller period) exhausted at t = {t:.3f} s: the integrator crawled"
@@ -356,12 +360,13 @@ class StepGuard:
             self._max_wall_time_s is not None
             and time.perf_counter() - self._wall0 > self._max_wall_time_s
         ):
+            t = root_context.get_time()
             self.reason = (
                 f"wall-clock budget of {self._max_wall_time_s} s exhausted at t = {t:.3f} s"
             )
         if self.reason:
             return EventStatus.ReachedTermination(self._diagram, self.reason)
-        return EventStatus.Succeeded()
+        return SUCCEEDED
 
 
 def _tool_lengths_m(design: ArmDesign) -> tuple[float, float, float]:
