@@ -40,7 +40,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from design.arm import ArmDesign
 from design.settings import MIN_WATCH_PERIOD_S, Fidelity, SimulationSettings, law_settings
-from models import drives, kinematics
+from models import drives, floats, kinematics
 from models.controllers import (
     CONTROLLERS,
     ContinuousController,
@@ -99,7 +99,7 @@ class ReferenceTable:
 
     def nearest_index(self, t: float) -> int:
         """The index of ``nearest``'s grid sample."""
-        return min(max(round(t / self._period), 0), len(self._table) - 1)
+        return floats.clip(round(t / self._period), 0, len(self._table) - 1)
 
     @functools.cached_property
     def held(self) -> PiecewisePolynomial:
