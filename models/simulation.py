@@ -268,7 +268,6 @@ class WatchdogTests:
     ReferenceTable; a step profile's dwells only).  ``reason``: the first failure's."""
 
     def __init__(self, design: ArmDesign, settings, reference, *, trajectory=None):
-        self._design = design
         # A step profile's reference jumps at each move: its tool test watches the dwells only
         # (JointTrajectory.tool_watched); None: always.
         step = trajectory is not None and trajectory.profile == "step"
