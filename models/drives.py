@@ -65,8 +65,23 @@ def friction_torque_N_m(design: ArmDesign, v) -> np.ndarray:
 def friction_torque_function(design: ArmDesign) -> Callable[[np.ndarray], np.ndarray]:
     """``friction_torque_N_m`` of one design as a function of v alone, its coefficients
     read from the design once (for a caller that evaluates it at every integrator stage)."""
-    viscous = viscous_friction_N_m_s_per_rad(design)
-    coulomb, smoothing = coulomb_friction_N_m(design), coulomb_smoothing_speed_rad_per_s(design)
+    return friction_torque_of(*friction_coefficients(design))
+
+
+def friction_coefficients(design: ArmDesign) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(D in N m s/rad, tau_c in N m, v_s in rad/s) per joint, (3,) each: what
+    ``friction_torque_of`` takes."""
+    return (
+        viscous_friction_N_m_s_per_rad(design),
+        coulomb_friction_N_m(design),
+        coulomb_smoothing_speed_rad_per_s(design),
+    )
+
+
+def friction_torque_of(viscous, coulomb, smoothing) -> Callable[[np.ndarray], np.ndarray]:
+    """D v + tau_c tanh(v / v_s) (N m) as a function of v alone, for coefficients (3,) or
+    stacked per state ((n, 3), one row per state of v (n, 3)): elementwise, so a state's
+    friction is the same in any stack."""
 
     def friction(v) -> np.ndarray:
         v = np.asarray(v, float)

@@ -67,7 +67,7 @@ from design import PaperParameters, balanced, paper_parameters
 from design.settings import ControllerSettings, SimulationSettings
 from models import kinematics
 from models.closed_form import reflected_inertia_kg_m2
-from models.drives import friction_torque_function
+from models.drives import friction_coefficients, friction_torque_of
 from models.simulation import simulate
 from models.trajectory import plan
 from optimisation.analyses import AnalysisDef, register
@@ -78,7 +78,8 @@ from optimisation.analyses.model_reduction.models import (
     MODEL_NAMES,
     DrakeDerivatives,
     model_acceleration,
-    rk4_replay,
+    rk4_replay_rows,
+    rows_acceleration,
     segment_batch,
     stack_parameters,
 )
@@ -288,10 +289,12 @@ def replay_batch(rows: list, h: float) -> ReplayBatch:
     ref = np.empty((len(rows), u.shape[1] + 1, 3))
     tool_ref = np.empty_like(ref)
     # One replay per condition (its Drake plant evaluates its rows one state at a time, so
-    # a row's replay is the same as alone; the numpy RK4 steps once for all of them).
+    # a row's replay is the same as alone; the numpy RK4 steps once for all of them), each
+    # row through its own length only: after it, NaN (nothing reads it).
+    steps = np.asarray(lengths)
     for c in {id(c): c for c, _ in rows}.values():
         mine = [j for j, (cj, _) in enumerate(rows) if cj is c]
-        ref[mine] = rk4_replay(c.drake, x0[mine], u[mine], h)
+        ref[mine] = rk4_replay_rows(lambda _, d=c.drake: d, x0[mine], u[mine], steps[mine], h)
         tool_ref[mine] = kinematics.tool_position(c.design, ref[mine])
     return ReplayBatch(rows, x0, u, lengths, p_rows, ref, tool_ref)
 
@@ -356,15 +359,43 @@ def drake_replay_vs_log_rad(b: ReplayBatch, c: Condition) -> float:
     )
 
 
-def replay_errors(name: str, b: ReplayBatch, h: float, *, reflected, damping):
-    """Model ``name`` replayed open loop over every row of ``b`` (step h, s): its largest
+def model_replays(setups: list[ArmSetup], h: float) -> list[dict]:
+    """Every model replayed open loop (step h, s) over every row of every preset's
+    batches, the presets' whole stretches and windows in one time loop per model (each row
+    its own design and drives, through its own length): per preset {model: (positions
+    over ``b``, over ``w``)}, (S, n + 1, 3) each, rad, NaN after a row's end."""
+    batches = [bt for s in setups for bt in (s.b, s.w)]
+    n = max(bt.u.shape[1] for bt in batches)
+    u = np.zeros((sum(len(bt.rows) for bt in batches), n, 3))
+    starts = np.cumsum([0] + [len(bt.rows) for bt in batches])
+    for bt, i in zip(batches, starts):
+        u[i : i + len(bt.rows), : bt.u.shape[1]] = bt.u
+    x0 = np.concatenate([bt.x0 for bt in batches])
+    lengths = [k for bt in batches for k in bt.lengths]
+    params = [c.p for bt in batches for c, _ in bt.rows]
+
+    def per_row(values) -> np.ndarray:  # a preset's (3,) for each of its rows
+        return np.concatenate([np.tile(v, (len(s.b.rows) + len(s.w.rows), 1)) for s, v in values])
+
+    reflected = per_row((s, s.reflected) for s in setups)
+    friction = tuple(per_row((s, s.friction[i]) for s in setups) for i in range(3))
+    out: list[dict] = [{} for _ in setups]
+    for name in MODEL_NAMES:
+        accel_for = rows_acceleration(name, params, reflected, friction)
+        traj = rk4_replay_rows(accel_for, x0, u, lengths, h)
+        for k, s in enumerate(setups):
+            (b0, w0), (nb, nw) = starts[2 * k : 2 * k + 2], (s.b.u.shape[1], s.w.u.shape[1])
+            out[k][name] = (
+                traj[b0 : b0 + len(s.b.rows), : nb + 1],
+                traj[w0 : w0 + len(s.w.rows), : nw + 1],
+            )
+    return out
+
+
+def replay_errors(b: ReplayBatch, traj: np.ndarray):
+    """A model's open-loop replay ``traj`` (S, n + 1, 3) of the rows of ``b``: its largest
     joint error per sample (S, n + 1), rad, and its tool-point error (S, n + 1), mm,
     against the Drake plant's replay."""
-
-    def accel(qq, vv, uu):
-        return model_acceleration(name, b.p_rows, qq, vv, uu, reflected=reflected, damping=damping)
-
-    traj = rk4_replay(accel, b.x0, b.u, h)
     tool = np.stack(
         [kinematics.tool_position(c.design, traj[j]) for j, (c, _) in enumerate(b.rows)]
     )
@@ -457,19 +488,20 @@ def bar_groups(conditions: list[Condition]) -> tuple[str, ...]:
     )
 
 
-def model_accuracy(conditions, b: ReplayBatch, w: ReplayBatch, h: float, **drives):
+def model_accuracy(conditions, b: ReplayBatch, w: ReplayBatch, replays: dict, **drives):
     """Every model against Drake on every condition of one preset (``drives``: reflected,
     damping): per condition its models' ModelAccuracy (MODEL_NAMES order), and per model
     its bars and its whole-stretch replay curve per condition.  ``b`` holds the whole
-    stretches, ``w`` the scored short windows."""
+    stretches, ``w`` the scored short windows, ``replays`` each model's replays of them
+    (``model_replays``)."""
     bars: dict[str, tuple[float, ...]] = {}
     curves: dict[str, list[ReplayCurve]] = {}
     accuracy: dict[str, list[ModelAccuracy]] = {c.key: [] for c in conditions}
     inside = window_inside(w)
     reflected, damping = drives["reflected"], drives["damping"]
     for name in MODEL_NAMES:
-        joint_err, tool_err = replay_errors(name, b, h, reflected=reflected, damping=damping)
-        w_tool_err = replay_errors(name, w, h, reflected=reflected, damping=damping)[1]
+        joint_err, tool_err = replay_errors(b, replays[name][0])
+        w_tool_err = replay_errors(w, replays[name][1])[1]
         model_bars: list[float] = []
         for c in conditions:
             acc, c_bars = acceleration_errors(name, c, reflected=reflected, damping=damping)
@@ -488,17 +520,46 @@ def model_accuracy(conditions, b: ReplayBatch, w: ReplayBatch, h: float, **drive
     return accuracy, bars, curves
 
 
-def arm_accuracy(label, base, task, par: Parameters, h: float):
-    """Part (a) for one preset: the ArmAccuracy and the condition whose run part (b) times
-    (unbalanced design, first schedule)."""
+@dataclass(eq=False)
+class ArmSetup:
+    """One preset's part (a) before its models are replayed: its conditions, each
+    variant's c3 (m), its whole stretches ``b`` and scored windows ``w``, and the drives
+    every model is completed with: the reflected inertia (3,), kg m^2, and the friction
+    coefficients (models/drives.friction_coefficients) of the preset (the counterweight
+    leaves the drives alone)."""
+
+    conditions: list[Condition]
+    c3_m: dict
+    b: ReplayBatch
+    w: ReplayBatch
+    reflected: np.ndarray
+    friction: tuple
+
+
+def arm_setup(label, base, task, par: Parameters, h: float) -> ArmSetup:
+    """One preset's closed-loop conditions and the Drake replays of their stretches and
+    windows (step h, s)."""
     conditions, c3_m = arm_conditions(label, base, task, par, h)
-    reflected = reflected_inertia_kg_m2(base)  # the counterweight leaves the drives alone
-    # Viscous plus Coulomb friction (models/drives.py), as the closed loop's plant has it.
-    damping = friction_torque_function(base)
     b = replay_batch([(c, s) for c in conditions for s in c.segments], h)
     w = replay_batch(window_rows(conditions, par.replay_horizon_steps, par.replay_stride_steps), h)
+    # Viscous plus Coulomb friction (models/drives.py), as the closed loop's plant has it.
+    return ArmSetup(
+        conditions, c3_m, b, w, reflected_inertia_kg_m2(base), friction_coefficients(base)
+    )
+
+
+def arm_accuracy(setup: ArmSetup, replays: dict, par: Parameters):
+    """Part (a) for one preset, its models' replays given (``model_replays``): the
+    ArmAccuracy and the condition whose run part (b) times (unbalanced design, first
+    schedule)."""
+    conditions, c3_m, b, w = setup.conditions, setup.c3_m, setup.b, setup.w
     accuracy, bars, curves = model_accuracy(
-        conditions, b, w, h, reflected=reflected, damping=damping
+        conditions,
+        b,
+        w,
+        replays,
+        reflected=setup.reflected,
+        damping=friction_torque_of(*setup.friction),
     )
     results = tuple(
         ConditionResult(
@@ -530,9 +591,13 @@ def arm_accuracy(label, base, task, par: Parameters, h: float):
 def compute(a, p: Parameters) -> Result:
     """Parts (a) and (b) for every preset, and findings.json's numbers from them."""
     h = 1.0 / ControllerSettings().rate_Hz
+    setups = [
+        arm_setup(label, base, short_task(task, p.setpoints), p, h) for label, base, task in a.arms
+    ]
     arms = []
-    for label, base, task in a.arms:
-        accuracy, timed = arm_accuracy(label, base, short_task(task, p.setpoints), p, h)
+    # Every preset's models replayed together: one time loop per model for all of them.
+    for (label, _, _), setup, replays in zip(a.arms, setups, model_replays(setups, h)):
+        accuracy, timed = arm_accuracy(setup, replays, p)
         costs = time_models(timed.run, timed.p, timed.drake, timed.segments, h, p)
         arms.append(ArmResult(label, accuracy, costs))
     _, base, _ = a.arms[0]

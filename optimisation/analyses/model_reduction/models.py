@@ -18,6 +18,7 @@ from models.drives import (
     coulomb_friction_N_m,
     coulomb_smoothing_speed_rad_per_s,
     coulomb_torque_N_m,
+    friction_torque_of,
 )
 from models.plant import build_arm_plant
 
@@ -127,6 +128,50 @@ def rk4_replay(accel, x0: np.ndarray, torques: np.ndarray, h: float) -> np.ndarr
         q, v, _ = integrate(model, q, v, torques[:, k], dt, scheme="rk4", substeps=1)
         out[:, k + 1] = q
     return out
+
+
+def rk4_replay_rows(accel_for, x0: np.ndarray, torques: np.ndarray, lengths, h: float):
+    """``rk4_replay`` with each row (B) stepped through its own length (steps, (B,)) only:
+    a row leaves the batch once replayed, its positions after its end NaN (a padded step
+    replayed nothing).  ``accel_for(rows)`` gives the accelerations function of the rows
+    ``rows`` (indices, ascending), asked again only when a row leaves.  Every operation
+    of a step is elementwise in the rows (a Drake plant takes them one at a time), so a
+    row's replay is the one ``rk4_replay`` gives it in any batch."""
+    lengths = np.asarray(lengths, dtype=int)
+    x = np.asarray(x0, dtype=float)
+    q, v = x[:, :3], x[:, 3:]
+    out = np.full((x.shape[0], torques.shape[1] + 1, 3), np.nan)
+    out[:, 0] = q
+    rows, model, dt = np.arange(x.shape[0]), None, None
+    for k in range(int(lengths.max(initial=0))):
+        going = lengths[rows] > k
+        if model is None or not going.all():
+            rows, q, v = rows[going], q[going], v[going]
+            model = SimpleNamespace(forward_dynamics=accel_for(rows))
+            dt = np.full(len(rows), float(h))
+        q, v, _ = integrate(model, q, v, torques[rows, k], dt, scheme="rk4", substeps=1)
+        out[rows, k + 1] = q
+    return out
+
+
+def rows_acceleration(name: str, params: list, reflected: np.ndarray, friction: tuple):
+    """``accel_for`` (``rk4_replay_rows``) of model ``name`` completed with the drives
+    (``model_acceleration``) on rows of different designs: per row its PaperParameters
+    (``params``), reflected inertia (``reflected`` (B, 3), kg m^2) and friction
+    coefficients (``friction``: three (B, 3) arrays, models/drives.friction_coefficients),
+    each stacked for the rows asked."""
+
+    def accel_for(rows):
+        p = stack_parameters([params[i] for i in rows])
+        r = reflected[rows][:, None, :]  # (rows, 1, 3): scales A^-1's columns per row
+        damping = friction_torque_of(*(c[rows] for c in friction))
+
+        def accel(q, v, torque):
+            return model_acceleration(name, p, q, v, torque, reflected=r, damping=damping)
+
+        return accel
+
+    return accel_for
 
 
 def stack_parameters(params: list) -> PaperParameters:
