@@ -92,3 +92,27 @@ def test_distance_from_a_polyline_by_hand_in_blocks(monkeypatch):
     )
     want = [2.0, 3.0, 5.0, 4.0, np.sqrt(2.0), 0.5, 1.0]
     np.testing.assert_allclose(paths.point_to_polyline_m(points, line), want, rtol=1e-15)
+
+
+def test_polyline_search_near_each_point_is_the_pass_over_every_segment(monkeypatch):
+    """On a long polyline (a helix of 400 segments, some of zero length) the distances
+    searched near each point are bit for bit those of the pass over every segment, for
+    points on the vertices, near the line and far from it."""
+    import numpy as np
+
+    from optimisation.analyses.coordinated_motion import paths
+
+    t = np.linspace(0.0, 1.0, 401)[:, None]
+    line = np.hstack([np.cos(6 * t), np.sin(6 * t), 0.3 * t])
+    line[100:104] = line[100]
+    rng = np.random.default_rng(7)
+    picks = line[rng.integers(0, len(line), 600)]
+    points = np.concatenate(
+        [picks[:200], picks[200:400] + rng.normal(0, 1e-3, (200, 3)), picks[400:] * 3.0]
+    )
+    assert len(line) - 1 > paths.POLYLINE_SEARCH_SEGMENTS
+    searched = paths.point_to_polyline_m(points, line)
+    monkeypatch.setattr(paths, "POLYLINE_SEARCH_SEGMENTS", len(line))
+    every = paths.point_to_polyline_m(points, line)
+    assert np.array_equal(searched.view(np.int64), every.view(np.int64))
+    assert searched[:200].max() < 1e-15 and searched[400:].min() > 0.1

@@ -22,27 +22,68 @@ SERVO = "pd_gravity_table"  # the paper's independent joint servos
 # --- Path geometry (pure) ---------------------------------------------------------------
 
 
-#: Point-segment pairs per block of ``point_to_polyline_m``: its (points, segments, 3)
-#: temporaries stay in cache instead of spanning hundreds of megabytes.
+#: Point-segment pairs per block of ``point_to_polyline_m``'s pass over every pair: its
+#: (points, segments, 3) temporaries stay in cache instead of spanning hundreds of megabytes.
 POLYLINE_BLOCK_PAIRS = 1 << 15
+#: Polylines of more segments than this are searched near each point only (``_near_pairs``).
+POLYLINE_SEARCH_SEGMENTS = 32
+#: How far (m) beyond the bound a segment is still taken as a candidate: far above the
+#: rounding of a distance in metres (1e-15 m), so that no nearest segment is left out.
+POLYLINE_SEARCH_SLACK_M = 1e-9
+
+
+def _squared_distance(points, a, ab, length2) -> np.ndarray:
+    """Squared distance (m^2) of points (..., 3) from the segments a -> a + ab (..., 3),
+    ``length2`` = |ab|^2, each point with the segment it is broadcast against."""
+    rel = points - a
+    s = np.clip((rel * ab).sum(-1) / length2, 0.0, 1.0)
+    d = rel - s[..., None] * ab
+    return (d * d).sum(-1)
 
 
 def point_to_polyline_m(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance of each point (n, 3) from the polyline through ``line`` (m, 3), m; the
-    points taken in blocks (each point's distance is computed alone, so the same)."""
+    """Distance of each point (n, 3) from the polyline through ``line`` (m, 3), m.  Each
+    point's distance is the least of its squared distances to the segments, computed
+    alone (the same value in any batch), so the points are taken in blocks and, on a
+    long polyline of finite points, only the segments that can be nearest are looked at."""
     a, b = line[:-1], line[1:]
     ab = b - a
     length2 = np.maximum((ab * ab).sum(1), 1e-24)
-    step = max(1, POLYLINE_BLOCK_PAIRS // len(a))
-    out = np.empty(len(points))
-    for i in range(0, len(points), step):
-        rel = points[i : i + step, None, :] - a[None]
-        s = np.clip((rel * ab[None]).sum(2) / length2, 0.0, 1.0)
-        d = rel - s[..., None] * ab[None]
-        out[i : i + step] = (d * d).sum(2).min(1)
+    finite = np.isfinite(points).all() and np.isfinite(line).all()
+    if len(a) > POLYLINE_SEARCH_SEGMENTS and finite:
+        out = _near_squared_distance(points, a, ab, length2)
+    else:
+        step = max(1, POLYLINE_BLOCK_PAIRS // len(a))
+        out = np.empty(len(points))
+        for i in range(0, len(points), step):
+            out[i : i + step] = _squared_distance(
+                points[i : i + step, None, :], a, ab, length2
+            ).min(1)
     # sqrt is correctly rounded and monotonic: the root of the least square is the least
     # of the roots (np.linalg.norm's), taken once per point instead of once per pair.
     return np.sqrt(out)
+
+
+def _near_squared_distance(points, a, ab, length2) -> np.ndarray:
+    """Each point's least squared distance (m^2) to the segments a -> a + ab, over the
+    segments that can be nearest only: the distance to the segment of the nearest
+    midpoint bounds it above, and a segment of half-length r whose midpoint is d away is
+    at least d - r away, so only midpoints within that bound plus the longest half-length
+    (plus POLYLINE_SEARCH_SLACK_M) are candidates; the least over them is the least over
+    all, the same value."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(a + 0.5 * ab)
+    nearest = tree.query(points)[1]
+    upper = _squared_distance(points, a[nearest], ab[nearest], length2[nearest])
+    reach = 0.5 * float(np.sqrt((ab * ab).sum(1)).max()) + POLYLINE_SEARCH_SLACK_M
+    near = tree.query_ball_point(points, np.sqrt(upper) + reach)
+    counts = np.fromiter(map(len, near), dtype=int, count=len(points))
+    i = np.repeat(np.arange(len(points)), counts)
+    j = np.fromiter(itertools.chain.from_iterable(near), dtype=int, count=int(counts.sum()))
+    out = upper.copy()
+    np.minimum.at(out, i, _squared_distance(points[i], a[j], ab[j], length2[j]))
+    return out
 
 
 def densified(path: np.ndarray, spacing_m: float = DENSE_SPACING_M) -> np.ndarray:
