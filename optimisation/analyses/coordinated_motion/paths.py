@@ -79,11 +79,15 @@ def _near_squared_distance(points, a, ab, length2) -> np.ndarray:
     reach = 0.5 * float(np.sqrt((ab * ab).sum(1)).max()) + POLYLINE_SEARCH_SLACK_M
     near = tree.query_ball_point(points, np.sqrt(upper) + reach)
     counts = np.fromiter(map(len, near), dtype=int, count=len(points))
+    if not counts.any():
+        return upper
     i = np.repeat(np.arange(len(points)), counts)
+    # Each point's run of pairs: reduceat's starts, a point without candidates (none: its
+    # nearest midpoint's segment is one) given its neighbour's, then left out.
+    starts = np.minimum(np.cumsum(counts) - counts, len(i) - 1)
     j = np.fromiter(itertools.chain.from_iterable(near), dtype=int, count=int(counts.sum()))
-    out = upper.copy()
-    np.minimum.at(out, i, _squared_distance(points[i], a[j], ab[j], length2[j]))
-    return out
+    least = np.minimum.reduceat(_squared_distance(points[i], a[j], ab[j], length2[j]), starts)
+    return np.where(counts > 0, np.minimum(upper, least), upper)
 
 
 def densified(path: np.ndarray, spacing_m: float = DENSE_SPACING_M) -> np.ndarray:
