@@ -385,9 +385,10 @@ def model_replays(setups: list[ArmSetup], h: float) -> list[dict]:
         traj = rk4_replay_rows(accel_for, x0, u, lengths, h)
         for k, s in enumerate(setups):
             (b0, w0), (nb, nw) = starts[2 * k : 2 * k + 2], (s.b.u.shape[1], s.w.u.shape[1])
+            # Copies: the padded whole (every row to the longest stretch) is let go.
             out[k][name] = (
-                traj[b0 : b0 + len(s.b.rows), : nb + 1],
-                traj[w0 : w0 + len(s.w.rows), : nw + 1],
+                traj[b0 : b0 + len(s.b.rows), : nb + 1].copy(),
+                traj[w0 : w0 + len(s.w.rows), : nw + 1].copy(),
             )
     return out
 

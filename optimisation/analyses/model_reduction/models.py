@@ -54,6 +54,9 @@ def model_torque(name: str, p, q, joint_torque) -> np.ndarray:
     return tau - paper.static_torque(p, q)
 
 
+_EYE = np.eye(3)
+
+
 def model_acceleration(name: str, p, q, v, joint_torque, *, reflected, damping) -> np.ndarray:
     """Joint accelerations (rad/s^2) of model ``name`` under the joint torques (N m), states
     (..., 3).  Every model but ``full_without_drives`` is completed with the drives:
@@ -71,11 +74,11 @@ def model_acceleration(name: str, p, q, v, joint_torque, *, reflected, damping) 
     if not np.any(reflected):
         return raw_acceleration(base, p, q, v, u)
     # One call for u and the three unit torques on top of it (the model is affine in u).
-    units = np.eye(3).reshape(3, *([1] * (u.ndim - 1)), 3)
+    units = _EYE.reshape(3, *([1] * (u.ndim - 1)), 3)
     out = raw_acceleration(base, p, q[None], v[None], np.concatenate([u[None], u + units]))
     a = out[0]
-    a_inv = np.stack([out[i + 1] - a for i in range(3)], -1)
-    return np.linalg.solve(np.eye(3) + a_inv * reflected, a[..., None])[..., 0]
+    a_inv = np.moveaxis(out[1:] - a, 0, -1)  # (..., 3, 3): column j the response to unit j
+    return np.linalg.solve(_EYE + a_inv * reflected, a[..., None])[..., 0]
 
 
 class DrakeDerivatives:
