@@ -33,9 +33,11 @@ def save_figure(
         fig.tight_layout()
     if palette:
         return write_bytes_atomically(path, _palette_png(canvas))
-    # Rendered in memory, then written atomically: a full disk leaves no torn PNG.
+    # Rendered in memory, then written atomically: a full disk leaves no torn PNG.  The
+    # canvas prints itself (one draw, the PNG savefig writes): savefig would first draw the
+    # figure without rendering for the layout engine tight_layout leaves behind.
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=DPI, format="png")
+    canvas.print_png(buf)
     return write_bytes_atomically(path, buf.getvalue())
 
 

@@ -57,3 +57,24 @@ def test_a_palette_png_keeps_the_drawn_colours(tmp_path):
     white = (x == 255).all(axis=2)
     assert white.mean() > 0.5 and (y[white] == 255).all()
     assert np.abs(x - y).mean() < 1.0
+
+
+@pytest.mark.parametrize("palette", [False, True], ids=["full colour", "palette"])
+def test_a_laid_out_figure_is_drawn_once(tmp_path, monkeypatch, palette):
+    """tight_layout leaves a layout engine on the figure, for which savefig would draw it
+    once without rendering before the draw it saves: the PNG comes from one draw."""
+    draws = []
+    draw = Figure.draw
+
+    def counting(self, renderer):
+        draws.append(renderer)
+        return draw(self, renderer)
+
+    monkeypatch.setattr(Figure, "draw", counting)
+    path = save_figure(_figure(), tmp_path / "f.png", tight_layout=True, palette=palette)
+    assert len(draws) == 1
+    if palette:
+        return
+    with Image.open(path) as im:  # what savefig wrote: the resolution and the software
+        assert im.info["dpi"] == pytest.approx((DPI, DPI), abs=0.01)
+        assert im.info["Software"].startswith("Matplotlib")
