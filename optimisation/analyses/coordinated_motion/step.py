@@ -225,7 +225,6 @@ def step_figure(arms, runs_per_arm, p):
         "Step: each servo handed its set-point at once (PD + gravity table, the move given "
         "the trapezoid's time); planned: the time-coordinated (simultaneous) "
         f"{p.profile}.  Dash-dot: unequal waist/shoulder/elbow gains [rad/s].",
-        bottom=0.02,
+        bottom=0.04,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
