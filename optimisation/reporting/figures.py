@@ -9,9 +9,11 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from optimisation.reporting.palette import quantised
 from optimisation.results.files import write_bytes_atomically
 
 #: Resolution of every PNG armopt writes (dots per inch).
@@ -62,19 +64,12 @@ def lay_out(fig: Figure, *, rect: tuple[float, float, float, float] = (0, 0, 1, 
 
 def _palette_png(canvas: FigureCanvasAgg) -> bytes:
     """The canvas drawn once and quantised from its pixels (no full-colour PNG encoded
-    and decoded on the way), without dithering, so flat colours stay flat; zlib's
-    default level packs the file nearly as tight as its slowest one does."""
-    from PIL import Image
-
+    and decoded on the way) by palette.py, without dithering, so flat colours stay flat;
+    zlib's default level packs the file nearly as tight as its slowest one does."""
     canvas.draw()
-    rgba = canvas.buffer_rgba()
-    size = (rgba.shape[1], rgba.shape[0])
-    with Image.frombuffer("RGBA", size, rgba, "raw", "RGBA", 0, 1) as im:
-        quantised = im.convert("RGB").quantize(
-            colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
-        )
+    image = quantised(np.asarray(canvas.buffer_rgba()), PALETTE_COLOURS)
     buf = io.BytesIO()
-    quantised.save(buf, format="PNG", compress_level=6)
+    image.save(buf, format="PNG", compress_level=6)
     return buf.getvalue()
 
 
