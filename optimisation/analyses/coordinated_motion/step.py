@@ -214,7 +214,7 @@ def step_figure(arms, runs_per_arm, p):
     """step_commands.png: one row per arm."""
     from matplotlib.figure import Figure
 
-    from optimisation.reporting.figures import footnote
+    from optimisation.reporting.figures import footnote, lay_out
 
     fig = Figure(figsize=(17, 4.6 * len(arms)))
     axes = fig.subplots(len(arms), 4, squeeze=False)
@@ -225,6 +225,9 @@ def step_figure(arms, runs_per_arm, p):
         "Step: each servo handed its set-point at once (PD + gravity table, the move given "
         "the trapezoid's time); planned: the time-coordinated (simultaneous) "
         f"{p.profile}.  Dash-dot: unequal waist/shoulder/elbow gains [rad/s].",
-        bottom=0.04,
+        bottom=0.02,
     )
+    # Laid out a second time, the note's margin doubled: the top views' equal aspect makes
+    # the layout depend on where the first one left their panels.
+    lay_out(fig, rect=(0, 0.04, 1, 1))
     return fig
