@@ -48,8 +48,10 @@ def test_flat_colours_stay_exact_and_blends_go_to_their_nearest_entry():
         where = (rgb == c).all(axis=2)
         assert where.mean() >= EXACT_SHARE and (out[where] == c).all()
     palette = np.array(image.getpalette()[: 3 * 128]).reshape(-1, 3)
-    nearest = ((rgb[..., None, :] - palette) ** 2).sum(axis=-1).min(axis=-1)
-    assert (((out - rgb) ** 2).sum(axis=-1) == nearest).all()
+    pairs = np.unique(np.concatenate([rgb, out], axis=2).reshape(-1, 6), axis=0)
+    drawn, shown = pairs[:, :3], pairs[:, 3:]
+    nearest = ((drawn[:, None, :] - palette) ** 2).sum(axis=-1).min(axis=-1)
+    assert (((shown - drawn) ** 2).sum(axis=-1) == nearest).all()
     assert np.abs(out - rgb).mean() < 0.5
 
 
