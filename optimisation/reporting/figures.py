@@ -9,9 +9,11 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from optimisation.reporting.palette import quantised
 from optimisation.results.files import write_bytes_atomically
 
 #: Resolution of every PNG armopt writes (dots per inch).
@@ -33,9 +35,11 @@ def save_figure(
         fig.tight_layout()
     if palette:
         return write_bytes_atomically(path, _palette_png(canvas))
-    # Rendered in memory, then written atomically: a full disk leaves no torn PNG.
+    # Rendered in memory, then written atomically: a full disk leaves no torn PNG.  The
+    # canvas prints itself (one draw, the PNG savefig writes): savefig would first draw the
+    # figure without rendering for the layout engine tight_layout leaves behind.
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=DPI, format="png")
+    canvas.print_png(buf)
     return write_bytes_atomically(path, buf.getvalue())
 
 
@@ -52,19 +56,12 @@ def _agg_canvas(fig: Figure) -> FigureCanvasAgg:
 
 def _palette_png(canvas: FigureCanvasAgg) -> bytes:
     """The canvas drawn once and quantised from its pixels (no full-colour PNG encoded
-    and decoded on the way), without dithering, so flat colours stay flat; zlib's
-    default level packs the file nearly as tight as its slowest one does."""
-    from PIL import Image
-
+    and decoded on the way) by palette.py, without dithering, so flat colours stay flat;
+    zlib's default level packs the file nearly as tight as its slowest one does."""
     canvas.draw()
-    rgba = canvas.buffer_rgba()
-    size = (rgba.shape[1], rgba.shape[0])
-    with Image.frombuffer("RGBA", size, rgba, "raw", "RGBA", 0, 1) as im:
-        quantised = im.convert("RGB").quantize(
-            colors=PALETTE_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
-        )
+    image = quantised(np.asarray(canvas.buffer_rgba()), PALETTE_COLOURS)
     buf = io.BytesIO()
-    quantised.save(buf, format="PNG", compress_level=6)
+    image.save(buf, format="PNG", compress_level=6)
     return buf.getvalue()
 
 
