@@ -32,7 +32,7 @@ def save_figure(
     page's)."""
     canvas = _agg_canvas(fig)
     if tight_layout:
-        fig.tight_layout()
+        lay_out(fig)
     if palette:
         return write_bytes_atomically(path, _palette_png(canvas))
     # Rendered in memory, then written atomically: a full disk leaves no torn PNG.  The
@@ -54,6 +54,14 @@ def _agg_canvas(fig: Figure) -> FigureCanvasAgg:
     return fig.canvas
 
 
+def lay_out(fig: Figure, *, rect: tuple[float, float, float, float] = (0, 0, 1, 1)) -> Figure:
+    """``fig.tight_layout(rect=rect)`` measured on the Agg canvas at the PNG's resolution
+    (``_agg_canvas``), so that the draw reuses the texts' extents; return ``fig``."""
+    _agg_canvas(fig)
+    fig.tight_layout(rect=rect)
+    return fig
+
+
 def _palette_png(canvas: FigureCanvasAgg) -> bytes:
     """The canvas drawn once and quantised from its pixels (no full-colour PNG encoded
     and decoded on the way) by palette.py, without dithering, so flat colours stay flat;
@@ -72,7 +80,7 @@ def footnote(
     figure fraction the note keeps)."""
     fig.text(0.01, y, text, fontsize=fontsize)
     if bottom is not None:
-        fig.tight_layout(rect=(0, bottom, 1, 1))
+        lay_out(fig, rect=(0, bottom, 1, 1))
 
 
 def placeholder_figure(

@@ -8,7 +8,7 @@ from matplotlib.backends.backend_agg import RendererAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
-from optimisation.reporting.figures import DPI, save_figure
+from optimisation.reporting.figures import DPI, footnote, lay_out, save_figure
 
 
 def _figure() -> Figure:
@@ -43,6 +43,31 @@ def test_each_text_is_measured_once(tmp_path, monkeypatch, palette):
     with Image.open(path) as im:
         assert im.size == (6 * DPI, 4 * DPI)
         assert im.mode == ("P" if palette else "RGBA")
+
+
+@pytest.mark.parametrize("lay", ["footnote", "lay_out"])
+def test_a_figure_its_builder_lays_out_has_its_texts_measured_once(tmp_path, monkeypatch, lay):
+    """An analysis' figure is laid out before save_figure (a note at its foot, a legend
+    under its axes): on the canvas that draws it, so no text is measured twice."""
+    measured, resolutions = collections.Counter(), set()
+    measure = RendererAgg.get_text_width_height_descent
+
+    def counting(self, s, prop, ismath):
+        measured[(s, prop.get_size_in_points())] += 1
+        resolutions.add(self.dpi)
+        return measure(self, s, prop, ismath)
+
+    monkeypatch.setattr(RendererAgg, "get_text_width_height_descent", counting)
+    fig = _figure()
+    if lay == "footnote":
+        footnote(fig, "a note along the foot", bottom=0.05)
+    else:
+        lay_out(fig, rect=(0, 0.05, 1, 1))
+    save_figure(fig, tmp_path / "f.png")
+    assert ("a title", 12.0) in measured
+    assert resolutions == {DPI}
+    twice = {k: n for k, n in measured.items() if n > 1}
+    assert not twice, twice
 
 
 def test_a_palette_png_keeps_the_drawn_colours(tmp_path):

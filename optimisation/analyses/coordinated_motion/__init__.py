@@ -71,7 +71,7 @@ from optimisation.analyses.coordinated_motion.result import (
     WaistOnly,
 )
 from optimisation.analyses.coordinated_motion.step import command_runs, step_figure
-from optimisation.reporting.figures import footnote, save_figure
+from optimisation.reporting.figures import footnote, lay_out, save_figure
 
 SCHEDULES = ("uncoordinated", "simultaneous")
 STYLE = {"uncoordinated": "-", "simultaneous": "--"}
@@ -317,7 +317,7 @@ def tool_paths_figure(arm: ArmRun, p: Parameters):
         f"{arm.move.label}: tool paths {p.move[0]} -> {p.move[1]} (PD + gravity table, "
         f"{p.payload_kg:g} kg payload); squares: the set-points"
     )
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    lay_out(fig, rect=(0, 0.07, 1, 1))
     return fig
 
 

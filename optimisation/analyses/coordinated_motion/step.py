@@ -214,7 +214,7 @@ def step_figure(arms, runs_per_arm, p):
     """step_commands.png: one row per arm."""
     from matplotlib.figure import Figure
 
-    from optimisation.reporting.figures import footnote
+    from optimisation.reporting.figures import footnote, lay_out
 
     fig = Figure(figsize=(17, 4.6 * len(arms)))
     axes = fig.subplots(len(arms), 4, squeeze=False)
@@ -227,5 +227,7 @@ def step_figure(arms, runs_per_arm, p):
         f"{p.profile}.  Dash-dot: unequal waist/shoulder/elbow gains [rad/s].",
         bottom=0.02,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    # Laid out a second time, the note's margin doubled: the top views' equal aspect makes
+    # the layout depend on where the first one left their panels.
+    lay_out(fig, rect=(0, 0.04, 1, 1))
     return fig

@@ -47,7 +47,7 @@ from optimisation.metrics.coupling import (
     waist_velocity_torques_N_m,
     workspace_grid,
 )
-from optimisation.reporting.figures import footnote, save_figure
+from optimisation.reporting.figures import footnote, lay_out, save_figure
 
 ACTUATIONS = ("relative", "parallelogram")
 #: The designs of the waist-velocity check: as given, and balanced with either elbow.
@@ -245,14 +245,14 @@ def figures(r: Result, out_dir: Path) -> list[Path]:
         xlabel="counterweight mass [kg]", ylabel="max |T3s| [N m]", title="Elbow static torque"
     )
     ax_t.legend()
-    fig_t.tight_layout()
+    lay_out(fig_t)
     ax_m.set(
         xlabel="payload change from the balanced one [kg]",
         ylabel="max coupling index [-]",
         title="Parallelogram arm at balance, other payloads",
     )
     ax_m.legend()
-    fig_m.tight_layout()
+    lay_out(fig_m)
     return [
         save_figure(coupling_figure(r), out_dir / "coupling_vs_counterweight.png"),
         save_figure(fig_t, out_dir / "elbow_static_torque_vs_counterweight.png"),

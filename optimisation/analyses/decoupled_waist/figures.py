@@ -11,7 +11,7 @@ import numpy as np
 
 from design.arm import JOINT_NAMES
 from optimisation.analyses.decoupled_waist.load import COLOURS, ORDER, SHORT
-from optimisation.reporting.figures import footnote, save_figure
+from optimisation.reporting.figures import footnote, lay_out, save_figure
 
 if TYPE_CHECKING:
     from optimisation.analyses.decoupled_waist.result import ArmResult, Result
@@ -102,7 +102,7 @@ def metrics_figure(r: Result):
     for row, arm in enumerate(r.arms):
         draw_metric_bars(axes[row], arm)
     fig.suptitle("Nominal drives, closed loop: the machining-cell cycle per schedule")
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 

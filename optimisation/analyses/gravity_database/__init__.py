@@ -67,7 +67,7 @@ from optimisation.analyses.gravity_database.result import (
 )
 from optimisation.evaluation import evaluate
 from optimisation.metrics.error import settled_errors_m, settled_indices
-from optimisation.reporting.figures import footnote, save_figure
+from optimisation.reporting.figures import footnote, lay_out, save_figure
 
 #: The closed-loop table resolution the headline numbers are taken at (or the nearest
 #: simulated one), deg: the paper's likely table.
@@ -449,7 +449,7 @@ def draw_torque_difference(ax, arm: ArmResult) -> None:
 def torque_difference_figure(r: Result):
     """torque_difference_vs_resolution.png: one panel per arm."""
     fig = arm_panels(r.arms, draw_torque_difference, panel_width_in=5.2, height_in=4.4)
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
@@ -485,7 +485,7 @@ def interpolation_figure(r: Result):
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 

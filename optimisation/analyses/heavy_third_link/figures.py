@@ -15,7 +15,7 @@ import numpy as np
 from optimisation.analyses.heavy_third_link.bandwidth_figure import bandwidth_figure
 from optimisation.analyses.heavy_third_link.relative_figure import relative_figure
 from optimisation.analyses.heavy_third_link.runs import GAINS
-from optimisation.reporting.figures import footnote, save_figure
+from optimisation.reporting.figures import footnote, lay_out, save_figure
 from optimisation.results.files import write_csv
 
 XLABEL = "link-3 mass (counterweight re-balanced) [kg]"
@@ -220,7 +220,7 @@ def deflection_figure(r: Result):
     )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from optimisation.analyses.model_reduction.models import MODEL_NAMES, PAPER_MODELS
-from optimisation.reporting.figures import footnote, save_figure
+from optimisation.reporting.figures import footnote, lay_out, save_figure
 
 if TYPE_CHECKING:
     from optimisation.analyses.model_reduction.result import (
@@ -92,7 +92,7 @@ def replay_figure(arm: ArmResult, schedules: tuple[str, ...]):
         "grey: waist moving alone; 1e-12 mm = exact to rounding",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    lay_out(fig, rect=(0, 0.04, 1, 1))
     return fig
 
 
@@ -127,7 +127,7 @@ def acceleration_figure(r: Result):
         _draw_acceleration_bars(ax, arm.label, arm.accuracy)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(MODEL_NAMES), fontsize=8)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    lay_out(fig, rect=(0, 0.05, 1, 1))
     return fig
 
 

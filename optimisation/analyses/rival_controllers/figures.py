@@ -10,7 +10,7 @@ import numpy as np
 
 from design.arm import JOINT_NAMES
 from optimisation.analyses.common import arm_panels
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import lay_out, save_figure
 
 COLOURS = {
     "pd_gravity_table": "C0",
@@ -129,7 +129,7 @@ def chattering_figure(r):
         "holds them constant",
         fontsize=10,
     )
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
@@ -156,7 +156,7 @@ def draw_adaptation(ax, arm, cycles: int) -> None:
 
 def _panels(r, draw, height: float):
     fig = arm_panels(r.arms, draw, panel_width_in=6.6, height_in=height)
-    fig.tight_layout()
+    lay_out(fig)
     return fig
 
 
