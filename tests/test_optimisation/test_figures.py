@@ -22,19 +22,27 @@ def _figure() -> Figure:
     return fig
 
 
-@pytest.mark.parametrize("palette", [False, True], ids=["full colour", "palette"])
-def test_each_text_is_measured_once(tmp_path, monkeypatch, palette):
-    """The layout measures the texts with the renderer that draws them (at the PNG's
-    resolution), whose cache the draw then reuses: no text is measured twice."""
-    measured, resolutions = collections.Counter(), set()
+@pytest.fixture
+def measured(monkeypatch):
+    """Every text Agg measures, counted by (text, size in points), and the resolutions
+    (dpi) it measured them at: (Counter, set)."""
+    counts, resolutions = collections.Counter(), set()
     measure = RendererAgg.get_text_width_height_descent
 
     def counting(self, s, prop, ismath):
-        measured[(s, prop.get_size_in_points())] += 1
+        counts[(s, prop.get_size_in_points())] += 1
         resolutions.add(self.dpi)
         return measure(self, s, prop, ismath)
 
     monkeypatch.setattr(RendererAgg, "get_text_width_height_descent", counting)
+    return counts, resolutions
+
+
+@pytest.mark.parametrize("palette", [False, True], ids=["full colour", "palette"])
+def test_each_text_is_measured_once(tmp_path, measured, palette):
+    """The layout measures the texts with the renderer that draws them (at the PNG's
+    resolution), whose cache the draw then reuses: no text is measured twice."""
+    measured, resolutions = measured
     path = save_figure(_figure(), tmp_path / "f.png", tight_layout=True, palette=palette)
     assert ("a title", 12.0) in measured
     assert resolutions == {DPI}  # at the PNG's resolution only
@@ -46,18 +54,10 @@ def test_each_text_is_measured_once(tmp_path, monkeypatch, palette):
 
 
 @pytest.mark.parametrize("lay", ["footnote", "lay_out"])
-def test_a_figure_its_builder_lays_out_has_its_texts_measured_once(tmp_path, monkeypatch, lay):
+def test_a_figure_its_builder_lays_out_has_its_texts_measured_once(tmp_path, measured, lay):
     """An analysis' figure is laid out before save_figure (a note at its foot, a legend
     under its axes): on the canvas that draws it, so no text is measured twice."""
-    measured, resolutions = collections.Counter(), set()
-    measure = RendererAgg.get_text_width_height_descent
-
-    def counting(self, s, prop, ismath):
-        measured[(s, prop.get_size_in_points())] += 1
-        resolutions.add(self.dpi)
-        return measure(self, s, prop, ismath)
-
-    monkeypatch.setattr(RendererAgg, "get_text_width_height_descent", counting)
+    measured, resolutions = measured
     fig = _figure()
     if lay == "footnote":
         footnote(fig, "a note along the foot", bottom=0.05)
