@@ -33,7 +33,7 @@ def quantised(rgba: np.ndarray, colours: int) -> Image.Image:
     counts = np.array([n for n, _ in hist], np.int64)
     rgbs = np.array([c[:3] for _, c in hist], np.int64)
     palette = palette_of(rgbs, counts, colours)
-    nearest = ((rgbs[:, None, :] - palette[None, :, :]) ** 2).sum(axis=2).argmin(axis=1)
+    nearest = nearest_entries(rgbs, palette)
     # A lookup from the packed colour R | G << 8 | B << 16 to its entry: only the image's
     # own colours are written, and only they are read.
     lut = np.empty(1 << 24, np.uint8)
@@ -42,6 +42,21 @@ def quantised(rgba: np.ndarray, colours: int) -> Image.Image:
     out = Image.frombuffer("P", (w, h), np.ascontiguousarray(lut[packed]), "raw", "P", 0, 1)
     out.putpalette(palette.astype(np.uint8).tobytes())
     return out
+
+
+#: Colours matched to the palette at a time (a block's distances: 4096 x 256 x 3 int64, 25 MB).
+NEAREST_BLOCK = 4096
+
+
+def nearest_entries(rgbs: np.ndarray, palette: np.ndarray) -> np.ndarray:
+    """The index of each colour's nearest palette entry (squared RGB distance, the first of
+    equals), in blocks so that up to MAX_HISTOGRAM colours stay within a few tens of MB."""
+    return np.concatenate(
+        [
+            ((rgbs[i : i + NEAREST_BLOCK, None, :] - palette[None]) ** 2).sum(axis=2).argmin(axis=1)
+            for i in range(0, len(rgbs), NEAREST_BLOCK)
+        ]
+    )
 
 
 def palette_of(rgbs: np.ndarray, counts: np.ndarray, colours: int) -> np.ndarray:
