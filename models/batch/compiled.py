@@ -11,14 +11,17 @@ references in either case, and without fastmath LLVM keeps every floating-point
 operation as written, so the results are the same to the bit.
 
 * ``kernel``: an entry point, called from Python (and a helper a test calls directly).
+* ``unreferenced_kernel``: an entry point that allocates nothing, compiled without
+  numba's reference counting (its definition says when that is safe).
 * ``inlined``: a helper of a hot loop, inlined into each caller, with no Python wrapper.
 * ``called``: a helper off the hot path (a law's own function, a failed run's test, the
   end of a run), left a call, with no Python wrapper.
 * ``ir_inlined``: numba's own inlining, for a scalar function given functions as
   arguments (``max``, ``math.sqrt``: numba cannot cache a specialisation on a function's
-  type; small, so each copy is cheap) and for a kernel's body called at one place
-  (loop.py's ``_cycle``: compiled on its own, its machine code would be optimised and
-  emitted twice, alone and again inside the kernel).
+  type; small, so each copy is cheap) and for a function called at one place, a kernel's
+  body (loop.py's ``_cycle``) or a thin helper (loop.py's ``_summarise``): compiled on its
+  own, its machine code, its callees' included, would be optimised and emitted once more,
+  alone and again inside its caller.
 
 A constant argument is typed as a literal (``Literal[int](0)``), so a helper called with a
 constant at one place and a variable at another compiles twice; ``runtime(constant)``
@@ -40,6 +43,13 @@ _NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 kernel = njit(**_COMMON, forceinline=False)
 inlined = njit(**_COMMON, **_NO_WRAPPERS, forceinline=True)
 called = njit(**_COMMON, **_NO_WRAPPERS, forceinline=False)
+#: ``kernel`` without numba's reference counting (NRT): for a kernel that allocates
+#: nothing (the caller passes its buffers) and whose helpers return no array but a
+#: ``_borrowed`` view (models/batch/loop.py), as loop.py's closed loop.  Numba otherwise
+#: counts a reference on every array of every tuple at each binding, which is most of
+#: such a kernel's code before LLVM removes it; its helpers, compiled from it, inherit
+#: the flag.
+unreferenced_kernel = njit(**_COMMON, forceinline=False, _nrt=False)
 #: ``inlined`` with its Python wrapper, for a helper a test calls from Python.
 inlined_callable = njit(**_COMMON, forceinline=True)
 ir_inlined = njit(**_COMMON, inline="always")

@@ -17,7 +17,7 @@ import numpy as np
 
 from models.batch import scalar
 from models.batch.arm import ArmDynamics
-from models.batch.compiled import inlined, inlined_callable
+from models.batch.compiled import inlined, inlined_callable, runtime
 
 
 def packed(plant: ArmDynamics) -> tuple[np.ndarray, np.ndarray]:
@@ -69,7 +69,11 @@ def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
 def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
     """``_rates`` given the sines and cosines of theta2 and theta3 (a sample whose pose's
     are already known)."""
-    f1, f2, f3 = _friction(f, 0, w1), _friction(f, 1, w2), _friction(f, 2, w3)
+    f1, f2, f3 = (
+        _friction(f, runtime(0), w1),
+        _friction(f, runtime(1), w2),
+        _friction(f, runtime(2), w3),
+    )
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
     vdot = _solve(m11, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
     return vdot, (f1, f2, f3)

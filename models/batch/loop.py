@@ -42,7 +42,14 @@ from numba.extending import intrinsic
 from models import run_summary as summary_arrays
 from models.batch import peaks as columns
 from models.batch import scalar
-from models.batch.compiled import called, inlined, inlined_callable, ir_inlined, kernel, runtime
+from models.batch.compiled import (
+    called,
+    inlined,
+    inlined_callable,
+    ir_inlined,
+    runtime,
+    unreferenced_kernel,
+)
 from models.batch.kernel import _friction, _mass_and_bias, step_run
 from models.batch.log_summary import (
     ANGLES,
@@ -124,7 +131,6 @@ _sliding_layer_ratio = inlined(scalar.sliding_layer_ratio)
 _slotine_li_torque = inlined(scalar.slotine_li_torque)
 _mrac_torque = inlined(scalar.mrac_torque)
 _mrac_rates = inlined(scalar.mrac_rates)
-_ZERO3 = np.zeros(3)
 _bilinear = inlined(scalar.bilinear)
 _distance = ir_inlined(scalar.distance)
 _below_envelope = inlined(scalar.below_envelope)
@@ -191,14 +197,14 @@ def _with_deadline(limits):
     return (limits[0], limits[1], limits[2], limits[3], deadline, limits[5])
 
 
-@inlined
+@ir_inlined
 def _late(limits, k):
     """Whether the run is past its deadline (``_with_deadline``) at grid step k, the clock
     read when k is a multiple of limits[5]; an infinite deadline never reads it."""
     return limits[4] < math.inf and k % limits[5] == 0 and _monotonic_s() > limits[4]
 
 
-@inlined
+@ir_inlined
 def _borrowed_tables(g):
     """The gravity tables' arrays (``_gravity``'s ``g``), each ``_borrowed``."""
     return (
@@ -234,8 +240,8 @@ def _cell(angle, origin, step, size):
 def _gravity(g, r, q, out):
     """GravityTables.at for run r at pose q: (0, T2s, T3s) into ``out`` (N m); ``g`` is
     (nodes2, nodes3, torques, table, size, origin, step)."""
-    i, u = gravity_axis(g, r, 0, q[1])
-    k, w = gravity_axis(g, r, 1, q[2])
+    i, u = gravity_axis(g, r, runtime(0), q[1])
+    k, w = gravity_axis(g, r, runtime(1), q[2])
     gravity_blend(g, r, i, k, u, w, out)
 
 
@@ -327,7 +333,11 @@ def _model_inverse(p, at, q, v, a, vf, tau):
     (ArmDynamics.inverse_dynamics with friction_rate vf)."""
     c, f = p[at : at + 12], p[at + 12 : at + 21]
     s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
-    f1, f2, f3 = _friction(f, 0, vf[0]), _friction(f, 1, vf[1]), _friction(f, 2, vf[2])
+    f1, f2, f3 = (
+        _friction(f, runtime(0), vf[0]),
+        _friction(f, runtime(1), vf[1]),
+        _friction(f, runtime(2), vf[2]),
+    )
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, v[0], v[1], v[2], f1, f2, f3)
     tau[0], tau[1], tau[2] = _inverse(m11, m22, m23, m33, h1, h2, h3, a[0], a[1], a[2])
 
@@ -381,14 +391,16 @@ def _law(law, r, q, v, ref, p, g, memory, period_s, u, work):
             signs = (_unit_clip(x_region), _unit_clip(x_e), _unit_clip(x_w))
             u[i] = _sliding_torque(signs[0], signs[1], signs[2], e, -ed, u1, u2, kp, kd, ff)
         else:
-            _mrac(p, memory, i, e, ed, _actuated(p, _ZERO3, a_ref, i), ff, period_s, u)
+            _mrac(p, memory, i, e, ed, a_ref, ff, period_s, u)
 
 
 @called
-def _mrac(p, memory, i, e, ed, a_y, ff, period_s, u):
+def _mrac(p, memory, i, e, ed, a_ref, ff, period_s, u):
     """mrac's torque of coordinate i into u and its gains' forward-Euler step over the
     period, projected at and clipped to [0.1, 10] times their initial values (mrac and
-    sample_law).  a_y = B^T a_ref (``_actuated`` from zero)."""
+    sample_law), at the commanded acceleration in actuated coordinates a_y = B^T a_ref
+    (``_actuated`` from zero, each x - 0.0 being x)."""
+    a_y = p[_B + i] * a_ref[0] + p[_B + 3 + i] * a_ref[1] + p[_B + 6 + i] * a_ref[2]
     lam, gain, scale = p[_LAW + i], p[_LAW + 3], p[_LAW + 4]
     k0 = p[_LAW + 5 : _LAW + 14]
     u[i] = _mrac_torque(memory[i], memory[3 + i], memory[6 + i], e, ed, a_y, ff)
@@ -451,7 +463,7 @@ def _peaks(u, v, B, out):
     out[PEAK_NET_POWER] = max(out[PEAK_NET_POWER], net)
 
 
-@inlined
+@ir_inlined
 def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
     """Fold the sample at t (s) (held u, joint rates v, tool error in m) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
@@ -503,7 +515,7 @@ def _saturated(u, v, B, envelope, active, tolerance):
     return False
 
 
-@inlined
+@ir_inlined
 def _fold_reactions(acc, u, v, B, structure):
     """The sample's joint reactions (reaction_kernel.reactions_of_pose, at the pose's
     sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the
@@ -533,7 +545,7 @@ def fold_reaction_peaks(acc, out):
 def _watch(q, v, error, speed_limit, watched, limits):
     """watchdog.failures for one run with its tool error (m): (status, the error),
     scalar.watchdog_status; ``limits`` is (max_speed_factor, max_tool_error_m)."""
-    finite = True
+    finite = runtime(True)
     for i in range(3):
         finite = finite and math.isfinite(q[i]) and math.isfinite(v[i])
     s = speed_limit
@@ -543,7 +555,7 @@ def _watch(q, v, error, speed_limit, watched, limits):
     return code, error
 
 
-@inlined
+@ir_inlined
 def _pose(q, out):
     """The sines and cosines a sample's tests read of the pose q, each taken once: cos,
     sin of theta1, theta2 and theta3, then sin, cos of phi = theta2 + theta3, into
@@ -606,9 +618,9 @@ def _take(ref_j, k, out):
         a_ref[i] = ref_j[k, 6 + i]
 
 
-@kernel
+@unreferenced_kernel
 def closed_loop_kernel(
-    law, plant, params, g, envelope, schedule, tableau, state, out, fold
+    law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers
 ):  # long: one loop, the events in order
     """Every run of the chunk through its cycle (the module's docstring gives the order).
 
@@ -631,18 +643,26 @@ def closed_loop_kernel(
     (B^-1 (n, 3, 3), deflection constants (n, DEFLECTION_WIDTH), settling windows
     (trajectories, stops, 2), the log period (s), the windows' accumulators (n, stops,
     SETTLE_WIDTH), the reference's ``ANGLES`` at the log's samples (trajectories, samples,
-    ANGLES)).
+    ANGLES));
+    buffers: the loop's scratch (``_buffers``).
     """
-    scratch = np.empty((3, max(tableau[1].shape[0], 2), 3))
-    # The reference rows go into buffers, element by element (a view per step would
-    # count a reference on the table's memory in the hot loop), and a sample's pose.
-    rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(8)
-    buffers = (scratch, np.empty(3), np.empty(3), (np.empty((3, 3)), np.empty(3)), rows)
     summarised = out[8].shape[0] == state[0].shape[0]
     for r in range(state[0].shape[0]):
         _cycle(r, law, plant, params, g, envelope, schedule, tableau, state, out, fold, buffers)
         if summarised:
             close_log_summary(out[8][r], fold[3], fold[0][r])
+
+
+def _buffers(b: np.ndarray) -> tuple:
+    """``closed_loop_kernel``'s scratch for a tableau with weights b: the stages' rates
+    (3, stages >= 2, 3), u and tau (3,), the law's work ((3, 3), (3,)) and the reference
+    rows (q_ref, v_ref, a_ref, each (3,): filled element by element, where a view per step
+    would cost a reference on the table's memory in the hot loop) and a sample's pose
+    (8,).  Allocated here, the kernel allocates nothing and counts no references
+    (compiled.py's ``unreferenced_kernel``)."""
+    scratch = np.empty((3, max(b.shape[0], 2), 3))
+    rows = (np.empty(3), np.empty(3), np.empty(3)), np.empty(8)
+    return (scratch, np.empty(3), np.empty(3), (np.empty((3, 3)), np.empty(3)), rows)
 
 
 @ir_inlined
@@ -728,7 +748,7 @@ def _cycle(
             return
 
 
-@inlined
+@ir_inlined
 def _log_run(fold, plant, limits, r, j, summarised, B, envelope, active):
     """Run r's settling accumulators (row 0 when not ``summarised``) and its ``run`` of
     log_summary.fold_log_sample from the kernel's arguments (trajectory j's windows and
@@ -869,8 +889,7 @@ def run_chunk(
     state = tuple(
         np.array(x, float, order="C") for x in (active.q, active.v, np.zeros((n, 2)), active.memory)
     )
-    m = state[3].shape[1]
-    no_log = (np.zeros((0, 1, 3)),) * 3 + (np.zeros((0, 1, m)),)
+    no_log = (np.zeros((0, 1, 3)),) * 3 + (np.zeros((0, 1, state[3].shape[1])),)
     logs = no_log if log is None else (log.q, log.v, log.u, log.memory)
     out = {"peaks": np.zeros((n, PEAK_COLUMNS)), "status": np.zeros(n, np.int64)}
     out |= {"fail_step": np.zeros(n, np.int64), "fail_error_m": np.zeros(n)}
@@ -898,6 +917,7 @@ def run_chunk(
         state,
         (*logs, *out.values()),
         fold,
+        _buffers(b),
     )
     if summary:
         out["settling"] = fold[4]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.batch.compiled import called, inlined, kernel
+from models.batch.compiled import called, inlined, kernel, runtime
 from models.batch.kernel import _rates_at
 from models.reactions import add_parts, payload_parts, reactions_at, unloaded_parts
 
@@ -69,7 +69,7 @@ def reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau):
     c2, s2, c3, s3 = trig[2], trig[3], trig[4], trig[5]
     vdot, _ = _rates_at(coef, friction, s2, c2, s3, c3, v[0], v[1], v[2], tau[0], tau[1], tau[2])
     return reactions_at(
-        (_body(p, 0), _body(p, _BODY), _body(p, 2 * _BODY)),
+        (_body(p, runtime(0)), _body(p, runtime(_BODY)), _body(p, 2 * _BODY)),
         p[_L1],
         p[_L2],
         (p[_G], p[_G + 1], p[_G + 2]),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from design.arm import JOINT_NAMES
-from models.batch.compiled import kernel
+from models.batch.compiled import kernel, runtime
 from models.batch.gravity import GravityTables
 from models.batch.kernel import _mass_and_bias
 from models.batch.loop import _gravity_arrays, gravity_axis, gravity_blend
@@ -76,9 +76,9 @@ def _table_errors(table, coef, a, b, counts):
         cell_a, frac_a = np.empty(ar.size, np.int64), np.empty(ar.size)
         cell_b, frac_b = np.empty(br.size, np.int64), np.empty(br.size)
         for x in range(ar.size):
-            cell_a[x], frac_a[x] = gravity_axis(table, r, 0, ar[x])
+            cell_a[x], frac_a[x] = gravity_axis(table, r, runtime(0), ar[x])
         for y in range(br.size):
-            cell_b[y], frac_b[y] = gravity_axis(table, r, 1, br[y])
+            cell_b[y], frac_b[y] = gravity_axis(table, r, runtime(1), br[y])
         worst = 0.0
         for x in range(ar.size):
             for y in range(br.size):

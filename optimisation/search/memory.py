@@ -40,9 +40,10 @@ MiB = 2**20
 #: batch engine runs, numba's compiled closed loop and LLVM on top, highest when the cache is
 #: cold (a fresh checkout, or a change to models/batch/) and the loop is compiled: the
 #: closed loop with its log-sample folds and the perfect-tracking pass, a cold worker's peak
-#: about 590 MiB in all (tests/test_optimisation/test_run_memory.py measures it).
+#: about 570 MiB in all (tests/test_optimisation/test_run_memory.py measures it; the closed
+#: loop compiled without reference counting, models/batch/compiled.py, made it leaner).
 PROCESS_BYTES = 140 * MiB
-BATCH_ENGINE_BYTES = 450 * MiB
+BATCH_ENGINE_BYTES = 430 * MiB
 #: Per run and log sample (measured 460 B on the smoke study's closed loop at 0.2 and 0.5 ms).
 RESULT_BYTES = 512
 #: Per gravity-table node: (T2s, T3s) in the controller model and in the stacked tables,
