@@ -31,7 +31,7 @@ from numba import types
 from numba.np.linalg import _LAPACK
 
 from models.batch import scalar
-from models.batch.compiled import called, inlined, kernel, runtime
+from models.batch.compiled import called, inlined, kernel, runtime, unreferenced_kernel
 from models.batch.kernel import _friction, _mass_and_bias
 from models.batch.log_summary import fold_tracked_sample
 from models.batch.loop import _borrowed, _gravity, _peaks, fold_reaction_peaks, fold_series
@@ -60,7 +60,7 @@ def trig(q: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.stack(columns, 1))
 
 
-@kernel
+@unreferenced_kernel
 def tracking_kernel(
     spans, plant, envelope, samples, out, tolerance, log
 ):  # long: one sample's quantities, in order
