@@ -48,8 +48,8 @@ called = njit(**_COMMON, **_NO_WRAPPERS, forceinline=False)
 #: ``_borrowed`` view (models/batch/loop.py), as loop.py's closed loop.  Numba otherwise
 #: counts a reference on every array of every tuple at each binding, which is most of
 #: such a kernel's code before LLVM removes it; its helpers, compiled from it, inherit
-#: the flag.
-unreferenced_kernel = njit(**_COMMON, forceinline=False, _nrt=False)
+#: the flag.  Called from Python only, it needs no C-callable wrapper either.
+unreferenced_kernel = njit(**_COMMON, forceinline=False, _nrt=False, no_cfunc_wrapper=True)
 #: ``inlined`` with its Python wrapper, for a helper a test calls from Python.
 inlined_callable = njit(**_COMMON, forceinline=True)
 ir_inlined = njit(**_COMMON, inline="always")
