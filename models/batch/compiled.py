@@ -18,10 +18,11 @@ operation as written, so the results are the same to the bit.
   end of a run), left a call, with no Python wrapper.
 * ``ir_inlined``: numba's own inlining, for a scalar function given functions as
   arguments (``max``, ``math.sqrt``: numba cannot cache a specialisation on a function's
-  type; small, so each copy is cheap) and for a function called at one place, a kernel's
-  body (loop.py's ``_cycle``) or a thin helper (loop.py's ``_summarise``): compiled on its
-  own, its machine code, its callees' included, would be optimised and emitted once more,
-  alone and again inside its caller.
+  type; small, so each copy is cheap) and for a kernel's body called at one place
+  (loop.py's ``_cycle``: compiled on its own, its machine code would be optimised and
+  emitted twice, alone and again inside the kernel).  Not for the loop's thin one-call
+  helpers (``_summarise``): their cold compile is a little cheaper so, the loop's code a
+  little slower.
 
 A constant argument is typed as a literal (``Literal[int](0)``), so a helper called with a
 constant at one place and a variable at another compiles twice; ``runtime(constant)``

@@ -197,14 +197,14 @@ def _with_deadline(limits):
     return (limits[0], limits[1], limits[2], limits[3], deadline, limits[5])
 
 
-@ir_inlined
+@inlined
 def _late(limits, k):
     """Whether the run is past its deadline (``_with_deadline``) at grid step k, the clock
     read when k is a multiple of limits[5]; an infinite deadline never reads it."""
     return limits[4] < math.inf and k % limits[5] == 0 and _monotonic_s() > limits[4]
 
 
-@ir_inlined
+@inlined
 def _borrowed_tables(g):
     """The gravity tables' arrays (``_gravity``'s ``g``), each ``_borrowed``."""
     return (
@@ -463,7 +463,7 @@ def _peaks(u, v, B, out):
     out[PEAK_NET_POWER] = max(out[PEAK_NET_POWER], net)
 
 
-@ir_inlined
+@inlined
 def _summarise(acc, u, v, B, envelope, active, error, t, tolerance, structure):
     """Fold the sample at t (s) (held u, joint rates v, tool error in m) into the run's
     accumulators ``acc`` (models/run_summary.py's columns, as RunSummary.of_log reads a
@@ -515,7 +515,7 @@ def _saturated(u, v, B, envelope, active, tolerance):
     return False
 
 
-@ir_inlined
+@inlined
 def _fold_reactions(acc, u, v, B, structure):
     """The sample's joint reactions (reaction_kernel.reactions_of_pose, at the pose's
     sines and cosines ``_pose`` took) into the peaks of |F|, |M| per joint and the
@@ -555,7 +555,7 @@ def _watch(q, v, error, speed_limit, watched, limits):
     return code, error
 
 
-@ir_inlined
+@inlined
 def _pose(q, out):
     """The sines and cosines a sample's tests read of the pose q, each taken once: cos,
     sin of theta1, theta2 and theta3, then sin, cos of phi = theta2 + theta3, into
@@ -748,7 +748,7 @@ def _cycle(
             return
 
 
-@ir_inlined
+@inlined
 def _log_run(fold, plant, limits, r, j, summarised, B, envelope, active):
     """Run r's settling accumulators (row 0 when not ``summarised``) and its ``run`` of
     log_summary.fold_log_sample from the kernel's arguments (trajectory j's windows and

@@ -21,10 +21,8 @@ MODULES = (
     "optimisation.metrics.design_metrics",
 )
 
-#: Functions given functions as arguments, the closed loop's one-run body, and the thin
-#: helpers of the closed loop called at one place (one copy each).
+#: Functions given functions as arguments, and the closed loop's one-run body.
 IR_INLINED = {"_distance", "_envelope_bounds", "_torque_demand", "_cycle"}
-IR_INLINED |= {"_summarise", "_fold_reactions", "_log_run", "_borrowed_tables", "_pose", "_late"}
 
 
 def _dispatchers() -> dict[str, dict]:
