@@ -120,26 +120,18 @@ def rk4_replay(accel, x0: np.ndarray, torques: np.ndarray, h: float) -> np.ndarr
     """Integrate a batch (B, 6) of states by the batch engine's numpy RK4
     (models/batch/integrate.py, one step per torque), torques (B, n, 3) held constant over
     each step of h seconds, ``accel(q, v, torque)`` the model's accelerations; returns the
-    positions (B, n + 1, 3), rad."""
-    x = np.asarray(x0, dtype=float)
-    q, v = x[:, :3], x[:, 3:]
-    model = SimpleNamespace(forward_dynamics=accel)  # all integrate asks of a plant here
-    dt = np.full(x.shape[0], float(h))
-    out = np.empty((x.shape[0], torques.shape[1] + 1, 3))
-    out[:, 0] = q
-    for k in range(torques.shape[1]):
-        q, v, _ = integrate(model, q, v, torques[:, k], dt, scheme="rk4", substeps=1)
-        out[:, k + 1] = q
-    return out
+    positions (B, n + 1, 3), rad: ``rk4_replay_rows`` with every row the whole length."""
+    steps = np.full(np.shape(x0)[0], np.shape(torques)[1])
+    return rk4_replay_rows(lambda rows: accel, x0, torques, steps, h)
 
 
 def rk4_replay_rows(accel_for, x0: np.ndarray, torques: np.ndarray, lengths, h: float):
-    """``rk4_replay`` with each row (B) stepped through its own length (steps, (B,)) only:
-    a row leaves the batch once replayed, its positions after its end NaN (a padded step
-    replayed nothing).  ``accel_for(rows)`` gives the accelerations function of the rows
-    ``rows`` (indices, ascending), asked again only when a row leaves.  Every operation
-    of a step is elementwise in the rows (a Drake plant takes them one at a time), so a
-    row's replay is the one ``rk4_replay`` gives it in any batch."""
+    """``rk4_replay``'s integration with each row (B) stepped through its own length
+    (steps, (B,)) only: a row leaves the batch once replayed, its positions after its end
+    NaN (a padded step replayed nothing).  ``accel_for(rows)`` gives the accelerations
+    function of the rows ``rows`` (indices, ascending), asked again only when a row
+    leaves.  Every operation of a step is elementwise in the rows (a Drake plant takes
+    them one at a time), so a row's replay is the same in any batch."""
     lengths = np.asarray(lengths, dtype=int)
     x = np.asarray(x0, dtype=float)
     q, v = x[:, :3], x[:, 3:]
