@@ -12,10 +12,11 @@ and one worker building a session fixture that the other builds again.  So this 
   long runs of one module (no module fixture between them) go to both workers;
 * sends each test in ``SHARED`` with another module's unit, so that both run on one worker
   and a session fixture they share (``default_study_run``) is built once;
-* while the first unit handed out that uses numba's kernels has not finished its first test
-  (on a cold cache it compiles them: a fresh clone, CI), hands the other workers only units
-  in ``NUMBA_FREE`` (while any are left), so that no two processes compile the same kernels
-  at once; they load them from numba's cache once it is written.
+* hands out ``WARMER`` first, when it is in the run, and while the first unit handed out
+  that uses numba's kernels has not finished its first test (on a cold cache it compiles
+  them: a fresh clone, CI), hands the other workers only units in ``NUMBA_FREE`` (while any
+  are left), so that no two processes compile the same kernels at once; they load them from
+  numba's cache once it is written.
 
 The weights only order the units; no test is timed.  With both workers busy on a 2-core
 machine a single-process test's wall time is about its CPU time.  They also choose what
@@ -251,6 +252,11 @@ NUMBA_FREE = (
     "test_armopt/test_readme.py",
 )
 
+#: The unit handed out first when it is in the run: on a cold cache its closed loop
+#: compiles the kernels into numba's shared cache (test_run_memory.py's
+#: ``_cold_cache_env``), so it is the first unit using numba, and the one compile.
+WARMER = "test_optimisation/test_run_memory.py::test_the_memory_estimate_covers_a_measured_run"
+
 #: Tests each parameter of which is a unit of its own (no module fixture between them).
 OWN_UNITS = {
     "test_design/test_study_fuzz.py": (
@@ -327,13 +333,17 @@ def make_scheduler(config, log):
             warm_node, scope = self.warmer
             return not any(self.assigned_work.get(warm_node, {}).get(scope, {}).values())
 
+        def _weight(self, scope: str) -> float:
+            return sum(map(weight, self.workqueue[scope]))
+
         def _assign_work_unit(self, node) -> None:
             # The heaviest unit left goes first (ties keep the collection order), a
             # numba-free one while another worker compiles, if any is left.
             units = list(self.workqueue)
             if self._compiling_elsewhere(node):
                 units = [s for s in units if numba_free(s)] or units
-            heaviest = max(units, key=lambda s: sum(map(weight, self.workqueue[s])))
+            first = [s for s in units if self.warmer is None and s.endswith(WARMER)]
+            heaviest = first[0] if first else max(units, key=self._weight)
             self.workqueue.move_to_end(heaviest, last=False)
             if self.warmer is None and not numba_free(heaviest):
                 self.warmer = (node, heaviest)

@@ -88,22 +88,39 @@ print(json.dumps({"peak": int(status[0]) * 1024, "compiles": compiles}))
 ONCE = ("_sample_tests", "_take", "_record", "_worst_on_grid")
 
 
+def _cold_cache_env(tmp_path) -> dict[str, str]:
+    """The environment of a process whose numba cache is cold: this one's when the closed
+    loop's kernel has never been cached here (a fresh checkout: that process's compile is
+    then the one every later process loads; helpers/scheduling.py hands this test out
+    first, so no other process compiles it meanwhile), else its own empty
+    NUMBA_CACHE_DIR."""
+    import os
+
+    from models.batch.loop import closed_loop_kernel
+
+    try:
+        index = closed_loop_kernel._cache._cache_file._index_path  # numba's own file name
+    except AttributeError:  # another numba: assume warm, compile in a cache of its own
+        index = None
+    if index is not None and not os.path.exists(index):
+        return dict(os.environ)
+    return {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba_cache")}
+
+
 @pytest.mark.slow  # a real batch of closed loops in its own process, numba compiling
 def test_the_memory_estimate_covers_a_measured_run(tmp_path):
     """A worker's batch of 4 closed-loop designs x 2 payloads logged every 0.25 ms, in a
-    process whose numba cache is cold (its own empty NUMBA_CACHE_DIR: the compile a fresh
-    checkout pays, which the estimate covers): the estimate is at least the process's
-    measured peak, and not above twice it.  The compile is the one a fresh checkout pays
-    once, so it stays lean: numba's shape-mismatch message (and with it numba's string
-    machinery), which any slice assignment of an array compiles, is not in it, and
-    ``ONCE``'s helpers compile once each."""
-    import os
-
+    process whose numba cache is cold (``_cold_cache_env``: the compile a fresh checkout
+    pays, which the estimate covers): the estimate is at least the process's measured
+    peak, and not above twice it.  The compile is the one a fresh checkout pays once, so
+    it stays lean: numba's shape-mismatch message (and with it numba's string machinery),
+    which any slice assignment of an array compiles, is not in it, and ``ONCE``'s helpers
+    compile once each."""
     from optimisation.search.memory import estimate
 
     data = _set(_closed_loop(_smoke_data()), "evaluation.simulation.log_period_s", 0.00025)
     path = _write(tmp_path, data)
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba_cache")}
+    env = _cold_cache_env(tmp_path)
     out = subprocess.run([sys.executable, "-c", MEASURE, str(path)], capture_output=True,
                          text=True, check=True, cwd=ROOT, env=env)  # fmt: skip
     found = json.loads(out.stdout.strip().splitlines()[-1])
