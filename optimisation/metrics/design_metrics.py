@@ -4,6 +4,8 @@ plant error's) and reported as the worst of them (``arm_metric``)."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import vectorize
 
@@ -118,7 +120,14 @@ def _payload_limit(u0, up, limit):
 
 
 _limit = inlined(_payload_limit)
-_limit_ufunc = vectorize(["float64(float64, float64, float64)"], cache=True)(_payload_limit)
+
+
+@functools.cache
+def _limit_ufunc():
+    """payload_limit_kg's ufunc, built at its first call: loading it from numba's cache
+    sets up numba's CPU target, which a process that only reads the metric registry
+    (`armopt validate`, a refused study) would otherwise pay for at import."""
+    return vectorize(["float64(float64, float64, float64)"], cache=True)(_payload_limit)
 
 
 def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.ndarray:
@@ -132,7 +141,9 @@ def payload_limit_kg(u0: np.ndarray, up: np.ndarray, limit: np.ndarray) -> np.nd
     the drive further, added where it unloads it); -inf where no payload can (up = 0).
     """
     with np.errstate(divide="ignore", invalid="ignore"):  # the compiled branches: flags only
-        return _limit_ufunc(np.asarray(u0, float), np.asarray(up, float), np.asarray(limit, float))
+        return _limit_ufunc()(
+            np.asarray(u0, float), np.asarray(up, float), np.asarray(limit, float)
+        )
 
 
 def payload_capacity(

@@ -401,3 +401,22 @@ def test_a_real_closed_loop_hold_settles_at_the_static_balance():
     short = compute_metrics(_ev(design, _task((0.0, 0.3, 0.9), dwell_s=0.3), **kw), names)
     assert short["settled"] == 0.0
     assert short["settling_spread_mm"] > 1.0  # mm
+
+
+def test_reading_the_metric_registry_loads_no_compiled_code():
+    """Importing the metrics (what `armopt validate` and a refused study do) leaves numba's
+    CPU target bare: setting it up, which loading any compiled function from the cache
+    does, waits for the first kernel a process calls."""
+    import subprocess
+    import sys
+
+    from design.loader import ROOT
+
+    code = (
+        "import optimisation.metrics, optimisation.search.cases\n"
+        "from numba.core.registry import cpu_target\n"
+        "print(len(cpu_target.target_context._registries))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT)  # fmt: skip
+    assert out.stdout.split() == ["0"], out.stdout
