@@ -31,7 +31,11 @@ DASK_CONNECT_SECONDS = 5
 #: What a pool worker needs before its first case (numpy, numba's engine, pydrake, scipy,
 #: the metrics, through these): imported once in the forkserver that every pool worker of a
 #: process forks from, instead of in every worker.
-WORKER_MODULES = ("optimisation.search.executors", "optimisation.search.cases")
+WORKER_MODULES = (
+    "optimisation.search.executors",
+    "optimisation.search.cases",
+    "models.batch.target",
+)
 #: Cases a worker evaluates together on the batch engine (one ``simulate_batch`` call of
 #: cases x payload runs: large enough to amortise numpy's per-step overhead, small enough
 #: that a batch's rows arrive often; at perfect tracking, one pass of the batched metrics);
