@@ -45,6 +45,8 @@ import sys
 from dataclasses import dataclass, field
 
 import sympy as sp
+from sympy.polys.domains import QQ
+from sympy.polys.rings import PolyElement, PolyRing
 
 # ---------------------------------------------------------------------------------------------
 # Symbols
@@ -59,7 +61,7 @@ T1d, T2d, T3d = sp.symbols("T1d T2d T3d", real=True)
 
 q1, q2, q3 = sp.symbols("θ1 θ2 θ3", real=True)  # joint angles
 w1, w2, w3 = sp.symbols("θ1' θ2' θ3'", real=True)  # joint rates
-a1, a2, a3 = sp.symbols("θ1'' θ2'' θ3''", real=True)  # joint accelerations
+a1, a2, a3 = ACC_SYMS = sp.symbols("θ1'' θ2'' θ3''", real=True)  # joint accelerations
 X2, X3 = sp.symbols("X2 X3", real=True)  # X2 = θ2', X3 = θ2' + θ3'  (X1 = θ1' not needed)
 
 PARAMS = (I1, I2, I3, l1, l2, m2, m3, c2, c3, g)
@@ -75,50 +77,121 @@ GENS = (T1, T2, T3, T1d, T2d, T3d, g, w1, w2, w3, X2, X3, a1, a2, a3)
 # ---------------------------------------------------------------------------------------------
 # Algebra helpers
 # ---------------------------------------------------------------------------------------------
-_s2, _k2, _s3, _k3 = sp.symbols("_s2 _k2 _s3 _k3")
+# Every expression met here is a polynomial, with rational coefficients, in the symbols and in
+# sin/cos of θ2, θ3 and θ2 + θ3.  Expansion, substitution, differentiation and the coefficient
+# split are done exactly on sympy's sparse polynomials over these atoms (the same arithmetic as
+# sp.expand, without rebuilding expression trees at every step).  A cosine comes before its
+# sine so that cos² leads cos² + sin² - 1 in the ring's lex order.
+RING = PolyRing((C2, S2, C3, S3, CP, SP, *dict.fromkeys(GENS + PARAMS)), QQ)
+_K2, _S2, _K3, _S3, _KP, _SP = RING.gens[:6]
+_SUM_ANGLE = [(_KP, _K2 * _K3 - _S2 * _S3), (_SP, _S2 * _K3 + _K2 * _S3)]
+_GEN_AT = tuple(RING.symbols.index(x) for x in GENS)  # where each of GENS sits in a monomial
+_N_TRIG = 6  # the trigonometric atoms lead every monomial
+_NO_REST = (0,) * (RING.ngens - _N_TRIG)
 
 
 @functools.cache  # the same expressions recur across the report's sections
-def canonical(e: sp.Expr) -> sp.Expr:
+def poly(e: sp.Expr) -> PolyElement:
+    """e as an element of RING (a ValueError if e is not a polynomial in RING's atoms).
+
+    Cached: the element is shared, so it is never modified in place (ring operations return
+    new elements).
+    """
+    return RING.from_expr(e)
+
+
+def expand(e: sp.Expr) -> sp.Expr:
+    """sp.expand(e) (the same expression), computed in RING."""
+    return poly(e).as_expr()
+
+
+def subs(e: sp.Expr, sub: dict) -> sp.Expr:
+    """e with the symbols of `sub` replaced simultaneously by polynomials, expanded."""
+    return poly(e).compose([(poly(k), poly(v)) for k, v in sub.items()]).as_expr()
+
+
+def canonical(p: PolyElement) -> PolyElement:
     """A canonical polynomial form: sin/cos of θ2, θ3 only, degree <= 1 in each cosine.
 
-    a(s) + b(s) k = 0 identically (k = ±sqrt(1 - s²)) only if a = b = 0, so canonical(e) == 0
+    sin(θ2 + θ3), cos(θ2 + θ3) by the addition formulas, then cos² = 1 - sin² for θ2 and θ3.
+    a(s) + b(s) k = 0 identically (k = ±sqrt(1 - s²)) only if a = b = 0, so canonical(p) == 0
     is a rigorous zero test for the trigonometric polynomials met here.
     """
-    e = sp.expand(sp.expand_trig(sp.expand(e)))
-    e = e.xreplace({S2: _s2, C2: _k2, S3: _s3, C3: _k3})
-    e = sp.rem(sp.expand(e), _k2**2 + _s2**2 - 1, _k2)
-    e = sp.rem(sp.expand(e), _k3**2 + _s3**2 - 1, _k3)
-    return sp.expand(e)
+    out = RING.zero
+    for monom, coeff in p.compose(_SUM_ANGLE).iterterms():
+        m, factor = list(monom), RING.one
+        for at, s in ((0, _S2), (2, _S3)):  # the positions of cos θ2, cos θ3
+            factor *= (1 - s**2) ** (m[at] // 2)
+            m[at] %= 2
+        out += factor.mul_term((tuple(m), coeff))
+    return out
 
 
-def is_zero(e: sp.Expr) -> bool:
-    # An expression that expands to 0 is zero without the trigonometric reduction (most
-    # residuals between equal coefficients are), so canonical() is left for the others.
-    return sp.expand(e) == 0 or canonical(e) == 0
+def is_zero(e: sp.Expr | PolyElement) -> bool:
+    p = e if isinstance(e, PolyElement) else poly(e)
+    # A polynomial that is 0 in the atoms needs no trigonometric reduction (most residuals
+    # between equal coefficients are), so canonical() is left for the others.
+    return not p or not canonical(p)
 
 
 @functools.cache  # the same expressions recur across the report's sections
 def tidy(e: sp.Expr) -> sp.Expr:
     """A short display form of e (display only, never used for zero tests)."""
-    e = sp.expand(e)
+    try:
+        e = expand(e)
+    except ValueError:  # a display form from trigsimp (double angles are not in RING)
+        e = sp.expand(e)
     if e == 0:
         return sp.S.Zero
     return min((e, sp.factor(e)), key=sp.count_ops)
 
 
+@functools.cache  # the same trigonometric factors recur
+def _trigsimp(e: sp.Expr) -> sp.Expr:
+    return sp.trigsimp(e)
+
+
+def _trigsimp_by_monomial(p: PolyElement) -> sp.Expr:
+    """p with the trigonometric factor of each monomial in the other symbols trigsimp'd."""
+    groups: dict[tuple[int, ...], dict] = {}
+    for monom, coeff in p.iterterms():
+        rest = (0,) * _N_TRIG + monom[_N_TRIG:]
+        groups.setdefault(rest, {})[monom[:_N_TRIG] + _NO_REST] = coeff
+    return sp.Add(
+        *(RING({r: 1}).as_expr() * _trigsimp(RING(t).as_expr()) for r, t in groups.items())
+    )
+
+
 @functools.cache  # the same expressions recur across the report's sections
 def nice(e: sp.Expr) -> sp.Expr:
-    """tidy() after sin² + cos² = 1 (for small expressions; display only)."""
-    e = sp.expand(e)
-    return min((tidy(e), sp.factor(sp.trigsimp(e))), key=sp.count_ops)
+    """tidy() after sin² + cos² = 1 (display only).
+
+    The shortest of e, its canonical form (sin² + cos² = 1 applied), and that form with the
+    trigonometric factor of each monomial in the other symbols trigsimp'd (trigsimp of the
+    whole expanded expression would take far longer for the same display forms).
+    """
+    e = expand(e)
+    p = canonical(poly(e))
+    return min((tidy(e), sp.factor(_trigsimp_by_monomial(p)), tidy(p.as_expr())), key=sp.count_ops)
+
+
+def coeff_polys(p: PolyElement) -> dict[tuple[int, ...], PolyElement]:
+    """The coefficients of p as a polynomial in GENS, keyed by the exponents of GENS.
+
+    In descending lex order of the exponents (the order of sp.Poly(e, *GENS).terms()).
+    """
+    groups: dict[tuple[int, ...], dict] = {}
+    for monom, coeff in p.iterterms():
+        key = tuple(monom[i] for i in _GEN_AT)
+        rest = list(monom)
+        for i in _GEN_AT:
+            rest[i] = 0
+        groups.setdefault(key, {})[tuple(rest)] = coeff
+    return {k: RING.from_dict(groups[k]) for k in sorted(groups, reverse=True)}
 
 
 def coeffs(e: sp.Expr) -> dict[tuple[int, ...], sp.Expr]:
-    e = sp.expand(e)
-    if e == 0:
-        return {}
-    return dict(sp.Poly(e, *GENS).terms())
+    return {k: v.as_expr() for k, v in coeff_polys(poly(e)).items()}
 
 
 def monomial_name(monom: tuple[int, ...]) -> str:
@@ -158,11 +231,13 @@ def dimension(monomial: sp.Expr) -> sp.Expr:
 def dimension_violations(e: sp.Expr, expected: sp.Expr) -> list[tuple[sp.Expr, sp.Expr]]:
     """The additive terms of e (expanded) whose dimension is not `expected`."""
     out = []
-    for term in sp.Add.make_args(sp.expand(e)):
+    for term in sp.Add.make_args(expand(e)):
         if term == 0:
             continue
         d = dimension(term)
-        if sp.simplify(d / expected) != 1:
+        # Both are products of integer powers of the symbols kg, m, s, which sympy combines
+        # on division: the quotient is 1 exactly when the dimensions agree.
+        if d / expected != 1:
             out.append((term, d))
     return out
 
@@ -180,7 +255,7 @@ STRUCTURE_RULES = (
 
 def structure_violations(e: sp.Expr) -> list[tuple[sp.Expr, str]]:
     out = []
-    for term in sp.Add.make_args(sp.expand(e)):
+    for term in sp.Add.make_args(expand(e)):
         pw = term.as_powers_dict()
         out += [(term, name) for name, rule in STRUCTURE_RULES if not rule(pw)]
     return out
@@ -189,14 +264,12 @@ def structure_violations(e: sp.Expr) -> list[tuple[sp.Expr, str]]:
 # ---------------------------------------------------------------------------------------------
 # (a) Kinetic energy from the geometry, potential energy, Lagrange
 # ---------------------------------------------------------------------------------------------
-t = sp.Symbol("t")
-f1, f2, f3 = (sp.Function(f"th{i}")(t) for i in (1, 2, 3))
+Q, QD = (q1, q2, q3), (w1, w2, w3)
 
 
-def to_state(e: sp.Expr) -> sp.Expr:
-    e = e.subs({f1.diff(t, 2): a1, f2.diff(t, 2): a2, f3.diff(t, 2): a3})
-    e = e.subs({f1.diff(t): w1, f2.diff(t): w2, f3.diff(t): w3})
-    return e.subs({f1: q1, f2: q2, f3: q3})
+def ddt(e: sp.Expr) -> sp.Expr:
+    """d/dt along a motion of e(θ, θ'): the chain rule Σ_j (∂e/∂θj θj' + ∂e/∂θj' θj'')."""
+    return sp.Add(*(sp.diff(e, q) * w + sp.diff(e, w) * a for q, w, a in zip(Q, QD, ACC_SYMS)))
 
 
 def link_kinetic_energy(r: sp.Expr, z: sp.Expr, xi: sp.Symbol, moments: tuple) -> sp.Expr:
@@ -204,8 +277,8 @@ def link_kinetic_energy(r: sp.Expr, z: sp.Expr, xi: sp.Symbol, moments: tuple) -
 
     moments = (∫dm, ∫xi dm, ∫xi² dm) = (m, m c, I about the joint axis).
     """
-    v2 = sp.diff(r, t) ** 2 + (r * sp.diff(f1, t)) ** 2 + sp.diff(z, t) ** 2
-    poly = sp.Poly(sp.expand(to_state(v2)), xi)
+    v2 = ddt(r) ** 2 + (r * w1) ** 2 + ddt(z) ** 2
+    poly = sp.Poly(sp.expand(v2), xi)
     ke = sum(coef * moments[k] for (k,), coef in poly.terms())
     return sp.Rational(1, 2) * ke
 
@@ -213,10 +286,10 @@ def link_kinetic_energy(r: sp.Expr, z: sp.Expr, xi: sp.Symbol, moments: tuple) -
 s_, x_ = sp.symbols("s x", real=True)  # distance along link 2 / link 3
 KE = (
     sp.Rational(1, 2) * I1 * w1**2
-    + link_kinetic_energy(l1 + s_ * sp.cos(f2), s_ * sp.sin(f2), s_, (m2, m2 * c2, I2))
+    + link_kinetic_energy(l1 + s_ * C2, s_ * S2, s_, (m2, m2 * c2, I2))
     + link_kinetic_energy(
-        l1 + l2 * sp.cos(f2) + x_ * sp.sin(f2 + f3),
-        l2 * sp.sin(f2) - x_ * sp.cos(f2 + f3),
+        l1 + l2 * C2 + x_ * SP,
+        l2 * S2 - x_ * CP,
         x_,
         (m3, m3 * c3, I3),
     )
@@ -234,18 +307,14 @@ M_STATED = sp.Matrix([[M11_STATED, 0, 0], [0, M22_STATED, M23_STATED], [0, M23_S
 W = sp.Matrix([w1, w2, w3])
 assert is_zero(KE - (W.T * M_STATED * W)[0] / 2), "KE from geometry != stated mass matrix"
 
-# Lagrange with functions of time.
-_state_to_fn = {q1: f1, q2: f2, q3: f3, w1: f1.diff(t), w2: f2.diff(t), w3: f3.diff(t)}
-L_fn = (KE - V).subs(_state_to_fn, simultaneous=True)
-TAU = []  # joint torques (inverse dynamics), as functions of q, q', q''
-for f in (f1, f2, f3):
-    eom = sp.diff(sp.diff(L_fn, f.diff(t)), t) - sp.diff(L_fn, f)
-    TAU.append(sp.expand(to_state(eom)))
-TAU = sp.Matrix(TAU)
-ACC = sp.Matrix([a1, a2, a3])
-M = TAU.jacobian(ACC)
-G = TAU.subs({a1: 0, a2: 0, a3: 0, w1: 0, w2: 0, w3: 0})
-H = sp.expand(TAU - M * ACC - G)  # velocity (Coriolis/centrifugal) terms C(q,q') q'
+# Lagrange: T_i = d/dt ∂L/∂θi' - ∂L/∂θi.
+L = KE - V
+# The joint torques (inverse dynamics), as functions of q, q', q''.
+TAU = sp.Matrix([expand(ddt(sp.diff(L, w)) - sp.diff(L, q)) for q, w in zip(Q, QD)])
+ACC = sp.Matrix(ACC_SYMS)
+M = sp.Matrix(3, 3, lambda i, j: poly(TAU[i]).diff(poly(ACC_SYMS[j])).as_expr())
+G = TAU.applyfunc(lambda e: subs(e, dict.fromkeys(ACC_SYMS + QD, 0)))
+H = (TAU - M * ACC - G).applyfunc(expand)  # velocity (Coriolis/centrifugal) terms C(q,q') q'
 
 assert all(is_zero(M[i, j] - M_STATED[i, j]) for i in range(3) for j in range(3))
 assert all(is_zero(G[i] - sp.diff(V, q)) for i, q in enumerate((q1, q2, q3)))
@@ -262,7 +331,7 @@ assert G[0] == 0 and is_zero(G[1] - T2S_PRINTED) and is_zero(G[2] - T3S_PRINTED)
 # ---------------------------------------------------------------------------------------------
 M11 = M[0, 0]
 M22, M23, M33 = M[1, 1], M[1, 2], M[2, 2]
-DELTA = sp.expand(M22 * M33 - M23**2)
+DELTA = expand(M22 * M33 - M23**2)
 DELTA_PRINTED = (I2 + m3 * l2**2) * I3 - m3**2 * l2**2 * c3**2 * S3**2
 assert is_zero(DELTA - DELTA_PRINTED)
 
@@ -270,24 +339,24 @@ assert is_zero(DELTA - DELTA_PRINTED)
 #   M11 θ1'' = T1 - h1,   Δ [θ2'', θ3''] = adj(M_arm) ([T2, T3] - h - G).
 RHS1 = T1 - H[0]
 _r2, _r3 = T2 - H[1] - G[1], T3 - H[2] - G[2]
-RHS2 = sp.expand(M33 * _r2 - M23 * _r3)
-RHS3 = sp.expand(-M23 * _r2 + M22 * _r3)
+RHS2 = expand(M33 * _r2 - M23 * _r3)
+RHS3 = expand(-M23 * _r2 + M22 * _r3)
 
 _gc = {T1: T1d, T2: T2d + T2S_PRINTED, T3: T3d + T3S_PRINTED}  # gravity compensation
-RHS4 = sp.expand(RHS1.subs(_gc, simultaneous=True))
-RHS5 = sp.expand(RHS2.subs(_gc, simultaneous=True))
-RHS6 = sp.expand(RHS3.subs(_gc, simultaneous=True))
-RHS7 = sp.expand(RHS4.subs({w2: 0, w3: 0}))
-RHS8 = sp.expand(RHS5.subs({w1: 0}))
-RHS9 = sp.expand(RHS6.subs({w1: 0}))
+RHS4 = subs(RHS1, _gc)
+RHS5 = subs(RHS2, _gc)
+RHS6 = subs(RHS3, _gc)
+RHS7 = subs(RHS4, {w2: 0, w3: 0})
+RHS8 = subs(RHS5, {w1: 0})
+RHS9 = subs(RHS6, {w1: 0})
 _xv = {w2: X2, w3: X3 - X2}  # θ2' = X2, θ3' = X3 - X2
 RHS10 = RHS7
-RHS11 = sp.expand(RHS8.subs(_xv, simultaneous=True))
-RHS12 = sp.expand((RHS8 + RHS9).subs(_xv, simultaneous=True))  # Δ X3' = Δ(θ2'' + θ3'')
+RHS11 = subs(RHS8, _xv)
+RHS12 = subs(RHS8 + RHS9, _xv)  # Δ X3' = Δ(θ2'' + θ3'')
 _bal = {c3: 0}
-RHS13 = RHS7.subs(_bal)
-RHS14 = sp.expand(RHS8.subs(_bal))
-RHS15 = sp.expand(RHS9.subs(_bal))
+RHS13 = subs(RHS7, _bal)
+RHS14 = subs(RHS8, _bal)
+RHS15 = subs(RHS9, _bal)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -697,14 +766,17 @@ APPENDIX_OCR_READINGS = [
 # ---------------------------------------------------------------------------------------------
 # (d) Comparison and report
 # ---------------------------------------------------------------------------------------------
-def compare(derived: sp.Expr, printed: sp.Expr) -> list[tuple[str, sp.Expr, sp.Expr, sp.Expr]]:
-    """(monomial, derived coeff, printed coeff, residual) for every monomial of either side."""
-    cd, cp = coeffs(derived), coeffs(printed)
+def compare(derived: sp.Expr, printed: sp.Expr) -> list[tuple[tuple[int, ...], sp.Expr]]:
+    """(monomial, residual derived - printed) for every monomial of either side.
+
+    The residual is exactly 0 where it is identically zero, else expanded (tidy() it to
+    display it).
+    """
+    cd, cp = coeff_polys(poly(derived)), coeff_polys(poly(printed))
     rows = []
     for monom in sorted(set(cd) | set(cp), key=lambda mo: (sum(mo), mo), reverse=True):
-        d, p = cd.get(monom, sp.S.Zero), cp.get(monom, sp.S.Zero)
-        r = d - p
-        rows.append((monomial_name(monom), d, p, sp.S.Zero if is_zero(r) else tidy(r)))
+        r = cd.get(monom, RING.zero) - cp.get(monom, RING.zero)
+        rows.append((monom, sp.S.Zero if is_zero(r) else r.as_expr()))
     return rows
 
 
@@ -787,20 +859,16 @@ def report_equation(eq: Equation, rng: random.Random) -> tuple[bool, int]:
     # corrected - printed after checking the two are identical (the Lagrange output is
     # expanded and would display badly).
     print("RHS coefficient by coefficient, residual (derived - printed):")
-    cc = coeffs(eq.corrected("rhs"))
-    cpr = coeffs(eq.printed("rhs"))
-    for name, _d, _p, r in compare(eq.derived_rhs, eq.printed("rhs")):
+    cc = coeff_polys(poly(eq.corrected("rhs")))
+    cpr = coeff_polys(poly(eq.printed("rhs")))
+    for monom, r in compare(eq.derived_rhs, eq.printed("rhs")):
         if r != 0:
-            monom = next(
-                k
-                for k in set(cc) | set(cpr) | set(coeffs(eq.derived_rhs))
-                if monomial_name(k) == name
-            )
-            rc = cc.get(monom, sp.S.Zero) - cpr.get(monom, sp.S.Zero)
-            if is_zero(r - rc):
-                r = tidy(rc)
+            rc = cc.get(monom, RING.zero) - cpr.get(monom, RING.zero)
+            if is_zero(poly(r) - rc):
+                r = rc.as_expr()
+        r = tidy(r)
         flag = "" if r == 0 else "   <-- MISMATCH"
-        print(f"    {name:<10} : {fmt(r)}{flag}")
+        print(f"    {monomial_name(monom):<10} : {fmt(r)}{flag}")
     # the misprinted terms
     bad = [tm for tm in eq.lhs + eq.rhs if tm.corrected is not None]
     if bad:
@@ -862,7 +930,7 @@ def report_appendix() -> bool:
     for name, app, tau in (("T3", APPENDIX_T3, TAU[2]), ("T2", APPENDIX_T2, TAU[1]),
                            ("T1", APPENDIX_T1, TAU[0])):  # fmt: skip
         rows = compare(tau, app)
-        bad = [(n, r) for n, _, _, r in rows if r != 0]
+        bad = [(monomial_name(mo), tidy(r)) for mo, r in rows if r != 0]
         viol = dimension_violations(app, TORQUE)
         print(
             f"  {name}: derived - appendix, by coefficient of q'', q'q', g: "
@@ -873,16 +941,16 @@ def report_appendix() -> bool:
     # Solve the appendix T2, T3 for θ2'', θ3'' and set against the printed eqs (2), (3).
     tau_app = sp.Matrix([APPENDIX_T2, APPENDIX_T3])
     Ma = tau_app.jacobian(sp.Matrix([a2, a3]))
-    rest = sp.expand(tau_app - Ma * sp.Matrix([a2, a3]))
-    da = sp.expand(Ma[0, 0] * Ma[1, 1] - Ma[0, 1] ** 2)
-    sol2 = sp.expand(Ma[1, 1] * (T2 - rest[0]) - Ma[0, 1] * (T3 - rest[1]))
-    sol3 = sp.expand(-Ma[0, 1] * (T2 - rest[0]) + Ma[0, 0] * (T3 - rest[1]))
+    rest = (tau_app - Ma * sp.Matrix([a2, a3])).applyfunc(expand)
+    da = expand(Ma[0, 0] * Ma[1, 1] - Ma[0, 1] ** 2)
+    sol2 = expand(Ma[1, 1] * (T2 - rest[0]) - Ma[0, 1] * (T3 - rest[1]))
+    sol3 = expand(-Ma[0, 1] * (T2 - rest[0]) + Ma[0, 0] * (T3 - rest[1]))
     same = is_zero(da - DELTA) and is_zero(sol2 - RHS2) and is_zero(sol3 - RHS3)
     print(
         "  Appendix T2, T3 solved for Δθ2'', Δθ3'' == derived numerators of (2), (3):",
         "YES" if same else "NO",
     )
-    sol1 = sp.expand(T1 - (APPENDIX_T1 - sp.diff(APPENDIX_T1, a1) * a1))
+    sol1 = expand(T1 - (APPENDIX_T1 - sp.diff(APPENDIX_T1, a1) * a1))
     same1 = is_zero(sp.diff(APPENDIX_T1, a1) - M11) and is_zero(sol1 - RHS1)
     print("  Appendix T1 solved for M11 θ1'' == derived eq (1):", "YES" if same1 else "NO")
     print("  Hence every disagreement of the printed (1)-(3) with the derivation listed above")
@@ -900,8 +968,8 @@ def report_reductions() -> None:
         "(RHS7..9 are built that way; nothing else is dropped)."
     )
     # waist-only phase: θ1' != 0, θ2' = θ3' = 0 -> the arm joints still see θ1'² terms.
-    hold2 = nice(sp.expand(H[1].subs({w2: 0, w3: 0})))
-    hold3 = nice(sp.expand(H[2].subs({w2: 0, w3: 0})))
+    hold2 = nice(subs(H[1], {w2: 0, w3: 0}))
+    hold3 = nice(subs(H[2], {w2: 0, w3: 0}))
     print("  Waist-only phase (θ1' != 0, θ2' = θ3' = 0): (8), (9) do not apply; the dynamic")
     print("  torques needed to hold θ2'' = θ3'' = 0 are not zero (absent from (7)-(9)):")
     print(f"    T2d_hold = {fmt(tidy(hold2))}")
@@ -918,7 +986,7 @@ def report_reductions() -> None:
     print("  c3 = 0 alone (eqs (4)-(6) with c3 = 0, θ1', θ2', θ3' all free) still has:")
     for lab, e in (("(4) θ1'θ2', θ1'θ3' terms", RHS4), ("(5) θ1'² term", RHS5),
                    ("(6) θ1'² term", RHS6)):  # fmt: skip
-        cs = coeffs(sp.expand(e.subs(_bal)))
+        cs = coeffs(subs(e, _bal))
         for k, v in cs.items():
             if k[GENS.index(w1)] > 0:
                 print(f"    {lab}: [{monomial_name(k)}] {fmt(nice(v))}")
@@ -954,12 +1022,11 @@ def report_cross_checks() -> bool:
             def get(eq: Equation, lr: str, side: str = side) -> sp.Expr:
                 return getattr(eq, side)(lr)
 
-            lhs_src = get(eqs[parts[0]], "lhs").subs(sub, simultaneous=True)
-            rhs_src = sp.expand(
-                sp.Add(*(get(eqs[n], "rhs") for n in parts)).subs(sub, simultaneous=True)
-            )
+            lhs_src = subs(get(eqs[parts[0]], "lhs"), sub)
+            rhs_src = subs(sp.Add(*(get(eqs[n], "rhs") for n in parts)), sub)
             d_lhs = get(eqs[dst], "lhs") - lhs_src
-            diffs = [(n, r) for n, _, _, r in compare(get(eqs[dst], "rhs"), rhs_src) if r != 0]
+            rows = compare(get(eqs[dst], "rhs"), rhs_src)
+            diffs = [(monomial_name(mo), tidy(r)) for mo, r in rows if r != 0]
             good = is_zero(d_lhs) and not diffs
             if side == "corrected":
                 all_corrected_consistent &= good

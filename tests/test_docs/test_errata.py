@@ -9,8 +9,7 @@ import pytest
 SCRIPT = Path(__file__).resolve().parents[2] / "docs" / "derive_paper_equations.py"
 
 
-@pytest.mark.slow
-@pytest.mark.slow  # sympy re-derives every equation (about 11 s)
+@pytest.mark.slow  # sympy re-derives every equation (about 4 CPU-s)
 def test_derivation_script_confirms_the_corrected_forms():
     pytest.importorskip("sympy")
     proc = subprocess.run(
