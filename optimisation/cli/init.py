@@ -145,7 +145,10 @@ sampler: {{kind: grid, seed: 0}}                # 3 x 3 x 3 = 27 cases
 # For a search beyond the grid, add:
 # optimiser: {{kind: nsga2, population: 32, generations: 3, seed: 4}}
 baseline: {{label: the design as it is, overrides: {{}}}}
-verification: {{designs: front, tolerance: 0.01}}  # the front re-run on Drake
+# The recommended design (the knee) run again on Drake, the reference physics, once per
+# payload: a check of the batch engine where it matters.  `designs: front` runs every
+# front design there (each Drake run is far slower than a batch-engine case).
+verification: {{designs: knee, tolerance: 0.01}}
 outputs: {{plots: true, report: true, animation: false}}
 """
 

@@ -3,13 +3,19 @@ feasible design on both presets (issue 21, "a starting point")."""
 
 from __future__ import annotations
 
+import csv
 import shutil
 
 import pytest
 import yaml
 
 from design.loader import ROOT
+from design.study import load_study
 from optimisation.results.rows import read_cases
+from optimisation.search.cases import objective_matrix
+from optimisation.search.fronts import pareto_rows
+from optimisation.search.pareto import knee_index
+from optimisation.search.verification import read_verification
 
 PRESETS = ("trallfa", "puma560")
 
@@ -67,3 +73,11 @@ def test_init_study_runs_as_written_with_a_feasible_design(tmp_path, run_cli, pr
     assert result.code == 0, result
     rows = read_cases(tmp_path / "out")
     assert sum(r.feasible for r in rows if r.stage != "baseline") >= 1
+    # Drake re-runs the recommended design, the knee, alone, and agrees with the batch engine.
+    spec = load_study(study)
+    front = pareto_rows(spec, rows)
+    knee = front[knee_index(objective_matrix(spec, front)[0])].case_id
+    with (tmp_path / "out" / "verification.csv").open(newline="", encoding="utf-8") as f:
+        assert [r["case_id"] for r in csv.DictReader(f)] == [knee]
+    summary = read_verification(spec, tmp_path / "out")
+    assert summary.designs == 1 and summary.within, summary
