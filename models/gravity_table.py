@@ -63,13 +63,14 @@ class GravityTable:
         )
 
     @functools.cached_property
-    def _float_grids(self) -> tuple[list, list, list, list]:
-        """The nodes and the tables as (nested) lists of Python floats, converted once."""
+    def _float_grids(self) -> tuple[list, list, _FloatRows, _FloatRows]:
+        """The nodes as lists of Python floats, and the tables' rows as lists of Python
+        floats each converted once, when first read (``_FloatRows``)."""
         return (
             self.theta2_rad.tolist(),
             self.theta3_rad.tolist(),
-            self.t2s_N_m.tolist(),
-            self.t3s_N_m.tolist(),
+            _FloatRows(self.t2s_N_m),
+            _FloatRows(self.t3s_N_m),
         )
 
     def __call__(self, q) -> np.ndarray:
@@ -91,6 +92,24 @@ class GravityTable:
 
         t2, t3 = lerp(self.t2s_N_m), lerp(self.t3s_N_m)
         return np.stack([np.zeros_like(t2), t2, t3], -1)
+
+
+class _FloatRows(dict):
+    """The rows of a table (2-D array) as lists of Python floats, by row index, each
+    converted when first read.  A run reads the few rows near its path: converting a fine
+    table whole (millions of nodes for an "exact" 0.1 deg one) would cost more than the run's
+    every lookup, and its millions of float objects would slow each garbage collection.  The
+    floats are the array's values (``tolist``), so the lookups give the same numbers."""
+
+    __slots__ = ("_table",)
+
+    def __init__(self, table: np.ndarray):
+        super().__init__()
+        self._table = table
+
+    def __missing__(self, i: int) -> list[float]:
+        row = self[i] = self._table[i].tolist()
+        return row
 
 
 def table_axis(span_rad: tuple[float, float], resolution_rad: float) -> np.ndarray:

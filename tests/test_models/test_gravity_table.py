@@ -6,7 +6,11 @@ from helpers.factories import preset
 
 from design import paper_parameters
 from models import paper
-from models.gravity_table import build_gravity_table, interpolation_error_N_m
+from models.gravity_table import (
+    build_gravity_table,
+    gravity_table_from_design,
+    interpolation_error_N_m,
+)
 from models.plant import build_arm_plant
 
 
@@ -132,6 +136,26 @@ def test_at_equals_call_for_single_poses(arm):
         np.testing.assert_allclose(db.at(q), expected, rtol=0, atol=1e-12 * scale)
         np.testing.assert_allclose(db(q), expected, rtol=0, atol=1e-12 * scale)
     assert np.all(batch[:, 0] == 0.0)
+
+
+def test_a_lookup_converts_only_the_rows_it_reads():
+    """A fine table ("exact" compensation: 0.1 deg, millions of nodes) is not converted to
+    Python floats whole for the scalar path: a lookup reads two rows of each table and
+    converts those alone, and gives what the vectorised interpolation gives."""
+    design = preset("trallfa")
+    span2, span3 = ((d.position_min_rad, d.position_max_rad) for d in design.drives.as_tuple()[1:])
+    db = gravity_table_from_design(
+        design,
+        payload_kg=0.0,
+        theta2_range_rad=span2,
+        theta3_range_rad=span3,
+        resolution_rad=np.radians(0.1),
+    )
+    q = np.array([0.0, 0.3 * span2[0] + 0.7 * span2[1], 0.6 * span3[0] + 0.4 * span3[1]])
+    scale = max(np.abs(db.t2s_N_m).max(), np.abs(db.t3s_N_m).max())
+    np.testing.assert_allclose(db.at(q), db(q), rtol=0, atol=1e-12 * scale)
+    assert db.t2s_N_m.size > 10**6
+    assert [len(rows) for rows in db._float_grids[2:]] == [2, 2]
 
 
 @pytest.mark.parametrize("name", ["trallfa", "puma560"])
