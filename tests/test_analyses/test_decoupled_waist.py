@@ -262,3 +262,33 @@ def test_paced_schedules_meet_at_the_slower_cycle_within_the_drives():
         # along the reference, the load's own peaks
         ref = loads["decoupled_waist"][metric] / loads["simultaneous"][metric]
         assert paced.ratio(metric, reference=True) == ref
+
+
+def test_equal_time_on_the_nominal_drives_takes_the_nominal_closed_loop(monkeypatch):
+    """A schedule whose nominal cycle is the equal-time target (k = 1: the simultaneous
+    schedule at fraction 1) has its nominal drives there, so its equal-time row reads the
+    nominal closed loop instead of simulating the same run again; a shorter target
+    simulates the sped-up drives."""
+    from types import SimpleNamespace
+
+    import optimisation.analyses.decoupled_waist as dw
+    from models.trajectory import plan
+
+    design, task = _arm("trallfa")
+    simulated = []
+    nominal = SimpleNamespace(failed=False, peak=123.0)
+
+    def closed_loop(fast, *_):
+        simulated.append(fast)
+        return SimpleNamespace(failed=False, peak=456.0)
+
+    monkeypatch.setattr(dw, "closed_loop", closed_loop)
+    monkeypatch.setattr(dw, "compute_metrics", lambda ev, _: {"peak_total_power_W": ev.peak})
+    p = dw.Parameters(payload_kg=5.0)
+    t_nominal = plan(design, task, schedule="simultaneous", profile=p.profile).duration_s
+    for frac, peak in ((1.0, 123.0), (0.85, 456.0)):
+        row, _ = dw.equal_time_schedule(
+            "trallfa", design, task, "simultaneous", p, 5.0, frac, frac * t_nominal, nominal
+        )
+        assert row.peak_total_power_W == peak
+    assert len(simulated) == 1 and simulated[0] != design

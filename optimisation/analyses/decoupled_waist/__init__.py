@@ -126,8 +126,8 @@ def closed_loop(design, task, schedule: str, p: Parameters, payload_kg: float):
 
 def nominal_schedule(label: str, design, task, schedule: str, p: Parameters, payload_kg: float):
     """Nominal drives: the closed-loop metrics of CLOSED_LOOP plus the inverse-dynamics
-    reference_peak_total_power_W (W) and reference_energy_per_cycle_J (J), and the
-    closed-loop total power curve."""
+    reference_peak_total_power_W (W) and reference_energy_per_cycle_J (J), the
+    closed-loop total power curve, and the closed-loop evaluation itself."""
     ev = closed_loop(design, task, schedule, p, payload_kg)
     if ev.failed:
         raise RuntimeError(f"{label} {schedule}: {ev.reason}")
@@ -136,7 +136,7 @@ def nominal_schedule(label: str, design, task, schedule: str, p: Parameters, pay
     m["reference_peak_total_power_W"] = ref["peak_total_power_W"]
     m["reference_energy_per_cycle_J"] = ref["energy_per_cycle_J"]
     run = ev.runs[0]
-    return m, PowerCurve(schedule, run.t_s, total_power_W(ev, run))
+    return m, PowerCurve(schedule, run.t_s, total_power_W(ev, run)), ev
 
 
 def equal_time_schedule(
@@ -148,17 +148,20 @@ def equal_time_schedule(
     payload_kg: float,
     frac: float,
     target_s: float,
+    nominal_ev,
 ):
     """The drives scaled so that the schedule's cycle lasts ``target_s`` (s, ``frac`` x the
     simultaneous nominal one): its ``EqualTime`` (speed scale, inverse-dynamics peak power
-    W and energy J, within limits, closed-loop failure and peak power W) and power curve."""
+    W and energy J, within limits, closed-loop failure and peak power W) and power curve.
+    Drives that come out as the nominal ones (k = 1: a schedule whose nominal cycle is
+    the target) take the schedule's nominal closed loop ``nominal_ev``: the same run."""
     k = speed_scale_for(design, task, schedule, p.profile, target_s)
     fast = time_scaled(design, k)
     tr = plan(fast, task, schedule=schedule, profile=p.profile)
     if abs(tr.duration_s - target_s) > 1e-6:
         raise RuntimeError(f"time scaling missed: {tr.duration_s} s vs {target_s} s")
     ref = reference_load(fast, tr, payload_kg)
-    closed = closed_loop(fast, task, schedule, p, payload_kg)
+    closed = nominal_ev if fast == design else closed_loop(fast, task, schedule, p, payload_kg)
     peak = (
         None
         if closed.failed
@@ -211,9 +214,9 @@ def analyse_arm(label: str, design, task, p: Parameters) -> ArmResult:
     drive-limited pace and the robustness cases."""
     payload = float(per_arm(p.payload_kg, label))
     # 1. Nominal drives, closed loop (and inverse dynamics of the same reference).
-    nominal, nominal_power = {}, []
+    nominal, nominal_power, nominal_ev = {}, [], {}
     for s in ORDER:
-        nominal[s], curve = nominal_schedule(label, design, task, s, p, payload)
+        nominal[s], curve, nominal_ev[s] = nominal_schedule(label, design, task, s, p, payload)
         nominal_power.append(curve)
     t_nominal = nominal["simultaneous"]["cycle_time_s"]
     # 2. Equal cycle time: each schedule's drives scaled so that its cycle lasts T.
@@ -222,7 +225,9 @@ def analyse_arm(label: str, design, task, p: Parameters) -> ArmResult:
     equal_time, equal_time_power = [], []
     for frac, target in zip(fractions, targets, strict=True):
         for s in ORDER:
-            row, curve = equal_time_schedule(label, design, task, s, p, payload, frac, target)
+            row, curve = equal_time_schedule(
+                label, design, task, s, p, payload, frac, target, nominal_ev[s]
+            )
             equal_time.append(row)
             if frac == fractions[0]:
                 equal_time_power.append(curve)
