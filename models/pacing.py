@@ -29,6 +29,7 @@ The payload is the heaviest the evaluation carries; the servo's margin covers th
 
 from __future__ import annotations
 
+import copy
 import logging
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -155,6 +156,17 @@ class DrivePacer:
         object.__setattr__(self, "_arm", arm)
         object.__setattr__(self, "_plant", arm.plant)
         object.__setattr__(self, "_context", arm.plant.CreateDefaultContext())
+        # (q0, q1) -> the move's fastest timing: it does not depend on the stretch, so the
+        # pacers ``slowed`` makes share it.
+        object.__setattr__(self, "_fastest", {})
+
+    def slowed(self, stretch: float) -> DrivePacer:
+        """This pacer with every move ``stretch`` times slower: the same design, payload,
+        margin and grid, sharing the plant and the fastest timings found so far (Toppra
+        runs once per move for both)."""
+        other = copy.copy(self)
+        object.__setattr__(other, "stretch", stretch)
+        return other
 
     def holding_demand(self, paths) -> HoldingDemand:
         """The worst holding demand along the straight moves ``paths`` ((q0, q1) joint
@@ -202,8 +214,17 @@ class DrivePacer:
             )
 
     def timing(self, q0: np.ndarray, q1: np.ndarray) -> PathTiming:
-        """The fastest s(t) from rest at joint angles q0 to rest at q1 (rad).
-        Raises PaceInfeasible when no speed keeps the drives within their budget."""
+        """The fastest s(t) from rest at joint angles q0 to rest at q1 (rad), ``stretch``
+        times slower.  Raises PaceInfeasible when no speed keeps the drives within their
+        budget."""
+        key = (tuple(np.asarray(q0, float).tolist()), tuple(np.asarray(q1, float).tolist()))
+        fastest = self._fastest.get(key)
+        if fastest is None:
+            fastest = self._fastest[key] = self._fastest_timing(q0, q1)
+        return fastest if self.stretch == 1.0 else fastest.stretched(self.stretch)
+
+    def _fastest_timing(self, q0: np.ndarray, q1: np.ndarray) -> PathTiming:
+        """``timing`` at no stretch: Toppra on the straight move q0 -> q1 (rad)."""
         from pydrake.multibody.optimization import Toppra, ToppraDiscretization
         from pydrake.trajectories import PiecewisePolynomial
 
@@ -233,8 +254,7 @@ class DrivePacer:
                 f"less friction) at payload {self.payload_kg:g} kg",
                 self.holding_demand([(q0, q1)]),
             )
-        timing = _power_basis(s)
-        return timing if self.stretch == 1.0 else timing.stretched(self.stretch)
+        return _power_basis(s)
 
 
 def move_limits(

@@ -245,3 +245,27 @@ def test_a_stretched_timing_is_the_same_path_slower():
     np.testing.assert_allclose(s_c, s, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(sd_c, sd / 1.7, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(sdd_c, sdd / 1.7**2, rtol=1e-9, atol=1e-12)
+
+
+def test_a_slowed_pacer_times_a_move_as_a_stretched_one_and_solves_it_once(monkeypatch):
+    """``slowed(c)`` gives the timings of a pacer built with stretch c, to the bit, and
+    shares the fastest timings: Toppra runs once per move for the pacer and its slowed
+    twin (the stretch scales a move's fastest timing, it does not change it)."""
+    design = _waist_only(speed_limit=100.0)
+    q1 = Q0 + np.array([1.2, 0.0, 0.0])
+    built = DrivePacer(design=design, payload_kg=PAYLOAD_KG, torque_margin=MARGIN, stretch=1.7)
+    expected = built.timing(Q0, q1)
+    fast = DrivePacer(design=design, payload_kg=PAYLOAD_KG, torque_margin=MARGIN)
+    solves = []
+    solve = DrivePacer._fastest_timing
+    monkeypatch.setattr(
+        DrivePacer, "_fastest_timing", lambda self, *q: solves.append(q) or solve(self, *q)
+    )
+    a = fast.timing(Q0, q1)
+    slow = fast.slowed(1.7)
+    b = slow.timing(Q0, q1)
+    assert (slow.stretch, fast.stretch) == (1.7, 1.0)
+    np.testing.assert_array_equal(b.breaks_s, expected.breaks_s)
+    np.testing.assert_array_equal(b.coefficients, expected.coefficients)
+    assert fast.timing(Q0, q1) is a
+    assert len(solves) == 1

@@ -85,9 +85,8 @@ def check_drive_kinds(a) -> None:
         raise ConfigError(problems)
 
 
-def paced_plan(design, task, schedule: str, payload_kg: float, margin: float, stretch=1.0):
-    """The schedule's cycle at the drive-limited pace, each leg ``stretch`` times slower."""
-    pacer = DrivePacer(design=design, payload_kg=payload_kg, torque_margin=margin, stretch=stretch)
+def paced_plan(design, task, schedule: str, pacer: DrivePacer):
+    """The schedule's cycle at the drive-limited pace of ``pacer``."""
     return plan(design, task, schedule=schedule, pacer=pacer)
 
 
@@ -125,14 +124,14 @@ def paced_schedules(label: str, design, task, p, payload_kg: float) -> tuple[Pac
     """Both paced schedules at their own fastest and at equal cycle time (``label`` names
     the arm in errors) and, per schedule, the equal-time reference load (its power curve
     for the figures)."""
-    margin = p.pace_torque_margin
-    own = {s: paced_plan(design, task, s, payload_kg, margin) for s in PACED}
+    pacer = DrivePacer(design=design, payload_kg=payload_kg, torque_margin=p.pace_torque_margin)
+    own = {s: paced_plan(design, task, s, pacer) for s in PACED}
     equal_s = max(tr.duration_s for tr in own.values())
     schedules, loads = {}, {}
     for s in PACED:
         motion, dwell = _motion_and_dwell_s(own[s])
         stretch = (equal_s - dwell) / motion
-        tr = own[s] if stretch == 1.0 else paced_plan(design, task, s, payload_kg, margin, stretch)
+        tr = own[s] if stretch == 1.0 else paced_plan(design, task, s, pacer.slowed(stretch))
         if abs(tr.duration_s - equal_s) > 1e-6:
             raise RuntimeError(f"{label} {s}: paced cycle {tr.duration_s} s, not {equal_s} s")
         closed = closed_loop_metrics(design, task, tr, s, p, payload_kg)
