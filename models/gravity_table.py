@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from design.arm import ArmDesign
-from design.mass_properties import paper_parameters
+from design.mass_properties import PaperParameters, paper_parameters
 from design.settings import gravity_table_nodes
 from models import dynamics as dy
 from models import floats, paper
@@ -154,15 +154,31 @@ def gravity_table_from_design(
     resolution_rad: float = np.radians(5.0),
 ) -> GravityTable:
     """The same table as ``build_gravity_table`` on the design's plant, evaluated in one
-    vectorised call of the closed-form static torques (equal at the nodes to 1e-15)."""
-
-    g2, g3, trig = _table_grid(
-        tuple(map(float, theta2_range_rad)), tuple(map(float, theta3_range_rad)), resolution_rad
+    vectorised call of the closed-form static torques (equal at the nodes to 1e-15).  The
+    table depends on the design through its paper parameters alone, so the last one built
+    is given again to the same parameters, ranges and resolution (``_table_of``)."""
+    return _table_of(
+        paper_parameters(design, payload_kg=payload_kg),
+        tuple(map(float, theta2_range_rad)),
+        tuple(map(float, theta3_range_rad)),
+        resolution_rad,
     )
+
+
+@functools.lru_cache(maxsize=1)
+def _table_of(p: PaperParameters, theta2_range_rad, theta3_range_rad, resolution_rad: float):
+    """``gravity_table_from_design``'s table of the paper parameters ``p``, the last one kept:
+    an evaluation's controller model and each of its payload runs' build the same table (a
+    fine "exact" one: millions of nodes); its torques are read-only, as every model given
+    the table shares them."""
+    g2, g3, trig = _table_grid(theta2_range_rad, theta3_range_rad, resolution_rad)
     with dynamics_time():
-        t2s, t3s = paper.static_torques_at(paper_parameters(design, payload_kg=payload_kg), trig)
+        t2s, t3s = paper.static_torques_at(p, trig)
     shape = (g2.size, g3.size)
-    return GravityTable(g2, g3, t2s.reshape(shape), t3s.reshape(shape))
+    t2s, t3s = t2s.reshape(shape), t3s.reshape(shape)
+    for x in (t2s, t3s):
+        x.flags.writeable = False
+    return GravityTable(g2, g3, t2s, t3s)
 
 
 @functools.lru_cache(maxsize=64)

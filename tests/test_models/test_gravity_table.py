@@ -158,6 +158,24 @@ def test_a_lookup_converts_only_the_rows_it_reads():
     assert [len(rows) for rows in db._float_grids[2:]] == [2, 2]
 
 
+def test_the_same_parameters_get_the_last_table_again_read_only():
+    """The controller's table depends on the design through its paper parameters alone:
+    built again for the same ones (an evaluation's model and each payload run's) it is the
+    last table, not a copy, and read-only, since every model holding it shares it; another
+    payload gets its own."""
+    design = preset("puma560")
+    spans = {
+        "theta2_range_rad": (-1.0, 1.0),
+        "theta3_range_rad": (-2.0, 0.5),
+        "resolution_rad": np.radians(0.25),
+    }
+    first = gravity_table_from_design(design, payload_kg=2.0, **spans)
+    assert gravity_table_from_design(design, payload_kg=2.0, **spans) is first
+    assert not first.t2s_N_m.flags.writeable and not first.t3s_N_m.flags.writeable
+    other = gravity_table_from_design(design, payload_kg=3.0, **spans)
+    assert other is not first and not np.array_equal(other.t2s_N_m, first.t2s_N_m)
+
+
 @pytest.mark.parametrize("name", ["trallfa", "puma560"])
 def test_the_closed_form_table_is_the_drake_plants(name):
     """The controller's table (gravity_table_from_design: the closed form, no Drake plant)
