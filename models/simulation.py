@@ -393,16 +393,17 @@ def reaction_forces(arm, context, q, v, u_joint, applied=None):
     port = plant.get_reaction_forces_output_port()
     act = plant.get_actuation_input_port()
     indices = [int(j.index()) for j in arm.joints]
-    forces = np.zeros((len(q), 3, 3))
-    moments = np.zeros((len(q), 3, 3))
     if len(q) == 0:
-        return forces, moments
+        return np.zeros((0, 3, 3)), np.zeros((0, 3, 3))
     # Fix the input once and overwrite its value: FixValue per sample allocates anew.
     fixed = act.FixValue(context, u_joint[0])
     extra = None
     if applied is not None:
         extra = plant.get_applied_generalized_force_input_port().FixValue(context, applied[0])
     x = np.hstack([q, v])
+    # Per sample and joint the spatial force's 6 coefficients (moment, then force), one
+    # call each, stacked once at the end (two calls and two row writes each cost more).
+    coeffs = []
     for k in range(len(q)):
         plant.SetPositionsAndVelocities(context, x[k])
         # GetMutableData() each time: that call is what invalidates the cached results.
@@ -410,10 +411,9 @@ def reaction_forces(arm, context, q, v, u_joint, applied=None):
         if extra is not None:
             extra.GetMutableData().get_mutable_value().SetFromVector(applied[k])
         spatial = port.Eval(context)
-        for i, index in enumerate(indices):
-            forces[k, i] = spatial[index].translational()
-            moments[k, i] = spatial[index].rotational()
-    return forces, moments
+        coeffs.append([spatial[index].get_coeffs() for index in indices])
+    stacked = np.array(coeffs)  # (n, 3, 6)
+    return stacked[..., 3:].copy(), stacked[..., :3].copy()
 
 
 @dataclass(frozen=True, eq=False)
