@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from design.arm import ArmDesign
-from design.mass_properties import paper_parameters
+from design.mass_properties import PaperParameters, paper_parameters
 from design.settings import gravity_table_nodes
 from models import dynamics as dy
 from models import floats, paper
@@ -63,13 +63,14 @@ class GravityTable:
         )
 
     @functools.cached_property
-    def _float_grids(self) -> tuple[list, list, list, list]:
-        """The nodes and the tables as (nested) lists of Python floats, converted once."""
+    def _float_grids(self) -> tuple[list, list, _FloatRows, _FloatRows]:
+        """The nodes as lists of Python floats, and the tables' rows as lists of Python
+        floats each converted once, when first read (``_FloatRows``)."""
         return (
             self.theta2_rad.tolist(),
             self.theta3_rad.tolist(),
-            self.t2s_N_m.tolist(),
-            self.t3s_N_m.tolist(),
+            _FloatRows(self.t2s_N_m),
+            _FloatRows(self.t3s_N_m),
         )
 
     def __call__(self, q) -> np.ndarray:
@@ -91,6 +92,24 @@ class GravityTable:
 
         t2, t3 = lerp(self.t2s_N_m), lerp(self.t3s_N_m)
         return np.stack([np.zeros_like(t2), t2, t3], -1)
+
+
+class _FloatRows(dict):
+    """The rows of a table (2-D array) as lists of Python floats, by row index, each
+    converted when first read.  A run reads the few rows near its path: converting a fine
+    table whole (millions of nodes for an "exact" 0.1 deg one) would cost more than the run's
+    every lookup, and its millions of float objects would slow each garbage collection.  The
+    floats are the array's values (``tolist``), so the lookups give the same numbers."""
+
+    __slots__ = ("_table",)
+
+    def __init__(self, table: np.ndarray):
+        super().__init__()
+        self._table = table
+
+    def __missing__(self, i: int) -> list[float]:
+        row = self[i] = self._table[i].tolist()
+        return row
 
 
 def table_axis(span_rad: tuple[float, float], resolution_rad: float) -> np.ndarray:
@@ -135,15 +154,31 @@ def gravity_table_from_design(
     resolution_rad: float = np.radians(5.0),
 ) -> GravityTable:
     """The same table as ``build_gravity_table`` on the design's plant, evaluated in one
-    vectorised call of the closed-form static torques (equal at the nodes to 1e-15)."""
-
-    g2, g3, trig = _table_grid(
-        tuple(map(float, theta2_range_rad)), tuple(map(float, theta3_range_rad)), resolution_rad
+    vectorised call of the closed-form static torques (equal at the nodes to 1e-15).  The
+    table depends on the design through its paper parameters alone, so the last one built
+    is given again to the same parameters, ranges and resolution (``_table_of``)."""
+    return _table_of(
+        paper_parameters(design, payload_kg=payload_kg),
+        tuple(map(float, theta2_range_rad)),
+        tuple(map(float, theta3_range_rad)),
+        resolution_rad,
     )
+
+
+@functools.lru_cache(maxsize=1)
+def _table_of(p: PaperParameters, theta2_range_rad, theta3_range_rad, resolution_rad: float):
+    """``gravity_table_from_design``'s table of the paper parameters ``p``, the last one kept:
+    an evaluation's controller model and each of its payload runs' build the same table (a
+    fine "exact" one: millions of nodes); its torques are read-only, as every model given
+    the table shares them."""
+    g2, g3, trig = _table_grid(theta2_range_rad, theta3_range_rad, resolution_rad)
     with dynamics_time():
-        t2s, t3s = paper.static_torques_at(paper_parameters(design, payload_kg=payload_kg), trig)
+        t2s, t3s = paper.static_torques_at(p, trig)
     shape = (g2.size, g3.size)
-    return GravityTable(g2, g3, t2s.reshape(shape), t3s.reshape(shape))
+    t2s, t3s = t2s.reshape(shape), t3s.reshape(shape)
+    for x in (t2s, t3s):
+        x.flags.writeable = False
+    return GravityTable(g2, g3, t2s, t3s)
 
 
 @functools.lru_cache(maxsize=64)
