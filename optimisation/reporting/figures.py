@@ -10,6 +10,8 @@ import io
 from pathlib import Path
 
 import numpy as np
+from matplotlib import artist
+from matplotlib._tight_layout import get_subplotspec_list, get_tight_layout_figure
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -55,11 +57,41 @@ def _agg_canvas(fig: Figure) -> FigureCanvasAgg:
 
 
 def lay_out(fig: Figure, *, rect: tuple[float, float, float, float] = (0, 0, 1, 1)) -> Figure:
-    """``fig.tight_layout(rect=rect)`` measured on the Agg canvas at the PNG's resolution
-    (``_agg_canvas``), so that the draw reuses the texts' extents; return ``fig``."""
-    _agg_canvas(fig)
-    fig.tight_layout(rect=rect)
+    """``fig.tight_layout(rect=rect)``'s subplot parameters, each axes' decorations measured
+    once, on the Agg canvas at the PNG's resolution (``_agg_canvas``, so that the draw
+    reuses the texts' extents); return ``fig``.
+
+    tight_layout fits the axes into ``rect`` in two passes over the same boxes (the second
+    with the margins of the first), and measures every axes (its ticks, labels, spines and
+    artists: most of a layout's cost) in each; the boxes do not change between them, so
+    here each is measured for the first and remembered for the second.  No layout engine
+    is left on the figure."""
+    renderer = _agg_canvas(fig).get_renderer()
+    measured = [_MeasuredOnce(ax) for ax in fig.axes]
+    with renderer._draw_disabled():
+        params = get_tight_layout_figure(
+            fig, measured, get_subplotspec_list(fig.axes), renderer, rect=rect
+        )
+    if params:
+        fig.subplots_adjust(**params)
     return fig
+
+
+class _MeasuredOnce:
+    """An axes as tight_layout's passes read it: whether it is shown, and its layout box,
+    measured at the first pass and remembered for the second."""
+
+    def __init__(self, ax):
+        self._ax = ax
+        self._box = None
+
+    def get_visible(self) -> bool:
+        return self._ax.get_visible()
+
+    def get_tightbbox(self, renderer=None, *, for_layout_only: bool = False):
+        if self._box is None:
+            self._box = artist._get_tightbbox_for_layout_only(self._ax, renderer)
+        return self._box
 
 
 def _palette_png(canvas: FigureCanvasAgg) -> bytes:

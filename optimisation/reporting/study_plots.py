@@ -13,7 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from optimisation.reporting.axes_window import front_window, outside
 from optimisation.reporting.figures import placeholder_figure, save_figure
@@ -148,6 +150,20 @@ def _columns(res: StudyResults) -> list[str]:
     return [*res.variables, *(m for m, _ in res.objectives)]
 
 
+def _polylines(ax, x: np.ndarray, zs: np.ndarray, *, label: str, **style) -> list[Line2D]:
+    """One line per row of ``zs`` over ``x``, drawn one after another as lines of their
+    own would be (each line's alpha over the ones before, a Line2D's projecting ends and
+    round corners), as one collection: a Line2D per case costs more to make and draw than
+    its pixels.  Returns the legend's handle: a line of that style (a collection's handle
+    would have butt ends); none without rows."""
+    if not len(zs):
+        return []
+    segments = np.stack([np.broadcast_to(x, zs.shape), zs], axis=2)
+    lines = LineCollection(segments, capstyle="projecting", joinstyle="round", **style)
+    ax.add_collection(lines, autolim=False)
+    return [Line2D([], [], label=label, **style)]
+
+
 def plot_parallel_coordinates(res: StudyResults, path: Path) -> Path:
     """Variables then objectives, each scaled to [0, 1] over the feasible cases."""
     cols = _columns(res)
@@ -173,12 +189,14 @@ def plot_parallel_coordinates(res: StudyResults, path: Path) -> Path:
     ax = fig.subplots()
     front_ids = {r.case_id for r in res.front}
     others = [r for r in res.feasible if r.case_id not in front_ids]
-    for k, z in enumerate(scaled(others)):
-        ax.plot(x, z, color=_FEASIBLE, lw=0.7, alpha=0.45, label="feasible" if k == 0 else None)
-    for k, z in enumerate(scaled(res.front)):
-        ax.plot(x, z, color=_FRONT, lw=1.3, alpha=0.85, label="Pareto front" if k == 0 else None)
+    handles = _polylines(
+        ax, x, scaled(others), color=_FEASIBLE, lw=0.7, alpha=0.45, label="feasible"
+    )
+    handles += _polylines(
+        ax, x, scaled(res.front), color=_FRONT, lw=1.3, alpha=0.85, label="Pareto front"
+    )
     if res.knee_row is not None:
-        ax.plot(x, scaled([res.knee_row])[0], color=_KNEE, lw=2.6, label="knee")
+        handles += ax.plot(x, scaled([res.knee_row])[0], color=_KNEE, lw=2.6, label="knee")
     for k in x:
         ax.axvline(k, color="0.2", lw=0.8)
         ax.text(k, -0.04, fmt(lo[k]), ha="center", va="top", fontsize="x-small")
@@ -194,7 +212,7 @@ def plot_parallel_coordinates(res: StudyResults, path: Path) -> Path:
     ax.set_ylim(-0.12, 1.12)
     ax.set_xlim(-0.3, len(cols) - 0.7)
     ax.set_title(title + "; arrows: better direction", fontsize="medium")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
     return save_figure(fig, path, tight_layout=True, palette=True)
 
 

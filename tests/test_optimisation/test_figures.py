@@ -103,3 +103,41 @@ def test_a_laid_out_figure_is_drawn_once(tmp_path, monkeypatch, palette):
     with Image.open(path) as im:  # what savefig wrote: the resolution and the software
         assert im.info["dpi"] == pytest.approx((DPI, DPI), abs=0.01)
         assert im.info["Software"].startswith("Matplotlib")
+
+
+def _grid(rows: int, cols: int) -> Figure:
+    """A grid of panels with tick labels, axis labels and a title of their own."""
+    fig = Figure(figsize=(3.0 * cols, 2.5 * rows))
+    for k, ax in enumerate(fig.subplots(rows, cols, squeeze=False).flat):
+        ax.plot([0, 1 + k], [0, 10.0**k], label=f"line {k}")
+        ax.set_xlabel(f"x {k}, a long label" * (k % 2 + 1))
+        ax.set_ylabel(f"y {k}")
+        ax.set_title(f"panel {k}")
+    fig.suptitle("a grid")
+    return fig
+
+
+@pytest.mark.parametrize("rect", [(0, 0, 1, 1), (0, 0.06, 1, 1)], ids=["whole", "a foot kept"])
+@pytest.mark.parametrize("shape", [(1, 1), (2, 3)], ids=["one panel", "2 x 3"])
+def test_lay_out_is_tight_layout_measuring_each_axes_once(monkeypatch, shape, rect):
+    """lay_out gives tight_layout's subplot parameters exactly, having measured each axes'
+    layout box once (tight_layout measures every axes in both of its passes)."""
+    from matplotlib.axes import Axes
+
+    expected = _grid(*shape)
+    expected.set_dpi(DPI)
+    expected.tight_layout(rect=rect)
+    measured = collections.Counter()
+    tightbbox = Axes.get_tightbbox
+
+    def counting(self, *args, **kwargs):
+        measured[id(self)] += 1
+        return tightbbox(self, *args, **kwargs)
+
+    monkeypatch.setattr(Axes, "get_tightbbox", counting)
+    fig = lay_out(_grid(*shape), rect=rect)
+    assert len(measured) == shape[0] * shape[1] and set(measured.values()) == {1}
+    params = ("left", "right", "bottom", "top", "wspace", "hspace")
+    got = [getattr(fig.subplotpars, p) for p in params]
+    assert got == [getattr(expected.subplotpars, p) for p in params]
+    assert fig.get_layout_engine() is None

@@ -1,0 +1,62 @@
+"""The study plots drawn cheaply look as the plain way of drawing them does (synthetic rows
+of the smoke study: no simulation)."""
+
+import numpy as np
+import pytest
+from conftest import SMOKE
+from helpers.synthetic import synthetic_case_row
+from matplotlib.collections import LineCollection
+from PIL import Image
+
+from design.study import load_study
+from optimisation.reporting import study_plots
+from optimisation.reporting.study_results import sort_results
+from optimisation.search.fronts import pareto_rows
+
+
+@pytest.fixture(scope="module")
+def results():
+    """20 cases on a trade-off (the front), 20 worse than them, and a baseline."""
+    study = load_study(SMOKE)
+    rng = np.random.default_rng(3)
+    rows = [synthetic_case_row(study, "baseline", (0.5, 2.0, 900.0), stage="baseline")]
+    for k in range(40):
+        t, worse = (k % 20) / 19, k >= 20
+        f = (0.2 + 0.5 * t + 0.1 * worse, 3.0 - 2.0 * t + worse, 500.0 + 300 * rng.random())
+        rows.append(synthetic_case_row(study, f"s{k:04d}", f, variables=(40 * t, 1 + k % 9)))
+    return sort_results(study, rows, pareto_rows(study, rows))
+
+
+def _per_case_lines(ax, x, zs, *, label, **style):
+    """The plain way: a Line2D per case, the first one labelled."""
+    return [ax.plot(x, z, label=label if k == 0 else None, **style)[0] for k, z in enumerate(zs)][
+        :1
+    ]
+
+
+def test_parallel_coordinates_draw_a_collection_that_looks_like_a_line_per_case(
+    results, tmp_path, monkeypatch
+):
+    """The feasible cases' and the front's lines are one collection each, and the PNG is
+    the one a Line2D per case draws, pixel for pixel (ends, corners, alpha, legend)."""
+    figures = []
+    save = study_plots.save_figure
+
+    def keeping(fig, path, **kw):
+        figures.append(fig)
+        return save(fig, path, **kw)
+
+    monkeypatch.setattr(study_plots, "save_figure", keeping)
+    path = study_plots.plot_parallel_coordinates(results, tmp_path / "fast.png")
+    (ax,) = figures[0].axes
+    collections = [c for c in ax.collections if isinstance(c, LineCollection)]
+    assert [len(c.get_segments()) for c in collections] == [
+        len(results.feasible) - len(results.front),
+        len(results.front),
+    ]
+    assert len(ax.lines) == 1 + ax.get_xticks().size  # the knee and the axes' verticals
+    monkeypatch.setattr(study_plots, "_polylines", _per_case_lines)
+    plain = study_plots.plot_parallel_coordinates(results, tmp_path / "plain.png")
+    assert len(figures[1].axes[0].lines) == len(results.feasible) + 1 + ax.get_xticks().size
+    with Image.open(path) as a, Image.open(plain) as b:
+        assert np.array_equal(np.asarray(a.convert("RGB")), np.asarray(b.convert("RGB")))
