@@ -16,9 +16,10 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import NullLocator
 
 from optimisation.reporting.axes_window import front_window, outside
-from optimisation.reporting.figures import placeholder_figure, save_figure
+from optimisation.reporting.figures import lay_out, placeholder_figure, save_figure
 from optimisation.reporting.study_results import StudyResults, number_of
 from optimisation.reporting.units import display_unit, fmt, shown
 from optimisation.results.rows import CaseRow
@@ -216,19 +217,26 @@ def plot_parallel_coordinates(res: StudyResults, path: Path) -> Path:
     return save_figure(fig, path, tight_layout=True, palette=True)
 
 
+def _padded_range(values: np.ndarray) -> tuple[float, float] | None:
+    """The finite ``values``' range with 5% of it on each side (a constant: 0.5 on each
+    side), the range a scatter matrix' row and column show; None without a finite value."""
+    values = values[np.isfinite(values)]
+    if not len(values):
+        return None
+    lo, hi = values.min(), values.max()
+    pad = 0.05 * (hi - lo) if hi > lo else 0.5
+    return lo - pad, hi + pad
+
+
 def _diagonal_panel(ax, res: StudyResults, evaluated: list[CaseRow], column: str) -> None:
     """A diagonal panel of the scatter matrix: histograms of ``column`` over the feasible
     cases and the front, drawn within the panel's own axes, which keep the column's scale
-    (their tick labels serve the whole row and column)."""
+    (its row's and column's range)."""
     values = _shown(evaluated, column)
-    values = values[np.isfinite(values)]
-    if not len(values):
+    span = _padded_range(values)
+    if span is None:
         return
-    lo, hi = values.min(), values.max()
-    pad = 0.05 * (hi - lo) if hi > lo else 0.5
-    ax.set_xlim(lo - pad, hi + pad)
-    ax.set_ylim(lo - pad, hi + pad)
-    bins = np.linspace(lo - pad, hi + pad, min(15, max(4, len(values) // 2)) + 1)
+    bins = np.linspace(*span, min(15, max(4, int(np.isfinite(values).sum()) // 2)) + 1)
     counts = []
     for rows, colour in ((res.feasible, "0.75"), (res.front, _FRONT)):
         v = _shown(rows, column)
@@ -245,8 +253,56 @@ def _diagonal_panel(ax, res: StudyResults, evaluated: list[CaseRow], column: str
         ax.bar(bins[:-1], c * scale, np.diff(bins), bins[0], align="edge", color=colour, alpha=0.8)
 
 
+def _markers(ax, x: np.ndarray, y: np.ndarray, *, s: float, color, marker: str = "o") -> None:
+    """Markers of one size and colour as a line of markers only: what
+    ``ax.scatter(x, y, s=s, color=color, marker=marker, linewidths=0.8)`` shows (an area of
+    ``s`` pt², an edge of 0.8 pt in the same colour) at a fraction of a collection's cost;
+    each marker is placed on the nearest pixel."""
+    ax.plot(x, y, ls="", marker=marker, ms=np.sqrt(s), mew=0.8, color=color)
+
+
+def _inner_ticks_off(axes: np.ndarray) -> None:
+    """Ticks only where their labels are, the bottom row's x and the left column's y: a
+    matrix' axes would otherwise make and lay out a dozen ticks each (most of its cost)
+    for tick marks alone; ``_inner_tick_marks`` draws those once the layout is done."""
+    n = len(axes)
+    for (i, j), ax in np.ndenumerate(axes):
+        if i < n - 1:
+            ax.xaxis.set_major_locator(NullLocator())
+        if j > 0:
+            ax.yaxis.set_major_locator(NullLocator())
+
+
+def _inner_tick_marks(axes: np.ndarray) -> None:
+    """Each panel without ticks gets its column's (x) and row's (y) tick marks, where the
+    bottom row's and left column's ticks are once laid out: their lines' style, one line
+    of tick markers per axis, on the same range and size so at the same places."""
+    n = len(axes)
+    for (i, j), ax in np.ndenumerate(axes):
+        for axis, source, keeps in (("x", axes[n - 1, j], i == n - 1), ("y", axes[i, 0], j == 0)):
+            if keeps:
+                continue
+            ticks = source.xaxis if axis == "x" else source.yaxis
+            lo, hi = sorted(ticks.get_view_interval())
+            close = 1e-10 * (hi - lo)  # the tolerance matplotlib keeps a tick at an end by
+            locs = [t for t in ticks.get_majorticklocs() if lo - close <= t <= hi + close]
+            if not locs:
+                continue
+            edge = np.zeros(len(locs))
+            xy = (locs, edge) if axis == "x" else (edge, locs)
+            line = Line2D(*xy)
+            line.update_from(ticks.get_major_ticks(1)[0].tick1line)
+            line.set(
+                transform=ax.get_xaxis_transform() if axis == "x" else ax.get_yaxis_transform(),
+                clip_on=False,
+                zorder=ticks.get_zorder(),
+            )
+            ax.add_artist(line)
+
+
 def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
-    """Every pair of variables and objectives; diagonal: histograms of the feasible cases."""
+    """Every pair of variables and objectives; diagonal: histograms of the feasible cases.
+    A row and a column show their variable's range; tick labels on the outer panels."""
     cols = _columns(res)
     title = "Scatter matrix (light blue feasible, blue Pareto front, red knee, grey × infeasible)"
     evaluated = res.feasible + res.infeasible
@@ -256,6 +312,7 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
     size = min(16.0, max(6.0, 1.9 * n))
     fig = Figure(figsize=(size, size))
     axes = np.atleast_2d(fig.subplots(n, n, squeeze=False))
+    _inner_ticks_off(axes)
     front_ids = {r.case_id for r in res.front}
     groups = [
         (res.infeasible, dict(marker="x", s=10, color=_INFEASIBLE)),
@@ -265,6 +322,7 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
     ]
     # Each group's columns once, not once per panel.
     shown_groups = [({c: _shown(rows, c) for c in cols}, style) for rows, style in groups]
+    spans = {c: _padded_range(_shown(evaluated, c)) for c in cols}
     for i, yc in enumerate(cols):
         for j, xc in enumerate(cols):
             ax = axes[i, j]
@@ -275,15 +333,20 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
                     x, y = values[xc], values[yc]
                     ok = np.isfinite(x) & np.isfinite(y)
                     if ok.any():
-                        ax.scatter(x[ok], y[ok], linewidths=0.8, **style)
-            # Inner panels' tick labels hidden, not set empty: no labels to make and lay out.
+                        _markers(ax, x[ok], y[ok], **style)
+            if spans[xc] is not None:
+                ax.set_xlim(*spans[xc])
+            if spans[yc] is not None:
+                ax.set_ylim(*spans[yc])
             ax.tick_params(labelsize=6, labelbottom=i == n - 1, labelleft=j == 0)
             if i == n - 1:
                 ax.set_xlabel(res.label(xc), fontsize=7, rotation=20, ha="right")
             if j == 0:
                 ax.set_ylabel(res.label(yc), fontsize=7, rotation=70, ha="right", va="center")
     fig.suptitle(title, fontsize="medium")
-    return save_figure(fig, path, tight_layout=True, palette=True)
+    lay_out(fig)
+    _inner_tick_marks(axes)
+    return save_figure(fig, path, palette=True)
 
 
 def _map_panel(ax, res: StudyResults, xc: str, yc: str | None) -> None:

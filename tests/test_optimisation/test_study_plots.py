@@ -6,6 +6,7 @@ import pytest
 from conftest import SMOKE
 from helpers.synthetic import synthetic_case_row
 from matplotlib.collections import LineCollection
+from matplotlib.lines import TICKDOWN, TICKLEFT
 from PIL import Image
 
 from design.study import load_study
@@ -27,6 +28,19 @@ def results():
     return sort_results(study, rows, pareto_rows(study, rows))
 
 
+def _saved_figures(monkeypatch) -> list:
+    """The figures study_plots saves, kept for a look at their axes."""
+    figures = []
+    save = study_plots.save_figure
+
+    def keeping(fig, path, **kw):
+        figures.append(fig)
+        return save(fig, path, **kw)
+
+    monkeypatch.setattr(study_plots, "save_figure", keeping)
+    return figures
+
+
 def _per_case_lines(ax, x, zs, *, label, **style):
     """The plain way: a Line2D per case, the first one labelled."""
     return [ax.plot(x, z, label=label if k == 0 else None, **style)[0] for k, z in enumerate(zs)][
@@ -39,14 +53,7 @@ def test_parallel_coordinates_draw_a_collection_that_looks_like_a_line_per_case(
 ):
     """The feasible cases' and the front's lines are one collection each, and the PNG is
     the one a Line2D per case draws, pixel for pixel (ends, corners, alpha, legend)."""
-    figures = []
-    save = study_plots.save_figure
-
-    def keeping(fig, path, **kw):
-        figures.append(fig)
-        return save(fig, path, **kw)
-
-    monkeypatch.setattr(study_plots, "save_figure", keeping)
+    figures = _saved_figures(monkeypatch)
     path = study_plots.plot_parallel_coordinates(results, tmp_path / "fast.png")
     (ax,) = figures[0].axes
     collections = [c for c in ax.collections if isinstance(c, LineCollection)]
@@ -60,3 +67,39 @@ def test_parallel_coordinates_draw_a_collection_that_looks_like_a_line_per_case(
     assert len(figures[1].axes[0].lines) == len(results.feasible) + 1 + ax.get_xticks().size
     with Image.open(path) as a, Image.open(plain) as b:
         assert np.array_equal(np.asarray(a.convert("RGB")), np.asarray(b.convert("RGB")))
+
+
+def test_scatter_matrix_rows_and_columns_share_a_range_and_tick_marks(
+    results, tmp_path, monkeypatch
+):
+    """Every panel of a column shows the column's range and tick marks at the bottom
+    panel's ticks (each row likewise with the left panel's), though only the outer panels
+    make ticks: an infeasible case without a power (outside the others' coupling range)
+    does not give the panels it is missing from a range of their own."""
+    from dataclasses import replace
+
+    odd = results.feasible[0]
+    values = {**odd.values, "coupling_index_max": 2.0}
+    values.pop("reference_peak_total_power_W")
+    odd = replace(odd, case_id="s0099", feasible=False, values=values)
+    res = replace(results, infeasible=[odd], cases=[*results.cases, odd])
+    figures = _saved_figures(monkeypatch)
+    study_plots.plot_scatter_matrix(res, tmp_path / "scatter_matrix.png")
+    n = len(res.variables) + len(res.objectives)
+    axes = np.array(figures[0].axes).reshape(n, n)
+    for k in range(n):
+        assert {axes[i, k].get_xlim() for i in range(n)} == {axes[k, k].get_xlim()}
+        assert {axes[k, j].get_ylim() for j in range(n)} == {axes[k, k].get_ylim()}
+    for (i, j), ax in np.ndenumerate(axes):
+        for axis, outer, kept in (("x", axes[-1, j], i == n - 1), ("y", axes[i, 0], j == 0)):
+            own = getattr(ax, f"get_{axis}axis")().get_majorticklocs()
+            lo, hi = sorted(getattr(outer, f"get_{axis}lim")())
+            ticks = [t for t in getattr(outer, f"get_{axis}ticks")() if lo <= t <= hi]
+            if kept:
+                assert len(own) >= len(ticks) > 1
+                continue
+            assert len(own) == 0
+            mark = TICKDOWN if axis == "x" else TICKLEFT
+            (marks,) = [line for line in ax.lines if line.get_marker() == mark]
+            drawn = marks.get_xdata() if axis == "x" else marks.get_ydata()
+            assert np.allclose(drawn, ticks, rtol=0, atol=1e-12 * (hi - lo))
