@@ -16,8 +16,9 @@ import html
 from collections.abc import Callable
 from pathlib import Path
 
+from matplotlib import rcParams
 from matplotlib.figure import Figure
-from matplotlib.transforms import blended_transform_factory
+from matplotlib.transforms import Bbox, blended_transform_factory
 
 from optimisation.reporting.figures import save_figure
 from optimisation.reporting.units import label_of
@@ -58,44 +59,79 @@ def drawn_metrics(rows: list[dict]) -> list[str]:
     return [m for m in dict.fromkeys(r["metric"] for r in rows) if _has_derivative(rows, m)]
 
 
-def tornado_figure(study, rows: list[dict], path: Path) -> Path:
+def tornado_figure(study, rows: list[dict], path: Path, *, drawn: dict | None = None) -> Path:
     """One case's tornado chart (``rows``: its sensitivity.csv rows) as a PNG at ``path``:
-    a panel per metric with at least one derivative."""
+    a panel per metric with at least one derivative.  ``drawn``: figures already drawn,
+    by their number of panels, to draw on again (``_emptied``) rather than make anew."""
     spans = _spans(study)
     metrics = drawn_metrics(rows)
-    fig = Figure(figsize=(7.5, 1.0 + 1.3 * len(metrics) * max(1, len(spans)) / 3 + 0.6))
-    for n, metric in enumerate(metrics):
-        ax = fig.add_subplot(len(metrics), 1, n + 1)
-        mine = [r for r in rows if r["metric"] == metric]
-        bars = [
-            (
-                r["variable"],
-                float(r["derivative"]) * spans.get(r["variable"], 0.0) if r["derivative"] else None,
-                r,
-            )
-            for r in mine
-        ]
-        bars.sort(key=lambda b: -1.0 if b[1] is None else abs(b[1]))
-        labels = [label_of(b[0], path=b[0]) for b in bars]  # "Counterweight mass, kg"
-        widths = [0.0 if b[1] is None else b[1] for b in bars]
-        colours = ["tab:red" if w > 0 else "tab:blue" for w in widths]
-        drawn = ax.barh(range(len(bars)), widths, color=colours)
-        _mark_differences(ax, drawn, bars, spans)
-        ax.set_yticks(range(len(bars)), labels, fontsize=8)
-        ax.axvline(0.0, color="black", lw=0.8)
-        for i, (_, width, r) in enumerate(bars):
-            if width is None:
-                ax.text(0.0, i, "  " + r["status"], va="center", fontsize=7, color="dimgray")
-        unit = mine[0]["metric_unit"]
-        ax.set_xlabel(
-            f"change of {label_of(metric, unit=False).lower()} across the variable's range, "
-            f"{unit or 'dimensionless'}",
-            fontsize=8,
-        )
-        ax.tick_params(axis="x", labelsize=8)
+    fig = _figure(len(metrics), len(spans), drawn)
+    for ax, metric in zip(fig.axes, metrics):
+        _panel(ax, [r for r in rows if r["metric"] == metric], metric, spans)
     case, role = rows[0]["case_id"], rows[0]["role"]
     fig.suptitle(f"Sensitivities of case {case} ({role})", fontsize=10)
     return save_figure(fig, path, tight_layout=True, palette=True)
+
+
+def _figure(panels: int, variables: int, drawn: dict | None) -> Figure:
+    """A figure of ``panels`` panels, one above the other: one of ``drawn`` emptied, or a
+    new one (then kept in ``drawn``)."""
+    if drawn is not None and panels in drawn:
+        return _emptied(drawn[panels])
+    fig = Figure(figsize=(7.5, 1.0 + 1.3 * panels * max(1, variables) / 3 + 0.6))
+    for n in range(panels):
+        fig.add_subplot(panels, 1, n + 1)
+    if drawn is not None:
+        drawn[panels] = fig
+    return fig
+
+
+def _emptied(fig: Figure) -> Figure:
+    """``fig`` without what its panels drew, its data limits and its layout undone: as a
+    new figure of its panels would be, but with its axes, ticks and canvas (whose texts'
+    extents are measured) kept, which is most of a tornado chart's cost."""
+    for ax in fig.axes:
+        for container in list(ax.containers):
+            container.remove()
+        for artist in [*ax.patches, *ax.lines, *ax.texts, *ax.collections]:
+            artist.remove()
+        ax.dataLim.set_points(Bbox.null().get_points())
+        ax.ignore_existing_data_limits = True
+    fig.subplots_adjust(**{k: rcParams[f"figure.subplot.{k}"] for k in _SUBPLOT_PARAMS})
+    return fig
+
+
+_SUBPLOT_PARAMS = ("left", "right", "bottom", "top", "wspace", "hspace")
+
+
+def _panel(ax, mine: list[dict], metric: str, spans: dict[str, float]) -> None:
+    """One metric's bars (``mine``: its rows), longest on top."""
+    bars = [
+        (
+            r["variable"],
+            float(r["derivative"]) * spans.get(r["variable"], 0.0) if r["derivative"] else None,
+            r,
+        )
+        for r in mine
+    ]
+    bars.sort(key=lambda b: -1.0 if b[1] is None else abs(b[1]))
+    labels = [label_of(b[0], path=b[0]) for b in bars]  # "Counterweight mass, kg"
+    widths = [0.0 if b[1] is None else b[1] for b in bars]
+    colours = ["tab:red" if w > 0 else "tab:blue" for w in widths]
+    drawn = ax.barh(range(len(bars)), widths, color=colours)
+    _mark_differences(ax, drawn, bars, spans)
+    ax.set_yticks(range(len(bars)), labels, fontsize=8)
+    ax.axvline(0.0, color="black", lw=0.8)
+    for i, (_, width, r) in enumerate(bars):
+        if width is None:
+            ax.text(0.0, i, "  " + r["status"], va="center", fontsize=7, color="dimgray")
+    unit = mine[0]["metric_unit"]
+    ax.set_xlabel(
+        f"change of {label_of(metric, unit=False).lower()} across the variable's range, "
+        f"{unit or 'dimensionless'}",
+        fontsize=8,
+    )
+    ax.tick_params(axis="x", labelsize=8)
 
 
 def _mark_differences(ax, drawn, bars, spans: dict[str, float]) -> None:
@@ -123,12 +159,12 @@ def write_tornado_plots(study, out: Path) -> list[tuple[str, Path]]:
     rows = read_sensitivities(out)
     if not rows:
         return []
-    figures = []
+    figures, drawn = [], {}  # the cases' charts drawn on the same figures
     for case in dict.fromkeys(r["case_id"] for r in rows):
         mine = [r for r in rows if r["case_id"] == case and r["metric"]]
         if not any(r["derivative"] for r in mine):  # nothing to draw: listed in a line
             continue
-        path = tornado_figure(study, mine, Path(out) / f"sensitivity_{case}.png")
+        path = tornado_figure(study, mine, Path(out) / f"sensitivity_{case}.png", drawn=drawn)
         figures.append((f"Sensitivities of case {case} ({mine[0]['role']})", path))
     return figures
 

@@ -103,3 +103,57 @@ def test_scatter_matrix_rows_and_columns_share_a_range_and_tick_marks(
             (marks,) = [line for line in ax.lines if line.get_marker() == mark]
             drawn = marks.get_xdata() if axis == "x" else marks.get_ydata()
             assert np.allclose(drawn, ticks, rtol=0, atol=1e-12 * (hi - lo))
+
+
+def _sensitivity_rows(case: str, role: str, scale: float) -> list[dict]:
+    """sensitivity.csv rows of one case of the smoke study: an exact metric, a finite
+    difference one (with its error estimate) and one variable without a derivative."""
+    rows = []
+    for metric, unit, status in (
+        ("coupling_index_max", "", "exact"),
+        ("settled_error_static_mm", "mm", "finite_difference"),
+    ):
+        for k, variable in enumerate(("counterweight.mass_kg", "link3.mass_kg")):
+            missing = metric == "coupling_index_max" and k == 1
+            rows.append(
+                dict(
+                    case_id=case,
+                    role=role,
+                    metric=metric,
+                    metric_unit=unit,
+                    variable=variable,
+                    derivative="" if missing else str(scale * (k - 0.4) * (1 + len(unit))),
+                    status="not supported: a test" if missing else status,
+                    derivative_error_estimate="1e-3" if status == "finite_difference" else "",
+                )
+            )
+    return rows
+
+
+def test_tornado_charts_drawn_on_one_figure_are_the_charts_drawn_alone(tmp_path, monkeypatch):
+    """The cases' tornado charts are drawn on one figure, emptied between them, and each
+    PNG is, byte for byte, the one a figure of its own gives."""
+    import csv
+
+    from optimisation.reporting import sensitivity_plots
+
+    study = load_study(SMOKE)
+    cases = [_sensitivity_rows("s0001", "knee", 1.0), _sensitivity_rows("s0002", "best", -3.0)]
+    with open(tmp_path / sensitivity_plots.FILE_NAME, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(cases[0][0]))
+        writer.writeheader()
+        writer.writerows([r for rows in cases for r in rows])
+    made = []
+    figure = sensitivity_plots.Figure
+
+    def counting(*args, **kwargs):
+        made.append(figure(*args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(sensitivity_plots, "Figure", counting)
+    charts = sensitivity_plots.write_tornado_plots(study, tmp_path)
+    assert len(charts) == 2 and len(made) == 1
+    for rows, (_, path) in zip(cases, charts):
+        alone = sensitivity_plots.tornado_figure(study, rows, tmp_path / "alone.png")
+        assert alone.read_bytes() == path.read_bytes(), path.name
+    assert len(made) == 3
