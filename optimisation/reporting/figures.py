@@ -7,13 +7,15 @@ module needs pyplot's global state, a backend switch or a display.
 from __future__ import annotations
 
 import io
+from collections.abc import Callable, Hashable
 from pathlib import Path
 
 import numpy as np
-from matplotlib import artist
+from matplotlib import artist, rcParams
 from matplotlib._tight_layout import get_subplotspec_list, get_tight_layout_figure
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
 from optimisation.reporting.palette import quantised
 from optimisation.results.files import write_bytes_atomically
@@ -92,6 +94,40 @@ class _MeasuredOnce:
         if self._box is None:
             self._box = artist._get_tightbbox_for_layout_only(self._ax, renderer)
         return self._box
+
+
+def reused(drawn: dict | None, key: Hashable, make: Callable[[], Figure]) -> Figure:
+    """The figure ``drawn[key]`` emptied (``emptied``) to draw on again, or a new one from
+    ``make`` (kept there when ``drawn`` is a dict; None: always a new one)."""
+    if drawn is not None and key in drawn:
+        return emptied(drawn[key])
+    fig = make()
+    if drawn is not None:
+        drawn[key] = fig
+    return fig
+
+
+_SUBPLOT_PARAMS = ("left", "right", "bottom", "top", "wspace", "hspace")
+
+
+def emptied(fig: Figure) -> Figure:
+    """``fig`` without what its axes drew (artists, containers, legends), their data limits
+    and autoscaling and its layout undone, as a new figure of those axes would be; its
+    axes, their ticks and its canvas (the texts' measured extents) kept, which are most of
+    a simple figure's cost.  Axis labels, titles and tick settings stay: a figure drawn on
+    it sets its own."""
+    for ax in fig.axes:
+        for container in list(ax.containers):
+            container.remove()
+        for drawn in [*ax.patches, *ax.lines, *ax.texts, *ax.collections]:
+            drawn.remove()
+        if ax.legend_ is not None:
+            ax.legend_.remove()
+        ax.dataLim.set_points(Bbox.null().get_points())
+        ax.ignore_existing_data_limits = True
+        ax.set_autoscale_on(True)
+    fig.subplots_adjust(**{k: rcParams[f"figure.subplot.{k}"] for k in _SUBPLOT_PARAMS})
+    return fig
 
 
 def _palette_png(canvas: FigureCanvasAgg) -> bytes:

@@ -16,11 +16,10 @@ import html
 from collections.abc import Callable
 from pathlib import Path
 
-from matplotlib import rcParams
 from matplotlib.figure import Figure
-from matplotlib.transforms import Bbox, blended_transform_factory
+from matplotlib.transforms import blended_transform_factory
 
-from optimisation.reporting.figures import save_figure
+from optimisation.reporting.figures import reused, save_figure
 from optimisation.reporting.units import label_of
 
 FILE_NAME = "sensitivity.csv"  # optimisation/sensitivity.py writes it
@@ -62,7 +61,7 @@ def drawn_metrics(rows: list[dict]) -> list[str]:
 def tornado_figure(study, rows: list[dict], path: Path, *, drawn: dict | None = None) -> Path:
     """One case's tornado chart (``rows``: its sensitivity.csv rows) as a PNG at ``path``:
     a panel per metric with at least one derivative.  ``drawn``: figures already drawn,
-    by their number of panels, to draw on again (``_emptied``) rather than make anew."""
+    by their number of panels, to draw on again (figures.emptied) rather than make anew."""
     spans = _spans(study)
     metrics = drawn_metrics(rows)
     fig = _figure(len(metrics), len(spans), drawn)
@@ -76,32 +75,14 @@ def tornado_figure(study, rows: list[dict], path: Path, *, drawn: dict | None = 
 def _figure(panels: int, variables: int, drawn: dict | None) -> Figure:
     """A figure of ``panels`` panels, one above the other: one of ``drawn`` emptied, or a
     new one (then kept in ``drawn``)."""
-    if drawn is not None and panels in drawn:
-        return _emptied(drawn[panels])
-    fig = Figure(figsize=(7.5, 1.0 + 1.3 * panels * max(1, variables) / 3 + 0.6))
-    for n in range(panels):
-        fig.add_subplot(panels, 1, n + 1)
-    if drawn is not None:
-        drawn[panels] = fig
-    return fig
 
+    def new() -> Figure:
+        fig = Figure(figsize=(7.5, 1.0 + 1.3 * panels * max(1, variables) / 3 + 0.6))
+        for n in range(panels):
+            fig.add_subplot(panels, 1, n + 1)
+        return fig
 
-def _emptied(fig: Figure) -> Figure:
-    """``fig`` without what its panels drew, its data limits and its layout undone: as a
-    new figure of its panels would be, but with its axes, ticks and canvas (whose texts'
-    extents are measured) kept, which is most of a tornado chart's cost."""
-    for ax in fig.axes:
-        for container in list(ax.containers):
-            container.remove()
-        for artist in [*ax.patches, *ax.lines, *ax.texts, *ax.collections]:
-            artist.remove()
-        ax.dataLim.set_points(Bbox.null().get_points())
-        ax.ignore_existing_data_limits = True
-    fig.subplots_adjust(**{k: rcParams[f"figure.subplot.{k}"] for k in _SUBPLOT_PARAMS})
-    return fig
-
-
-_SUBPLOT_PARAMS = ("left", "right", "bottom", "top", "wspace", "hspace")
+    return reused(drawn, panels, new)
 
 
 def _panel(ax, mine: list[dict], metric: str, spans: dict[str, float]) -> None:

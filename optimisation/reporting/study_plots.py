@@ -19,7 +19,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import NullLocator
 
 from optimisation.reporting.axes_window import front_window, outside
-from optimisation.reporting.figures import lay_out, placeholder_figure, save_figure
+from optimisation.reporting.figures import lay_out, placeholder_figure, reused, save_figure
 from optimisation.reporting.study_results import StudyResults, number_of
 from optimisation.reporting.units import display_unit, fmt, shown
 from optimisation.results.rows import CaseRow
@@ -128,11 +128,14 @@ def _mark_knee_and_baseline(ax, res: StudyResults, a: str, b: str) -> None:
         )
 
 
-def plot_objective_pair(res: StudyResults, i: int, j: int, path: Path) -> Path:
-    """Objectives i (x) and j (y): every evaluated case, the front, its knee, the baseline."""
+def plot_objective_pair(
+    res: StudyResults, i: int, j: int, path: Path, *, drawn: dict | None = None
+) -> Path:
+    """Objectives i (x) and j (y): every evaluated case, the front, its knee, the baseline.
+    ``drawn``: the figure of another pair to draw on again (figures.reused)."""
     (a, da), (b, db) = res.objectives[i], res.objectives[j]
-    fig = Figure(figsize=(7.5, 5.5))
-    ax = fig.subplots()
+    fig = reused(drawn, "pair", lambda: Figure(figsize=(7.5, 5.5)))
+    (ax,) = fig.axes or [fig.subplots()]
     _scatter_cases(ax, res, a, b)
     _mark_knee_and_baseline(ax, res, a, b)
     if not ax.collections:
@@ -449,12 +452,12 @@ def pair_plot_name(a: str, b: str) -> str:
 
 def write_plots_of(res: StudyResults, out: Path, history: list[dict]) -> list[tuple[str, Path]]:
     """Every PNG of the report into ``out``; returns [(title, path)] in report order."""
-    plots = []
+    plots, drawn = [], {}  # the pairs drawn on one figure
     m = len(res.objectives)
     for i in range(m):
         for j in range(i + 1, m):
             a, b = res.objectives[i][0], res.objectives[j][0]
-            path = plot_objective_pair(res, i, j, out / pair_plot_name(a, b))
+            path = plot_objective_pair(res, i, j, out / pair_plot_name(a, b), drawn=drawn)
             plots.append((f"{b} vs {a}", path))
     plots.append(
         ("Parallel coordinates", plot_parallel_coordinates(res, out / "parallel_coordinates.png"))

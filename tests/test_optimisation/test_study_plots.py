@@ -41,6 +41,19 @@ def _saved_figures(monkeypatch) -> list:
     return figures
 
 
+def _made_figures(monkeypatch, module) -> list:
+    """The figures ``module`` makes, kept as it makes them."""
+    made = []
+    figure = module.Figure
+
+    def counting(*args, **kwargs):
+        made.append(figure(*args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(module, "Figure", counting)
+    return made
+
+
 def _per_case_lines(ax, x, zs, *, label, **style):
     """The plain way: a Line2D per case, the first one labelled."""
     return [ax.plot(x, z, label=label if k == 0 else None, **style)[0] for k, z in enumerate(zs)][
@@ -143,17 +156,26 @@ def test_tornado_charts_drawn_on_one_figure_are_the_charts_drawn_alone(tmp_path,
         writer = csv.DictWriter(fh, fieldnames=list(cases[0][0]))
         writer.writeheader()
         writer.writerows([r for rows in cases for r in rows])
-    made = []
-    figure = sensitivity_plots.Figure
-
-    def counting(*args, **kwargs):
-        made.append(figure(*args, **kwargs))
-        return made[-1]
-
-    monkeypatch.setattr(sensitivity_plots, "Figure", counting)
+    made = _made_figures(monkeypatch, sensitivity_plots)
     charts = sensitivity_plots.write_tornado_plots(study, tmp_path)
     assert len(charts) == 2 and len(made) == 1
     for rows, (_, path) in zip(cases, charts):
         alone = sensitivity_plots.tornado_figure(study, rows, tmp_path / "alone.png")
         assert alone.read_bytes() == path.read_bytes(), path.name
     assert len(made) == 3
+
+
+def test_objective_pairs_drawn_on_one_figure_are_the_pairs_drawn_alone(
+    results, tmp_path, monkeypatch
+):
+    """The three objective pairs are drawn on one figure, emptied between them (its
+    legend, limits and layout undone too), and each PNG is, byte for byte, the one a
+    figure of its own gives."""
+    made = _made_figures(monkeypatch, study_plots)
+    plots = study_plots.write_plots_of(results, tmp_path, [])
+    pairs = [path for _, path in plots if path.name.startswith("pareto_")]
+    assert len(pairs) == 3
+    assert [list(f.get_size_inches()) for f in made].count([7.5, 5.5]) == 1  # the pairs'
+    for k, (i, j) in enumerate([(0, 1), (0, 2), (1, 2)]):
+        alone = study_plots.plot_objective_pair(results, i, j, tmp_path / "alone.png")
+        assert alone.read_bytes() == pairs[k].read_bytes(), pairs[k].name
