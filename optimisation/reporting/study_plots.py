@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import NullLocator
@@ -253,7 +253,19 @@ def _diagonal_panel(ax, res: StudyResults, evaluated: list[CaseRow], column: str
     # 5% margin), without the cost of a twin axes in every diagonal panel.
     scale = (bins[-1] - bins[0]) / (1.05 * tallest)
     for c, colour in counts:
-        ax.bar(bins[:-1], c * scale, np.diff(bins), bins[0], align="edge", color=colour, alpha=0.8)
+        _bars(ax, bins, bins[0] + c * scale, color=colour)
+
+
+def _bars(ax, edges: np.ndarray, tops: np.ndarray, *, color) -> None:
+    """Bars between ``edges`` from the first edge up to ``tops``, as ``ax.bar`` draws
+    them (alpha 0.8, no edge), as one collection: a Rectangle per bar costs more to make
+    than its pixels."""
+    x0, x1 = edges[:-1], edges[1:]
+    base = np.full_like(x0, edges[0])
+    corners = ((x0, base), (x0, tops), (x1, tops), (x1, base))
+    verts = np.stack([np.column_stack(c) for c in corners], axis=1)
+    bars = PolyCollection(verts, facecolors=color, edgecolors="none", alpha=0.8)
+    ax.add_collection(bars, autolim=False)  # the panel's limits are its variable's range
 
 
 def _markers(ax, x: np.ndarray, y: np.ndarray, *, s: float, color, marker: str = "o") -> None:

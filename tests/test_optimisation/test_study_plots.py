@@ -179,3 +179,28 @@ def test_objective_pairs_drawn_on_one_figure_are_the_pairs_drawn_alone(
     for k, (i, j) in enumerate([(0, 1), (0, 2), (1, 2)]):
         alone = study_plots.plot_objective_pair(results, i, j, tmp_path / "alone.png")
         assert alone.read_bytes() == pairs[k].read_bytes(), pairs[k].name
+
+
+def _bar_per_bin(ax, edges, tops, *, color):
+    """The plain way: ``ax.bar``, a Rectangle per bin."""
+    ax.bar(
+        edges[:-1], tops - edges[0], np.diff(edges), edges[0], align="edge", color=color, alpha=0.8
+    )
+
+
+def test_scatter_matrix_histograms_are_a_collection_that_looks_like_bars(
+    results, tmp_path, monkeypatch
+):
+    """The diagonal's histograms are one collection per group, not a Rectangle per bin,
+    and the PNG is the one ``ax.bar`` draws, pixel for pixel."""
+    figures = _saved_figures(monkeypatch)
+    path = study_plots.plot_scatter_matrix(results, tmp_path / "fast.png")
+    n = len(results.variables) + len(results.objectives)
+    diagonal = [figures[0].axes[k * (n + 1)] for k in range(n)]
+    assert not any(ax.patches for ax in diagonal)
+    assert all(len(ax.collections) == 2 for ax in diagonal)  # the feasible cases, the front
+    monkeypatch.setattr(study_plots, "_bars", _bar_per_bin)
+    plain = study_plots.plot_scatter_matrix(results, tmp_path / "plain.png")
+    assert all(len(figures[1].axes[k * (n + 1)].patches) > 2 for k in range(n))
+    with Image.open(path) as a, Image.open(plain) as b:
+        assert np.array_equal(np.asarray(a.convert("RGB")), np.asarray(b.convert("RGB")))
