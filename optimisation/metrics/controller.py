@@ -41,7 +41,9 @@ def gravity_table_error(evs) -> list[float | None]:
         [_probes(m.gravity.theta3_rad) for m in models],
     )
     a, b = (_padded(x) for x in axes)
-    counts = np.array([[x.size for x in axis] for axis in axes], np.int64).T
+    # C order whatever the number of designs (a transpose is F order from two rows on, one
+    # more compile of the kernel for the same arithmetic).
+    counts = np.ascontiguousarray(np.array([[x.size for x in axis] for axis in axes], np.int64).T)
     table = _gravity_arrays(GravityTables.stack([m.gravity for m in models]))
     for k, value in zip(which, _table_errors(table, np.array(coef, float), a, b, counts)):
         out[k] = float(value)

@@ -98,7 +98,10 @@ def test_batched_metrics_are_registered_with_both_paths():
 def test_gravity_table_errors_of_a_batch_are_each_designs():
     """gravity_table_error_max_N_m of a batch whose tables differ in size (the elbow's
     range and the table's resolution differ) equals each design's alone, bit for bit, in
-    the batch's order; a law without a table has none."""
+    the batch's order; a law without a table has none.  Its kernel is compiled once for
+    a batch and for one design alone (the same argument types and layouts)."""
+    from optimisation.metrics.controller import _table_errors
+
     task = load_task(ROOT / "studies/tasks/machining_cell.yaml")
     designs = _designs("trallfa", 3, seed=7)
     designs[1] = set_field(designs[1], "drives.elbow.position_min_rad", -0.2)
@@ -112,6 +115,7 @@ def test_gravity_table_errors_of_a_batch_are_each_designs():
     alone = [METRICS[name].fn(ev) for ev in evs]
     assert batch == alone and batch[3] is None and all(v > 0.0 for v in batch[:3])
     assert len(set(batch[:3])) == 3
+    assert len(_table_errors.signatures) == 1, _table_errors.signatures
 
 
 def test_perfect_tracking_cases_batched_give_the_rows_of_each_case():
