@@ -320,9 +320,9 @@ def _tracked_coupling(acc, coef, b_inv, x, v, a, t, s, k, n, uniform):
         acc[_WAIST_DELTA] = max(acc[_WAIST_DELTA], abs(_motor(b_inv, d0, d1, d2, i)))
         acc[_WAIST_INERTIAL] = max(acc[_WAIST_INERTIAL], abs(_motor(b_inv, y[0], y[1], y[2], i)))
     if n >= 3:
-        g0 = _gradient(v, t, s, k, n, uniform, 0)
-        g1 = _gradient(v, t, s, k, n, uniform, 1)
-        g2 = _gradient(v, t, s, k, n, uniform, 2)
+        g0 = _gradient(v, t, s, k, n, uniform, runtime(0))
+        g1 = _gradient(v, t, s, k, n, uniform, runtime(1))
+        g2 = _gradient(v, t, s, k, n, uniform, runtime(2))
         z = _inverse(m11, m22, m23, m33, 0.0, 0.0, 0.0, g0, g1, g2)
         acc[_MA2] += z[0] * z[0] + z[1] * z[1] + z[2] * z[2]
 
