@@ -10,6 +10,7 @@ hypervolume.png            hypervolume per optimiser generation (and the sweep's
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -315,6 +316,10 @@ def _inner_tick_marks(axes: np.ndarray) -> None:
             ax.add_artist(line)
 
 
+#: Characters a line of the scatter matrix's slanted row labels holds.
+YLABEL_CHARS = 30
+
+
 def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
     """Every pair of variables and objectives; diagonal: histograms of the feasible cases.
     A row and a column show their variable's range; tick labels on the outer panels."""
@@ -357,7 +362,12 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
             if i == n - 1:
                 ax.set_xlabel(res.label(xc), fontsize=7, rotation=20, ha="right")
             if j == 0:
-                ax.set_ylabel(res.label(yc), fontsize=7, rotation=70, ha="right", va="center")
+                # Wrapped: a long label slanted at 70 degrees runs past its panel's height,
+                # and the bottom row's then below the figure, where the layout leaves no room.
+                # Its lines stand on the anchor (matplotlib turns a y label about its
+                # anchor), so that, turned, they all stay left of the tick labels.
+                label = textwrap.fill(res.label(yc), YLABEL_CHARS)
+                ax.set_ylabel(label, fontsize=7, rotation=70, ha="right", va="bottom")
     fig.suptitle(title, fontsize="medium")
     lay_out(fig)
     _inner_tick_marks(axes)

@@ -118,6 +118,26 @@ def test_scatter_matrix_rows_and_columns_share_a_range_and_tick_marks(
             assert np.allclose(drawn, ticks, rtol=0, atol=1e-12 * (hi - lo))
 
 
+def test_scatter_matrix_labels_stay_inside_the_figure(results, tmp_path, monkeypatch):
+    """Every axis label of the scatter matrix is drawn inside the figure: the smoke study's
+    longest label ("Peak power of all drives along the reference, W"), slanted on the
+    bottom row, ran below the figure's foot."""
+    from optimisation.reporting.figures import _agg_canvas
+
+    long = "Peak power of all drives along the reference, W"
+    assert long in {results.label(m) for m, _ in results.objectives}
+    figures = _saved_figures(monkeypatch)
+    study_plots.plot_scatter_matrix(results, tmp_path / "scatter_matrix.png")
+    (fig,) = figures
+    renderer = _agg_canvas(fig).get_renderer()
+    width, height = renderer.width, renderer.height
+    labels = [t for ax in fig.axes for t in (ax.xaxis.label, ax.yaxis.label) if t.get_text()]
+    assert long in {t.get_text().replace("\n", " ") for t in labels}
+    for text in labels:
+        x0, y0, x1, y1 = text.get_window_extent(renderer).extents
+        assert min(x0, y0) >= 0 and x1 <= width and y1 <= height, (text.get_text(), x0, y0)
+
+
 def _sensitivity_rows(case: str, role: str, scale: float) -> list[dict]:
     """sensitivity.csv rows of one case of the smoke study: an exact metric, a finite
     difference one (with its error estimate) and one variable without a derivative."""
