@@ -56,6 +56,13 @@ def _friction(f, j, w):
 
 
 @inlined
+def joint_frictions(f, w1, w2, w3):
+    """The three joints' ``_friction`` at rates w1, w2, w3 (rad/s), each joint index a
+    run-time value (compiled.py's ``runtime``), so that ``_friction`` compiles once."""
+    return _friction(f, runtime(0), w1), _friction(f, runtime(1), w2), _friction(f, runtime(2), w3)
+
+
+@inlined
 def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
     """(vdot, friction) of one run at the elbow-side angles q2, q3 (rad), rates w (rad/s)
     and joint torques t (N m), as scalars: vdot = M^-1 (t - C v - G - friction), ArmDynamics'
@@ -69,11 +76,7 @@ def _rates(c, f, q2, q3, w1, w2, w3, t1, t2, t3):
 def _rates_at(c, f, s2, c2, s3, c3, w1, w2, w3, t1, t2, t3):
     """``_rates`` given the sines and cosines of theta2 and theta3 (a sample whose pose's
     are already known)."""
-    f1, f2, f3 = (
-        _friction(f, runtime(0), w1),
-        _friction(f, runtime(1), w2),
-        _friction(f, runtime(2), w3),
-    )
+    f1, f2, f3 = joint_frictions(f, w1, w2, w3)
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
     vdot = _solve(m11, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
     return vdot, (f1, f2, f3)

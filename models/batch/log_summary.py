@@ -30,7 +30,7 @@ import numpy as np
 from models import run_summary as col
 from models.batch import scalar
 from models.batch.compiled import called, inlined, ir_inlined, runtime
-from models.batch.kernel import _friction, _mass_and_bias
+from models.batch.kernel import _mass_and_bias, joint_frictions
 
 _inverse = inlined(scalar.inverse)
 _tool_offset = inlined(scalar.tool_offset)
@@ -199,11 +199,7 @@ def _reference(acc, ref, k, tr, B, b_inv, envelope, coef, friction):
     C v + G + friction) into its peaks, motoring and supply powers and positive work (the
     trapezoid rule)."""
     w1, w2, w3 = ref[k, 3], ref[k, 4], ref[k, 5]
-    f1, f2, f3 = (
-        _friction(friction, runtime(0), w1),
-        _friction(friction, runtime(1), w2),
-        _friction(friction, runtime(2), w3),
-    )
+    f1, f2, f3 = joint_frictions(friction, w1, w2, w3)
     s2, c2, s3, c3 = tr[3], tr[2], tr[5], tr[4]
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(coef, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3)
     tau = _inverse(m11, m22, m23, m33, h1, h2, h3, ref[k, 6], ref[k, 7], ref[k, 8])

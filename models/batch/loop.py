@@ -50,7 +50,7 @@ from models.batch.compiled import (
     runtime,
     unreferenced_kernel,
 )
-from models.batch.kernel import _friction, _mass_and_bias, step_run
+from models.batch.kernel import _mass_and_bias, joint_frictions, step_run
 from models.batch.log_summary import (
     ANGLES,
     DEFLECTION_WIDTH,
@@ -333,11 +333,7 @@ def _model_inverse(p, at, q, v, a, vf, tau):
     (ArmDynamics.inverse_dynamics with friction_rate vf)."""
     c, f = p[at : at + 12], p[at + 12 : at + 21]
     s2, c2, s3, c3 = np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2])
-    f1, f2, f3 = (
-        _friction(f, runtime(0), vf[0]),
-        _friction(f, runtime(1), vf[1]),
-        _friction(f, runtime(2), vf[2]),
-    )
+    f1, f2, f3 = joint_frictions(f, vf[0], vf[1], vf[2])
     m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(c, s2, c2, s3, c3, v[0], v[1], v[2], f1, f2, f3)
     tau[0], tau[1], tau[2] = _inverse(m11, m22, m23, m33, h1, h2, h3, a[0], a[1], a[2])
 

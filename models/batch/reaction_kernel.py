@@ -48,6 +48,13 @@ def _body(p, o):
     return p[o], mc, inertia
 
 
+@inlined
+def packed_bodies(p):
+    """The three bodies packed in p (WIDTH,), each ``_body`` (its offset a run-time value,
+    so that ``_body`` compiles once)."""
+    return _body(p, runtime(0)), _body(p, runtime(_BODY)), _body(p, 2 * _BODY)
+
+
 @called
 def sample_reactions(p, coef, friction, B, limit, q, v, u, tau):
     """The joint reactions of one sample (state q, v, held motor torque u) of a run with
@@ -69,7 +76,7 @@ def reactions_of_pose(p, coef, friction, B, limit, trig, v, u, tau):
     c2, s2, c3, s3 = trig[2], trig[3], trig[4], trig[5]
     vdot, _ = _rates_at(coef, friction, s2, c2, s3, c3, v[0], v[1], v[2], tau[0], tau[1], tau[2])
     return reactions_at(
-        (_body(p, runtime(0)), _body(p, runtime(_BODY)), _body(p, 2 * _BODY)),
+        packed_bodies(p),
         p[_L1],
         p[_L2],
         (p[_G], p[_G + 1], p[_G + 2]),

@@ -31,11 +31,11 @@ from numba import types
 from numba.np.linalg import _LAPACK
 
 from models.batch import scalar
-from models.batch.compiled import called, inlined, kernel, runtime, unreferenced_kernel
-from models.batch.kernel import _friction, _mass_and_bias
+from models.batch.compiled import called, inlined, kernel, unreferenced_kernel
+from models.batch.kernel import _mass_and_bias, joint_frictions
 from models.batch.log_summary import fold_tracked_sample
 from models.batch.loop import _borrowed, _gravity, _peaks, fold_reaction_peaks, fold_series
-from models.batch.reaction_kernel import _BODY, _G, _L1, _L2, _body
+from models.batch.reaction_kernel import _G, _L1, _L2, packed_bodies
 from models.reactions import reactions_at
 
 _inverse = inlined(scalar.inverse)
@@ -90,18 +90,14 @@ def tracking_kernel(
     for r in range(spans.shape[0]):
         cr, fr, Br, Bi, lr, p = coef[r], friction[r], B[r], B_inv[r], lengths[r], bodies[r]
         run = (Br, Bi, env[r], active, speed[r], deflect[r], still[r], uniform[r] != 0.0)
-        body = (_body(p, runtime(0)), _body(p, runtime(_BODY)), _body(p, 2 * _BODY))
+        body = packed_bodies(p)
         g = (p[_G], p[_G + 1], p[_G + 2])
         for k in range(spans[r, 1]):
             s, o = spans[r, 0] + k, spans[r, 2] + k
             vs, acs, x = v[s], a[s], tr[s]
             c1, s1, s2, c2, s3, c3 = x[C1], x[S1], x[S2], x[C2], x[S3], x[C3]
             w1, w2, w3 = vs[0], vs[1], vs[2]
-            f1, f2, f3 = (
-                _friction(fr, runtime(0), w1),
-                _friction(fr, runtime(1), w2),
-                _friction(fr, runtime(2), w3),
-            )
+            f1, f2, f3 = joint_frictions(fr, w1, w2, w3)
             m11, m22, m23, m33, h1, h2, h3 = _mass_and_bias(
                 cr, s2, c2, s3, c3, w1, w2, w3, f1, f2, f3
             )

@@ -41,9 +41,9 @@ def gravity_table_error(evs) -> list[float | None]:
         [_probes(m.gravity.theta3_rad) for m in models],
     )
     a, b = (_padded(x) for x in axes)
-    # C order whatever the number of designs (a transpose is F order from two rows on, one
-    # more compile of the kernel for the same arithmetic).
-    counts = np.ascontiguousarray(np.array([[x.size for x in axis] for axis in axes], np.int64).T)
+    # Built row by row, so C order whatever the number of designs (a transpose is F order
+    # from two rows on: one more compile of the kernel for the same arithmetic).
+    counts = np.array([[x2.size, x3.size] for x2, x3 in zip(*axes)], np.int64)
     table = _gravity_arrays(GravityTables.stack([m.gravity for m in models]))
     for k, value in zip(which, _table_errors(table, np.array(coef, float), a, b, counts)):
         out[k] = float(value)

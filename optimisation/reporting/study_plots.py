@@ -232,12 +232,13 @@ def _padded_range(values: np.ndarray) -> tuple[float, float] | None:
     return lo - pad, hi + pad
 
 
-def _diagonal_panel(ax, res: StudyResults, evaluated: list[CaseRow], column: str) -> None:
+def _diagonal_panel(
+    ax, res: StudyResults, column: str, values: np.ndarray, span: tuple[float, float] | None
+) -> None:
     """A diagonal panel of the scatter matrix: histograms of ``column`` over the feasible
     cases and the front, drawn within the panel's own axes, which keep the column's scale
-    (its row's and column's range)."""
-    values = _shown(evaluated, column)
-    span = _padded_range(values)
+    (``span``: its row's and column's range, ``_padded_range`` of the evaluated cases'
+    ``values``)."""
     if span is None:
         return
     bins = np.linspace(*span, min(15, max(4, int(np.isfinite(values).sum()) // 2)) + 1)
@@ -342,12 +343,13 @@ def plot_scatter_matrix(res: StudyResults, path: Path) -> Path:
     ]
     # Each group's columns once, not once per panel.
     shown_groups = [({c: _shown(rows, c) for c in cols}, style) for rows, style in groups]
-    spans = {c: _padded_range(_shown(evaluated, c)) for c in cols}
+    evaluated_values = {c: _shown(evaluated, c) for c in cols}
+    spans = {c: _padded_range(v) for c, v in evaluated_values.items()}
     for i, yc in enumerate(cols):
         for j, xc in enumerate(cols):
             ax = axes[i, j]
             if i == j:
-                _diagonal_panel(ax, res, evaluated, xc)
+                _diagonal_panel(ax, res, xc, evaluated_values[xc], spans[xc])
             else:
                 for values, style in shown_groups:
                     x, y = values[xc], values[yc]

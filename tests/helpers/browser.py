@@ -170,9 +170,8 @@ _DUMPS: dict[tuple, str] = {}
 def _folder_state(html_path: Path) -> tuple:
     """What the page loads from: every file beside it, by name, size and modification
     time (a sidecar such as plotly.min.js changes the document as the page does)."""
-    return tuple(
-        sorted((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in html_path.parent.iterdir())
-    )
+    stats = ((p.name, p.stat()) for p in html_path.parent.iterdir())
+    return tuple(sorted((name, st.st_size, st.st_mtime_ns) for name, st in stats))
 
 
 def _dump_dom(

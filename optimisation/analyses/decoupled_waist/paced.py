@@ -85,11 +85,6 @@ def check_drive_kinds(a) -> None:
         raise ConfigError(problems)
 
 
-def paced_plan(design, task, schedule: str, pacer: DrivePacer):
-    """The schedule's cycle at the drive-limited pace of ``pacer``."""
-    return plan(design, task, schedule=schedule, pacer=pacer)
-
-
 def _motion_and_dwell_s(trajectory) -> tuple[float, float]:
     dwell = sum(s.t_leave_s - s.t_arrive_s for s in trajectory.stops)
     return trajectory.duration_s - dwell, dwell
@@ -125,13 +120,15 @@ def paced_schedules(label: str, design, task, p, payload_kg: float) -> tuple[Pac
     the arm in errors) and, per schedule, the equal-time reference load (its power curve
     for the figures)."""
     pacer = DrivePacer(design=design, payload_kg=payload_kg, torque_margin=p.pace_torque_margin)
-    own = {s: paced_plan(design, task, s, pacer) for s in PACED}
+    own = {s: plan(design, task, schedule=s, pacer=pacer) for s in PACED}
     equal_s = max(tr.duration_s for tr in own.values())
     schedules, loads = {}, {}
     for s in PACED:
         motion, dwell = _motion_and_dwell_s(own[s])
         stretch = (equal_s - dwell) / motion
-        tr = own[s] if stretch == 1.0 else paced_plan(design, task, s, pacer.slowed(stretch))
+        tr = own[s]
+        if stretch != 1.0:
+            tr = plan(design, task, schedule=s, pacer=pacer.slowed(stretch))
         if abs(tr.duration_s - equal_s) > 1e-6:
             raise RuntimeError(f"{label} {s}: paced cycle {tr.duration_s} s, not {equal_s} s")
         closed = closed_loop_metrics(design, task, tr, s, p, payload_kg)

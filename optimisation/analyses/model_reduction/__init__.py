@@ -81,7 +81,6 @@ from optimisation.analyses.model_reduction.models import (
     rk4_replay_rows,
     rows_acceleration,
     segment_batch,
-    stack_parameters,
 )
 from optimisation.analyses.model_reduction.numbers import numbers
 from optimisation.analyses.model_reduction.result import (
@@ -264,15 +263,13 @@ def servo_rates(c: Condition) -> dict[str, float]:
 class ReplayBatch:
     """Every stretch of motion of one preset's conditions, replayed together: ``rows``
     [(condition, (k0, k1, phase))], their initial states ``x0`` (S, 6), held torques ``u``
-    (S, n, 3, N m), ``lengths`` (steps), the rows' paper parameters ``p_rows``, and the
-    Drake plant's replay: positions ``ref`` (S, n + 1, 3), rad, and tool points
-    ``tool_ref`` (S, n + 1, 3), m."""
+    (S, n, 3, N m), ``lengths`` (steps), and the Drake plant's replay: positions ``ref``
+    (S, n + 1, 3), rad, and tool points ``tool_ref`` (S, n + 1, 3), m."""
 
     rows: list
     x0: np.ndarray
     u: np.ndarray
     lengths: list[int]
-    p_rows: PaperParameters
     ref: np.ndarray
     tool_ref: np.ndarray
 
@@ -285,7 +282,6 @@ def replay_batch(rows: list, h: float) -> ReplayBatch:
     """The stretches [(condition, (k0, k1, phase))] and the Drake plant replayed over them
     by the same integrator (step h, s): the reference."""
     x0, u, lengths = segment_batch([(c.run, s) for c, s in rows])
-    p_rows = stack_parameters([c.p for c, _ in rows])
     ref = np.empty((len(rows), u.shape[1] + 1, 3))
     tool_ref = np.empty_like(ref)
     # One replay per condition (its Drake plant evaluates its rows one state at a time, so
@@ -296,7 +292,7 @@ def replay_batch(rows: list, h: float) -> ReplayBatch:
         mine = [j for j, (cj, _) in enumerate(rows) if cj is c]
         ref[mine] = rk4_replay_rows(lambda _, d=c.drake: d, x0[mine], u[mine], steps[mine], h)
         tool_ref[mine] = kinematics.tool_position(c.design, ref[mine])
-    return ReplayBatch(rows, x0, u, lengths, p_rows, ref, tool_ref)
+    return ReplayBatch(rows, x0, u, lengths, ref, tool_ref)
 
 
 def window_rows(conditions: list[Condition], horizon: int, stride: int) -> list:
